@@ -1,0 +1,112 @@
+"""The ``mintet`` command: thin click commands that parse, call one function, print.
+
+Every failure is one line on stderr and a non-zero exit: 2 for bad input or
+usage, 1 for an invalid tetrahedralization (``verify``), 130 on Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import click
+
+from mintet.errors import InputError
+
+EXIT_INVALID = 1
+EXIT_INPUT = 2
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="mintet")
+def cli() -> None:
+    """Minimum tetrahedralizations of convex polyhedra (exact geometry, GA, Ray islands)."""
+
+
+def _load(points_path: str):
+    from mintet.points import read_points
+    from mintet.problem import prepare
+
+    return prepare(read_points(points_path))
+
+
+@cli.command()
+@click.argument("kind")
+@click.option("--n", "n", type=click.IntRange(min=1), required=True, help="number of points")
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), help=".csv, .npy, .json or .off")
+def gen(kind: str, n: int, seed: int, out: str) -> None:
+    """Generate a point set of KIND (sphere, stacked, bi-umbrella, ...) and write it."""
+    from mintet.points import generate, write_points
+
+    pts = generate(kind, n, seed)
+    write_points(out, pts)
+    click.echo(f"{kind}: {len(pts)} points (seed {seed}) -> {out}")
+
+
+@cli.command()
+@click.argument("points", type=click.Path(dir_okay=False))
+@click.option("--method", type=click.Choice(["rp", "op", "pulling", "delaunay"]), default="pulling", show_default=True)
+@click.option("--seed", type=int, default=0, show_default=True, help="seed of random peeling")
+@click.option("-o", "--output", "out", type=click.Path(dir_okay=False), help="result JSON")
+def baseline(points: str, method: str, seed: int, out: str | None) -> None:
+    """Tetrahedralize POINTS by one classical method and report its size."""
+    from mintet.initializers import baseline as run_baseline
+    from mintet.results import result_dict, write_json
+
+    problem = _load(points)
+    t0 = time.perf_counter()
+    T = run_baseline(problem, method, seed)
+    dt = time.perf_counter() - t0
+    verdict = T.verify()
+    if not verdict:  # never report an unverified tetrahedralization
+        raise InputError(f"{method} produced an invalid tetrahedralization: {verdict.reason}")
+    note = "  (on cospherical points Delaunay's count is a round-off artefact)" if method == "delaunay" else ""
+    click.echo(f"{method}: n={problem.n}  tetrahedra={T.tetrahedra}  internal_edges={T.internal_edges}  ({dt:.3f} s, verified){note}")
+    if out:
+        write_json(out, result_dict(T, method, seed if method == "rp" else None, seconds=dt))
+
+
+@cli.command()
+@click.argument("points", type=click.Path(dir_okay=False))
+@click.argument("result", type=click.Path(dir_okay=False))
+def verify(points: str, result: str) -> None:
+    """Check RESULT.json against POINTS with the exact certificate (exit 1 if invalid)."""
+    from mintet.results import read_result
+    from mintet.tetra import verify as certify
+
+    problem = _load(points)
+    tets = read_result(result, problem)
+    verdict = certify(problem, tets)
+    if not verdict:
+        click.echo(f"invalid: {verdict.reason}", err=True)
+        sys.exit(EXIT_INVALID)
+    e = len({(min(a, b), max(a, b)) for t in tets.tolist() for a in t for b in t if a != b}) - problem.hull_edges
+    click.echo(f"valid: {len(tets)} tetrahedra, {e} internal edges (n={problem.n})")
+
+
+def main(argv=None) -> None:
+    """Entry point: run the group, turning every expected failure into one line."""
+    try:
+        cli.main(args=argv, prog_name="mintet", standalone_mode=False)
+    except InputError as exc:
+        click.echo(f"mintet: error: {exc}", err=True)
+        sys.exit(EXIT_INPUT)
+    except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)
+    except click.Abort:
+        click.echo("mintet: interrupted", err=True)
+        sys.exit(130)
+    except click.ClickException as exc:
+        click.echo(f"mintet: error: {exc.format_message()}", err=True)
+        sys.exit(exc.exit_code)
+    except KeyboardInterrupt:
+        click.echo("mintet: interrupted", err=True)
+        sys.exit(130)
+    except OSError as exc:
+        click.echo(f"mintet: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), err=True)
+        sys.exit(EXIT_INPUT)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,279 @@
+"""2-3 and 3-2 flips with incrementally kept candidate sets.
+
+- 2-3: interior face abc with tets abcd, abce, where segment de crosses the
+  interior of triangle abc (orient(d,e,a,b), orient(d,e,b,c), orient(d,e,c,a)
+  share one nonzero sign) -> abde, bcde, cade.  One internal edge more.
+- 3-2: internal edge de whose link is a triangle abc, with d and e strictly on
+  opposite sides of plane abc -> abcd, abce.  One internal edge fewer.
+
+Both conditions are exact sign tests from the problem's shared SignCache.
+A flip changes tets only on its five vertices, so it re-examines exactly the
+10 triangles and 10 edges among them: the candidate sets ``T.c23`` (face codes)
+and ``T.c32`` (edge codes) stay equal to a from-scratch recomputation.
+
+Degree ranking (``ranking`` mutation): a 2-3 candidate scores
+deg(d) + deg(e) of the edge it would create, a 3-2 candidate deg(d) + deg(e)
+of the edge it removes (vertex degrees in the current edge graph).  The ranked
+choice takes a candidate of maximal score for 2-3 (minimal for 3-2), uniformly
+at random among ties: new edges join hubs, removed edges join low-degree
+vertices, which pushes towards pulling-like (star) structures.
+"""
+
+from __future__ import annotations
+
+from itertools import combinations
+
+from .rngs import Stream
+from .tetra import IndexedSet, Tetrahedralization
+
+__all__ = [
+    "ensure_candidates",
+    "recompute_candidates",
+    "legal23",
+    "legal32",
+    "flip23",
+    "flip32",
+    "refresh",
+    "refresh_tets",
+    "choose_random",
+    "choose_ranked",
+    "mutate",
+]
+
+_TRIPLES = list(combinations(range(5), 3))
+_PAIRS = list(combinations(range(5), 2))
+
+
+def legal23(T: Tetrahedralization, fc: int) -> bool:
+    """Is the face with code ``fc`` an interior face whose 2-3 flip is legal?"""
+    ap = T.faces.get(fc)
+    if ap is None or len(ap) != 2:
+        return False
+    n = T.problem.n
+    a, r = divmod(fc, n * n)
+    b, c = divmod(r, n)
+    d, e = ap
+    # In a valid tetrahedralization de crossing abc implies de is not an edge yet.
+    return T.problem.signs.crosses(a, b, c, d, e)
+
+
+def legal32(T: Tetrahedralization, ec: int) -> bool:
+    """Is the edge with code ``ec`` internal, of link size 3, with a legal 3-2 flip?"""
+    lk = T.links.get(ec)
+    if lk is None or len(lk) != 3 or ec in T.problem.hull.edge_codes:
+        return False
+    d, e = divmod(ec, T.problem.n)
+    a, b, c = sorted(lk)
+    # With the three tets around de present, "d, e strictly on opposite sides of
+    # plane abc" is the same as "de crosses the interior of abc".
+    return T.problem.signs.crosses(a, b, c, d, e)
+
+
+def recompute_candidates(T: Tetrahedralization) -> tuple[set[int], set[int]]:
+    """Legal 2-3 faces and 3-2 edges from scratch (the reference for the incremental sets)."""
+    return ({f for f in T.faces if legal23(T, f)}, {e for e in T.links if legal32(T, e)})
+
+
+def ensure_candidates(T: Tetrahedralization) -> None:
+    """Build ``T.c23`` / ``T.c32`` if they are not kept yet (in a canonical order)."""
+    if T.c23 is None or T.c32 is None:
+        c23, c32 = recompute_candidates(T)
+        T.c23 = IndexedSet(sorted(c23))
+        T.c32 = IndexedSet(sorted(c32))
+
+
+def refresh(T: Tetrahedralization, verts) -> None:
+    """Re-examine every triangle and edge on five vertices after a flip on them."""
+    v = sorted(verts)
+    n = T.problem.n
+    nn = n * n
+    faces = T.faces
+    links = T.links
+    c23, c32 = T.c23, T.c32
+    signs = T.problem.signs
+    memo = signs.cross_memo
+    cross_face = signs.crosses_face
+    cross_link = signs.crosses_link
+    hull_edges = T.problem.hull.edge_codes
+    for i, j, k in _TRIPLES:
+        a, b, c = v[i], v[j], v[k]
+        fc = (a * n + b) * n + c
+        ap = faces.get(fc)
+        if ap is not None and len(ap) == 2:
+            d, e = ap
+            if d > e:
+                d, e = e, d
+            r = memo.get(fc * nn + d * n + e)
+            if r is None:
+                r = cross_face(a, b, c, d, e)
+            if r:
+                c23.add(fc)
+                continue
+        c23.discard(fc)
+    for i, j in _PAIRS:
+        d, e = v[i], v[j]
+        ec = d * n + e
+        lk = links.get(ec)
+        if lk is not None and len(lk) == 3 and ec not in hull_edges:
+            a, b, c = sorted(lk)
+            r = memo.get(((a * n + b) * n + c) * nn + ec)
+            if r is None:
+                r = cross_link(a, b, c, d, e)
+            if r:
+                c32.add(ec)
+                continue
+        c32.discard(ec)
+
+
+def refresh_tets(T: Tetrahedralization, tets) -> None:
+    """Re-examine every face and edge of the given (added or removed) tets."""
+    if T.c23 is None or T.c32 is None:
+        return
+    n = T.problem.n
+    fs, es = set(), set()
+    for a, b, c, d in tets:
+        fs.update(((a * n + b) * n + c, (a * n + b) * n + d, (a * n + c) * n + d, (b * n + c) * n + d))
+        es.update((a * n + b, a * n + c, a * n + d, b * n + c, b * n + d, c * n + d))
+    for f in sorted(fs):
+        if legal23(T, f):
+            T.c23.add(f)
+        else:
+            T.c23.discard(f)
+    for e in sorted(es):
+        if legal32(T, e):
+            T.c32.add(e)
+        else:
+            T.c32.discard(e)
+
+
+def _s3(x: int, y: int, z: int) -> tuple[int, int, int]:
+    if x > y:
+        x, y = y, x
+    if y > z:
+        y, z = z, y
+        if x > y:
+            x, y = y, x
+    return x, y, z
+
+
+def _s4(a: int, b: int, c: int, d: int) -> tuple[int, int, int, int]:
+    return tuple(sorted((a, b, c, d)))  # type: ignore[return-value]
+
+
+def _swap_apexes(T: Tetrahedralization, moves) -> None:
+    """On each face (x, y, z) replace apex ``old`` by ``new`` (the tet across is unchanged)."""
+    n = T.problem.n
+    faces = T.faces
+    for x, y, z, old, new in moves:
+        x, y, z = _s3(x, y, z)
+        f = (x * n + y) * n + z
+        ap = faces[f]
+        if len(ap) == 1:
+            faces[f] = (new,)
+        elif ap[0] == old:
+            faces[f] = (new, ap[1])
+        else:
+            faces[f] = (ap[0], new)
+
+
+def flip23(T: Tetrahedralization, fc: int) -> None:
+    """Apply the (legal) 2-3 flip on face ``fc``: abcd, abce -> abde, bcde, cade."""
+    ensure_candidates(T)
+    n = T.problem.n
+    faces = T.faces
+    d, e = faces[fc]
+    a, r = divmod(fc, n * n)
+    b, c = divmod(r, n)
+    _swap_apexes(T, ((a, b, d, c, e), (b, c, d, a, e), (a, c, d, b, e), (a, b, e, c, d), (b, c, e, a, d), (a, c, e, b, d)))
+    del faces[fc]
+    T._link_remove(a, b, c)
+    for x, y, z, ap in ((a, d, e, (b, c)), (b, d, e, (a, c)), (c, d, e, (a, b))):
+        x, y, z = _s3(x, y, z)
+        faces[(x * n + y) * n + z] = ap
+        T._link_add(x, y, z)
+    tets = T.tets
+    tets.remove(_s4(a, b, c, d))
+    tets.remove(_s4(a, b, c, e))
+    tets.add(_s4(a, b, d, e))
+    tets.add(_s4(b, c, d, e))
+    tets.add(_s4(a, c, d, e))
+    refresh(T, (a, b, c, d, e))
+
+
+def flip32(T: Tetrahedralization, ec: int) -> None:
+    """Apply the (legal) 3-2 flip removing edge ``ec`` = de with link abc: -> abcd, abce."""
+    ensure_candidates(T)
+    n = T.problem.n
+    faces = T.faces
+    d, e = divmod(ec, n)
+    a, b, c = sorted(T.links[ec])
+    _swap_apexes(T, ((a, b, d, e, c), (b, c, d, e, a), (a, c, d, e, b), (a, b, e, d, c), (b, c, e, d, a), (a, c, e, d, b)))
+    for x in (a, b, c):
+        x, y, z = _s3(x, d, e)
+        del faces[(x * n + y) * n + z]
+        T._link_remove(x, y, z)
+    faces[(a * n + b) * n + c] = (d, e)
+    T._link_add(a, b, c)
+    tets = T.tets
+    tets.remove(_s4(a, b, d, e))
+    tets.remove(_s4(b, c, d, e))
+    tets.remove(_s4(a, c, d, e))
+    tets.add(_s4(a, b, c, d))
+    tets.add(_s4(a, b, c, e))
+    refresh(T, (a, b, c, d, e))
+
+
+def choose_random(cands: IndexedSet, stream: Stream) -> int:
+    """A uniformly random member of a non-empty candidate set."""
+    items = cands.items
+    return items[int(stream.random() * len(items))]
+
+
+def choose_ranked(T: Tetrahedralization, kind: str, stream: Stream) -> int:
+    """The degree-ranked choice (see the module docstring) among T's candidates of ``kind``."""
+    deg = T.degree
+    n = T.problem.n
+    best: list[int] = []
+    if kind == "23":
+        top = -1
+        faces = T.faces
+        for fc in T.c23.items:
+            d, e = faces[fc]
+            s = deg[d] + deg[e]
+            if s > top:
+                top, best = s, [fc]
+            elif s == top:
+                best.append(fc)
+    else:
+        top = 1 << 60
+        for ec in T.c32.items:
+            d, e = divmod(ec, n)
+            s = deg[d] + deg[e]
+            if s < top:
+                top, best = s, [ec]
+            elif s == top:
+                best.append(ec)
+    best.sort()  # candidate-set order depends on history; ties are broken by key
+    return best[int(stream.random() * len(best))]
+
+
+def mutate(T: Tetrahedralization, stream: Stream, p32: float = 0.5, ranking: bool = False) -> str | None:
+    """One flip: 3-2 with probability p32, else 2-3; the other kind if the chosen has none.
+
+    Returns "32", "23" or None (no legal flip at all).
+    """
+    ensure_candidates(T)
+    kind = "32" if stream.random() < p32 else "23"
+    if kind == "32" and not T.c32:
+        kind = "23"
+    elif kind == "23" and not T.c23:
+        kind = "32"
+    cands = T.c32 if kind == "32" else T.c23
+    if not cands:
+        return None
+    x = choose_ranked(T, kind, stream) if ranking else choose_random(cands, stream)
+    if kind == "32":
+        flip32(T, x)
+    else:
+        flip23(T, x)
+    return kind

@@ -1,0 +1,286 @@
+"""Convex hulls, decided exactly: Qhull proposes, exact signs dispose.
+
+A hull is a list of outward-oriented triangles: for facet (a, b, c) every other
+point p has ``orient(a, b, c, p) < 0``.  Qhull's facets are accepted only after
+every facet/point sign has been checked exactly (:func:`mintet.predicates.plane_signs`);
+when Qhull's answer fails that check, an exact beneath-beyond construction is
+used instead.  Points in convex position with triangular facets only are
+supported here (no four coplanar points on a facet).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError
+from .predicates import orient3d, det6_exact, exact_coordinates, plane_signs
+
+__all__ = ["Hull", "convex_hull", "beneath_beyond", "face_code", "edge_code"]
+
+_EPS = 2.0**-53
+
+
+def face_code(n: int, a: int, b: int, c: int) -> int:
+    """Integer key of the unordered triangle {a, b, c} among n points."""
+    if a > b:
+        a, b = b, a
+    if b > c:
+        b, c = c, b
+        if a > b:
+            a, b = b, a
+    return (a * n + b) * n + c
+
+
+def edge_code(n: int, a: int, b: int) -> int:
+    """Integer key of the unordered edge {a, b} among n points."""
+    return a * n + b if a < b else b * n + a
+
+
+@dataclass(frozen=True, eq=False)
+class Hull:
+    """The exact convex hull of points in convex position (triangular facets)."""
+
+    points: np.ndarray
+    facets: np.ndarray  # (F, 3) int64, outward oriented
+    facet_codes: frozenset[int]
+    edge_codes: frozenset[int]
+    degree: np.ndarray  # hull (surface graph) degree of each vertex
+    exact_ints: list  # points as exact integer triples, = ints / 2**shift
+    shift: int
+    volume6: int  # 6 * volume * 2**(3*shift), exact
+
+    @property
+    def n(self) -> int:
+        return len(self.points)
+
+
+class _Facets:
+    """Growable arrays of outward facets with float planes for the visibility filter."""
+
+    def __init__(self, points: np.ndarray, cap: int = 64):
+        self.P = points
+        self.v = np.zeros((cap, 3), dtype=np.int64)
+        self.nrm = np.zeros((cap, 3))
+        self.off = np.zeros(cap)
+        self.absn = np.zeros((cap, 3))
+        self.absoff = np.zeros(cap)
+        self.alive = np.zeros(cap, dtype=bool)
+        self.m = 0
+        self.n_alive = 0
+        self.edge = {}  # directed edge (u, v) -> facet id
+
+    def add(self, a: int, b: int, c: int) -> None:
+        if self.m == len(self.off):
+            for name in ("v", "nrm", "off", "absn", "absoff", "alive"):
+                arr = getattr(self, name)
+                grown = np.zeros((2 * len(arr),) + arr.shape[1:], dtype=arr.dtype)
+                grown[: len(arr)] = arr
+                setattr(self, name, grown)
+        i = self.m
+        P = self.P
+        A, B, C = P[a], P[b], P[c]
+        v, w = B - A, C - A
+        nrm = np.cross(v, w)
+        absn = np.array(
+            [
+                abs(v[1] * w[2]) + abs(v[2] * w[1]),
+                abs(v[2] * w[0]) + abs(v[0] * w[2]),
+                abs(v[0] * w[1]) + abs(v[1] * w[0]),
+            ]
+        )
+        self.v[i] = (a, b, c)
+        self.nrm[i] = nrm
+        self.off[i] = nrm @ A
+        self.absn[i] = absn
+        self.absoff[i] = absn @ np.abs(A)
+        self.alive[i] = True
+        self.edge[(a, b)] = i
+        self.edge[(b, c)] = i
+        self.edge[(c, a)] = i
+        self.m += 1
+        self.n_alive += 1
+
+    def kill(self, i: int) -> None:
+        a, b, c = self.v[i].tolist()
+        for e in ((a, b), (b, c), (c, a)):
+            if self.edge.get(e) == i:
+                del self.edge[e]
+        self.alive[i] = False
+        self.n_alive -= 1
+
+    def compact(self) -> None:
+        keep = np.flatnonzero(self.alive[: self.m])
+        for name in ("v", "nrm", "off", "absn", "absoff", "alive"):
+            arr = getattr(self, name)
+            arr[: len(keep)] = arr[keep]
+        self.alive[len(keep) :] = False
+        self.m = len(keep)
+        self.edge = {}
+        for i, (a, b, c) in enumerate(self.v[: self.m].tolist()):
+            self.edge[(a, b)] = i
+            self.edge[(b, c)] = i
+            self.edge[(c, a)] = i
+
+    def visible(self, p: int) -> np.ndarray:
+        """Ids of live facets whose plane has point p strictly outside (exact)."""
+        m = self.m
+        q = self.P[p]
+        val = self.nrm[:m] @ q - self.off[:m]
+        bound = 64.0 * _EPS * (self.absn[:m] @ np.abs(q) + self.absoff[:m]) + 1e-300
+        alive = self.alive[:m]
+        vis = alive & (val > bound)
+        unsure = np.flatnonzero(alive & (np.abs(val) <= bound))
+        if len(unsure):
+            P = self.P
+            for i in unsure.tolist():
+                a, b, c = self.v[i].tolist()
+                if orient3d(P[a], P[b], P[c], q) > 0:
+                    vis[i] = True
+        return np.flatnonzero(vis)
+
+
+def beneath_beyond(points: np.ndarray, order) -> tuple[list[tuple[int, int, int, int]], np.ndarray]:
+    """Placing triangulation: insert points in ``order``, coning each to the facets it sees.
+
+    Returns the tetrahedra (sorted 4-tuples) and the final outward hull facets.
+    Visibility is strict and exact.  Raises InputError when a point sees no facet
+    (it is inside or on the hull of the points placed before it).
+    """
+    P = np.ascontiguousarray(points, dtype=np.float64)
+    order = [int(i) for i in order]
+    a, b, c = order[:3]
+    rest = order[3:]
+    for j, d in enumerate(rest):
+        if orient3d(P[a], P[b], P[c], P[d]) != 0:
+            break
+    else:
+        raise InputError("all points are coplanar")
+    rest = rest[:j] + rest[j + 1 :]
+    F = _Facets(P)
+    for tri, apex in (((a, b, c), d), ((a, b, d), c), ((a, c, d), b), ((b, c, d), a)):
+        x, y, z = tri
+        if orient3d(P[x], P[y], P[z], P[apex]) > 0:
+            y, z = z, y
+        F.add(x, y, z)
+    tets = [tuple(sorted((a, b, c, d)))]
+    for p in rest:
+        vis = F.visible(p)
+        if len(vis) == 0:
+            raise InputError(f"point {p} is not a vertex of the hull (it lies inside or on the hull of the others)")
+        visset = set(vis.tolist())
+        horizon = []
+        for i in vis.tolist():
+            x, y, z = F.v[i].tolist()
+            tets.append(tuple(sorted((x, y, z, p))))
+            for u, w in ((x, y), (y, z), (z, x)):
+                if F.edge.get((w, u)) not in visset:
+                    horizon.append((u, w))
+        for i in vis.tolist():
+            F.kill(i)
+        for u, w in horizon:
+            F.add(u, w, p)
+        if F.m > 2 * F.n_alive + 64:
+            F.compact()
+    F.compact()
+    return tets, F.v[: F.m].copy()
+
+
+def _qhull_facets(P: np.ndarray) -> np.ndarray | None:
+    from scipy.spatial import ConvexHull, QhullError
+
+    try:
+        return np.asarray(ConvexHull(P).simplices, dtype=np.int64)
+    except (QhullError, ValueError):
+        return None
+
+
+def _fmt(idx, limit: int = 10) -> str:
+    idx = sorted(int(i) for i in idx)
+    s = ", ".join(map(str, idx[:limit]))
+    return s + (", ..." if len(idx) > limit else "")
+
+
+def _checked(P: np.ndarray, facets: np.ndarray) -> np.ndarray | str:
+    """Outward-oriented facets if they are exactly a simplicial convex hull, else a reason."""
+    n = len(P)
+    S = plane_signs(P, facets)
+    own = np.zeros_like(S, dtype=bool)
+    rows = np.arange(len(facets))
+    for k in range(3):
+        own[rows, facets[:, k]] = True
+    other = ~own
+    pos = ((S > 0) & other).any(axis=1)
+    neg = ((S < 0) & other).any(axis=1)
+    zero = (S == 0) & other
+    if (pos & neg).any():
+        return "mixed"
+    out = facets.copy()
+    flip = pos
+    out[flip, 1], out[flip, 2] = facets[flip, 2], facets[flip, 1]
+    used = np.zeros(n, dtype=bool)
+    used[out.ravel()] = True
+    if zero.any():
+        r, p = np.argwhere(zero)[0]
+        tri = out[r].tolist()
+        if used[p]:
+            return ("coplanar", tri + [int(p)])
+        return ("boundary", int(p))
+    if not used.all():
+        return ("inside", np.flatnonzero(~used).tolist())
+    # A closed, consistently oriented surface of supporting triangles is the whole hull.
+    directed = {}
+    for a, b, c in out.tolist():
+        for e in ((a, b), (b, c), (c, a)):
+            if e in directed:
+                return "mixed"
+            directed[e] = True
+    for (a, b) in directed:
+        if (b, a) not in directed:
+            return "mixed"
+    return out
+
+
+def convex_hull(points: np.ndarray) -> Hull:
+    """Exact hull of points in convex position; InputError names any point that is not a vertex.
+
+    ``points`` must already have passed :func:`mintet.points.check_points`.
+    """
+    P = np.ascontiguousarray(points, dtype=np.float64)
+    n = len(P)
+    facets = _qhull_facets(P)
+    res = _checked(P, facets) if facets is not None else "mixed"
+    if isinstance(res, str):
+        # Qhull's output failed the exact check: build the hull exactly instead
+        # (beneath_beyond names a point that is not a vertex, if there is one).
+        _, facets = beneath_beyond(P, range(n))
+        res = _checked(P, facets)
+        if isinstance(res, str):
+            raise InputError("points are not in convex position")
+    if isinstance(res, tuple):
+        kind, what = res
+        if kind == "coplanar":
+            raise InputError(
+                f"points {_fmt(what)} are coplanar on a hull facet; "
+                "polyhedra with non-triangular facets are not supported yet"
+            )
+        if kind == "boundary":
+            raise InputError(f"point {what} is not a vertex of the hull (it lies on the hull's boundary)")
+        raise InputError(f"points {_fmt(what)} are not in convex position (they lie inside the hull)")
+    facets = res
+    facet_codes = frozenset(face_code(n, a, b, c) for a, b, c in facets.tolist())
+    edges = set()
+    for a, b, c in facets.tolist():
+        edges.add(edge_code(n, a, b))
+        edges.add(edge_code(n, b, c))
+        edges.add(edge_code(n, a, c))
+    degree = np.zeros(n, dtype=np.int64)
+    for e in edges:
+        degree[e // n] += 1
+        degree[e % n] += 1
+    ints, shift = exact_coordinates(P)
+    # Cone from vertex 0 to the facets not containing it: every det has the same sign.
+    cone = [(a, b, c, 0) for a, b, c in facets.tolist() if 0 not in (a, b, c)]
+    vol6 = -sum(det6_exact(ints, cone))
+    return Hull(P, facets, facet_codes, frozenset(edges), degree, ints, shift, vol6)

@@ -1,0 +1,118 @@
+"""Initial tetrahedralizations: random / ordered peeling, pulling, and a Delaunay baseline.
+
+Peeling (the paper's name) is the placing or beneath-beyond triangulation:
+insert the points one at a time and cone each new point to the facets of the
+current hull that it sees (strictly, exactly).  Random peeling uses a random
+insertion order, ordered peeling the order sorted by one axis.  Pulling
+(starring) from vertex v cones v to every hull facet not containing v, giving
+2n - 4 - deg(v) tetrahedra.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import InputError
+from .hull import beneath_beyond
+from .problem import Problem
+from .rngs import Stream
+from .tetra import Tetrahedralization, verify
+
+__all__ = [
+    "placing",
+    "random_peeling",
+    "ordered_peeling",
+    "pulling",
+    "max_degree_vertex",
+    "pulling_order",
+    "delaunay",
+    "AXIS_ORDERS",
+    "BASELINES",
+    "baseline",
+]
+
+# The orders ordered peeling cycles through: (axis, descending).
+AXIS_ORDERS = [("x", False), ("y", False), ("z", False), ("x", True), ("y", True), ("z", True)]
+
+
+def placing(problem: Problem, order) -> Tetrahedralization:
+    """The placing triangulation of the points inserted in ``order``."""
+    tets, _ = beneath_beyond(problem.points, order)
+    return Tetrahedralization(problem, tets)
+
+
+def random_peeling(problem: Problem, stream: Stream | np.random.Generator) -> Tetrahedralization:
+    """Placing in a uniformly random order (drawn from ``stream``)."""
+    rng = stream.rng if isinstance(stream, Stream) else stream
+    return placing(problem, rng.permutation(problem.n))
+
+
+def axis_order(points: np.ndarray, axis: str = "x", descending: bool = False) -> np.ndarray:
+    """Indices sorted by one coordinate, ties broken by the next ones (then by index)."""
+    k = "xyz".index(axis)
+    keys = [points[:, (k + 2) % 3], points[:, (k + 1) % 3], points[:, k]]
+    if descending:
+        keys = [-c for c in keys]
+    return np.lexsort([np.arange(len(points))] + keys)
+
+
+def ordered_peeling(problem: Problem, axis: str = "x", descending: bool = False) -> Tetrahedralization:
+    """Placing in the order of one coordinate (the paper's ordered peeling)."""
+    if axis not in ("x", "y", "z"):
+        raise InputError(f"unknown axis {axis!r}; choose x, y or z")
+    return placing(problem, axis_order(problem.points, axis, descending))
+
+
+def max_degree_vertex(problem: Problem) -> int:
+    """A hull vertex of maximum degree (the lowest index among ties)."""
+    return int(np.argmax(problem.hull.degree))
+
+
+def pulling_order(problem: Problem) -> list[int]:
+    """Vertices by decreasing hull degree, ties by index: the order pulling apexes are tried."""
+    deg = problem.hull.degree
+    return sorted(range(problem.n), key=lambda v: (-int(deg[v]), v))
+
+
+def pulling(problem: Problem, apex: int | None = None) -> Tetrahedralization:
+    """Cone from ``apex`` (default: a maximum-degree vertex) to every facet not containing it."""
+    v = max_degree_vertex(problem) if apex is None else int(apex)
+    if not 0 <= v < problem.n:
+        raise InputError(f"pulling apex {v} is not a point index (0..{problem.n - 1})")
+    tets = [(a, b, c, v) for a, b, c in problem.hull.facets.tolist() if v not in (a, b, c)]
+    return Tetrahedralization(problem, tets)
+
+
+def delaunay(problem: Problem) -> Tetrahedralization:
+    """scipy's (Qhull's) Delaunay tetrahedralization, reported only if it passes ``verify``.
+
+    On (nearly) cospherical points, such as the sphere sets, every tetrahedralization
+    is (nearly) Delaunay and which one Qhull returns is decided by round-off: its
+    tetrahedron count there is an artefact, not a property of Delaunay.
+    """
+    from scipy.spatial import Delaunay, QhullError
+
+    try:
+        simplices = Delaunay(problem.points).simplices
+    except QhullError as exc:
+        raise InputError(f"scipy's Delaunay failed on these points: {str(exc).splitlines()[0]}") from None
+    verdict = verify(problem, simplices)
+    if not verdict:
+        raise InputError(f"scipy's Delaunay output fails the exact certificate: {verdict.reason}")
+    return Tetrahedralization(problem, simplices)
+
+
+BASELINES = ("rp", "op", "pulling", "delaunay")
+
+
+def baseline(problem: Problem, method: str, seed=0) -> Tetrahedralization:
+    """One baseline tetrahedralization by name: rp (seeded), op (x order), pulling, delaunay."""
+    if method == "rp":
+        return random_peeling(problem, np.random.default_rng(seed))
+    if method == "op":
+        return ordered_peeling(problem, "x")
+    if method == "pulling":
+        return pulling(problem)
+    if method == "delaunay":
+        return delaunay(problem)
+    raise InputError(f"unknown baseline method {method!r}; choose from: {', '.join(BASELINES)}")

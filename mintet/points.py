@@ -1,0 +1,612 @@
+"""Point sets: validation, deterministic generators, and file readers/writers.
+
+Every entry point that accepts points funnels them through :func:`check_points`,
+which rejects malformed or degenerate input with a one-line :class:`InputError`.
+Degeneracy (all points collinear or coplanar) is decided exactly with the
+orientation predicates, never with an epsilon.  Convex position and coplanar
+hull facets are the hull module's business, not this one's.
+
+Generators are pure functions of ``(n, seed)``: all randomness comes from
+``np.random.default_rng(seed)``, so the same seed always gives the same array.
+
+Files are chosen by extension: ``.csv`` (header ``x,y,z``), ``.npy`` (n x 3
+float64), ``.json`` (``{"points": [[x, y, z], ...]}``) and ``.off``.  Floats
+are written in their shortest round-trip form, so a write/read cycle is
+bit-exact, and every write is atomic (temp file + ``os.replace``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import numbers
+import os
+import secrets
+from typing import Callable
+
+import numpy as np
+
+from mintet.errors import InputError
+from mintet.predicates import orient3d, orient3d_signs, plane_signs
+
+__all__ = [
+    "check_points",
+    "sphere",
+    "stacked",
+    "bi_umbrella",
+    "GENERATORS",
+    "MIN_POINTS",
+    "generate",
+    "read_points",
+    "write_points",
+    "FORMATS",
+]
+
+# How many offending indices / pairs an error message lists before "...".
+_MAX_LISTED = 10
+
+
+# ---------------------------------------------------------------------------
+# validation
+# ---------------------------------------------------------------------------
+
+
+def _listing(items: list[str]) -> str:
+    return ", ".join(items[:_MAX_LISTED]) + (", ..." if len(items) > _MAX_LISTED else "")
+
+
+def _as_float_array(points) -> np.ndarray:
+    shape_msg = "points must be an (n, 3) array of numbers"
+    try:
+        arr = np.asarray(points)
+    except (ValueError, TypeError):
+        # numpy refuses ragged nested sequences outright.
+        raise InputError(f"{shape_msg}, got a ragged or unconvertible sequence") from None
+    if arr.dtype.kind == "O":
+        # Object arrays arise from e.g. Fractions, Decimals or a stray None;
+        # accept them only if every entry is a real number (astype would
+        # silently turn None into NaN).
+        flat = arr.ravel().tolist()
+        if not all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in flat):
+            raise InputError(f"{shape_msg}, got non-numeric entries")
+        try:
+            arr = arr.astype(np.float64)
+        except (ValueError, TypeError, OverflowError):
+            raise InputError(f"{shape_msg}, got entries too large for float64") from None
+    elif arr.dtype.kind not in "iuf":
+        # Booleans, strings, complex, datetimes: never meant as coordinates.
+        what = {"b": "booleans", "U": "text", "S": "bytes", "c": "complex numbers"}
+        raise InputError(f"{shape_msg}, got {what.get(arr.dtype.kind, f'dtype {arr.dtype}')}")
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise InputError(f"{shape_msg}, got shape {arr.shape}")
+    return np.ascontiguousarray(arr, dtype=np.float64)
+
+
+def _duplicate_groups(P: np.ndarray) -> list[list[int]]:
+    """Groups (sorted, size >= 2) of indices of equal rows, ordered by first index."""
+    # lexsort compares with <, so -0.0 and 0.0 count as the same coordinate,
+    # which is the geometric truth.
+    order = np.lexsort((P[:, 2], P[:, 1], P[:, 0]))
+    S = P[order]
+    same = np.all(S[1:] == S[:-1], axis=1)
+    if not same.any():
+        return []
+    groups: list[list[int]] = []
+    run: list[int] = [int(order[0])]
+    for k in range(1, len(order)):
+        if same[k - 1]:
+            run.append(int(order[k]))
+        else:
+            if len(run) > 1:
+                groups.append(sorted(run))
+            run = [int(order[k])]
+    if len(run) > 1:
+        groups.append(sorted(run))
+    groups.sort()
+    return groups
+
+
+def _collinear_mask(P: np.ndarray, i: int, j: int) -> np.ndarray:
+    """Exact mask of the points collinear with P[i], P[j] (distinct)."""
+    # Three points are collinear iff all three components of the cross product
+    # vanish, i.e. iff their projections to the xy, yz and zx planes are
+    # collinear.  A 2D orientation is an orient3d with the dropped coordinate
+    # zeroed and a fourth point one unit along it; zeroing a coordinate is
+    # exact, so this stays exact and reuses the vectorised predicate.
+    n = len(P)
+    mask = np.ones(n, dtype=bool)
+    quads = np.column_stack(
+        [np.full(n, i), np.full(n, j), np.arange(n), np.full(n, n)]
+    )
+    for c in range(3):
+        Q = np.zeros((n + 1, 3))
+        Q[:n] = P
+        Q[:n, c] = 0.0
+        Q[n, c] = 1.0
+        mask &= orient3d_signs(Q, quads) == 0
+    return mask
+
+
+def check_points(points) -> np.ndarray:
+    """Validate a point set and return it as a C-contiguous float64 (n, 3) array.
+
+    Raises InputError (one line) for a non-(n, 3) or non-numeric array, fewer
+    than 4 points, NaN/infinite coordinates, duplicate points, or all points
+    collinear / coplanar (decided exactly).
+    """
+    P = _as_float_array(points)
+    n = len(P)
+    if n < 4:
+        raise InputError(f"need at least 4 points, got {n}")
+
+    bad = np.flatnonzero(~np.isfinite(P).all(axis=1))
+    if len(bad):
+        many = f" ({len(bad)} points)" if len(bad) > _MAX_LISTED else ""
+        raise InputError(
+            f"non-finite coordinates (NaN or infinity) at point"
+            f"{'s' if len(bad) > 1 else ''} {_listing([str(i) for i in bad])}{many}"
+        )
+
+    groups = _duplicate_groups(P)
+    if groups:
+        items = [" = ".join(map(str, g[:_MAX_LISTED])) + (" = ..." if len(g) > _MAX_LISTED else "") for g in groups]
+        raise InputError("duplicate points: " + _listing(items))
+
+    # Huge coordinates may overflow the float filter; the predicates then fall
+    # back to exact arithmetic, so the warnings are noise.
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _check_not_flat(P)
+
+
+def _check_not_flat(P: np.ndarray) -> np.ndarray:
+    """Raise unless the distinct points P span 3D (exact); return P."""
+    n = len(P)
+    # Distinct points, so 0 and 1 span a line; look for a point off it, then
+    # for a point off the plane of the three.
+    off_line = np.flatnonzero(~_collinear_mask(P, 0, 1))
+    if len(off_line) == 0:
+        raise InputError(f"all {n} points are collinear")
+    k = int(off_line[0])
+    quads = np.column_stack(
+        [np.zeros(n, dtype=np.int64), np.ones(n, dtype=np.int64), np.full(n, k), np.arange(n)]
+    )
+    if not orient3d_signs(P, quads).any():
+        raise InputError(f"all {n} points are coplanar")
+    return P
+
+
+# ---------------------------------------------------------------------------
+# generators
+# ---------------------------------------------------------------------------
+
+
+def _check_count(name: str, n, minimum: int, var: str = "n") -> int:
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+        raise InputError(f"{name}: {var} must be an integer, got {n!r}")
+    n = int(n)
+    if n < minimum:
+        raise InputError(f"{name} needs {var} >= {minimum}, got {var} = {n}")
+    return n
+
+
+def sphere(n: int, seed: int | np.random.SeedSequence | None = 0) -> np.ndarray:
+    """n points uniform on the unit sphere (normalised Gaussians), float64 (n, 3)."""
+    n = _check_count("sphere", n, 1)
+    rng = np.random.default_rng(seed)
+    X = rng.standard_normal((n, 3))
+    return X / np.linalg.norm(X, axis=1, keepdims=True)
+
+
+def _random_rotation(rng: np.random.Generator) -> np.ndarray:
+    Q, R = np.linalg.qr(rng.standard_normal((3, 3)))
+    Q = Q * np.sign(np.diag(R))  # make the QR factor Haar-distributed
+    if np.linalg.det(Q) < 0:
+        Q[:, 0] = -Q[:, 0]
+    return Q
+
+
+def _facet_planes(P: np.ndarray, T: np.ndarray):
+    """Float plane data of triangles T: normal N, offset N.a, and their error scales."""
+    A = P[T[:, 0]]
+    v, w = P[T[:, 1]] - A, P[T[:, 2]] - A
+    N = np.cross(v, w)
+    absn = np.column_stack(
+        [
+            np.abs(v[:, 1] * w[:, 2]) + np.abs(v[:, 2] * w[:, 1]),
+            np.abs(v[:, 2] * w[:, 0]) + np.abs(v[:, 0] * w[:, 2]),
+            np.abs(v[:, 0] * w[:, 1]) + np.abs(v[:, 1] * w[:, 0]),
+        ]
+    )
+    return N, np.einsum("ij,ij->i", N, A), absn, np.einsum("ij,ij->i", absn, np.abs(A))
+
+
+# A first-order error analysis of N.p - N.a (N the float cross product of the
+# float edge vectors) gives |error| <= ~9.1 eps (absn.|p| + absn.|a|); 64 eps
+# absorbs the second-order terms and the rounding of the bound itself.  The
+# absolute term covers underflow, which stacked's O(1) coordinates keep far
+# below it.  Entries inside the bound go to the exact predicate.
+_PLANE_ERR = 64.0 * 2.0**-53
+_PLANE_ABS = 1e-300
+
+
+def stacked(n: int, seed: int | np.random.SeedSequence | None = 0) -> np.ndarray:
+    """A stacked polytope on n >= 4 points (minimum tetrahedralization: n - 3 tets).
+
+    Starts from a jittered, randomly rotated regular tetrahedron and n - 4 times
+    adds a point beyond exactly one hull facet (chosen with probability
+    proportional to its area) and strictly beneath all others, checked exactly.
+    """
+    n = _check_count("stacked", n, 4)
+    rng = np.random.default_rng(seed)
+    P = np.empty((n, 3))
+    base = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]])
+    P[:4] = base @ _random_rotation(rng).T + 0.05 * rng.standard_normal((4, 3))
+
+    # Facets are oriented outward: orient3d(a, b, c, x) = -1 for every other
+    # point x ("beneath"), +1 means x is beyond.
+    m_max = 2 * n - 4
+    F = np.empty((m_max, 3), dtype=np.int64)
+    for f, (a, b, c, v) in enumerate([(1, 2, 3, 0), (0, 3, 2, 1), (0, 1, 3, 2), (0, 2, 1, 3)]):
+        s = orient3d(P[a], P[b], P[c], P[v])
+        if s == 0:  # a 0.05 jitter of a regular tetrahedron cannot get this flat
+            raise RuntimeError("stacked: degenerate initial tetrahedron")
+        F[f] = (a, b, c) if s < 0 else (a, c, b)
+    # Per facet: N (outward normal, unnormalised, so N.x - off has the sign of
+    # orient3d(a, b, c, x)), off, and the error scales of the float filter.
+    N = np.empty((m_max, 3))
+    off = np.empty(m_max)
+    absn = np.empty((m_max, 3))
+    absoff = np.empty(m_max)
+    area = np.empty(m_max)
+    N[:4], off[:4], absn[:4], absoff[:4] = _facet_planes(P, F[:4])
+    area[:4] = np.linalg.norm(N[:4], axis=1)
+    m = 4
+
+    for p in range(4, n):
+        for _attempt in range(100):
+            # Area-proportional choice keeps facets comparable in size, so the
+            # nesting depth (and with it the flatness) grows only like log n.
+            cum = np.cumsum(area[:m])
+            f = min(int(np.searchsorted(cum, rng.random() * cum[-1], side="right")), m - 1)
+            a, b, c = F[f]
+            g = (P[a] + P[b] + P[c]) / 3.0
+            u = N[f] / area[f]
+            # Along g + t u, facet j's plane is crossed at t = r_j / s_j (s_j > 0);
+            # going half way to the nearest crossing keeps the polytope as
+            # round as the stacking allows.  The exact test below decides.
+            s_ = N[:m] @ u
+            r_ = off[:m] - N[:m] @ g
+            s_[f] = 0.0
+            ahead = s_ > 0
+            t = 0.5 * float(np.min(r_[ahead] / s_[ahead])) if ahead.any() else 1.0
+            t = min(t, math.sqrt(area[f]))
+            if not t > 0:
+                continue
+            want = np.full(m, -1, dtype=np.int8)
+            want[f] = 1
+            for _halving in range(60):
+                P[p] = g + t * u
+                if np.array_equal(_signs_against(P, p, F[:m], N[:m], off[:m], absn[:m], absoff[:m]), want):
+                    break
+                t *= 0.5
+            else:
+                continue  # this facet is too flat to stack on; pick another
+            break
+        else:
+            raise RuntimeError(f"stacked: could not place point {p} of {n}")
+        # Replace facet abc by pab, pbc, pca: same orientation as abc.
+        F[f] = (p, a, b)
+        F[m] = (p, b, c)
+        F[m + 1] = (p, c, a)
+        idx = [f, m, m + 1]
+        N[idx], off[idx], absn[idx], absoff[idx] = _facet_planes(P, F[idx])
+        area[idx] = np.linalg.norm(N[idx], axis=1)
+        m += 2
+    return P
+
+
+def _signs_against(P, p, F, N, off, absn, absoff) -> np.ndarray:
+    """Exact signs orient3d(f0, f1, f2, P[p]) for every facet row of F."""
+    x = P[p]
+    val = N @ x - off
+    out = np.sign(val).astype(np.int8)
+    unsure = np.flatnonzero(np.abs(val) <= _PLANE_ERR * (absn @ np.abs(x) + absoff) + _PLANE_ABS)
+    if len(unsure):
+        quads = np.column_stack([F[unsure], np.full(len(unsure), p)])
+        out[unsure] = orient3d_signs(P, quads)
+    return out
+
+
+def bi_umbrella(k: int, seed: int | np.random.SeedSequence | None = 0) -> np.ndarray:
+    """k + 2 points: apexes 0 (north) and 1 (south) on the z axis, rim 2..k+1 in cyclic order.
+
+    The hull is exactly the 2k triangles (apex, rim_i, rim_i+1), so the k tets
+    (north, south, rim_i, rim_i+1) tetrahedralize it with one internal edge.
+    Verified exactly; raises InputError if floating point cannot realise it.
+    For k >= 4 that is optimal (no vertex has degree 3, so it is not stacked);
+    k = 3 is a stacked bipyramid whose optimum is 2 tets and 0 internal edges.
+    """
+    k = _check_count("bi-umbrella", k, 3, var="k")
+    rng = np.random.default_rng(seed)
+    step = 2.0 * math.pi / k
+    theta = step * (np.arange(k) + rng.uniform(-0.05, 0.05, k))
+    # Rim point i+2 lies about 4 (pi/k)^2 inside the chord (i, i+1) and a
+    # zig-zag of amplitude eps tilts that chord by about 3 eps there, so
+    # eps < (pi/k)^2 keeps every umbrella facet convex; a quarter leaves room.
+    # The zig-zag breaks the planar rim and the jitter breaks the remaining
+    # exact coplanarities (e.g. the even rim points).
+    eps = 0.25 * (math.pi / k) ** 2
+    sign = np.where(np.arange(k) % 2 == 0, 1.0, -1.0)
+    z = eps * (sign + rng.uniform(-0.1, 0.1, k))
+    P = np.empty((k + 2, 3))
+    P[0] = (0.0, 0.0, 1.0 + rng.uniform(-0.05, 0.05))
+    P[1] = (0.0, 0.0, -1.0 + rng.uniform(-0.05, 0.05))
+    P[2:, 0] = np.cos(theta)
+    P[2:, 1] = np.sin(theta)
+    P[2:, 2] = z
+
+    rim = np.arange(2, k + 2)
+    nxt = np.roll(rim, -1)
+    # Outward orientation (interior points give -1): rim counter-clockwise
+    # seen from above.
+    tris = np.concatenate(
+        [
+            np.column_stack([np.zeros(k, dtype=np.int64), rim, nxt]),
+            np.column_stack([np.ones(k, dtype=np.int64), nxt, rim]),
+        ]
+    )
+    fail = f"cannot build a bi-umbrella with k = {k}: floating point too coarse"
+    rows = np.arange(2 * k)
+    for s in range(0, 2 * k, 512):  # blocks bound the sign matrix's memory
+        blk = plane_signs(P, tris[s : s + 512])
+        own = np.zeros_like(blk, dtype=bool)
+        r = rows[: len(blk)]
+        for col in range(3):
+            own[r, tris[s : s + 512, col]] = True
+        if not (np.all(blk[own] == 0) and np.all(blk[~own] == -1)):
+            raise InputError(f"{fail} (a facet plane is not strictly supporting)")
+    axis = orient3d_signs(P, np.column_stack([np.zeros(k, dtype=np.int64), np.ones(k, dtype=np.int64), rim, nxt]))
+    if not (np.all(axis == axis[0]) and axis[0] != 0):
+        raise InputError(f"{fail} (the axis tetrahedra do not wind once)")
+    return P
+
+
+def _bi_umbrella_n(n: int, seed: int | np.random.SeedSequence | None = 0) -> np.ndarray:
+    return bi_umbrella(n - 2, seed)
+
+
+_bi_umbrella_n.__doc__ = "bi_umbrella with n = k + 2 points in total (k = n - 2 rim points)."
+
+# CLI kind name -> function of (n, seed) returning float64 (n, 3).
+GENERATORS: dict[str, Callable[[int, int], np.ndarray]] = {
+    "sphere": sphere,
+    "stacked": stacked,
+    "bi-umbrella": _bi_umbrella_n,
+}
+
+# Smallest n each kind accepts (4 for a 3D point set; a bi-umbrella needs k >= 3).
+MIN_POINTS: dict[str, int] = {"sphere": 4, "stacked": 4, "bi-umbrella": 5}
+
+
+def generate(kind: str, n: int, seed: int | np.random.SeedSequence | None = 0) -> np.ndarray:
+    """Points of generator ``kind`` (a GENERATORS key) with n points, validated by check_points."""
+    if kind not in GENERATORS:
+        raise InputError(f"unknown generator {kind!r}; choose from: {', '.join(GENERATORS)}")
+    n = _check_count(kind, n, MIN_POINTS.get(kind, 4))
+    return check_points(GENERATORS[kind](n, seed))
+
+
+# ---------------------------------------------------------------------------
+# files
+# ---------------------------------------------------------------------------
+
+FORMATS = (".csv", ".npy", ".json", ".off")
+
+
+class _Malformed(Exception):
+    """Internal: a reader's complaint, turned into InputError with the path prepended."""
+
+
+def _float_token(tok: str, line_no: int) -> float:
+    try:
+        return float(tok)
+    except ValueError:
+        raise _Malformed(f"line {line_no}: {tok!r} is not a number") from None
+
+
+def _row(values: list[str], line_no: int) -> list[float]:
+    if len(values) != 3:
+        raise _Malformed(f"line {line_no} has {len(values)} values, expected 3")
+    return [_float_token(v, line_no) for v in values]
+
+
+def _read_csv(text: str) -> list[list[float]]:
+    rows: list[list[float]] = []
+    header_seen = False
+    for line_no, line in enumerate(text.splitlines(), 1):
+        if not line.strip():
+            continue
+        values = [v.strip() for v in line.split(",")]
+        if not header_seen and not rows:
+            header_seen = True
+            if [v.lower() for v in values] == ["x", "y", "z"]:
+                continue
+        rows.append(_row(values, line_no))
+    return rows
+
+
+def _read_off(text: str) -> list[list[float]]:
+    # Tokens per line with comments stripped, keeping real line numbers.
+    lines = []
+    for line_no, line in enumerate(text.splitlines(), 1):
+        toks = line.split("#", 1)[0].split()
+        if toks:
+            lines.append((line_no, toks))
+    if not lines or lines[0][1][0] != "OFF":
+        raise _Malformed("missing 'OFF' header line")
+    counts_line, counts = lines[0][0], lines[0][1][1:]
+    rest = lines[1:]
+    if not counts:  # counts usually sit on their own line, but may follow "OFF"
+        if not rest:
+            raise _Malformed("missing the 'vertices faces edges' counts line")
+        counts_line, counts = rest[0]
+        rest = rest[1:]
+    if len(counts) not in (2, 3) or not all(c.isdigit() for c in counts):
+        raise _Malformed(f"line {counts_line}: expected counts 'vertices faces edges', got {' '.join(counts)!r}")
+    nv = int(counts[0])
+    if len(rest) < nv:
+        raise _Malformed(f"header announces {nv} vertices, file has {len(rest)} vertex lines")
+    return [_row(toks, line_no) for line_no, toks in rest[:nv]]  # faces are ignored
+
+
+def _read_json(text: str) -> list[list[float]]:
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise _Malformed(f"invalid JSON at line {e.lineno}: {e.msg}") from None
+    pts = data.get("points") if isinstance(data, dict) else data
+    if not isinstance(pts, list):
+        raise _Malformed('expected {"points": [[x, y, z], ...]}')
+    for i, p in enumerate(pts):
+        if not isinstance(p, list):
+            raise _Malformed(f"point {i} is {json.dumps(p)[:40]}, expected [x, y, z]")
+        if len(p) != 3:
+            raise _Malformed(f"point {i} has {len(p)} values, expected 3")
+        for v in p:
+            # bool is an int subclass, but true/false are not coordinates.
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise _Malformed(f"point {i}: {json.dumps(v)[:40]} is not a number")
+    try:
+        return [[float(v) for v in p] for p in pts]
+    except OverflowError:  # a huge JSON integer
+        raise _Malformed("a coordinate is too large for float64") from None
+
+
+def _read_npy(path: str) -> np.ndarray:
+    with open(path, "rb") as fh:
+        magic = fh.read(6)
+    # np.load would otherwise try to unpickle anything without the magic.
+    if magic != b"\x93NUMPY":
+        raise _Malformed("not a .npy file")
+    try:
+        arr = np.load(path, allow_pickle=False)
+    except EOFError:
+        raise _Malformed("truncated .npy file") from None
+    except ValueError:
+        # Object arrays (which would need pickle) and corrupt headers.
+        raise _Malformed("not a plain numeric .npy array") from None
+    if not isinstance(arr, np.ndarray):
+        raise _Malformed("not a single .npy array")
+    if arr.dtype.kind not in "iuf":
+        raise _Malformed(f"array has dtype {arr.dtype}, expected numbers")
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise _Malformed(f"array has shape {arr.shape}, expected (n, 3)")
+    return arr
+
+
+def _extension(path) -> str:
+    return os.path.splitext(os.fspath(path))[1].lower()
+
+
+def read_points(path) -> np.ndarray:
+    """Read points from a .csv, .npy, .json or .off file and validate them with check_points.
+
+    Raises InputError ("cannot read points from 'f': ...") for missing files,
+    unknown extensions and malformed content, and for invalid point sets.
+    """
+    name = os.fspath(path)
+    ext = _extension(name)
+    prefix = f"cannot read points from {name!r}"
+    try:
+        if ext not in FORMATS:
+            raise _Malformed(f"unknown extension {ext or '(none)'!r}; use one of {', '.join(FORMATS)}")
+        if ext == ".npy":
+            raw = _read_npy(name)
+        else:
+            try:
+                with open(name, encoding="utf-8") as fh:
+                    text = fh.read()
+            except UnicodeDecodeError:
+                raise _Malformed("not a UTF-8 text file") from None
+            reader = {".csv": _read_csv, ".json": _read_json, ".off": _read_off}[ext]
+            rows = reader(text)
+            raw = np.array(rows, dtype=np.float64).reshape(-1, 3)
+    except _Malformed as e:
+        raise InputError(f"{prefix}: {e}") from None
+    except FileNotFoundError:
+        raise InputError(f"{prefix}: no such file") from None
+    except IsADirectoryError:
+        raise InputError(f"{prefix}: is a directory") from None
+    except OSError as e:
+        raise InputError(f"{prefix}: {e.strerror or e}") from None
+    try:
+        return check_points(raw)
+    except InputError as e:
+        raise InputError(f"invalid points in {name!r}: {e}") from None
+
+
+def _fmt(x: float) -> str:
+    # repr is the shortest string that parses back to the same double.
+    return repr(x)
+
+
+def _render_text(ext: str, P: np.ndarray) -> str:
+    rows = P.tolist()
+    if ext == ".csv":
+        return "x,y,z\n" + "".join(f"{_fmt(x)},{_fmt(y)},{_fmt(z)}\n" for x, y, z in rows)
+    if ext == ".off":
+        return f"OFF\n{len(rows)} 0 0\n" + "".join(f"{_fmt(x)} {_fmt(y)} {_fmt(z)}\n" for x, y, z in rows)
+    # json uses repr for floats too, so the round trip is exact.
+    return json.dumps({"points": rows}, allow_nan=False) + "\n"
+
+
+def write_points(path, points, *, check: bool = True) -> None:
+    """Write points atomically to a .csv, .npy, .json or .off file (format by extension).
+
+    With ``check`` (the default) the points must pass check_points, so every
+    written file reads back; floats are written so the round trip is bit-exact.
+    """
+    name = os.fspath(path)
+    ext = _extension(name)
+    prefix = f"cannot write points to {name!r}"
+    if ext not in FORMATS:
+        raise InputError(f"{prefix}: unknown extension {ext or '(none)'!r}; use one of {', '.join(FORMATS)}")
+    if check:
+        P = check_points(points)
+    else:
+        P = _as_float_array(points)
+        if not np.isfinite(P).all():
+            # csv/json/off could not even represent these consistently.
+            raise InputError(f"{prefix}: non-finite coordinates")
+    directory = os.path.dirname(os.path.abspath(name))
+    # os.open with mode 0o666 lets the umask decide permissions, as a plain
+    # open() would; tempfile.mkstemp would leave the file 0600.
+    tmp = os.path.join(directory, f".{os.path.basename(name)}.{secrets.token_hex(6)}.tmp")
+    try:
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    except FileNotFoundError:
+        raise InputError(f"{prefix}: no such directory {directory!r}") from None
+    except OSError as e:
+        raise InputError(f"{prefix}: {e.strerror or e}") from None
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            if ext == ".npy":
+                np.save(fh, P, allow_pickle=False)
+            else:
+                fh.write(_render_text(ext, P).encode("utf-8"))
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, name)
+    except OSError as e:
+        _remove_quietly(tmp)
+        raise InputError(f"{prefix}: {e.strerror or e}") from None
+    except BaseException:
+        _remove_quietly(tmp)
+        raise
+
+
+def _remove_quietly(p: str) -> None:
+    try:
+        os.unlink(p)
+    except OSError:
+        pass

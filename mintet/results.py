@@ -1,0 +1,74 @@
+"""Result files: the JSON of DESIGN.md, written atomically, read back with checks."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .problem import Problem
+from .tetra import Tetrahedralization
+
+__all__ = ["result_dict", "write_json", "read_result"]
+
+
+def result_dict(T: Tetrahedralization, method: str, seed=None, **extra) -> dict:
+    """The result JSON object: points, tets (0-based), counts, method, seed and extras."""
+    out = {
+        "points": T.problem.points.tolist(),
+        "tets": T.tet_array().tolist(),
+        "tetrahedra": T.tetrahedra,
+        "internal_edges": T.internal_edges,
+        "method": method,
+        "seed": seed,
+    }
+    out.update(extra)
+    return out
+
+
+def write_json(path, obj) -> None:
+    """Write JSON atomically (temporary file in the same folder, then rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(obj, f, indent=1)
+            f.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def read_result(path, problem: Problem) -> np.ndarray:
+    """The tets of a result JSON as a (t, 4) array, checked against ``problem``'s points."""
+    try:
+        with open(path) as f:
+            data = json.load(f)
+    except OSError as exc:
+        raise InputError(f"cannot read result {str(path)!r}: {exc.strerror}") from None
+    except json.JSONDecodeError as exc:
+        raise InputError(f"cannot read result {str(path)!r}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+    if not isinstance(data, dict) or "tets" not in data:
+        raise InputError(f"result {str(path)!r} has no 'tets' list")
+    if "points" in data:
+        try:
+            pts = np.asarray(data["points"], dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"result {str(path)!r}: 'points' is not a list of [x, y, z]") from None
+        if pts.shape != problem.points.shape or not np.array_equal(pts, problem.points):
+            raise InputError(f"result {str(path)!r} was computed for different points than the ones given")
+    try:
+        tets = np.asarray(data["tets"], dtype=np.int64)
+    except (TypeError, ValueError):
+        raise InputError(f"result {str(path)!r}: 'tets' is not a list of 4 integer indices each") from None
+    if tets.ndim != 2 or tets.shape[1] != 4 or len(tets) == 0:
+        raise InputError(f"result {str(path)!r}: 'tets' must be a non-empty list of 4 indices each")
+    if tets.min() < 0 or tets.max() >= problem.n:
+        raise InputError(f"result {str(path)!r}: a tet refers to a point index outside 0..{problem.n - 1}")
+    return tets

@@ -1,0 +1,265 @@
+"""Tetrahedralizations: tets with face and edge incidence, cheap copies, and the certificate.
+
+A :class:`Tetrahedralization` stores its tets as sorted 4-tuples and two
+incidence maps with immutable values, so that ``copy()`` is a handful of
+shallow C-level container copies:
+
+- ``faces``: face code -> tuple of apexes (the 4th vertex of each tet on it);
+- ``links``: edge code -> tuple of link vertices (x with triangle (edge, x) a face).
+
+Internal edges are ``len(links) - #hull edges``; for points in convex position
+``tetrahedra == internal_edges + n - 3`` (Euler).  :func:`verify` checks the
+complete certificate of DESIGN.md independently of how the tets were built.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .predicates import det6_exact, orient3d_signs
+from .problem import Problem
+
+__all__ = ["Tetrahedralization", "IndexedSet", "verify", "Verdict"]
+
+
+class IndexedSet:
+    """A set of ints with O(1) add, discard and uniform choice by position."""
+
+    __slots__ = ("items", "pos")
+
+    def __init__(self, items=()):
+        self.items: list[int] = []
+        self.pos: dict[int, int] = {}
+        for x in items:
+            self.add(x)
+
+    def add(self, x: int) -> None:
+        if x not in self.pos:
+            self.pos[x] = len(self.items)
+            self.items.append(x)
+
+    def discard(self, x: int) -> None:
+        i = self.pos.pop(x, None)
+        if i is not None:
+            last = self.items.pop()
+            if i < len(self.items):
+                self.items[i] = last
+                self.pos[last] = i
+
+    def copy(self) -> "IndexedSet":
+        new = IndexedSet.__new__(IndexedSet)
+        new.items = self.items.copy()
+        new.pos = self.pos.copy()
+        return new
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    def __contains__(self, x: int) -> bool:
+        return x in self.pos
+
+    def __iter__(self):
+        return iter(self.items)
+
+
+class Tetrahedralization:
+    """A set of tetrahedra on the points of one :class:`~mintet.problem.Problem`."""
+
+    __slots__ = ("problem", "tets", "faces", "links", "degree", "c23", "c32")
+
+    def __init__(self, problem: Problem, tets=()):
+        self.problem = problem
+        self.tets: set[tuple[int, int, int, int]] = set()
+        self.faces: dict[int, tuple[int, ...]] = {}
+        self.links: dict[int, tuple[int, ...]] = {}
+        self.degree: list[int] = [0] * problem.n
+        # Flip candidate sets, computed lazily by mintet.flips and kept incrementally.
+        self.c23: IndexedSet | None = None
+        self.c32: IndexedSet | None = None
+        for t in tets:
+            self.add_tet(tuple(sorted(int(v) for v in t)))
+
+    # -- counts ---------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        return self.problem.n
+
+    @property
+    def tetrahedra(self) -> int:
+        return len(self.tets)
+
+    @property
+    def internal_edges(self) -> int:
+        return len(self.links) - self.problem.hull_edges
+
+    def edges(self) -> list[tuple[int, int]]:
+        n = self.problem.n
+        return sorted(divmod(e, n) for e in self.links)
+
+    def internal_edge_list(self) -> list[tuple[int, int]]:
+        n = self.problem.n
+        hull = self.problem.hull.edge_codes
+        return sorted(divmod(e, n) for e in self.links if e not in hull)
+
+    def tet_array(self) -> np.ndarray:
+        """The tets as a sorted (t, 4) int64 array (canonical order)."""
+        if not self.tets:
+            return np.zeros((0, 4), dtype=np.int64)
+        return np.array(sorted(self.tets), dtype=np.int64)
+
+    def key(self) -> frozenset:
+        """Hashable identity of the tet set (for counting distinct chromosomes)."""
+        return frozenset(self.tets)
+
+    # -- updates --------------------------------------------------------------
+    def copy(self) -> "Tetrahedralization":
+        new = Tetrahedralization.__new__(Tetrahedralization)
+        new.problem = self.problem
+        new.tets = self.tets.copy()
+        new.faces = self.faces.copy()
+        new.links = self.links.copy()
+        new.degree = self.degree.copy()
+        new.c23 = None if self.c23 is None else self.c23.copy()
+        new.c32 = None if self.c32 is None else self.c32.copy()
+        return new
+
+    def add_tet(self, t: tuple[int, int, int, int]) -> None:
+        """Add a sorted tet; incidence is updated, candidate sets are not (see flips)."""
+        a, b, c, d = t
+        n = self.problem.n
+        self.tets.add(t)
+        faces = self.faces
+        for (x, y, z), apex in (((a, b, c), d), ((a, b, d), c), ((a, c, d), b), ((b, c, d), a)):
+            fc = (x * n + y) * n + z
+            old = faces.get(fc)
+            if old is None:
+                faces[fc] = (apex,)
+                self._link_add(x, y, z)
+            else:
+                faces[fc] = old + (apex,)
+
+    def remove_tet(self, t: tuple[int, int, int, int]) -> None:
+        """Remove a sorted tet that is present."""
+        a, b, c, d = t
+        n = self.problem.n
+        self.tets.remove(t)
+        faces = self.faces
+        for (x, y, z), apex in (((a, b, c), d), ((a, b, d), c), ((a, c, d), b), ((b, c, d), a)):
+            fc = (x * n + y) * n + z
+            old = faces[fc]
+            if len(old) == 1:
+                del faces[fc]
+                self._link_remove(x, y, z)
+            elif len(old) == 2:
+                faces[fc] = (old[1],) if old[0] == apex else (old[0],)
+            else:  # transiently three apexes while a flip adds before it removes
+                faces[fc] = tuple(v for v in old if v != apex)
+
+    def _link_add(self, x: int, y: int, z: int) -> None:
+        n = self.problem.n
+        links = self.links
+        for e, v in ((x * n + y, z), (x * n + z, y), (y * n + z, x)):
+            old = links.get(e)
+            if old is None:
+                links[e] = (v,)
+                u, w = divmod(e, n)
+                self.degree[u] += 1
+                self.degree[w] += 1
+            else:
+                links[e] = old + (v,)
+
+    def _link_remove(self, x: int, y: int, z: int) -> None:
+        n = self.problem.n
+        links = self.links
+        for e, v in ((x * n + y, z), (x * n + z, y), (y * n + z, x)):
+            old = links[e]
+            if len(old) == 1:
+                del links[e]
+                u, w = divmod(e, n)
+                self.degree[u] -= 1
+                self.degree[w] -= 1
+            else:
+                lst = list(old)
+                lst.remove(v)
+                links[e] = tuple(lst)
+
+    def verify(self) -> "Verdict":
+        return verify(self.problem, self.tet_array())
+
+    def __repr__(self) -> str:
+        return f"Tetrahedralization(n={self.n}, tetrahedra={self.tetrahedra}, internal_edges={self.internal_edges})"
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Outcome of :func:`verify`: ``ok`` and, when not ok, the condition that failed."""
+
+    ok: bool
+    reason: str = ""
+
+    def __bool__(self) -> bool:
+        return self.ok
+
+
+def verify(problem: Problem, tets) -> Verdict:
+    """The complete exact certificate that ``tets`` tetrahedralize the hull of ``problem``.
+
+    Every tet is non-degenerate; every face of a tet is either a hull facet used
+    by exactly one tet or shared by exactly two tets on opposite sides of it;
+    and the exact sum of tet volumes equals the exact hull volume.
+    """
+    n = problem.n
+    P = problem.points
+    hull = problem.hull
+    T = np.asarray(tets, dtype=np.int64)
+    if T.size == 0:
+        return Verdict(False, "no tetrahedra")
+    if T.ndim != 2 or T.shape[1] != 4:
+        return Verdict(False, f"tets must be a list of 4 indices each, got shape {T.shape}")
+    if T.min() < 0 or T.max() >= n:
+        return Verdict(False, f"a tet refers to a point index outside 0..{n - 1}")
+    T = np.sort(T, axis=1)
+    if ((T[:, 1:] - T[:, :-1]) == 0).any():
+        i = int(np.flatnonzero(((T[:, 1:] - T[:, :-1]) == 0).any(axis=1))[0])
+        return Verdict(False, f"tet {T[i].tolist()} repeats a vertex")
+    s = orient3d_signs(P, T)
+    if (s == 0).any():
+        i = int(np.flatnonzero(s == 0)[0])
+        return Verdict(False, f"tet {T[i].tolist()} is degenerate (its four points are coplanar)")
+    # The four faces of every tet, with the apex opposite each.
+    fidx = np.array([[0, 1, 2, 3], [0, 1, 3, 2], [0, 2, 3, 1], [1, 2, 3, 0]])
+    F = T[:, fidx[:, :3]].reshape(-1, 3)
+    apex = T[:, fidx[:, 3]].reshape(-1)
+    codes = (F[:, 0] * n + F[:, 1]) * n + F[:, 2]
+    order = np.argsort(codes, kind="stable")
+    codes_s = codes[order]
+    uniq, start, counts = np.unique(codes_s, return_index=True, return_counts=True)
+    if (counts > 2).any():
+        f = F[order[start[np.flatnonzero(counts > 2)[0]]]]
+        return Verdict(False, f"face {f.tolist()} is shared by more than two tets")
+    hull_codes = np.array(sorted(hull.facet_codes), dtype=np.int64)
+    single = uniq[counts == 1]
+    on_hull = np.isin(single, hull_codes)
+    if not on_hull.all():
+        c = int(single[np.flatnonzero(~on_hull)[0]])
+        return Verdict(False, f"face {[c // (n * n), (c // n) % n, c % n]} bounds one tet but is not a hull facet (a gap)")
+    if len(single) != len(hull_codes):
+        missing = np.setdiff1d(hull_codes, single)
+        c = int(missing[0]) if len(missing) else int(np.setdiff1d(uniq, single)[0])
+        return Verdict(False, f"hull facet {[c // (n * n), (c // n) % n, c % n]} is not covered by exactly one tet")
+    pair = start[counts == 2]
+    if len(pair):
+        i1, i2 = order[pair], order[pair + 1]
+        f = F[i1]
+        s1 = orient3d_signs(P, np.column_stack([f, apex[i1]]))
+        s2 = orient3d_signs(P, np.column_stack([f, apex[i2]]))
+        bad = s1 == s2
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            return Verdict(False, f"the two tets on face {f[k].tolist()} lie on the same side of it (they overlap)")
+    vol = sum(abs(v) for v in det6_exact(hull.exact_ints, T.tolist()))
+    if vol != hull.volume6:
+        return Verdict(False, "the tets' total volume differs from the hull's (exact): they cover it more than once")
+    return Verdict(True)

@@ -1,0 +1,447 @@
+"""Tests for mintet.points: validation, generators, readers/writers."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+from scipy.spatial import ConvexHull
+
+from mintet.errors import InputError
+from mintet.points import (
+    FORMATS,
+    GENERATORS,
+    MIN_POINTS,
+    bi_umbrella,
+    check_points,
+    generate,
+    read_points,
+    sphere,
+    stacked,
+    write_points,
+)
+from mintet.predicates import orient3d, orient3d_signs, plane_signs
+
+TET = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+
+
+def raises_one_line(fn, *needles: str) -> str:
+    """Call fn, expect InputError with a one-line message containing every needle."""
+    with pytest.raises(InputError) as info:
+        fn()
+    msg = str(info.value)
+    assert "\n" not in msg and msg.strip() == msg and msg
+    for needle in needles:
+        assert needle in msg, (needle, msg)
+    return msg
+
+
+def bits(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64).view(np.uint64)
+
+
+# ---------------------------------------------------------------------------
+# check_points
+# ---------------------------------------------------------------------------
+
+
+def test_check_points_returns_contiguous_float64():
+    P = check_points([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    assert P.dtype == np.float64 and P.shape == (4, 3) and P.flags.c_contiguous
+    F = np.asfortranarray(np.array(TET) * 3.0)
+    Q = check_points(F)
+    assert Q.flags.c_contiguous and np.array_equal(Q, F)
+    assert np.array_equal(check_points(np.array(TET, dtype=np.float32)), TET)
+
+
+@pytest.mark.parametrize(
+    "bad, needle",
+    [
+        ("abc", "(n, 3)"),
+        ([[1.0, 2.0], [3.0, 4.0]], "shape (2, 2)"),
+        (np.zeros((4, 3, 1)), "shape (4, 3, 1)"),
+        (np.zeros(12), "shape (12,)"),
+        ([[1, 2, 3], [4, 5]], "ragged"),
+        ([[True, False, True]] * 4, "booleans"),
+        ([[1, 2, "x"]] * 4, "text"),
+        ([[1j, 0, 0]] * 4, "complex"),
+        ([[1, 2, None]] + TET[1:], "non-numeric"),
+        ([[10**400, 0, 0]] + TET[1:], "too large"),
+    ],
+)
+def test_check_points_rejects_non_arrays(bad, needle):
+    raises_one_line(lambda: check_points(bad), "(n, 3)", needle)
+
+
+def test_check_points_too_few():
+    raises_one_line(lambda: check_points(TET[:3]), "at least 4", "got 3")
+    raises_one_line(lambda: check_points(np.zeros((0, 3))), "got 0")
+
+
+def test_check_points_non_finite_names_indices():
+    P = np.array(TET + [[2.0, 3.0, 5.0], [7.0, 1.0, 1.0], [3.0, 3.0, 9.0]])
+    P[2, 1] = np.nan
+    P[5, 2] = -np.inf
+    msg = raises_one_line(lambda: check_points(P), "non-finite", "2, 5")
+    assert "..." not in msg
+
+
+def test_check_points_non_finite_truncates_long_lists():
+    P = np.random.default_rng(0).standard_normal((40, 3))
+    P[5:30, 0] = np.inf
+    msg = raises_one_line(lambda: check_points(P), "5, 6, 7", "14, ...", "(25 points)")
+    assert "15" not in msg
+
+
+def test_check_points_duplicates_name_pairs():
+    P = np.random.default_rng(1).standard_normal((12, 3))
+    P[7] = P[3]
+    P[9] = P[5]
+    raises_one_line(lambda: check_points(P), "duplicate points: 3 = 7, 5 = 9")
+
+
+def test_check_points_duplicate_groups_and_signed_zero():
+    P = np.array(TET + [[0.0, -0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -0.0]])
+    # -0.0 == 0.0 is the same point; a triple is reported as one group.
+    raises_one_line(lambda: check_points(P), "duplicate points: 0 = 4 = 6, 1 = 5")
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(4, 30), data=st.data())
+def test_check_points_duplicates_property(n, data):
+    P = np.random.default_rng(n).standard_normal((n, 3))
+    i = data.draw(st.integers(0, n - 1))
+    j = data.draw(st.integers(0, n - 1).filter(lambda j: j != i))
+    P[j] = P[i]
+    lo, hi = sorted((i, j))
+    raises_one_line(lambda: check_points(P), f"duplicate points: {lo} = {hi}")
+
+
+def test_check_points_collinear_is_exact():
+    line = np.array([[k, 2.0 * k, -3.0 * k] for k in range(6)])
+    raises_one_line(lambda: check_points(line), "collinear")
+    scaled = line * 2.0**-40 + 0.5  # still exactly representable, still collinear
+    raises_one_line(lambda: check_points(scaled), "collinear")
+    # One ulp off the line is not collinear (and not coplanar: a second nudge).
+    off = line.copy()
+    off[4, 0] = np.nextafter(off[4, 0], np.inf)
+    off[5, 2] = np.nextafter(off[5, 2], np.inf)
+    check_points(off)
+
+
+def test_check_points_coplanar_is_exact():
+    rng = np.random.default_rng(2)
+    xy = rng.integers(-1000, 1000, size=(20, 2)).astype(float) * 0.125
+    plane = np.column_stack([xy, 3.0 * xy[:, 0] - 0.5 * xy[:, 1] + 0.25])
+    raises_one_line(lambda: check_points(plane), "all 20 points are coplanar")
+    nudged = plane.copy()
+    nudged[13, 2] = np.nextafter(nudged[13, 2], np.inf)
+    assert check_points(nudged).shape == (20, 3)
+
+
+def test_check_points_accepts_tiny_but_nondegenerate():
+    P = np.array(TET) * 1e-300
+    assert np.array_equal(check_points(P), P)
+
+
+# ---------------------------------------------------------------------------
+# generators
+# ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kind", sorted(GENERATORS))
+def test_generators_deterministic(kind):
+    n = 30
+    a = generate(kind, n, 7)
+    np.random.seed(123)  # global state must not matter
+    np.random.random(5)
+    b = generate(kind, n, 7)
+    c = generate(kind, n, 8)
+    assert a.shape == (n, 3) and a.dtype == np.float64
+    assert np.array_equal(bits(a), bits(b))
+    assert not np.array_equal(a, c)
+    assert np.array_equal(GENERATORS[kind](n, 7), a)
+
+
+def test_generate_errors():
+    raises_one_line(lambda: generate("cube", 10, 0), "unknown generator 'cube'", "sphere", "stacked", "bi-umbrella")
+    for kind, m in MIN_POINTS.items():
+        raises_one_line(lambda: generate(kind, m - 1, 0), str(m))
+        assert generate(kind, m, 0).shape == (m, 3)
+    raises_one_line(lambda: generate("sphere", 10.5, 0), "integer")
+    raises_one_line(lambda: bi_umbrella(2, 0), "k >= 3")
+
+
+def test_sphere_unit_norm():
+    P = sphere(1000, 3)
+    assert np.all(np.abs(np.linalg.norm(P, axis=1) - 1.0) <= 4 * np.finfo(float).eps)
+    # roughly uniform: the mean is near the origin
+    assert np.linalg.norm(P.mean(axis=0)) < 0.15
+
+
+def _hull_facets_brute(P: np.ndarray, idx: list[int]) -> tuple[list[tuple[int, int, int]], bool]:
+    """Hull facets of P[idx] by exact brute force; also whether no 4 of them are coplanar on a facet."""
+    facets = []
+    general = True
+    for a, b, c in itertools.combinations(idx, 3):
+        signs = {orient3d(P[a], P[b], P[c], P[x]) for x in idx if x not in (a, b, c)}
+        if 0 in signs:
+            others = signs - {0}
+            if len(others) <= 1:
+                general = False  # a point on a supporting plane
+            continue
+        if len(signs) == 1:
+            facets.append((a, b, c))
+    return facets, general
+
+
+@pytest.mark.parametrize("n, seed", [(4, 0), (5, 1), (7, 2), (10, 3), (12, 4), (12, 5)])
+def test_stacked_exact_stacking_small(n, seed):
+    P = stacked(n, seed)
+    facets, general = _hull_facets_brute(P, list(range(4)))
+    assert len(facets) == 4 and general
+    for i in range(4, n):
+        prev = list(range(i))
+        facets, general = _hull_facets_brute(P, prev)
+        assert general and len(facets) == 2 * i - 4
+        inside = [next(x for x in prev if x not in f) for f in facets]
+        beyond = 0
+        for f, x in zip(facets, inside):
+            s_in = orient3d(P[f[0]], P[f[1]], P[f[2]], P[x])
+            s_new = orient3d(P[f[0]], P[f[1]], P[f[2]], P[i])
+            assert s_new != 0
+            beyond += s_new == -s_in
+        assert beyond == 1, f"point {i} sees {beyond} facets"
+    facets, general = _hull_facets_brute(P, list(range(n)))
+    assert general and len(facets) == 2 * n - 4
+
+
+@pytest.mark.parametrize("n", [4, 5, 20, 300, 2000])
+def test_stacked_hull(n):
+    P = stacked(n, n)
+    hull = ConvexHull(P)
+    assert sorted(hull.vertices) == list(range(n))
+    assert len(hull.simplices) == 2 * n - 4
+    if n <= 300:
+        # Exactly: every Qhull facet has all other points strictly on one side.
+        S = plane_signs(P, hull.simplices)
+        own = np.zeros_like(S, dtype=bool)
+        for col in range(3):
+            own[np.arange(len(S)), hull.simplices[:, col]] = True
+        assert np.all(S[own] == 0)
+        rows = [set(S[r][~own[r]].tolist()) for r in range(len(S))]
+        assert all(len(r) == 1 and 0 not in r for r in rows)
+
+
+def test_stacked_minimum_has_no_vertex_degree_below_3_and_a_degree_3_vertex():
+    # The last stacked point has degree 3 on the hull.
+    n = 40
+    P = stacked(n, 11)
+    hull = ConvexHull(P)
+    deg = np.zeros(n, dtype=int)
+    edges = {tuple(sorted(e)) for t in hull.simplices for e in itertools.combinations(t, 2)}
+    for a, b in edges:
+        deg[a] += 1
+        deg[b] += 1
+    assert len(edges) == 3 * n - 6
+    assert deg[n - 1] == 3 and deg.min() >= 3
+
+
+def _umbrella_triangles(k: int) -> set[tuple[int, ...]]:
+    rim = list(range(2, k + 2))
+    tris = set()
+    for i in range(k):
+        a, b = rim[i], rim[(i + 1) % k]
+        tris.add(tuple(sorted((0, a, b))))
+        tris.add(tuple(sorted((1, a, b))))
+    return tris
+
+
+@pytest.mark.parametrize("k", [3, 4, 5, 6, 9, 40, 300])
+def test_bi_umbrella_hull_and_axis(k):
+    P = bi_umbrella(k, k)
+    assert P.shape == (k + 2, 3)
+    assert P[0, 0] == P[0, 1] == P[1, 0] == P[1, 1] == 0.0 and P[0, 2] > 0 > P[1, 2]
+    hull = ConvexHull(P)
+    assert {tuple(sorted(s)) for s in hull.simplices.tolist()} == _umbrella_triangles(k)
+    rim = np.arange(2, k + 2)
+    quads = np.column_stack([np.zeros(k, int), np.ones(k, int), rim, np.roll(rim, -1)])
+    s = orient3d_signs(P, quads)
+    assert np.all(s != 0) and len(set(s.tolist())) == 1
+
+
+@settings(max_examples=15, deadline=None)
+@given(k=st.integers(3, 60), seed=st.integers(0, 2**32))
+def test_bi_umbrella_property(k, seed):
+    P = generate("bi-umbrella", k + 2, seed)
+    hull = ConvexHull(P)
+    assert {tuple(sorted(s)) for s in hull.simplices.tolist()} == _umbrella_triangles(k)
+
+
+def test_bi_umbrella_rim_is_not_coplanar():
+    # The zig-zag plus jitter must break the planar rim: no 4 rim points on a plane.
+    k = 8
+    P = bi_umbrella(k, 0)
+    quads = np.array(list(itertools.combinations(range(2, k + 2), 4)))
+    assert np.all(orient3d_signs(P, quads) != 0)
+
+
+# ---------------------------------------------------------------------------
+# files
+# ---------------------------------------------------------------------------
+
+AWKWARD = np.array(
+    [
+        [0.1, 1e-300, -0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [1.0 / 3.0, 2.0 / 3.0, 5e-324],
+        [-1e300, 1e-5, 123456789.123456789],
+        [np.nextafter(1.0, 2.0), -2.2250738585072014e-308, 0.30000000000000004],
+    ]
+)
+
+
+@pytest.mark.parametrize("ext", FORMATS)
+def test_round_trip_bit_exact(tmp_path, ext):
+    path = tmp_path / f"pts{ext}"
+    write_points(path, AWKWARD)
+    back = read_points(path)
+    assert back.dtype == np.float64 and back.shape == AWKWARD.shape
+    assert np.array_equal(bits(back), bits(AWKWARD))  # -0.0 keeps its sign bit
+    assert os.listdir(tmp_path) == [path.name]  # no temp file left behind
+    write_points(str(path), AWKWARD[::-1])  # overwrite in place, str path
+    assert np.array_equal(bits(read_points(str(path))), bits(AWKWARD[::-1]))
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(
+    P=arrays(
+        np.float64,
+        st.tuples(st.integers(4, 9), st.just(3)),
+        elements=st.floats(-1e100, 1e100, allow_nan=False, allow_subnormal=True),
+        unique=True,
+    )
+)
+def test_round_trip_property(P):
+    try:
+        check_points(P)
+    except InputError:
+        assume(False)
+    with tempfile.TemporaryDirectory() as d:
+        for ext in FORMATS:
+            path = os.path.join(d, "p" + ext)
+            write_points(path, P)
+            assert np.array_equal(bits(read_points(path)), bits(P)), ext
+
+
+def test_file_formats_look_right(tmp_path):
+    P = np.array(TET)
+    write_points(tmp_path / "a.csv", P)
+    assert (tmp_path / "a.csv").read_text().splitlines()[0] == "x,y,z"
+    write_points(tmp_path / "a.off", P)
+    lines = (tmp_path / "a.off").read_text().splitlines()
+    assert lines[0] == "OFF" and lines[1].split() == ["4", "0", "0"] and len(lines) == 6
+    write_points(tmp_path / "a.json", P)
+    assert json.loads((tmp_path / "a.json").read_text()) == {"points": TET}
+    write_points(tmp_path / "a.npy", P)
+    arr = np.load(tmp_path / "a.npy")
+    assert arr.dtype == np.float64 and arr.shape == (4, 3)
+
+
+def test_readers_accept_variants(tmp_path):
+    (tmp_path / "a.off").write_text(
+        "# a comment\nOFF  # header\n\n4 1 0\n0 0 0\n1 0 0  # vertex\n0 1 0\n0 0 1\n3 0 1 2\n"
+    )
+    assert np.array_equal(read_points(tmp_path / "a.off"), TET)
+    (tmp_path / "b.off").write_text("OFF 4 0 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n")
+    assert np.array_equal(read_points(tmp_path / "b.off"), TET)
+    (tmp_path / "c.csv").write_text("x, y, z\n0,0,0\n1, 0, 0\n\n0,1,0\n0,0,1\n\n")
+    assert np.array_equal(read_points(tmp_path / "c.csv"), TET)
+    (tmp_path / "d.json").write_text(json.dumps({"points": [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], "tets": []}))
+    assert np.array_equal(read_points(tmp_path / "d.json"), TET)
+    (tmp_path / "E.CSV").write_text("x,y,z\n0,0,0\n1,0,0\n0,1,0\n0,0,1\n")
+    assert np.array_equal(read_points(tmp_path / "E.CSV"), TET)
+
+
+@pytest.mark.parametrize(
+    "name, content, needles",
+    [
+        ("f.csv", "x,y,z\n0,0,0\n4,5\n", ["line 3 has 2 values, expected 3"]),
+        ("f.csv", "x,y,z\n0,0,0\n4,5,abc\n", ["line 3", "'abc' is not a number"]),
+        ("f.csv", "x,y,z\n0,0,0\n1,0,0\n0,1,0\n1,1,0\n", ["invalid points", "coplanar"]),
+        ("f.csv", "x,y,z\n0,0,0\n1,0,0\n0,1,0\n0,0,1\n1,0,0\n", ["duplicate points: 1 = 4"]),
+        ("f.csv", "x,y,z\n", ["at least 4 points, got 0"]),
+        ("f.json", "{bad", ["invalid JSON"]),
+        ("f.json", '{"points": [[0,0,0],[1,0]]}', ["point 1 has 2 values, expected 3"]),
+        ("f.json", '{"points": [[0,0,true]]}', ["point 0", "true is not a number"]),
+        ("f.json", '{"points": [[0,0,"1"]]}', ["point 0", "is not a number"]),
+        ("f.json", '{"pts": []}', ["expected"]),
+        ("f.json", '{"points": [[0,0,NaN],[1,0,0],[0,1,0],[0,0,1]]}', ["non-finite", "point 0"]),
+        ("f.off", "COFF\n4 0 0\n", ["'OFF'"]),
+        ("f.off", "OFF\n", ["counts"]),
+        ("f.off", "OFF\nfour 0 0\n", ["line 2", "counts"]),
+        ("f.off", "OFF\n5 0 0\n0 0 0\n1 0 0\n", ["5 vertices"]),
+        ("f.off", "OFF\n4 0 0\n0 0 0\n1 0 0 7\n0 1 0\n0 0 1\n", ["line 4 has 4 values, expected 3"]),
+        ("f.txt", "0 0 0\n", ["unknown extension '.txt'"]),
+        ("f", "0 0 0\n", ["unknown extension"]),
+        ("f.npy", "not numpy", ["not a .npy file"]),
+        ("f.npy", "", ["not a .npy file"]),
+    ],
+)
+def test_read_errors(tmp_path, name, content, needles):
+    path = tmp_path / name
+    path.write_text(content)
+    raises_one_line(lambda: read_points(path), repr(str(path)), *needles)
+
+
+def test_read_errors_binary_and_missing(tmp_path):
+    np.save(tmp_path / "a.npy", np.zeros((4, 2)))
+    raises_one_line(lambda: read_points(tmp_path / "a.npy"), "shape (4, 2)")
+    np.save(tmp_path / "b.npy", np.array([{}], dtype=object), allow_pickle=True)
+    raises_one_line(lambda: read_points(tmp_path / "b.npy"), "numeric")
+    np.save(tmp_path / "c.npy", np.array([["a", "b", "c"]] * 4))
+    raises_one_line(lambda: read_points(tmp_path / "c.npy"), "dtype")
+    (tmp_path / "d.csv").write_bytes(b"\xff\xfe\x00\x01")
+    raises_one_line(lambda: read_points(tmp_path / "d.csv"), "UTF-8")
+    raises_one_line(lambda: read_points(tmp_path / "missing.csv"), "cannot read points from", "no such file")
+    (tmp_path / "dir.csv").mkdir()
+    raises_one_line(lambda: read_points(tmp_path / "dir.csv"), "cannot read points from", "directory")
+
+
+def test_write_errors_leave_no_trace(tmp_path):
+    target = tmp_path / "keep.csv"
+    write_points(target, TET)
+    before = target.read_bytes()
+    raises_one_line(lambda: write_points(target, TET[:3]), "at least 4")
+    raises_one_line(lambda: write_points(target, [[0, 0, 0]] * 5), "duplicate")
+    raises_one_line(lambda: write_points(tmp_path / "x.txt", TET), "cannot write", "unknown extension")
+    raises_one_line(lambda: write_points(tmp_path / "nodir" / "x.csv", TET), "cannot write", "no such directory")
+    raises_one_line(lambda: write_points(tmp_path / "y.csv", [[np.nan, 0, 0]] * 4, check=False), "non-finite")
+    assert target.read_bytes() == before
+    assert sorted(os.listdir(tmp_path)) == ["keep.csv"]
+
+
+def test_write_unchecked_allows_degenerate_sets(tmp_path):
+    # check=False lets tests build bad input files; reading them still validates.
+    path = tmp_path / "flat.json"
+    write_points(path, [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], check=False)
+    raises_one_line(lambda: read_points(path), "invalid points", "coplanar")
+
+
+def test_generated_sets_round_trip(tmp_path):
+    for kind in GENERATORS:
+        P = generate(kind, 50, 1)
+        for ext in FORMATS:
+            path = Path(tmp_path) / f"{kind}{ext}"
+            write_points(path, P)
+            assert np.array_equal(bits(read_points(path)), bits(P))
