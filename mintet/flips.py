@@ -176,6 +176,18 @@ def _swap_apexes(T: Tetrahedralization, moves) -> None:
             faces[f] = (ap[0], new)
 
 
+def _replace_tets(T: Tetrahedralization, old, new) -> None:
+    tets = T.tets
+    z = T.zkey
+    for t in old:
+        tets.remove(t)
+        z ^= hash(t)
+    for t in new:
+        tets.add(t)
+        z ^= hash(t)
+    T.zkey = z
+
+
 def flip23(T: Tetrahedralization, fc: int) -> None:
     """Apply the (legal) 2-3 flip on face ``fc``: abcd, abce -> abde, bcde, cade."""
     ensure_candidates(T)
@@ -191,12 +203,7 @@ def flip23(T: Tetrahedralization, fc: int) -> None:
         x, y, z = _s3(x, y, z)
         faces[(x * n + y) * n + z] = ap
         T._link_add(x, y, z)
-    tets = T.tets
-    tets.remove(_s4(a, b, c, d))
-    tets.remove(_s4(a, b, c, e))
-    tets.add(_s4(a, b, d, e))
-    tets.add(_s4(b, c, d, e))
-    tets.add(_s4(a, c, d, e))
+    _replace_tets(T, (_s4(a, b, c, d), _s4(a, b, c, e)), (_s4(a, b, d, e), _s4(b, c, d, e), _s4(a, c, d, e)))
     refresh(T, (a, b, c, d, e))
 
 
@@ -214,12 +221,7 @@ def flip32(T: Tetrahedralization, ec: int) -> None:
         T._link_remove(x, y, z)
     faces[(a * n + b) * n + c] = (d, e)
     T._link_add(a, b, c)
-    tets = T.tets
-    tets.remove(_s4(a, b, d, e))
-    tets.remove(_s4(b, c, d, e))
-    tets.remove(_s4(a, c, d, e))
-    tets.add(_s4(a, b, c, d))
-    tets.add(_s4(a, b, c, e))
+    _replace_tets(T, (_s4(a, b, d, e), _s4(b, c, d, e), _s4(a, c, d, e)), (_s4(a, b, c, d), _s4(a, b, c, e)))
     refresh(T, (a, b, c, d, e))
 
 

@@ -186,6 +186,7 @@ class SignCache:
         self._xyz = [tuple(p) for p in self.points.tolist()]
         self.memo: dict[int, int] = {}
         self.cross_memo: dict[int, bool] = {}
+        self.overlap_memo: dict[int, bool] = {}  # pairs of tets (crossover)
         self.max_entries = max_entries
         self.computed = 0
 

@@ -20,6 +20,10 @@ class Problem:
         self.hull = hull
         self.signs = SignCache(points)
 
+    def __reduce__(self):
+        # Ship only the points: the receiver rebuilds the hull and starts its own cache.
+        return (prepare, (self.points,))
+
     @property
     def hull_edges(self) -> int:
         return len(self.hull.edge_codes)

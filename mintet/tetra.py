@@ -67,7 +67,7 @@ class IndexedSet:
 class Tetrahedralization:
     """A set of tetrahedra on the points of one :class:`~mintet.problem.Problem`."""
 
-    __slots__ = ("problem", "tets", "faces", "links", "degree", "c23", "c32")
+    __slots__ = ("problem", "tets", "faces", "links", "degree", "c23", "c32", "zkey")
 
     def __init__(self, problem: Problem, tets=()):
         self.problem = problem
@@ -75,6 +75,9 @@ class Tetrahedralization:
         self.faces: dict[int, tuple[int, ...]] = {}
         self.links: dict[int, tuple[int, ...]] = {}
         self.degree: list[int] = [0] * problem.n
+        # XOR of the tets' hashes (tuples of ints hash deterministically): an O(1)
+        # fingerprint of the tet set, for counting distinct chromosomes.
+        self.zkey = 0
         # Flip candidate sets, computed lazily by mintet.flips and kept incrementally.
         self.c23: IndexedSet | None = None
         self.c32: IndexedSet | None = None
@@ -123,6 +126,7 @@ class Tetrahedralization:
         new.degree = self.degree.copy()
         new.c23 = None if self.c23 is None else self.c23.copy()
         new.c32 = None if self.c32 is None else self.c32.copy()
+        new.zkey = self.zkey
         return new
 
     def add_tet(self, t: tuple[int, int, int, int]) -> None:
@@ -130,6 +134,7 @@ class Tetrahedralization:
         a, b, c, d = t
         n = self.problem.n
         self.tets.add(t)
+        self.zkey ^= hash(t)
         faces = self.faces
         for (x, y, z), apex in (((a, b, c), d), ((a, b, d), c), ((a, c, d), b), ((b, c, d), a)):
             fc = (x * n + y) * n + z
@@ -145,6 +150,7 @@ class Tetrahedralization:
         a, b, c, d = t
         n = self.problem.n
         self.tets.remove(t)
+        self.zkey ^= hash(t)
         faces = self.faces
         for (x, y, z), apex in (((a, b, c), d), ((a, b, d), c), ((a, c, d), b), ((b, c, d), a)):
             fc = (x * n + y) * n + z
