@@ -85,6 +85,70 @@ def verify(points: str, result: str) -> None:
     click.echo(f"valid: {len(tets)} tetrahedra, {e} internal edges (n={problem.n})")
 
 
+class _Progress:
+    """A one-line progress display on stderr, only when stderr is a terminal."""
+
+    def __init__(self, total: int, label: str):
+        self.total, self.label = total, label
+        self.tty = sys.stderr.isatty()
+        self.last = 0.0
+
+    def __call__(self, row: dict) -> None:
+        now = time.monotonic()
+        if self.tty and now - self.last > 0.2:
+            self.last = now
+            click.echo(f"\r{self.label}: generation {row['generation']}/{self.total}  best {row['best']}   ", err=True, nl=False)
+
+    def close(self) -> None:
+        if self.tty and self.last:
+            click.echo("\r" + " " * 60 + "\r", err=True, nl=False)
+
+
+@cli.command()
+@click.argument("points", type=click.Path(dir_okay=False))
+@click.option("--init", type=click.Choice(["rp", "op", "pulling", "islands"]), default="rp", show_default=True,
+              help="initializer of the population, or the three-island archipelago")
+@click.option("--mutation", type=click.Choice(["random", "ranking"]), default="random", show_default=True)
+@click.option("--population", type=click.IntRange(min=1), help="population size [40 if n <= 15, else 50]")
+@click.option("--generations", type=click.IntRange(min=0), help="generation budget [20 n]")
+@click.option("--crossover-rate", type=click.FloatRange(0, 1), default=0.05, show_default=True)
+@click.option("--elitism", type=click.IntRange(min=0), default=1, show_default=True)
+@click.option("--mutation-rate", type=click.FloatRange(0, 1), default=0.7, show_default=True)
+@click.option("--flip-rate", type=click.FloatRange(0, 1), default=0.5, show_default=True, help="P(3-2 flip) per mutation")
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("-o", "--output", "out", type=click.Path(dir_okay=False), help="result JSON")
+def solve(points, init, mutation, population, generations, crossover_rate, elitism, mutation_rate, flip_rate, seed, out) -> None:
+    """Run the genetic algorithm on POINTS and report the best tetrahedralization."""
+    from mintet.ga import GAConfig, evolve
+    from mintet.results import result_dict, write_json
+
+    problem = _load(points)
+    cfg = GAConfig(
+        generations=generations, population=population, crossover_rate=crossover_rate, elitism=elitism,
+        mutation_rate=mutation_rate, flip_rate=flip_rate, mutation=mutation, init="rp" if init == "islands" else init,
+    ).resolved(problem.n)
+    progress = _Progress(cfg.generations, "solve")
+    try:
+        if init == "islands":
+            from islands.archipelago import ArchipelagoConfig, run_archipelago
+
+            r = run_archipelago(problem, ArchipelagoConfig(generations=cfg.generations, population=population, ga=cfg),
+                                seed, executor="local", on_generation=progress)
+        else:
+            r = evolve(problem, cfg, seed, callback=progress)
+    finally:
+        progress.close()
+    n = problem.n
+    click.echo(f"initial best: {r.initial_best} internal edges ({r.initial_best + n - 3} tetrahedra)")
+    click.echo(f"final best:   {r.internal_edges} internal edges ({r.tetrahedra} tetrahedra), "
+               f"first reached in generation {r.best_generation} of {r.generations}")
+    click.echo(f"time: {r.seconds:.2f} s  (n={n}, {init}, {mutation} mutation, seed {seed}; verified)")
+    if out:
+        write_json(out, result_dict(r.best, f"ga_{init}_{mutation}", seed, initial_best=r.initial_best,
+                                    best_generation=r.best_generation, generations=r.generations,
+                                    seconds=r.seconds, config=cfg.to_dict()))
+
+
 def main(argv=None) -> None:
     """Entry point: run the group, turning every expected failure into one line."""
     try:

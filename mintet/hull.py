@@ -61,6 +61,7 @@ class _Facets:
 
     def __init__(self, points: np.ndarray, cap: int = 64):
         self.P = points
+        self.xyz = points.tolist()
         self.v = np.zeros((cap, 3), dtype=np.int64)
         self.nrm = np.zeros((cap, 3))
         self.off = np.zeros(cap)
@@ -79,22 +80,22 @@ class _Facets:
                 grown[: len(arr)] = arr
                 setattr(self, name, grown)
         i = self.m
-        P = self.P
-        A, B, C = P[a], P[b], P[c]
-        v, w = B - A, C - A
-        nrm = np.cross(v, w)
-        absn = np.array(
-            [
-                abs(v[1] * w[2]) + abs(v[2] * w[1]),
-                abs(v[2] * w[0]) + abs(v[0] * w[2]),
-                abs(v[0] * w[1]) + abs(v[1] * w[0]),
-            ]
-        )
+        # Scalar arithmetic: numpy's per-call overhead dominates for one facet.
+        X = self.xyz
+        ax, ay, az = X[a]
+        bx, by, bz = X[b]
+        cx, cy, cz = X[c]
+        vx, vy, vz = bx - ax, by - ay, bz - az
+        wx, wy, wz = cx - ax, cy - ay, cz - az
+        nx, ny, nz = vy * wz - vz * wy, vz * wx - vx * wz, vx * wy - vy * wx
+        mx = abs(vy * wz) + abs(vz * wy)
+        my = abs(vz * wx) + abs(vx * wz)
+        mz = abs(vx * wy) + abs(vy * wx)
         self.v[i] = (a, b, c)
-        self.nrm[i] = nrm
-        self.off[i] = nrm @ A
-        self.absn[i] = absn
-        self.absoff[i] = absn @ np.abs(A)
+        self.nrm[i] = (nx, ny, nz)
+        self.off[i] = nx * ax + ny * ay + nz * az
+        self.absn[i] = (mx, my, mz)
+        self.absoff[i] = mx * abs(ax) + my * abs(ay) + mz * abs(az)
         self.alive[i] = True
         self.edge[(a, b)] = i
         self.edge[(b, c)] = i

@@ -222,7 +222,8 @@ def test_orient3d_extreme_magnitudes(a, b, c, d, k):
 def _nearly_coplanar_cases(seed: int, count: int):
     rng = np.random.default_rng(seed)
     for _ in range(count):
-        a, b, c = rng.uniform(-1, 1, (3, 3)) + rng.uniform(-100, 100, 3)
+        # spread comparable to the coordinates' magnitude: the differences round too
+        a, b, c = rng.uniform(-1, 1, (3, 3))
         s, t = rng.uniform(0, 1, 2)
         d = a + s * (b - a) + t * (c - a)
         d = np.array([ulp_shift(x, int(k)) for x, k in zip(d, rng.integers(-2, 3, 3))])
@@ -230,35 +231,43 @@ def _nearly_coplanar_cases(seed: int, count: int):
 
 
 def test_naive_float_sign_is_wrong_where_orient3d_is_exact():
-    wrong_naive = wrong_linalg = 0
+    wrong_naive = wrong_linalg = opposite = 0
     for a, b, c, d in _nearly_coplanar_cases(12345, 400):
         ex = frac_orient(a, b, c, d)
+        assert ex != 0  # d is a few ulps off the plane
         assert orient3d(a, b, c, d) == ex
+        assert orient3d(tuple(a), tuple(b), tuple(c), tuple(d)) == ex
         assert orient3d_exact(a, b, c, d) == ex
         assert orient3d_signs(np.array([a, b, c, d]), np.array([[0, 1, 2, 3]]))[0] == ex
-        wrong_naive += naive_sign(a, b, c, d) != ex
+        nv = naive_sign(a, b, c, d)
+        wrong_naive += nv != ex
+        opposite += nv == -ex
         wrong_linalg += linalg_sign(a, b, c, d) != ex
-    # The float determinant is garbage on these inputs; the filter must notice every time.
-    assert wrong_naive > 20 and wrong_linalg > 20
+    # The float determinant is garbage on these inputs (often the opposite sign);
+    # the filter must notice every time.
+    assert wrong_naive > 20 and wrong_linalg > 20 and opposite > 10
 
 
 def test_explicit_exactness_example():
-    """One fixed quadruple: d is the float nearest to a point of plane abc, one ulp off."""
+    """One fixed quadruple: d is two ulps (in z) off the float nearest to a point of plane abc.
+
+    The textbook float determinant says -1; the exact sign is +1.
+    """
     a = (0.1, 0.2, 0.3)
     b = (1.7, -0.4, 2.9)
     c = (-3.3, 5.1, 0.7)
-    base = [a[i] + 0.3 * (b[i] - a[i]) + 0.45 * (c[i] - a[i]) for i in range(3)]
-    found = None
-    for k in itertools.product(range(-2, 3), repeat=3):
-        d = tuple(ulp_shift(x, j) for x, j in zip(base, k))
-        ex = frac_orient(a, b, c, d)
-        if ex != 0 and naive_sign(a, b, c, d) == -ex:
-            found = d, ex
-            break
-    assert found is not None, "expected a quadruple where the naive float sign is the opposite of the exact one"
-    d, ex = found
-    assert orient3d(a, b, c, d) == ex == orient3d_exact(a, b, c, d)
-    assert naive_sign(a, b, c, d) != ex
+    d = tuple(float.fromhex(h) for h in ("-0x1.e666666666667p-1", "0x1.1ccccccccccccp+1", "0x1.428f5c28f5c27p+0"))
+    assert frac_orient(a, b, c, d) == 1
+    assert naive_sign(a, b, c, d) == -1  # the plain float formula gets the sign wrong
+    assert orient3d(a, b, c, d) == 1
+    assert orient3d_exact(a, b, c, d) == 1
+    assert orient3d(b, a, c, d) == -1
+    P = np.array([a, b, c, d])
+    assert orient3d_signs(P, [[0, 1, 2, 3], [1, 0, 2, 3], [3, 2, 1, 0]]).tolist() == [1, -1, 1]
+    assert SignCache(P).orient(0, 1, 2, 3) == 1
+    # Naively, d and its neighbour one ulp up in y are on the same side; exactly they are not.
+    d2 = (d[0], ulp_shift(d[1], 1), d[2])
+    assert frac_orient(a, b, c, d2) == -1 == orient3d(a, b, c, d2)
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])

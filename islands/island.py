@@ -1,0 +1,144 @@
+"""One island: a GA population that evolves k generations, hands out elites, takes migrants.
+
+:class:`Island` is plain Python; :func:`remote_island` wraps it as a Ray actor
+class.  Everything that crosses an island boundary is plain data (points, a
+GAConfig, a seed, stat dicts, tet lists), so the same object behaves
+identically in-process and as an actor.  Migrants always travel as tet lists
+and are rebuilt on arrival, also in-process: a rebuilt chromosome has its
+candidate sets in canonical order, a copy keeps its history's order, and the
+two would draw different flips from the same random numbers.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from mintet.flips import ensure_candidates
+from mintet.ga import GAConfig, Population, initial_population
+from mintet.problem import prepare
+from mintet.rngs import Stream
+from mintet.tetra import Tetrahedralization
+
+__all__ = ["Island", "ROW_COLUMNS", "remote_island"]
+
+# The columns of a per-(island, generation) statistics row, in order ("seconds" is timing).
+ROW_COLUMNS = (
+    "island",
+    "init",
+    "mutation",
+    "generation",
+    "best",
+    "mean",
+    "worst",
+    "distinct",
+    "flips_23",
+    "flips_32",
+    "crossovers",
+    "migrants_in",
+    "seconds",
+)
+
+TetList = list[list[int]]
+
+
+class Island:
+    """A population of one GA configuration on one point set, driven from outside.
+
+    ``config`` is resolved for n points (init, mutation, population, generations
+    and target are all taken from it); ``seed`` (int or SeedSequence) is the
+    island's whole randomness; ``offset`` starts the op/pulling cycle elsewhere
+    so that two islands with the same initializer do not start identical.
+    """
+
+    def __init__(self, points, config: GAConfig, seed, *, index: int = 0, offset: int = 0):
+        t0 = time.perf_counter()
+        self.index = index
+        self.problem = prepare(points)
+        self.config = config.resolved(self.problem.n)
+        stream = Stream(np.random.default_rng(seed))
+        members = initial_population(self.problem, self.config.init, self.config.population, stream, offset)
+        self.population = Population(self.problem, self.config, stream, members)
+        self._arrived = 0  # migrants accepted since the last generation: reported in the next row
+        zero = dict(flips_23=0, flips_32=0, crossovers=0)
+        self._initial = self._row(self.population.stats(**zero), time.perf_counter() - t0)
+
+    def _row(self, stats: dict, seconds: float) -> dict:
+        row = {"island": self.index, "init": self.config.init, "mutation": self.config.mutation}
+        row.update({c: stats[c] for c in ROW_COLUMNS[3:11]})
+        row["migrants_in"] = self._arrived
+        row["seconds"] = seconds
+        self._arrived = 0
+        return row
+
+    def initial(self) -> dict:
+        """The generation-0 row (the initial population; seconds = time to build it)."""
+        return dict(self._initial)
+
+    def evolve(self, k: int) -> list[dict]:
+        """Run up to k generations (fewer once done or out of budget); one row per generation.
+
+        A row's ``migrants_in`` counts the migrants accepted just before that generation.
+        """
+        rows = []
+        pop = self.population
+        for _ in range(k):
+            if self.done() or pop.generation >= self.config.generations:
+                break
+            t0 = time.perf_counter()
+            stats = pop.step()
+            rows.append(self._row(stats, time.perf_counter() - t0))
+        return rows
+
+    def emigrants(self, m: int) -> list[TetList]:
+        """Tet lists of the m best current chromosomes, best first."""
+        return [T.tet_array().tolist() for T in self.population.emigrants(m)]
+
+    def immigrate(self, tet_lists: list[TetList]) -> int:
+        """Offer migrants (in the given order) to fair replacement; returns how many entered.
+
+        Each migrant replaces the current worst non-elite chromosome only if strictly better.
+        """
+        migrants = []
+        for tets in tet_lists:
+            T = Tetrahedralization(self.problem, tets)
+            ensure_candidates(T)
+            migrants.append(T)
+        accepted = self.population.immigrate(migrants)
+        self._arrived += accepted
+        return accepted
+
+    def best(self) -> tuple[int, TetList]:
+        """(internal edges, tets) of the best chromosome this island has ever held."""
+        T = self.population.best_ever
+        return T.internal_edges, T.tet_array().tolist()
+
+    def report(self) -> dict:
+        """The island's final summary: best, best_generation, generation, migrants_in, tets."""
+        pop = self.population
+        edges, tets = self.best()
+        return {
+            "island": self.index,
+            "best": edges,
+            "best_generation": pop.best_generation,
+            "generation": pop.generation,
+            "migrants_in": pop.migrants_in,
+            "tets": tets,
+        }
+
+    def done(self) -> bool:
+        """Has the island's best reached the target?"""
+        return self.population.done()
+
+
+def remote_island(**options):
+    """``ray.remote(Island)`` (with actor ``options``), built on call so importing needs no Ray.
+
+    Actors keep Ray's default of 1 CPU to be placed and 0 while alive, so three
+    islands fit on a 2-CPU machine (they then share its cores).
+    """
+    import ray
+
+    cls = ray.remote(Island)
+    return cls.options(**options) if options else cls

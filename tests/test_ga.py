@@ -1,0 +1,180 @@
+"""The GA: crossover validity and conservation, elitism, determinism, known optima."""
+
+from collections import Counter
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from mintet import flips
+from mintet.crossover import component, crossover, overlap
+from mintet.errors import InputError
+from mintet.ga import GAConfig, Population, evolve, initial_population
+from mintet.initializers import ordered_peeling, pulling, random_peeling
+from mintet.localsearch import ga_flip_budget, local_search
+from mintet.points import bi_umbrella, sphere, stacked
+from mintet.problem import prepare
+from mintet.rngs import Stream
+from mintet.tetra import verify
+
+
+def _walk(T, stream, k):
+    T = T.copy()
+    for _ in range(k):
+        flips.mutate(T, stream)
+    return T
+
+
+def _parents(n, seed):
+    pb = prepare(sphere(n, seed))
+    rng = np.random.default_rng(seed)
+    s = Stream(rng)
+    pool = [random_peeling(pb, rng), ordered_peeling(pb, "y"), pulling(pb)]
+    a = _walk(pool[int(rng.integers(3))], s, int(rng.integers(0, 30)))
+    b = _walk(pool[int(rng.integers(3))], s, int(rng.integers(0, 30)))
+    return pb, a, b, s
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(6, 24), seed=st.integers(0, 10_000))
+def test_crossover_children_verify_and_conserve_tets(n, seed):
+    pb, a, b, s = _parents(n, seed)
+    before_a, before_b = set(a.tets), set(b.tets)
+    x = crossover(a, b, s)
+    assert a.tets == before_a and b.tets == before_b  # parents untouched
+    for child in (x.child1, x.child2):
+        v = child.verify()
+        assert v, v.reason
+        assert child.tetrahedra == child.internal_edges + n - 3
+        c23, c32 = flips.recompute_candidates(child)
+        flips.ensure_candidates(child)  # kept if the parent kept them, else built now
+        assert set(child.c23.items) == c23 and set(child.c32.items) == c32
+    # The multiset union of the children equals that of the parents.
+    assert Counter(x.child1.tets) + Counter(x.child2.tets) == Counter(a.tets) + Counter(b.tets)
+    if x.effective:
+        assert x.child1.tets not in (a.tets, b.tets) and x.child2.tets not in (a.tets, b.tets)
+
+
+def test_component_is_closed_under_overlap():
+    pb, a, b, s = _parents(16, 7)
+    D1, D2 = a.tets - b.tets, b.tets - a.tets
+    seeds = sorted(D1)[:1]
+    C1, C2 = component(a, b, seeds)
+    # No tet outside the component overlaps a tet inside it (brute force over all pairs).
+    for t in D2 - C2:
+        assert not any(overlap(pb.signs, u, t) for u in C1)
+    for t in D1 - C1:
+        assert not any(overlap(pb.signs, u, t) for u in C2)
+    # Both sides of a component cover the same volume (exactly).
+    from mintet.predicates import det6_exact
+
+    ints = pb.hull.exact_ints
+    assert sum(map(abs, det6_exact(ints, sorted(C1)))) == sum(map(abs, det6_exact(ints, sorted(C2))))
+
+
+def test_overlap_matches_a_geometric_witness():
+    pb = prepare(sphere(12, 3))
+    rng = np.random.default_rng(0)
+    T1 = random_peeling(pb, rng)
+    T2 = pulling(pb, 5)
+    P = pb.points
+    for s in sorted(T1.tets - T2.tets)[:6]:
+        for t in sorted(T2.tets - T1.tets):
+            # A random interior point of s inside t proves overlap; never seen when overlap() is False.
+            w = rng.dirichlet(np.ones(4), size=300)
+            q = w @ P[list(s)]
+            A = np.c_[P[list(t)], np.ones(4)].T
+            bary = np.linalg.solve(A, np.c_[q, np.ones(len(q))].T).T
+            inside = (bary > 1e-9).all(axis=1).any()
+            if inside:
+                assert overlap(pb.signs, s, t)
+
+
+def test_every_chromosome_verifies_in_check_mode_and_elitism_holds():
+    pb = prepare(sphere(14, 2))
+    cfg = GAConfig(generations=40, crossover_rate=0.5, check="all", target=None)
+    pop = Population(pb, cfg, Stream(np.random.default_rng(3)))
+    best = min(pop.fitness())
+    for _ in range(40):
+        s = pop.step()
+        assert s["best"] <= best  # elitism: the best never gets worse
+        best = s["best"]
+        # At most one flip per non-elite child; crossovers are only counted when attempted.
+        assert s["flips_23"] + s["flips_32"] <= len(pop.members) - cfg.elitism
+        assert s["crossovers"] <= s["crossover_attempts"]
+        assert 1 <= s["distinct"] <= len(pop.members)
+
+
+def test_evolve_is_reproducible_and_seed_dependent():
+    X = sphere(18, 4)
+    cfg = GAConfig(generations=60, crossover_rate=0.3)
+    r1, r2 = evolve(X, cfg, seed=11), evolve(X, cfg, seed=11)
+    assert r1.history == r2.history
+    assert r1.best.tets == r2.best.tets
+    r3 = evolve(X, cfg, seed=12)
+    assert r3.history != r1.history
+
+
+def test_evolve_is_independent_of_other_work_in_the_process():
+    X = sphere(16, 5)
+    cfg = GAConfig(generations=40, crossover_rate=0.3)
+    r1 = evolve(X, cfg, seed=1)
+    evolve(sphere(16, 6), cfg, seed=1)
+    evolve(X, GAConfig(generations=10, mutation="ranking"), seed=9)
+    r2 = evolve(X, cfg, seed=1)
+    assert r1.history == r2.history and r1.best.tets == r2.best.tets
+
+
+@pytest.mark.parametrize("n", [10, 20, 30])
+def test_stacked_polytopes_reach_zero_internal_edges(n):
+    r = evolve(stacked(n, n), GAConfig(), seed=0)
+    assert r.internal_edges == 0 and r.tetrahedra == n - 3
+    assert verify(r.best.problem, r.best.tet_array())
+
+
+@pytest.mark.parametrize("k", [4, 6, 8])
+def test_bi_umbrellas_reach_one_internal_edge(k):
+    r = evolve(bi_umbrella(k, k), GAConfig(target=1), seed=0)
+    assert r.internal_edges == 1 and r.tetrahedra == k
+
+
+def test_initial_population_cycles_and_counts_distinct():
+    pb = prepare(sphere(20, 1))
+    s = Stream(np.random.default_rng(0))
+    op = initial_population(pb, "op", 12, s)
+    assert len({T.zkey for T in op}) <= 6
+    pu = initial_population(pb, "pulling", 5, s)
+    deg = pb.hull.degree
+    assert [T.tetrahedra for T in pu] == sorted(T.tetrahedra for T in pu)  # highest degree first
+    assert pu[0].tetrahedra == 2 * 20 - 4 - deg.max()
+    pop = Population(pb, GAConfig(init="op", population=12), s)
+    assert pop.stats()["distinct"] == len({frozenset(T.tets) for T in pop.members})
+
+
+def test_ranking_mutation_runs_and_verifies():
+    r = evolve(sphere(15, 3), GAConfig(mutation="ranking", generations=60), seed=2)
+    assert r.best.verify()
+    assert r.internal_edges <= r.initial_best
+
+
+def test_config_rejects_bad_values():
+    with pytest.raises(InputError):
+        GAConfig(init="nope").resolved(10)
+    with pytest.raises(InputError):
+        GAConfig(mutation_rate=1.5).resolved(10)
+    with pytest.raises(InputError):
+        GAConfig(population=3, elitism=4).resolved(10)
+    c = GAConfig().resolved(15)
+    assert (c.population, c.generations) == (40, 300)
+    assert GAConfig().resolved(16).population == 50
+
+
+def test_local_search_verifies_and_respects_budget():
+    X = sphere(20, 2)
+    budget = 500
+    r = local_search(X, budget, seed=3)
+    assert r.best.verify()
+    assert sum(h["flips_23"] + h["flips_32"] for h in r.history) <= budget + 2
+    assert r.internal_edges <= r.initial_best
+    assert ga_flip_budget(GAConfig(), 30) == round(0.7 * 49 * 600)
+    assert local_search(stacked(20, 1), 5000, seed=0).internal_edges == 0
