@@ -32,14 +32,20 @@ def _load(points_path: str):
 
 @cli.command()
 @click.argument("kind")
-@click.option("--n", "n", type=click.IntRange(min=1), required=True, help="number of points")
+@click.option("--n", "n", type=click.IntRange(min=1), help="number of points (solids: fixed, prisms: 2k)")
 @click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--perturb", type=click.FloatRange(min=0, min_open=True), help="move coordinates by up to this fraction of the size")
 @click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), help=".csv, .npy, .json or .off")
-def gen(kind: str, n: int, seed: int, out: str) -> None:
-    """Generate a point set of KIND (sphere, stacked, bi-umbrella, ...) and write it."""
+def gen(kind: str, n: int | None, seed: int, perturb: float | None, out: str) -> None:
+    """Generate a point set of KIND and write it.
+
+    KIND: sphere, stacked, bi-umbrella, or a solid: cube, octahedron, prism,
+    antiprism, cuboctahedron, truncated-tetrahedron, truncated-octahedron,
+    rhombic-dodecahedron, icosahedron, dodecahedron.
+    """
     from mintet.points import generate, write_points
 
-    pts = generate(kind, n, seed)
+    pts = generate(kind, n, seed, perturb)
     write_points(out, pts)
     click.echo(f"{kind}: {len(pts)} points (seed {seed}) -> {out}")
 
@@ -147,6 +153,13 @@ def solve(points, init, mutation, population, generations, crossover_rate, eliti
         write_json(out, result_dict(r.best, f"ga_{init}_{mutation}", seed, initial_best=r.initial_best,
                                     best_generation=r.best_generation, generations=r.generations,
                                     seconds=r.seconds, config=cfg.to_dict()))
+
+
+from cli.run import run as _run  # noqa: E402
+cli.add_command(_run)
+
+from cli.analysis import table as _table, plot as _plot, show as _show  # noqa: E402
+for _c in (_table, _plot, _show): cli.add_command(_c)
 
 
 def main(argv=None) -> None:

@@ -12,6 +12,7 @@ two would draw different flips from the same random numbers.
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -20,6 +21,9 @@ from mintet.ga import GAConfig, Population, initial_population
 from mintet.problem import prepare
 from mintet.rngs import Stream
 from mintet.tetra import Tetrahedralization
+
+if TYPE_CHECKING:  # Ray is imported only when an actor class is asked for
+    from ray.actor import ActorClass
 
 __all__ = ["Island", "ROW_COLUMNS", "remote_island"]
 
@@ -109,6 +113,12 @@ class Island:
         self._arrived += accepted
         return accepted
 
+    def epoch(self, tet_lists: list[TetList], k: int, m: int) -> tuple[list[dict], list[TetList]]:
+        """immigrate(tet_lists), evolve(k), emigrants(m): one epoch in one call (one Ray round trip)."""
+        self.immigrate(tet_lists)
+        rows = self.evolve(k)
+        return rows, self.emigrants(m)
+
     def best(self) -> tuple[int, TetList]:
         """(internal edges, tets) of the best chromosome this island has ever held."""
         T = self.population.best_ever
@@ -132,7 +142,7 @@ class Island:
         return self.population.done()
 
 
-def remote_island(**options):
+def remote_island(**options) -> ActorClass:
     """``ray.remote(Island)`` (with actor ``options``), built on call so importing needs no Ray.
 
     Actors keep Ray's default of 1 CPU to be placed and 0 while alive, so three

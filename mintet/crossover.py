@@ -53,18 +53,21 @@ def _overlap(signs, s: tuple, t: tuple) -> bool:
             if hi_s <= lo_t or hi_t <= lo_s:
                 return False
     cross = signs.crosses
+    memo = signs.cross_memo
+    n = signs.n
     for u, v in ((s, t), (t, s)):
         for i, j in _EDGES:
-            d, e = u[i], u[j]
-            if d in v or e in v:
-                # An edge sharing a vertex with a triangle cannot cross it properly.
-                for a, b, c in _TRIS:
-                    A, B, C = v[a], v[b], v[c]
-                    if d != A and d != B and d != C and e != A and e != B and e != C and cross(A, B, C, d, e):
-                        return True
-                continue
+            d, e = u[i], u[j]  # d < e: tets are sorted
+            shared = d in v or e in v
             for a, b, c in _TRIS:
-                if cross(v[a], v[b], v[c], d, e):
+                A, B, C = v[a], v[b], v[c]
+                # An edge sharing a vertex with a triangle cannot cross it properly.
+                if shared and (d == A or d == B or d == C or e == A or e == B or e == C):
+                    continue
+                r = memo.get((((A * n + B) * n + C) * n + d) * n + e)
+                if r is None:
+                    r = cross(A, B, C, d, e)
+                if r:
                     return True
     return False
 
@@ -177,6 +180,10 @@ def crossover(T1: Tetrahedralization, T2: Tetrahedralization, stream: Stream) ->
         return Crossed(T1.copy(), T2.copy(), False)
     a = _swap(first, C1, C2)
     b = _swap(second, C2, C1)
+    if T1.problem.degenerate and not (a.verify() and b.verify()):
+        # With coplanar points a region's boundary may be triangulated differently in
+        # the two parents (and (2,2) overlaps escape the (2,3) test): reject the swap.
+        return Crossed(T1.copy(), T2.copy(), False)
     if first is T2:
         a, b = b, a
     return Crossed(a, b, True)

@@ -24,6 +24,7 @@ from __future__ import annotations
 from itertools import combinations
 
 from .rngs import Stream
+from .hull import face_code
 from .tetra import IndexedSet, Tetrahedralization
 
 __all__ = [
@@ -75,28 +76,113 @@ def recompute_candidates(T: Tetrahedralization) -> tuple[set[int], set[int]]:
 
 
 def ensure_candidates(T: Tetrahedralization) -> None:
-    """Build ``T.c23`` / ``T.c32`` if they are not kept yet (in a canonical order)."""
+    """Build the candidate sets if they are not kept yet (in a canonical order).
+
+    ``c22`` / ``c44`` (the degenerate flips) exist only on degenerate problems.
+    """
     if T.c23 is None or T.c32 is None:
         c23, c32 = recompute_candidates(T)
         T.c23 = IndexedSet(sorted(c23))
         T.c32 = IndexedSet(sorted(c32))
+        if T.problem.degenerate:
+            c22, c44 = recompute_neutral(T)
+            T.c22 = IndexedSet(sorted(c22))
+            T.c44 = IndexedSet(sorted(c44))
 
 
-def refresh(T: Tetrahedralization, verts) -> None:
-    """Re-examine every triangle and edge on five vertices after a flip on them."""
-    v = sorted(verts)
+# -- the degenerate flips: 2-2 on a boundary facet, 4-4 around a coplanar quadrilateral --
+
+
+def _split22(T: Tetrahedralization, ec: int):
+    """For a boundary diagonal ac: (a, c, b, d, x) if its 2-2 flip is legal, else None."""
+    lk = T.links.get(ec)
+    if lk is None or len(lk) != 3 or ec not in T.problem.hull.diagonals:
+        return None
+    n = T.problem.n
+    a, c = divmod(ec, n)
+    faces = T.faces
+    inner = [v for v in lk if len(faces.get(face_code(n, a, c, v), ())) == 2]
+    if len(inner) != 1:
+        return None
+    x = inner[0]
+    b, d = sorted(v for v in lk if v != x)
+    # Two tets abc-x and acd-x; abcd convex: a and c strictly on opposite sides of bd.
+    o = T.problem.signs.orient
+    if o(b, d, x, a) * o(b, d, x, c) < 0:
+        return a, c, b, d, x
+    return None
+
+
+def _split44(T: Tetrahedralization, ec: int):
+    """For an internal edge ac of link size 4: (a, c, b, d, x, y) if its 4-4 flip is legal, else None."""
+    lk = T.links.get(ec)
+    if lk is None or len(lk) != 4 or ec in T.problem.hull.edge_codes:
+        return None
+    n = T.problem.n
+    a, c = divmod(ec, n)
+    o = T.problem.signs.orient
+    p = min(lk)
+    near = T.faces.get(face_code(n, a, c, p), ())  # the link neighbours of p
+    if len(near) != 2:  # not a link cycle (a crossover child being checked)
+        return None
+    q = next(v for v in lk if v != p and v not in near)
+    for b, d in ((p, q), tuple(sorted(near))):
+        if o(a, c, b, d) == 0:
+            x, y = sorted(v for v in lk if v not in (b, d))
+            b, d = min(b, d), max(b, d)
+            if o(b, d, x, a) * o(b, d, x, c) < 0:
+                return a, c, b, d, x, y
+    return None
+
+
+def recompute_neutral(T: Tetrahedralization) -> tuple[set[int], set[int]]:
+    """Legal 2-2 boundary diagonals and 4-4 edges from scratch."""
+    return ({e for e in T.links if _split22(T, e)}, {e for e in T.links if _split44(T, e)})
+
+
+def _check_neutral(T: Tetrahedralization, pairs) -> None:
+    n = T.problem.n
+    for d, e in pairs:
+        ec = d * n + e
+        for cands, split in ((T.c22, _split22), (T.c44, _split44)):
+            if split(T, ec):
+                cands.add(ec)
+            else:
+                cands.discard(ec)
+
+
+def flip22(T: Tetrahedralization, ec: int) -> None:
+    """The 2-2 flip of boundary diagonal ac: abc-x, acd-x -> abd-x, bcd-x (same edge count)."""
+    ensure_candidates(T)
+    a, c, b, d, x = _split22(T, ec)
+    for t in (_s4(a, b, d, x), _s4(b, c, d, x)):
+        T.add_tet(t)
+    for t in (_s4(a, b, c, x), _s4(a, c, d, x)):
+        T.remove_tet(t)
+    refresh(T, (a, b, c, d, x))
+
+
+def flip44(T: Tetrahedralization, ec: int) -> None:
+    """The 4-4 flip of edge ac across coplanar convex abcd: abc-x, acd-x, abc-y, acd-y -> abd-*, bcd-*."""
+    ensure_candidates(T)
+    a, c, b, d, x, y = _split44(T, ec)
+    for t in (_s4(a, b, d, x), _s4(b, c, d, x), _s4(a, b, d, y), _s4(b, c, d, y)):
+        T.add_tet(t)
+    for t in (_s4(a, b, c, x), _s4(a, c, d, x), _s4(a, b, c, y), _s4(a, c, d, y)):
+        T.remove_tet(t)
+    refresh(T, (a, b, c, d, x, y))
+
+
+def _check_faces(T: Tetrahedralization, tris) -> None:
+    """Re-decide 2-3 candidacy of the given sorted triangles."""
     n = T.problem.n
     nn = n * n
     faces = T.faces
-    links = T.links
-    c23, c32 = T.c23, T.c32
+    c23 = T.c23
+    in23 = c23.pos
     signs = T.problem.signs
     memo = signs.cross_memo
-    cross_face = signs.crosses_face
-    cross_link = signs.crosses_link
-    hull_edges = T.problem.hull.edge_codes
-    for i, j, k in _TRIPLES:
-        a, b, c = v[i], v[j], v[k]
+    for a, b, c in tris:
         fc = (a * n + b) * n + c
         ap = faces.get(fc)
         if ap is not None and len(ap) == 2:
@@ -105,24 +191,52 @@ def refresh(T: Tetrahedralization, verts) -> None:
                 d, e = e, d
             r = memo.get(fc * nn + d * n + e)
             if r is None:
-                r = cross_face(a, b, c, d, e)
+                r = signs.crosses_face(a, b, c, d, e)
             if r:
-                c23.add(fc)
+                if fc not in in23:
+                    c23.add(fc)
                 continue
-        c23.discard(fc)
-    for i, j in _PAIRS:
-        d, e = v[i], v[j]
+        if fc in in23:
+            c23.discard(fc)
+
+
+def _check_edges(T: Tetrahedralization, pairs) -> None:
+    """Re-decide 3-2 candidacy of the given sorted edges."""
+    n = T.problem.n
+    nn = n * n
+    links = T.links
+    c32 = T.c32
+    in32 = c32.pos
+    signs = T.problem.signs
+    memo = signs.cross_memo
+    hull_edges = T.problem.hull.edge_codes
+    for d, e in pairs:
         ec = d * n + e
         lk = links.get(ec)
         if lk is not None and len(lk) == 3 and ec not in hull_edges:
             a, b, c = sorted(lk)
             r = memo.get(((a * n + b) * n + c) * nn + ec)
             if r is None:
-                r = cross_link(a, b, c, d, e)
+                r = signs.crosses_link(a, b, c, d, e)
             if r:
-                c32.add(ec)
+                if ec not in in32:
+                    c32.add(ec)
                 continue
-        c32.discard(ec)
+        if ec in in32:
+            c32.discard(ec)
+
+
+def refresh(T: Tetrahedralization, verts) -> None:
+    """Re-examine every triangle and edge on the given vertices (after any change on them)."""
+    v = sorted(set(verts))
+    _check_faces(T, list(combinations(v, 3)))
+    _check_edges(T, list(combinations(v, 2)))
+    if T.c22 is not None:
+        _check_neutral(T, combinations(v, 2))
+
+
+def _pair(x: int, y: int) -> tuple[int, int]:
+    return (x, y) if x < y else (y, x)
 
 
 def refresh_tets(T: Tetrahedralization, tets) -> None:
@@ -144,6 +258,8 @@ def refresh_tets(T: Tetrahedralization, tets) -> None:
             T.c32.add(e)
         else:
             T.c32.discard(e)
+    if T.c22 is not None:
+        _check_neutral(T, [divmod(e, n) for e in sorted(es)])
 
 
 def _s3(x: int, y: int, z: int) -> tuple[int, int, int]:
@@ -204,7 +320,21 @@ def flip23(T: Tetrahedralization, fc: int) -> None:
         faces[(x * n + y) * n + z] = ap
         T._link_add(x, y, z)
     _replace_tets(T, (_s4(a, b, c, d), _s4(a, b, c, e)), (_s4(a, b, d, e), _s4(b, c, d, e), _s4(a, c, d, e)))
-    refresh(T, (a, b, c, d, e))
+    # What can have changed: abc is gone; the three new faces and the six outer
+    # faces have new apexes; de is new and its 3-2 (the reverse flip) is legal;
+    # ab, bc, ca lost a link vertex; the six edges from a, b, c to d, e gained
+    # one, so their links now have at least 4 vertices and they cannot be 3-2 edges.
+    T.c23.discard(fc)
+    _check_faces(T, [_s3(a, d, e), _s3(b, d, e), _s3(c, d, e), _s3(a, b, d), _s3(b, c, d), _s3(a, c, d),
+                     _s3(a, b, e), _s3(b, c, e), _s3(a, c, e)])
+    T.c32.add(d * n + e if d < e else e * n + d)
+    c32 = T.c32
+    for x in (a, b, c):
+        for y in (d, e):
+            c32.discard(x * n + y if x < y else y * n + x)
+    _check_edges(T, ((a, b), (b, c), (a, c)))
+    if T.c22 is not None:
+        _check_neutral(T, combinations(sorted((a, b, c, d, e)), 2))
 
 
 def flip32(T: Tetrahedralization, ec: int) -> None:
@@ -222,7 +352,23 @@ def flip32(T: Tetrahedralization, ec: int) -> None:
     faces[(a * n + b) * n + c] = (d, e)
     T._link_add(a, b, c)
     _replace_tets(T, (_s4(a, b, d, e), _s4(b, c, d, e), _s4(a, c, d, e)), (_s4(a, b, c, d), _s4(a, b, c, e)))
-    refresh(T, (a, b, c, d, e))
+    # The mirror image of flip23: ade, bde, cde and de are gone; abc is new and
+    # its 2-3 is the reverse flip; ab, bc, ca gained a link vertex (>= 4 now);
+    # the six edges from a, b, c to d, e lost one.
+    c23 = T.c23
+    for x in (a, b, c):
+        y, z, w = _s3(x, d, e)
+        c23.discard((y * n + z) * n + w)
+    c23.add((a * n + b) * n + c)
+    _check_faces(T, [_s3(a, b, d), _s3(b, c, d), _s3(a, c, d), _s3(a, b, e), _s3(b, c, e), _s3(a, c, e)])
+    c32 = T.c32
+    c32.discard(ec)
+    c32.discard(a * n + b)
+    c32.discard(b * n + c)
+    c32.discard(a * n + c)
+    _check_edges(T, [_pair(x, y) for x in (a, b, c) for y in (d, e)])
+    if T.c22 is not None:
+        _check_neutral(T, combinations(sorted((a, b, c, d, e)), 2))
 
 
 def choose_random(cands: IndexedSet, stream: Stream) -> int:
@@ -259,12 +405,27 @@ def choose_ranked(T: Tetrahedralization, kind: str, stream: Stream) -> int:
     return best[int(stream.random() * len(best))]
 
 
+# On degenerate problems, the share of mutations spent on count-neutral 2-2 / 4-4
+# flips (when any is legal): they re-triangulate coplanar polygons, which 2-3 and
+# 3-2 flips can never do.
+P_NEUTRAL = 0.3
+
+
 def mutate(T: Tetrahedralization, stream: Stream, p32: float = 0.5, ranking: bool = False) -> str | None:
     """One flip: 3-2 with probability p32, else 2-3; the other kind if the chosen has none.
 
-    Returns "32", "23" or None (no legal flip at all).
+    On degenerate problems a share P_NEUTRAL goes to 2-2 / 4-4 flips.
+    Returns "32", "23", "22", "44" or None (no legal flip at all).
     """
     ensure_candidates(T)
+    if T.c22 is not None and (T.c22 or T.c44) and stream.random() < P_NEUTRAL:
+        k22 = len(T.c22)
+        i = int(stream.random() * (k22 + len(T.c44)))
+        if i < k22:
+            flip22(T, T.c22.items[i])
+            return "22"
+        flip44(T, T.c44.items[i - k22])
+        return "44"
     kind = "32" if stream.random() < p32 else "23"
     if kind == "32" and not T.c32:
         kind = "23"

@@ -109,9 +109,14 @@ def initial_population(problem: Problem, init: str, size: int, stream: Stream, o
             T = cache[key]
         elif init == "pulling":
             key = apexes[(i + offset) % len(apexes)]
-            if key not in cache:
-                cache[key] = pulling(problem, key)
-            T = cache[key]
+            if problem.hull.degenerate:
+                # A fresh random triangulation of the polygonal facets per chromosome,
+                # so the population does not start with one frozen choice.
+                T = pulling(problem, key, stream)
+            else:
+                if key not in cache:
+                    cache[key] = pulling(problem, key)
+                T = cache[key]
         else:
             raise InputError(f"unknown initializer {init!r}; choose from: {', '.join(INITS)}")
         ensure_candidates(T)
@@ -129,6 +134,7 @@ class Population:
         self.members: list[Tetrahedralization] = (
             members if members is not None else initial_population(problem, self.config.init, self.config.population, stream)
         )
+        self.fit = [T.internal_edges for T in self.members]  # kept in step with members
         self.generation = 0
         self.best_ever = self.best().copy()
         self.best_generation = 0
@@ -137,25 +143,26 @@ class Population:
 
     # -- queries ---------------------------------------------------------------
     def fitness(self) -> list[int]:
-        return [T.internal_edges for T in self.members]
+        return list(self.fit)
 
     def ranking(self) -> list[int]:
         """Member indices from best to worst; ties by index."""
-        fit = self.fitness()
-        return sorted(range(len(fit)), key=lambda i: (fit[i], i))
+        fit = self.fit
+        return sorted(range(len(fit)), key=fit.__getitem__)  # sort is stable: ties by index
 
     def best(self) -> Tetrahedralization:
-        return self.members[self.ranking()[0]]
+        fit = self.fit
+        return self.members[fit.index(min(fit))]
 
     def distinct(self) -> int:
         return len({T.zkey for T in self.members})
 
     def stats(self, **counts) -> dict:
-        fit = self.fitness()
+        fit = self.fit
         return {
             "generation": self.generation,
             "best": min(fit),
-            "mean": float(np.mean(fit)),
+            "mean": sum(fit) / len(fit),
             "worst": max(fit),
             "distinct": self.distinct(),
             **counts,
@@ -181,8 +188,8 @@ class Population:
         cfg = self.config
         stream = self.stream
         old = self.members
-        fit = self.fitness()
-        order = sorted(range(len(fit)), key=lambda i: (fit[i], i))
+        fit = self.fit
+        order = self.ranking()
         new = [old[i] for i in order[: cfg.elitism]]
         pick = self._roulette(fit)
         ranking = cfg.mutation == "ranking"
@@ -213,6 +220,7 @@ class Population:
                         n32 += 1
                 new.append(T)
         self.members = new
+        self.fit = [T.internal_edges for T in new]
         self.generation += 1
         if cfg.check == "all":
             for T in new:
@@ -237,7 +245,7 @@ class Population:
         elite = set(self.ranking()[: self.config.elitism])
         accepted = 0
         for mig in sorted(migrants, key=lambda T: T.internal_edges):
-            fit = self.fitness()
+            fit = self.fit
             cands = [i for i in range(len(fit)) if i not in elite]
             if not cands:
                 break
@@ -245,6 +253,7 @@ class Population:
             if mig.internal_edges < fit[worst]:
                 ensure_candidates(mig)
                 self.members[worst] = mig
+                self.fit[worst] = mig.internal_edges
                 accepted += 1
         self.migrants_in += accepted
         b = self.best()

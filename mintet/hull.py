@@ -1,16 +1,22 @@
 """Convex hulls, decided exactly: Qhull proposes, exact signs dispose.
 
-A hull is a list of outward-oriented triangles: for facet (a, b, c) every other
-point p has ``orient(a, b, c, p) < 0``.  Qhull's facets are accepted only after
+A hull is a list of outward-oriented facets: convex polygons (triangles in
+general position) whose every other point p has ``orient(a, b, c, p) < 0`` for
+three consecutive corners a, b, c.  ``facets`` is a fan triangulation of them,
+``facet_codes`` every triangle on one facet's corners (the possible boundary
+faces of a tetrahedralization), ``edge_codes`` every segment between corners
+of one facet (the possible boundary edges).  Qhull's facets are accepted only after
 every facet/point sign has been checked exactly (:func:`mintet.predicates.plane_signs`);
 when Qhull's answer fails that check, an exact beneath-beyond construction is
-used instead.  Points in convex position with triangular facets only are
-supported here (no four coplanar points on a facet).
+used instead.  Every point must be a corner of the polyhedron: a point inside a
+facet or in the middle of a hull edge is rejected by name.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from fractions import Fraction
+from itertools import combinations
 
 import numpy as np
 
@@ -50,6 +56,13 @@ class Hull:
     exact_ints: list  # points as exact integer triples, = ints / 2**shift
     shift: int
     volume6: int  # 6 * volume * 2**(3*shift), exact
+    polygons: tuple = ()  # facets as outward cyclic vertex tuples (triangles when simplicial)
+    diagonals: frozenset = frozenset()  # segments across a polygonal facet (not its edges)
+
+    @property
+    def degenerate(self) -> bool:
+        """Does some facet have four or more corners?"""
+        return len(self.polygons) != len(self.facets)
 
     @property
     def n(self) -> int:
@@ -203,8 +216,47 @@ def _fmt(idx, limit: int = 10) -> str:
     return s + (", ..." if len(idx) > limit else "")
 
 
-def _checked(P: np.ndarray, facets: np.ndarray) -> np.ndarray | str:
-    """Outward-oriented facets if they are exactly a simplicial convex hull, else a reason."""
+def _orient2d(p, q, r) -> int:
+    """Exact sign of the 2D orientation of three points (rational arithmetic)."""
+    px, py = Fraction(p[0]), Fraction(p[1])
+    det = (Fraction(q[0]) - px) * (Fraction(r[1]) - py) - (Fraction(q[1]) - py) * (Fraction(r[0]) - px)
+    return (det > 0) - (det < 0)
+
+
+def _polygon(P: np.ndarray, verts: list[int], inside: int):
+    """The coplanar points ``verts`` as an outward polygon (cyclic tuple), or a point that is not a vertex."""
+    Q = P[verts]
+    nrm = np.cross(Q[1] - Q[0], Q[2] - Q[0])
+    for drop in np.argsort(-np.abs(nrm)).tolist():
+        keep = [k for k in range(3) if k != drop]
+        pts = [tuple(Q[i, keep].tolist()) for i in range(len(verts))]
+        # Projection along an axis is injective on the plane iff some projected triangle is not flat.
+        if any(_orient2d(pts[0], pts[i], pts[j]) for i in range(1, len(pts)) for j in range(i + 1, len(pts))):
+            break
+    order = sorted(range(len(pts)), key=lambda i: (Fraction(pts[i][0]), Fraction(pts[i][1])))
+    chain: list[int] = []
+    for seq in (order, order[::-1]):  # Andrew's monotone chain, strict turns only
+        part: list[int] = []
+        for i in seq:
+            while len(part) >= 2 and _orient2d(pts[part[-2]], pts[part[-1]], pts[i]) <= 0:
+                part.pop()
+            part.append(i)
+        chain += part[:-1]
+    if len(chain) != len(verts):
+        bad = sorted(set(range(len(verts))) - set(chain))
+        return ("facet", [verts[i] for i in bad])
+    poly = [verts[i] for i in chain]
+    if orient3d(P[poly[0]], P[poly[1]], P[poly[2]], P[inside]) > 0:
+        poly.reverse()
+    return tuple(poly)
+
+
+def _checked(P: np.ndarray, facets: np.ndarray):
+    """Outward facet polygons if ``facets`` exactly triangulate the hull's boundary, else a reason.
+
+    Coplanar neighbouring triangles are merged into one polygonal facet; a point
+    on a facet's plane that is not a corner of that facet is reported.
+    """
     n = len(P)
     S = plane_signs(P, facets)
     own = np.zeros_like(S, dtype=bool)
@@ -220,27 +272,39 @@ def _checked(P: np.ndarray, facets: np.ndarray) -> np.ndarray | str:
     out = facets.copy()
     flip = pos
     out[flip, 1], out[flip, 2] = facets[flip, 2], facets[flip, 1]
-    used = np.zeros(n, dtype=bool)
-    used[out.ravel()] = True
-    if zero.any():
-        r, p = np.argwhere(zero)[0]
+    polys: list[tuple[int, ...]] = []
+    seen: set[frozenset] = set()
+    for r in range(len(out)):
         tri = out[r].tolist()
-        if used[p]:
-            return ("coplanar", tri + [int(p)])
-        return ("boundary", int(p))
+        if not zero[r].any():
+            polys.append(tuple(tri))
+            continue
+        verts = frozenset(tri) | frozenset(np.flatnonzero(zero[r]).tolist())
+        if verts in seen:
+            continue
+        seen.add(verts)
+        inside = int(np.flatnonzero(S[r] != 0)[0])
+        poly = _polygon(P, sorted(verts), inside)
+        if isinstance(poly, tuple) and poly and poly[0] == "facet":
+            return poly
+        polys.append(poly)
+    used = np.zeros(n, dtype=bool)
+    for poly in polys:
+        used[list(poly)] = True
     if not used.all():
         return ("inside", np.flatnonzero(~used).tolist())
-    # A closed, consistently oriented surface of supporting triangles is the whole hull.
-    directed = {}
-    for a, b, c in out.tolist():
-        for e in ((a, b), (b, c), (c, a)):
+    # A closed, consistently oriented surface of supporting polygons is the whole hull.
+    directed = set()
+    for poly in polys:
+        for i in range(len(poly)):
+            e = (poly[i], poly[(i + 1) % len(poly)])
             if e in directed:
                 return "mixed"
-            directed[e] = True
-    for (a, b) in directed:
+            directed.add(e)
+    for a, b in directed:
         if (b, a) not in directed:
             return "mixed"
-    return out
+    return polys
 
 
 def convex_hull(points: np.ndarray) -> Hull:
@@ -261,27 +325,35 @@ def convex_hull(points: np.ndarray) -> Hull:
             raise InputError("points are not in convex position")
     if isinstance(res, tuple):
         kind, what = res
-        if kind == "coplanar":
+        if kind == "facet":
             raise InputError(
-                f"points {_fmt(what)} are coplanar on a hull facet; "
-                "polyhedra with non-triangular facets are not supported yet"
+                f"point{'s' if len(what) > 1 else ''} {_fmt(what)} lie{'' if len(what) > 1 else 's'} on a hull facet "
+                "or edge without being a corner of it: not a vertex of the polyhedron"
             )
-        if kind == "boundary":
-            raise InputError(f"point {what} is not a vertex of the hull (it lies on the hull's boundary)")
         raise InputError(f"points {_fmt(what)} are not in convex position (they lie inside the hull)")
-    facets = res
-    facet_codes = frozenset(face_code(n, a, b, c) for a, b, c in facets.tolist())
+    polygons = tuple(res)
+    tris = [(p[0], p[i], p[i + 1]) for p in polygons for i in range(1, len(p) - 1)]
+    facets = np.array(tris, dtype=np.int64)
+    facet_codes = set()
     edges = set()
-    for a, b, c in facets.tolist():
-        edges.add(edge_code(n, a, b))
-        edges.add(edge_code(n, b, c))
-        edges.add(edge_code(n, a, c))
+    diagonals = set()
     degree = np.zeros(n, dtype=np.int64)
-    for e in edges:
-        degree[e // n] += 1
-        degree[e % n] += 1
+    for p in polygons:
+        k = len(p)
+        for i in range(k):
+            degree[p[i]] += 1
+        # Any triangle or segment on a facet's corners lies in the facet: boundary faces
+        # and edges of some triangulation of it (all of them, for triangular facets).
+        for x, y, z in combinations(p, 3):
+            facet_codes.add(face_code(n, x, y, z))
+        for i, j in combinations(range(k), 2):
+            ec = edge_code(n, p[i], p[j])
+            edges.add(ec)
+            if (j - i) % k not in (1, k - 1):
+                diagonals.add(ec)
     ints, shift = exact_coordinates(P)
     # Cone from vertex 0 to the facets not containing it: every det has the same sign.
     cone = [(a, b, c, 0) for a, b, c in facets.tolist() if 0 not in (a, b, c)]
     vol6 = -sum(det6_exact(ints, cone))
-    return Hull(P, facets, facet_codes, frozenset(edges), degree, ints, shift, vol6)
+    return Hull(P, facets, frozenset(facet_codes), frozenset(edges), degree, ints, shift, vol6,
+                polygons, frozenset(diagonals))

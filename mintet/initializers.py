@@ -5,7 +5,8 @@ insert the points one at a time and cone each new point to the facets of the
 current hull that it sees (strictly, exactly).  Random peeling uses a random
 insertion order, ordered peeling the order sorted by one axis.  Pulling
 (starring) from vertex v cones v to every hull facet not containing v, giving
-2n - 4 - deg(v) tetrahedra.
+2n - 4 - deg(v) tetrahedra on a simplicial polytope (a polygonal facet with k
+corners gives k - 2).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ __all__ = [
     "random_peeling",
     "ordered_peeling",
     "pulling",
+    "triangulate_polygon",
     "max_degree_vertex",
     "pulling_order",
     "delaunay",
@@ -74,12 +76,40 @@ def pulling_order(problem: Problem) -> list[int]:
     return sorted(range(problem.n), key=lambda v: (-int(deg[v]), v))
 
 
-def pulling(problem: Problem, apex: int | None = None) -> Tetrahedralization:
-    """Cone from ``apex`` (default: a maximum-degree vertex) to every facet not containing it."""
+def triangulate_polygon(poly: tuple, stream: Stream | None = None) -> list[tuple[int, int, int]]:
+    """Triangles of a convex polygon: a fan from its first corner, or random diagonal splits."""
+    if stream is None:
+        return [(poly[0], poly[i], poly[i + 1]) for i in range(1, len(poly) - 1)]
+    out = []
+    stack = [tuple(poly)]
+    while stack:
+        p = stack.pop()
+        if len(p) == 3:
+            out.append(p)
+            continue
+        j = 1 + int(stream.random() * (len(p) - 2))  # the corner joined to edge (p[0], p[-1])
+        out.append((p[0], p[j], p[-1]))
+        if j > 1:
+            stack.append(p[: j + 1])
+        if j < len(p) - 2:
+            stack.append(p[j:])
+    return out
+
+
+def pulling(problem: Problem, apex: int | None = None, stream: Stream | None = None) -> Tetrahedralization:
+    """Cone from ``apex`` (default: a maximum-degree vertex) to every facet not containing it.
+
+    Polygonal facets are triangulated by a fan, or at random when ``stream`` is given.
+    """
     v = max_degree_vertex(problem) if apex is None else int(apex)
     if not 0 <= v < problem.n:
         raise InputError(f"pulling apex {v} is not a point index (0..{problem.n - 1})")
-    tets = [(a, b, c, v) for a, b, c in problem.hull.facets.tolist() if v not in (a, b, c)]
+    tets = [
+        (a, b, c, v)
+        for poly in problem.hull.polygons
+        if v not in poly
+        for a, b, c in triangulate_polygon(poly, stream)
+    ]
     return Tetrahedralization(problem, tets)
 
 

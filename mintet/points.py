@@ -388,12 +388,26 @@ GENERATORS: dict[str, Callable[[int, int], np.ndarray]] = {
 MIN_POINTS: dict[str, int] = {"sphere": 4, "stacked": 4, "bi-umbrella": 5}
 
 
-def generate(kind: str, n: int, seed: int | np.random.SeedSequence | None = 0) -> np.ndarray:
-    """Points of generator ``kind`` (a GENERATORS key) with n points, validated by check_points."""
-    if kind not in GENERATORS:
-        raise InputError(f"unknown generator {kind!r}; choose from: {', '.join(GENERATORS)}")
-    n = _check_count(kind, n, MIN_POINTS.get(kind, 4))
-    return check_points(GENERATORS[kind](n, seed))
+def generate(kind: str, n: int | None = None, seed: int | np.random.SeedSequence | None = 0, perturb: float | None = None) -> np.ndarray:
+    """Points of generator ``kind`` (GENERATORS or a solid of mintet.solids), validated.
+
+    ``perturb`` moves every coordinate by up to that fraction of the set's size
+    (seeded): a nearby general-position variant of any generator.
+    """
+    from . import solids
+
+    if kind in GENERATORS:
+        if n is None:
+            raise InputError(f"generator {kind!r} needs a number of points (--n)")
+        n = _check_count(kind, n, MIN_POINTS.get(kind, 4))
+        pts = GENERATORS[kind](n, seed)
+    elif kind in solids.SOLIDS:
+        pts = solids.solid(kind, n)
+    else:
+        raise InputError(f"unknown generator {kind!r}; choose from: {', '.join(list(GENERATORS) + list(solids.SOLIDS))}")
+    if perturb is not None:
+        pts = solids.perturb(pts, perturb, seed)
+    return check_points(pts)
 
 
 # ---------------------------------------------------------------------------

@@ -180,6 +180,9 @@ class SignCache:
     quadruples; a miss consults the sorted quadruple before computing.
     """
 
+    # Up to this n every sign is precomputed (vectorised, exact) into an n**4 byte table.
+    TABLE_MAX_N = 40
+
     def __init__(self, points: np.ndarray, max_entries: int = 8_000_000):
         self.points = np.ascontiguousarray(points, dtype=np.float64)
         self.n = len(self.points)
@@ -189,10 +192,36 @@ class SignCache:
         self.overlap_memo: dict[int, bool] = {}  # pairs of tets (crossover)
         self.max_entries = max_entries
         self.computed = 0
+        self._table: bytes | None = None
+        self._table_tried = False
+
+    @property
+    def table(self) -> bytes | None:
+        """sign + 1 of every ordered quadruple, indexed by its code (small n only)."""
+        if not self._table_tried:
+            self._table_tried = True
+            n = self.n
+            if n <= self.TABLE_MAX_N:
+                from itertools import combinations, permutations
+
+                quads = np.array(list(combinations(range(n), 4)), dtype=np.int64)
+                sg = orient3d_signs(self.points, quads).astype(np.int64)
+                self.computed += len(quads)
+                tab = np.ones(n**4, dtype=np.uint8)  # repeated indices: sign 0
+                for perm in permutations(range(4)):
+                    inv = sum(perm[i] > perm[j] for i in range(4) for j in range(i + 1, 4))
+                    q = quads[:, perm]
+                    code = ((q[:, 0] * n + q[:, 1]) * n + q[:, 2]) * n + q[:, 3]
+                    tab[code] = (sg * (-1 if inv & 1 else 1) + 1).astype(np.uint8)
+                self._table = tab.tobytes()
+        return self._table
 
     def orient(self, a: int, b: int, c: int, d: int) -> int:
         n = self.n
         key = ((a * n + b) * n + c) * n + d
+        tbl = self._table if self._table_tried else self.table
+        if tbl is not None:
+            return tbl[key] - 1
         s = self.memo.get(key)
         if s is None:
             s = self._miss(a, b, c, d, key)
@@ -228,15 +257,22 @@ class SignCache:
         if r is None:
             if len(self.cross_memo) >= self.max_entries:
                 self.cross_memo.clear()
-            # Straight from the coordinates: the crossing memo is the cache here,
-            # so the five signs need not be memoised one by one as well.
-            X = self._xyz
-            A, B, C, D, E = X[a], X[b], X[c], X[d], X[e]
+            tbl = self._table if self._table_tried else self.table
             r = False
-            if orient3d(A, B, C, D) * orient3d(A, B, C, E) < 0:
-                t = orient3d(D, E, A, B)
-                r = t != 0 and orient3d(D, E, B, C) == t and orient3d(D, E, C, A) == t
-            self.computed += 1
+            if tbl is not None:
+                o = self.orient
+                if o(a, b, c, d) * o(a, b, c, e) < 0:
+                    t = o(d, e, a, b)
+                    r = t != 0 and o(d, e, b, c) == t and o(d, e, c, a) == t
+            else:
+                # Straight from the coordinates: the crossing memo is the cache here,
+                # so the five signs need not be memoised one by one as well.
+                X = self._xyz
+                A, B, C, D, E = X[a], X[b], X[c], X[d], X[e]
+                if orient3d(A, B, C, D) * orient3d(A, B, C, E) < 0:
+                    t = orient3d(D, E, A, B)
+                    r = t != 0 and orient3d(D, E, B, C) == t and orient3d(D, E, C, A) == t
+                self.computed += 1
             self.cross_memo[key] = r
         return r
 
@@ -246,11 +282,17 @@ class SignCache:
         """``crosses`` for the apexes d, e of an interior face abc (known to be on opposite sides)."""
         n = self.n
         key = (((a * n + b) * n + c) * n + (d if d < e else e)) * n + (e if d < e else d)
-        X = self._xyz
-        A, B, C, D, E = X[a], X[b], X[c], X[d], X[e]
-        t = orient3d(D, E, A, B)
-        r = t != 0 and orient3d(D, E, B, C) == t and orient3d(D, E, C, A) == t
-        self.computed += 1
+        tbl = self._table if self._table_tried else self.table
+        if tbl is not None:
+            de = (d * n + e) * n
+            t = tbl[(de + a) * n + b]
+            r = t != 1 and tbl[(de + b) * n + c] == t and tbl[(de + c) * n + a] == t
+        else:
+            X = self._xyz
+            A, B, C, D, E = X[a], X[b], X[c], X[d], X[e]
+            t = orient3d(D, E, A, B)
+            r = t != 0 and orient3d(D, E, B, C) == t and orient3d(D, E, C, A) == t
+            self.computed += 1
         self.cross_memo[key] = r
         return r
 
@@ -258,9 +300,14 @@ class SignCache:
         """``crosses`` for an edge de whose link is the triangle abc (the line de meets its interior)."""
         n = self.n
         key = (((a * n + b) * n + c) * n + (d if d < e else e)) * n + (e if d < e else d)
-        X = self._xyz
-        A, B, C = X[a], X[b], X[c]
-        r = orient3d(A, B, C, X[d]) * orient3d(A, B, C, X[e]) < 0
-        self.computed += 1
+        tbl = self._table if self._table_tried else self.table
+        if tbl is not None:
+            abc = ((a * n + b) * n + c) * n
+            r = (tbl[abc + d] - 1) * (tbl[abc + e] - 1) < 0
+        else:
+            X = self._xyz
+            A, B, C = X[a], X[b], X[c]
+            r = orient3d(A, B, C, X[d]) * orient3d(A, B, C, X[e]) < 0
+            self.computed += 1
         self.cross_memo[key] = r
         return r

@@ -19,6 +19,23 @@ class Problem:
         self.n = len(points)
         self.hull = hull
         self.signs = SignCache(points)
+        self._degenerate: bool | None = None
+
+    # Up to this n the whole set is scanned for coplanar quadruples (vectorised).
+    COPLANAR_SCAN_MAX_N = 60
+
+    @property
+    def degenerate(self) -> bool:
+        """Polygonal facets, or (for n <= COPLANAR_SCAN_MAX_N) four coplanar points anywhere.
+
+        Only degenerate problems keep 2-2 / 4-4 flip candidates.  Above the scan
+        limit a simplicial hull is taken as general position inside.
+        """
+        if self._degenerate is None:
+            self._degenerate = self.hull.degenerate or (
+                self.n <= self.COPLANAR_SCAN_MAX_N and _has_coplanar_quadruple(self.points)
+            )
+        return self._degenerate
 
     def __reduce__(self):
         # Ship only the points: the receiver rebuilds the hull and starts its own cache.
@@ -26,7 +43,8 @@ class Problem:
 
     @property
     def hull_edges(self) -> int:
-        return len(self.hull.edge_codes)
+        """Edges on the boundary of any tetrahedralization: a triangulated sphere on n vertices has 3n - 6."""
+        return 3 * self.n - 6
 
 
 def prepare(points) -> Problem:
@@ -35,3 +53,12 @@ def prepare(points) -> Problem:
         return points
     P = check_points(points)
     return Problem(P, convex_hull(P))
+
+
+def _has_coplanar_quadruple(P: np.ndarray) -> bool:
+    from itertools import combinations
+
+    from .predicates import orient3d_signs
+
+    quads = np.array(list(combinations(range(len(P)), 4)), dtype=np.int64)
+    return bool((orient3d_signs(P, quads) == 0).any())

@@ -11,7 +11,7 @@ import numpy as np
 
 from .errors import InputError
 from .problem import Problem
-from .tetra import Tetrahedralization
+from .tetra import Tetrahedralization, as_tet_array
 
 __all__ = ["result_dict", "write_json", "read_result"]
 
@@ -64,11 +64,11 @@ def read_result(path, problem: Problem) -> np.ndarray:
         if pts.shape != problem.points.shape or not np.array_equal(pts, problem.points):
             raise InputError(f"result {str(path)!r} was computed for different points than the ones given")
     try:
-        tets = np.asarray(data["tets"], dtype=np.int64)
-    except (TypeError, ValueError):
-        raise InputError(f"result {str(path)!r}: 'tets' is not a list of 4 integer indices each") from None
-    if tets.ndim != 2 or tets.shape[1] != 4 or len(tets) == 0:
-        raise InputError(f"result {str(path)!r}: 'tets' must be a non-empty list of 4 indices each")
+        tets = as_tet_array(data["tets"])
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"result {str(path)!r}: {exc}") from None
+    if len(tets) == 0:
+        raise InputError(f"result {str(path)!r}: 'tets' is empty")
     if tets.min() < 0 or tets.max() >= problem.n:
         raise InputError(f"result {str(path)!r}: a tet refers to a point index outside 0..{problem.n - 1}")
     return tets

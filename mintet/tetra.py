@@ -21,7 +21,7 @@ import numpy as np
 from .predicates import det6_exact, orient3d_signs
 from .problem import Problem
 
-__all__ = ["Tetrahedralization", "IndexedSet", "verify", "Verdict"]
+__all__ = ["Tetrahedralization", "IndexedSet", "verify", "Verdict", "as_tet_array"]
 
 
 class IndexedSet:
@@ -67,7 +67,7 @@ class IndexedSet:
 class Tetrahedralization:
     """A set of tetrahedra on the points of one :class:`~mintet.problem.Problem`."""
 
-    __slots__ = ("problem", "tets", "faces", "links", "degree", "c23", "c32", "zkey")
+    __slots__ = ("problem", "tets", "faces", "links", "degree", "c23", "c32", "c22", "c44", "zkey")
 
     def __init__(self, problem: Problem, tets=()):
         self.problem = problem
@@ -81,6 +81,8 @@ class Tetrahedralization:
         # Flip candidate sets, computed lazily by mintet.flips and kept incrementally.
         self.c23: IndexedSet | None = None
         self.c32: IndexedSet | None = None
+        self.c22: IndexedSet | None = None  # degenerate problems only
+        self.c44: IndexedSet | None = None
         for t in tets:
             self.add_tet(tuple(sorted(int(v) for v in t)))
 
@@ -126,6 +128,8 @@ class Tetrahedralization:
         new.degree = self.degree.copy()
         new.c23 = None if self.c23 is None else self.c23.copy()
         new.c32 = None if self.c32 is None else self.c32.copy()
+        new.c22 = None if self.c22 is None else self.c22.copy()
+        new.c44 = None if self.c44 is None else self.c44.copy()
         new.zkey = self.zkey
         return new
 
@@ -209,21 +213,40 @@ class Verdict:
         return self.ok
 
 
+def as_tet_array(tets) -> np.ndarray:
+    """``tets`` as a (t, 4) int64 array; ValueError (one line) if it is not a list of 4 integers each."""
+    try:
+        A = np.asarray(tets)
+    except ValueError:
+        raise ValueError("tets must be a list of 4 indices each (the list is ragged)") from None
+    if A.dtype == object:
+        raise ValueError("tets must be a list of 4 integer indices each")
+    if A.size and not np.issubdtype(A.dtype, np.integer):
+        if not np.issubdtype(A.dtype, np.number) or not np.isfinite(A).all() or (A != np.round(A)).any():
+            raise ValueError("tet indices must be integers")
+    if A.ndim != 2 or A.shape[1] != 4:
+        raise ValueError(f"tets must be a list of 4 indices each, got shape {A.shape}")
+    return A.astype(np.int64)
+
+
 def verify(problem: Problem, tets) -> Verdict:
     """The complete exact certificate that ``tets`` tetrahedralize the hull of ``problem``.
 
-    Every tet is non-degenerate; every face of a tet is either a hull facet used
-    by exactly one tet or shared by exactly two tets on opposite sides of it;
-    and the exact sum of tet volumes equals the exact hull volume.
+    Every tet is non-degenerate; every face of a tet is either a triangle on one
+    hull facet used by exactly one tet (2n - 4 of them) or shared by exactly two
+    tets on opposite sides of it; and the exact sum of tet volumes equals the
+    exact hull volume.  (The local conditions make the tets cover the hull a
+    constant number of times; the volume makes that number one.)
     """
     n = problem.n
     P = problem.points
     hull = problem.hull
-    T = np.asarray(tets, dtype=np.int64)
-    if T.size == 0:
+    if len(tets) == 0:
         return Verdict(False, "no tetrahedra")
-    if T.ndim != 2 or T.shape[1] != 4:
-        return Verdict(False, f"tets must be a list of 4 indices each, got shape {T.shape}")
+    try:
+        T = as_tet_array(tets)
+    except ValueError as exc:
+        return Verdict(False, str(exc))
     if T.min() < 0 or T.max() >= n:
         return Verdict(False, f"a tet refers to a point index outside 0..{n - 1}")
     T = np.sort(T, axis=1)
@@ -251,10 +274,9 @@ def verify(problem: Problem, tets) -> Verdict:
     if not on_hull.all():
         c = int(single[np.flatnonzero(~on_hull)[0]])
         return Verdict(False, f"face {[c // (n * n), (c // n) % n, c % n]} bounds one tet but is not a hull facet (a gap)")
-    if len(single) != len(hull_codes):
-        missing = np.setdiff1d(hull_codes, single)
-        c = int(missing[0]) if len(missing) else int(np.setdiff1d(uniq, single)[0])
-        return Verdict(False, f"hull facet {[c // (n * n), (c // n) % n, c % n]} is not covered by exactly one tet")
+    if len(single) != 2 * n - 4:
+        # A triangulated sphere on the n hull vertices has 2n - 4 triangles.
+        return Verdict(False, f"{len(single)} boundary triangles instead of {2 * n - 4}: the hull's facets are not tiled")
     pair = start[counts == 2]
     if len(pair):
         i1, i2 = order[pair], order[pair + 1]

@@ -172,7 +172,10 @@ def test_generators_deterministic(kind):
 
 
 def test_generate_errors():
-    raises_one_line(lambda: generate("cube", 10, 0), "unknown generator 'cube'", "sphere", "stacked", "bi-umbrella")
+    raises_one_line(lambda: generate("dodecagon", 10, 0), "unknown generator 'dodecagon'", "sphere", "stacked", "bi-umbrella", "cube")
+    raises_one_line(lambda: generate("cube", 10, 0), "a cube has 8 points, not 10")
+    raises_one_line(lambda: generate("prism", 7, 0), "even number")
+    raises_one_line(lambda: generate("sphere", None, 0), "--n")
     for kind, m in MIN_POINTS.items():
         raises_one_line(lambda: generate(kind, m - 1, 0), str(m))
         assert generate(kind, m, 0).shape == (m, 3)

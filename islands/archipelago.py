@@ -1,0 +1,271 @@
+"""Islands + topology + migration, in synchronous epochs, in-process or on Ray.
+
+An epoch: every island evolves ``interval`` generations (in parallel under
+Ray), then each island's ``migrants`` best are collected in island order and
+delivered along the topology: destinations in island order, each receiving the
+migrants of its sources in source order, accepted by fair replacement (a
+migrant only replaces the worst non-elite chromosome, and only if strictly
+better).  Migrants accepted at a boundary show as ``migrants_in`` in the
+receiver's first row of the next epoch.  The run ends when the per-island
+budget is spent or, at the end of an epoch, when any island has reached the
+target; an island that reaches it stops at once, the others finish the epoch.
+
+Island i draws from child i of the run's SeedSequence (``spawn_key + (i,)``),
+and every exchange is plain data in a fixed order, so both executors give the
+same result, timings aside.
+
+Default interval, 10: at n = 30 a generation of a 17-chromosome island takes
+1-4 ms and an epoch costs one Ray round trip (immigrate, evolve and emigrate
+are one call, 1-3 ms measured on 2 busy cores): 10 generations put 10-40 ms
+of work against it at n = 30, and far more for larger n, while giving 2n
+exchanges in the paper's 20n-generation budget: frequent enough for a good
+pulling chromosome to reach every island of a 3-ring within two epochs, rare
+enough (m migrants per epoch, never over an elite) that the islands keep some
+of the diversity of their different initializers.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+from typing import Callable
+
+import numpy as np
+
+from mintet.errors import InputError
+from mintet.ga import GAConfig
+from mintet.problem import prepare
+from mintet.tetra import Tetrahedralization
+
+from .island import Island, remote_island
+from .topology import topology_edges, sources
+
+__all__ = [
+    "IslandSpec",
+    "ArchipelagoConfig",
+    "ArchipelagoResult",
+    "run_archipelago",
+    "island_configs",
+    "island_seed",
+    "EXECUTORS",
+]
+
+EXECUTORS = ("local", "ray")
+
+
+@dataclass(frozen=True)
+class IslandSpec:
+    """One island: its initializer, its mutation, and optionally its own population size."""
+
+    init: str
+    mutation: str = "random"
+    population: int | None = None
+
+
+@dataclass(frozen=True)
+class ArchipelagoConfig:
+    """The island model's settings; ``ga`` supplies the rest (its init, mutation,
+    population, generations and target are overridden by the fields here)."""
+
+    islands: tuple[IslandSpec, ...] = (IslandSpec("rp"), IslandSpec("op"), IslandSpec("pulling"))
+    topology: str | tuple = "ring"  # "ring" | "complete" | "none" | explicit (src, dst) edges
+    interval: int = 10  # generations per epoch (see the module docstring)
+    migrants: int = 1  # emigrants per island per epoch
+    generations: int | None = None  # per-island budget; None -> 20 n
+    population: int | None = None  # total, split over the islands; None -> 40 if n <= 15 else 50
+    ga: GAConfig = GAConfig()
+    target: int | None = 0  # stop once any island's best has at most this many internal edges
+
+    def __post_init__(self):
+        # Lists become tuples so the config stays hashable and comparable.
+        object.__setattr__(self, "islands", tuple(self.islands))
+        if not isinstance(self.topology, str):
+            object.__setattr__(self, "topology", tuple(tuple(e) for e in self.topology))
+        if not self.islands:
+            raise InputError("an archipelago needs at least one island")
+        for s in self.islands:
+            if not isinstance(s, IslandSpec):
+                raise InputError(f"islands must be IslandSpec values, got {s!r}")
+        if self.interval < 1:
+            raise InputError(f"interval must be at least 1 generation, got {self.interval}")
+        if self.migrants < 0:
+            raise InputError(f"migrants must be >= 0, got {self.migrants}")
+        topology_edges(self.topology, len(self.islands))  # validates
+
+
+@dataclass
+class ArchipelagoResult:
+    """The best tetrahedralization over all islands and how the run got there."""
+
+    best: Tetrahedralization
+    internal_edges: int
+    tetrahedra: int
+    best_generation: int  # first generation (of the best island) at which the best was held
+    best_island: int
+    generations: int  # generations run by the longest-running island
+    initial_best: int  # best internal edges over all initial populations
+    seconds: float
+    history: list[dict] = field(default_factory=list)
+    per_island_best: list[int] = field(default_factory=list)
+    per_island_tets: list[list[list[int]]] = field(default_factory=list)
+    migrants_in: list[int] = field(default_factory=list)  # migrants accepted per island, in total
+
+
+def island_seed(seed: int | np.random.SeedSequence, i: int) -> np.random.SeedSequence:
+    """Island i's SeedSequence: what ``SeedSequence(seed).spawn(k)[i]`` gives, without mutating ``seed``."""
+    root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(int(seed))
+    return np.random.SeedSequence(root.entropy, spawn_key=(*root.spawn_key, i), pool_size=root.pool_size)
+
+
+def island_configs(config: ArchipelagoConfig, n: int) -> tuple[list[GAConfig], list[int]]:
+    """Each island's resolved GAConfig for n points, and its op/pulling cycle offset.
+
+    The total population is split as evenly as possible (remainders to the first
+    islands); a spec's own population replaces its share.  Islands sharing an
+    initializer continue one another's cycle (offset = the sizes before them).
+    """
+    k = len(config.islands)
+    total = config.population if config.population is not None else (40 if n <= 15 else 50)
+    base, extra = divmod(total, k)
+    generations = 20 * n if config.generations is None else config.generations
+    configs, offsets, used = [], [], {}
+    for i, spec in enumerate(config.islands):
+        size = spec.population if spec.population is not None else base + (i < extra)
+        if size < 1:
+            raise InputError(f"island {i} gets a population of {size}: a total of {total} is too small for {k} islands")
+        c = replace(
+            config.ga,
+            init=spec.init,
+            mutation=spec.mutation,
+            population=size,
+            generations=generations,
+            target=config.target,
+        )
+        configs.append(c.resolved(n))
+        offsets.append(used.get(spec.init, 0))
+        used[spec.init] = used.get(spec.init, 0) + size
+    return configs, offsets
+
+
+class _Local:
+    """The islands as objects in this process."""
+
+    def __init__(self, points, configs, seeds, offsets):
+        self.islands = [Island(points, c, s, index=i, offset=o) for i, (c, s, o) in enumerate(zip(configs, seeds, offsets))]
+
+    def call(self, method: str, args: list[tuple]) -> list:
+        return [getattr(isl, method)(*a) for isl, a in zip(self.islands, args)]
+
+    def close(self) -> None:
+        self.islands = []
+
+
+class _Ray:
+    """The islands as one Ray actor each; a call runs on all of them in parallel."""
+
+    def __init__(self, points, configs, seeds, offsets):
+        import ray
+
+        self.ray = ray
+        self.started = not ray.is_initialized()
+        if self.started:
+            # address="local": a bare ray.init() would join any other Ray running on this machine.
+            ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False)
+        self.actors = []
+        try:
+            cls = remote_island()
+            ref = ray.put(points)
+            self.actors = [cls.remote(ref, c, s, index=i, offset=o) for i, (c, s, o) in enumerate(zip(configs, seeds, offsets))]
+        except BaseException:
+            self.close()
+            raise
+
+    def call(self, method: str, args: list[tuple]) -> list:
+        return self.ray.get([getattr(a, method).remote(*x) for a, x in zip(self.actors, args)])
+
+    def close(self) -> None:
+        for a in self.actors:
+            self.ray.kill(a)
+        self.actors = []
+        if self.started:
+            self.ray.shutdown()
+
+
+def run_archipelago(
+    points,
+    config: ArchipelagoConfig = ArchipelagoConfig(),
+    seed: int | np.random.SeedSequence = 0,
+    executor: str = "local",
+    on_generation: Callable[[dict], None] | None = None,
+) -> ArchipelagoResult:
+    """Run the island model on ``points`` and return the best tetrahedralization found (verified).
+
+    ``executor``: "local" (in-process) or "ray" (one actor per island; uses the
+    running Ray, or starts and afterwards stops a local one with 2 CPUs).
+    ``on_generation`` gets every row of ``history``, in its order: generation 0
+    of each island, then per epoch island by island.  Everything but timings
+    is the same under both executors for the same seed.
+    """
+    if executor not in EXECUTORS:
+        raise InputError(f"unknown executor {executor!r}; choose from: {', '.join(EXECUTORS)}")
+    t0 = time.perf_counter()
+    problem = prepare(points)
+    n, k = problem.n, len(config.islands)
+    configs, offsets = island_configs(config, n)
+    generations = configs[0].generations
+    inbound = sources(topology_edges(config.topology, k), k)
+    seeds = [island_seed(seed, i) for i in range(k)]
+    target = config.target
+    history: list[dict] = []
+    best_seen = [None] * k
+
+    def record(rows: list[dict]) -> None:
+        for row in rows:
+            history.append(row)
+            i = row["island"]
+            if best_seen[i] is None or row["best"] < best_seen[i]:
+                best_seen[i] = row["best"]
+            if on_generation is not None:
+                on_generation(dict(row))
+
+    def reached() -> bool:
+        # Islands stop themselves at the target; a row shows when any did.
+        return target is not None and any(b <= target for b in best_seen)
+
+    pool = (_Ray if executor == "ray" else _Local)(problem.points, configs, seeds, offsets)
+    try:
+        record(pool.call("initial", [()] * k))
+        gen = 0
+        out: list[list] = [[] for _ in range(k)]  # each island's emigrants from the last epoch
+        while gen < generations and not reached():
+            step = min(config.interval, generations - gen)
+            incoming = [[t for s in inbound[i] for t in out[s]] for i in range(k)]
+            results = pool.call("epoch", [(incoming[i], step, config.migrants) for i in range(k)])
+            for rows, _ in results:
+                record(rows)
+            out = [emigrants for _, emigrants in results]
+            gen += step
+        reports = pool.call("report", [()] * k)
+    finally:
+        pool.close()
+
+    for r in reports:
+        v = Tetrahedralization(problem, r["tets"]).verify()
+        if not v:
+            raise AssertionError(f"island {r['island']} returned an invalid tetrahedralization: {v.reason}")
+    top = min(reports, key=lambda r: (r["best"], r["best_generation"], r["island"]))
+    best = Tetrahedralization(problem, top["tets"])
+    return ArchipelagoResult(
+        best=best,
+        internal_edges=best.internal_edges,
+        tetrahedra=best.tetrahedra,
+        best_generation=top["best_generation"],
+        best_island=top["island"],
+        generations=max(r["generation"] for r in reports),
+        initial_best=min(row["best"] for row in history if row["generation"] == 0),
+        seconds=time.perf_counter() - t0,
+        history=history,
+        per_island_best=[r["best"] for r in reports],
+        per_island_tets=[r["tets"] for r in reports],
+        migrants_in=[r["migrants_in"] for r in reports],
+    )
