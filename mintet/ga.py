@@ -127,14 +127,15 @@ def initial_population(problem: Problem, init: str, size: int, stream: Stream, o
 class Population:
     """One GA population: ``step()`` runs a generation and returns its statistics."""
 
-    def __init__(self, problem: Problem, config: GAConfig, stream: Stream, members: list | None = None):
+    def __init__(self, problem: Problem, config: GAConfig, stream: Stream, members: list | None = None, offset: int = 0):
         self.problem = problem
         self.config = config.resolved(problem.n)
         self.stream = stream
-        self.members: list[Tetrahedralization] = (
-            members if members is not None else initial_population(problem, self.config.init, self.config.population, stream)
+        self.members = (
+            members
+            if members is not None
+            else initial_population(problem, self.config.init, self.config.population, stream, offset)
         )
-        self.fit = [T.internal_edges for T in self.members]  # kept in step with members
         self.generation = 0
         self.best_ever = self.best().copy()
         self.best_generation = 0
@@ -142,6 +143,15 @@ class Population:
         self.last_stats: dict = {}
 
     # -- queries ---------------------------------------------------------------
+    @property
+    def members(self) -> list[Tetrahedralization]:
+        return self._members
+
+    @members.setter
+    def members(self, value: list[Tetrahedralization]) -> None:
+        self._members = value
+        self.fit = [T.internal_edges for T in value]  # always in step with the members
+
     def fitness(self) -> list[int]:
         return list(self.fit)
 
@@ -220,7 +230,6 @@ class Population:
                         n32 += 1
                 new.append(T)
         self.members = new
-        self.fit = [T.internal_edges for T in new]
         self.generation += 1
         if cfg.check == "all":
             for T in new:
@@ -236,8 +245,8 @@ class Population:
 
     # -- migration (used by islands) -------------------------------------------
     def emigrants(self, m: int) -> list[Tetrahedralization]:
-        """Copies of the m best chromosomes, best first."""
-        return [self.members[i].copy() for i in self.ranking()[:m]]
+        """The m best chromosomes, best first (shared: chromosomes are never changed in place)."""
+        return [self.members[i] for i in self.ranking()[:m]]
 
     def immigrate(self, migrants: list[Tetrahedralization]) -> int:
         """Fair replacement: each migrant (best first) replaces the current worst
@@ -252,12 +261,14 @@ class Population:
             worst = max(cands, key=lambda i: (fit[i], i))
             if mig.internal_edges < fit[worst]:
                 ensure_candidates(mig)
-                self.members[worst] = mig
+                self._members[worst] = mig
                 self.fit[worst] = mig.internal_edges
                 accepted += 1
         self.migrants_in += accepted
         b = self.best()
         if b.internal_edges < self.best_ever.internal_edges:
+            if self.config.check != "none":
+                _assert_valid(b)
             self.best_ever = b.copy()
             self.best_generation = self.generation
         return accepted
