@@ -418,7 +418,8 @@ def mutate(T: Tetrahedralization, stream: Stream, p32: float = 0.5, ranking: boo
     Returns "32", "23", "22", "44" or None (no legal flip at all).
     """
     ensure_candidates(T)
-    if T.c22 is not None and (T.c22 or T.c44) and stream.random() < P_NEUTRAL:
+    neutral = T.c22 is not None and (len(T.c22) + len(T.c44)) > 0
+    if neutral and (stream.random() < P_NEUTRAL or not (T.c23 or T.c32)):
         k22 = len(T.c22)
         i = int(stream.random() * (k22 + len(T.c44)))
         if i < k22:

@@ -1,0 +1,62 @@
+"""``mintet table``, ``mintet plot``, ``mintet show``: thin wrappers over :mod:`islands.analysis`.
+
+Bad input (a folder without runs, a corrupt part file, runs of another
+layout, an unreadable result) raises :class:`mintet.errors.InputError`, which
+``cli.main.main`` prints as one line and exits 2.  ``table --verify`` exits 1,
+one line per problem on stderr, when a stored result fails re-verification.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+EXIT_INVALID = 1
+
+
+@click.command()
+@click.argument("folder", metavar="DIR", type=click.Path(file_okay=False))
+@click.option("--format", "fmt", type=click.Choice(["markdown", "csv"]), default="markdown", show_default=True)
+@click.option("--unit", type=click.Choice(["edges", "tets"]), default="edges", show_default=True,
+              help="internal edges e, or tetrahedra t = e + n - 3")
+@click.option("--baseline", type=click.Choice(["best", "one", "suite"]), default="best", show_default=True,
+              help="baseline figure shown: best of the initial population, one draw, or as each suite method reports")
+@click.option("--verify", "check", is_flag=True, help="re-verify every stored tetrahedralization first (exit 1 if any fails)")
+def table(folder: str, fmt: str, unit: str, baseline: str, check: bool) -> None:
+    """The result table of a suite run folder DIR (the paper's layout for paper-table)."""
+    from islands import analysis
+
+    runs = analysis.load_runs(folder)
+    if check:
+        problems = analysis.verify_runs(runs)
+        if problems:
+            for p in problems:
+                click.echo(f"invalid: {p}", err=True)
+            sys.exit(EXIT_INVALID)
+        click.echo(f"verified: {int((runs['status'] == 'ok').sum())} stored tetrahedralizations", err=True)
+    click.echo(analysis.render(analysis.table(runs, unit=unit, baseline=baseline), fmt), nl=False)
+
+
+@click.command()
+@click.argument("folder", metavar="DIR", type=click.Path(file_okay=False))
+@click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), help="figure file (.png, .pdf, .svg)")
+def plot(folder: str, out: str) -> None:
+    """The figure of a suite run folder DIR: Figure 2 for paper-fig2, convergence otherwise."""
+    from islands import analysis
+
+    click.echo(analysis.plot(folder, out))
+
+
+@click.command()
+@click.argument("result", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), help="picture (.png, .pdf, .svg)")
+@click.option("--vtu", type=click.Path(dir_okay=False), help="also write a VTK unstructured grid (ParaView)")
+def show(result: str, out: str, vtu: str | None) -> None:
+    """Draw RESULT.json (points read from it): hull grey, internal edges red."""
+    from islands import analysis
+
+    s = analysis.show_result(result, out, vtu)
+    state = "verified" if s["valid"] else f"INVALID: {s['reason']}"
+    extra = f" and {vtu}" if vtu else ""
+    click.echo(f"n={s['n']}  tetrahedra={s['tetrahedra']}  internal_edges={s['internal_edges']}  ({state}) -> {out}{extra}")

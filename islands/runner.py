@@ -1,0 +1,643 @@
+"""Run a suite's jobs in-process or on Ray, store each as it finishes, resume after interruption.
+
+``run_suite(suite, out_dir)`` expands the suite (:mod:`islands.suite`), skips
+the jobs whose runs part already exists in ``out_dir`` (resume), runs the rest
+and writes every finished job's parts at once (:mod:`islands.store`), so an
+interruption loses at most the jobs in flight.  A job that raises becomes a
+``failed`` row with its error; the suite goes on.  Ctrl-C cancels what is
+pending, keeps every finished part and raises :class:`RunInterrupted`.
+
+Executors: ``"local"`` runs the jobs in this process, in job order; ``"ray"``
+runs each as a Ray task (``num_cpus=1``) with at most ``workers`` in flight,
+on a local Ray started here (``num_cpus`` = workers or the machine's cores)
+or, with ``address`` (``"auto"``, ``"HOST:PORT"``, ``"ray://HOST:PORT"``), on
+an existing cluster.  A job is a pure function of its description (all seeds
+derive from stable keys), so both executors and any worker count store the
+same rows apart from the timing columns.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import platform
+import socket
+import sys
+import time
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from importlib import metadata
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from mintet.errors import InputError
+from mintet.ga import GAConfig, evolve, initial_population
+from mintet.initializers import baseline as one_baseline
+from mintet.points import generate
+from mintet.problem import Problem, prepare
+from mintet.rngs import Stream
+from mintet.tetra import verify
+
+from .store import Store
+from .suite import Job, Suite, expand, load_suite
+
+__all__ = ["run_suite", "execute_job", "Summary", "RunInterrupted", "EXECUTORS"]
+
+EXECUTORS = ("ray", "local")
+
+
+# ---------------------------------------------------------------------------
+# one job (runs in the driver or in a Ray worker)
+# ---------------------------------------------------------------------------
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    msg = text[0] if text else ""
+    return f"{type(exc).__name__}: {msg}" if msg else type(exc).__name__
+
+
+def _base_row(job: Job) -> dict:
+    return {
+        "suite": job.suite,
+        "job_index": job.index,
+        "job_id": job.job_id,
+        "instance_id": job.instance_id,
+        "kind": job.kind,
+        "n": job.n,
+        "set": job.set,
+        "optimum": job.optimum,
+        "method": job.method,
+        "method_kind": job.method_kind,
+        "params": json.dumps(job.params, sort_keys=True),
+        "seed": job.seed,
+        "method_seed": job.method_seed,
+        "status": "failed",
+        "error": None,
+        "points": [],
+        "tets": [],
+    }
+
+
+def failed_row(job: Job, error: str, points: list | None = None, seconds: float | None = None) -> dict:
+    """The runs row of a job that did not produce a result."""
+    row = _base_row(job)
+    row.update(error=error, points=points or [], seconds=seconds)
+    return row
+
+
+def _gen_row(job: Job, r: dict, island: int, init: str | None, seconds) -> dict:
+    return {
+        "suite": job.suite,
+        "job_id": job.job_id,
+        "instance_id": job.instance_id,
+        "n": job.n,
+        "method": job.method,
+        "island": island,
+        "init": init,
+        "generation": r["generation"],
+        "best": r.get("best"),
+        "mean": None if r.get("mean") is None else float(r["mean"]),
+        "worst": r.get("worst"),
+        "distinct": r.get("distinct"),
+        "flips_23": r.get("flips_23"),
+        "flips_32": r.get("flips_32"),
+        "crossovers": r.get("crossovers"),
+        "migrants_in": r.get("migrants_in", 0),
+        "seconds": seconds,
+    }
+
+
+class _Clock:
+    """A history callback that times each row: seconds since the previous row (or the start)."""
+
+    def __init__(self) -> None:
+        self.last = time.perf_counter()
+        self.durations: list[float] = []
+
+    def __call__(self, _row=None) -> None:
+        now = time.perf_counter()
+        self.durations.append(now - self.last)
+        self.last = now
+
+    def at(self, i: int):
+        return self.durations[i] if i < len(self.durations) else None
+
+
+def _population_best(problem: Problem, init: str, size: int, seed: int):
+    # The stream is the one the GA with this seed starts from, so member 0 is
+    # the one-draw baseline and the best can only be better.
+    members = initial_population(problem, init, size, Stream(np.random.default_rng(seed)))
+    return min(members, key=lambda T: T.internal_edges)
+
+
+def _run_baseline(job: Job, problem: Problem):
+    p = job.params
+    one = one_baseline(problem, p["baseline"], job.method_seed)
+    best = one if p["population"] is None else _population_best(problem, p["baseline"], p["population"], job.method_seed)
+    if best.internal_edges > one.internal_edges:  # cannot happen (member 0 is `one`); keep the promise anyway
+        best = one
+    T, source = (best, "baseline_best") if p["report"] == "best" else (one, "baseline_one")
+    fields = dict(
+        best_from=source,
+        best_generation=0,
+        generations=0,
+        initial_best=best.internal_edges,
+        baseline_one=one.internal_edges,
+        baseline_best=best.internal_edges,
+    )
+    return T, fields, []
+
+
+def _run_ga(job: Job, problem: Problem):
+    cfg = GAConfig(**job.params)
+    clock = _Clock()
+    res = evolve(problem, cfg, seed=job.method_seed, callback=clock)
+    gens = [_gen_row(job, r, 0, cfg.init, clock.at(i)) for i, r in enumerate(res.history)]
+    one = one_baseline(problem, cfg.init, job.method_seed)
+    fields = dict(
+        best_from="search",
+        best_generation=res.best_generation,
+        generations=res.generations,
+        initial_best=res.initial_best,
+        baseline_one=one.internal_edges,
+        baseline_best=res.initial_best,
+    )
+    return res.best, fields, gens
+
+
+def _run_islands(job: Job, problem: Problem):
+    from .archipelago import ArchipelagoConfig, IslandSpec, run_archipelago
+
+    p = job.params
+    specs = tuple(IslandSpec(s["init"], s["mutation"], s["population"]) for s in p["islands"])
+    cfg = ArchipelagoConfig(
+        islands=specs,
+        topology=p["topology"],
+        interval=p["interval"],
+        migrants=p["migrants"],
+        generations=p["generations"],
+        population=p["population"],
+        ga=GAConfig(**p["ga"]),
+        target=p["target"],
+    )
+    # In-process inside this job: the suite's parallelism is across jobs.
+    res = run_archipelago(problem.points, cfg, seed=job.method_seed, executor="local")
+    gens = [_gen_row(job, r, int(r["island"]), r.get("init"), r.get("seconds")) for r in res.history]
+    inits = sorted({s["init"] for s in p["islands"]})
+    one = min(one_baseline(problem, init, job.method_seed).internal_edges for init in inits)
+    fields = dict(
+        best_from="search",
+        best_generation=res.best_generation,
+        generations=res.generations,
+        initial_best=res.initial_best,
+        baseline_one=one,
+        baseline_best=res.initial_best,
+    )
+    return res.best, fields, gens
+
+
+def _run_local_search(job: Job, problem: Problem):
+    from mintet.localsearch import local_search
+
+    p = dict(job.params)
+    flips, init = p.pop("flips"), p.pop("init")
+    clock = _Clock()
+    res = local_search(problem.points, flips, init=init, seed=job.method_seed, callback=clock, **p)
+    gens = [_gen_row(job, r, 0, init, clock.at(i)) for i, r in enumerate(res.history)]
+    one = one_baseline(problem, init, job.method_seed)
+    fields = dict(
+        best_from="search",
+        best_generation=res.best_generation,
+        generations=res.generations,
+        initial_best=res.initial_best,
+        baseline_one=one.internal_edges,
+        baseline_best=res.initial_best,
+    )
+    return res.best, fields, gens
+
+
+def _run_exact(job: Job, problem: Problem):
+    # Reserved for a later issue: the suite only lets these jobs through once
+    # mintet.exact exists; its entry point is expected to be solve(points, **params).
+    import mintet.exact as exact
+
+    solve = getattr(exact, "solve", None)
+    if solve is None:
+        raise InputError("mintet.exact has no solve(points, **params) entry point")
+    res = solve(problem.points, **job.params)
+    T = getattr(res, "best", res)
+    return T, dict(best_from="search", best_generation=None, generations=None, initial_best=None, baseline_one=None, baseline_best=None), []
+
+
+def execute_job(job: Job) -> tuple[dict, list[dict]]:
+    """Run one job: (its runs row, its generations rows).  Never raises for a job's own failure.
+
+    The result is a pure function of ``job`` apart from the ``seconds`` fields.
+    KeyboardInterrupt (and other BaseExceptions) propagate: an interrupted job
+    is not a failed one.
+    """
+    t0 = time.perf_counter()
+    points: list = []
+    try:
+        if job.error is not None:
+            raise InputError(job.error)
+        problem = prepare(generate(job.kind, job.n, job.points_seed()))
+        points = problem.points.tolist()
+        if job.method_kind == "baseline":
+            T, fields, gens = _run_baseline(job, problem)
+        elif job.method_kind == "ga":
+            T, fields, gens = _run_ga(job, problem)
+        elif job.method_kind == "islands":
+            T, fields, gens = _run_islands(job, problem)
+        elif job.method_kind == "local_search":
+            T, fields, gens = _run_local_search(job, problem)
+        elif job.method_kind == "exact":
+            T, fields, gens = _run_exact(job, problem)
+        else:
+            raise InputError(f"unknown method kind {job.method_kind!r}")
+        tets = T.tet_array()
+        # Nothing is stored that the certificate does not accept.
+        verdict = verify(problem, tets)
+        if not verdict:
+            raise AssertionError(f"invalid tetrahedralization: {verdict.reason}")
+        row = _base_row(job)
+        row.update(fields)
+        row.update(
+            status="ok",
+            best=int(T.internal_edges),
+            tetrahedra=int(T.tetrahedra),
+            seconds=time.perf_counter() - t0,
+            points=points,
+            tets=tets.tolist(),
+        )
+        return row, gens
+    except Exception as exc:  # a job's failure is data, not the suite's end
+        return failed_row(job, _one_line(exc), points, time.perf_counter() - t0), []
+
+
+# ---------------------------------------------------------------------------
+# progress
+# ---------------------------------------------------------------------------
+
+
+def _clock_text(s: float) -> str:
+    s = int(s)
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
+
+
+class Progress:
+    """A one-line progress bar on stderr (redrawn on a terminal, throttled lines otherwise)."""
+
+    def __init__(self, name: str, total: int, already: int, enabled: bool = True, stream=None) -> None:
+        self.name = name
+        self.total = total
+        self.done = already
+        self.failed = 0
+        self.enabled = enabled and total > 0
+        self.stream = stream or sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.t0 = time.perf_counter()
+        self._last = 0.0
+        self._width = 0
+        if self.enabled and not self.tty and already:
+            self._line(f"{already} of {total} already stored")
+
+    def _text(self, last: str = "") -> str:
+        frac = self.done / self.total if self.total else 1.0
+        bar = "#" * int(24 * frac) + "-" * (24 - int(24 * frac))
+        fail = f"  failed {self.failed}" if self.failed else ""
+        return f"{self.name} [{bar}] {self.done}/{self.total}{fail}  {_clock_text(time.perf_counter() - self.t0)}  {last}".rstrip()
+
+    def _line(self, extra: str) -> None:
+        self.stream.write(self._text(extra) + "\n")
+        self.stream.flush()
+
+    def update(self, job_id: str, status: str, error: str | None = None) -> None:
+        self.done += 1
+        if status != "ok":
+            self.failed += 1
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if self.tty:
+            text = self._text(job_id)
+            self.stream.write("\r" + text.ljust(self._width))
+            self._width = len(text)
+            self.stream.flush()
+        elif status != "ok":
+            self._line(f"FAILED {job_id}: {error}")
+        elif now - self._last >= 5.0 or self.done == self.total:
+            self._line(job_id)
+            self._last = now
+        if self.tty and status != "ok":
+            self.stream.write(f"\nFAILED {job_id}: {error}\n")
+            self._width = 0
+
+    def close(self) -> None:
+        if self.enabled and self.tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+# ---------------------------------------------------------------------------
+# executors
+# ---------------------------------------------------------------------------
+
+Sink = Callable[[Job, dict, list], None]
+
+
+def _run_local(jobs: list[Job], sink: Sink) -> None:
+    for job in jobs:
+        row, gens = execute_job(job)
+        sink(job, row, gens)
+
+
+def _check_reachable(address: str, timeout: float = 5.0) -> None:
+    """Fail fast (InputError) if a HOST:PORT or "auto" Ray address has nothing listening.
+
+    ray.init retries an unreachable GCS for minutes, and "auto" happily picks a
+    stale address left in Ray's temp folder by a cluster that has since stopped.
+    """
+    target = address
+    if address == "auto":
+        try:
+            from ray._private.services import canonicalize_bootstrap_address_or_die
+
+            target = canonicalize_bootstrap_address_or_die("auto")
+        except ConnectionError as exc:
+            raise InputError(f"no running Ray cluster found for --address auto: {_one_line(exc)}") from None
+        except Exception:
+            return  # a private helper that moved: let ray.init decide
+    host, _, port = target.rpartition(":")
+    if not host or not port.isdigit():
+        return  # not HOST:PORT; ray.init will say what is wrong
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout):
+            pass
+    except OSError as exc:
+        found = f" (found {target} for auto)" if address == "auto" else ""
+        raise InputError(f"cannot reach the Ray cluster at {target}{found}: {exc.strerror or exc}") from None
+
+
+class _RayPool:
+    """Ray set-up and tear-down: joins ``address`` or starts a local Ray it then owns."""
+
+    def __init__(self, address: str | None, workers: int | None) -> None:
+        import ray
+
+        self.ray = ray
+        self.owned = False
+        if not ray.is_initialized():
+            quiet = dict(logging_level=logging.WARNING, log_to_driver=False)
+            try:
+                if address is None:
+                    ray.init(num_cpus=workers or os.cpu_count() or 1, include_dashboard=False, **quiet)
+                elif address.startswith("ray://"):
+                    ray.init(address=address)  # Ray Client forwards unknown kwargs to the server
+                else:
+                    _check_reachable(address)
+                    ray.init(address=address, **quiet)
+            except InputError:
+                raise
+            except (ConnectionError, ValueError, RuntimeError) as exc:
+                where = f"the Ray cluster at {address!r}" if address else "a local Ray"
+                raise InputError(f"cannot start or join {where}: {_one_line(exc)}") from None
+            self.owned = True
+        cpus = int(ray.cluster_resources().get("CPU", 1))
+        # At most `workers` jobs in flight, even on a bigger (or shared) cluster.
+        self.slots = max(1, min(workers, cpus) if workers else cpus)
+        self.remote = ray.remote(num_cpus=1, max_retries=0)(execute_job)
+
+    def close(self) -> None:
+        if self.owned:
+            self.ray.shutdown()
+
+
+def _run_ray(jobs: list[Job], sink: Sink, pool: _RayPool) -> None:
+    ray = pool.ray
+    queue = list(reversed(jobs))  # pop() from the end = job order
+    inflight: dict = {}
+    try:
+        while queue or inflight:
+            while queue and len(inflight) < pool.slots:
+                job = queue.pop()
+                inflight[pool.remote.remote(job)] = job
+            ready, _ = ray.wait(list(inflight), num_returns=1)
+            for ref in ready:
+                job = inflight.pop(ref)
+                try:
+                    row, gens = ray.get(ref)
+                except ray.exceptions.RayError as exc:  # the worker died, not the job's code
+                    row, gens = failed_row(job, _one_line(exc)), []
+                sink(job, row, gens)
+    finally:
+        # Normal exit leaves nothing in flight; on Ctrl-C stop what is running.
+        for ref in inflight:
+            try:
+                ray.cancel(ref, force=True)
+            except Exception:
+                pass
+
+
+# ---------------------------------------------------------------------------
+# the suite
+# ---------------------------------------------------------------------------
+
+
+@dataclass
+class Summary:
+    """What a suite run did: counts, timing, the failures and skipped methods."""
+
+    suite: str
+    out_dir: str
+    executor: str
+    workers: int
+    total: int  # jobs of the suite
+    resumed: int  # already stored before this run
+    ran: int  # finished in this run
+    failed: int  # failed rows in the folder after this run
+    seconds: float
+    notes: list[str] = field(default_factory=list)
+    failures: list[tuple[str, str]] = field(default_factory=list)  # (job id, error) of this run
+    interrupted: bool = False
+
+    @property
+    def stored(self) -> int:
+        return self.resumed + self.ran
+
+    def text(self) -> str:
+        """A one-paragraph human summary."""
+        where = f"{self.executor}, {self.workers} worker{'s' if self.workers != 1 else ''}"
+        head = "interrupted" if self.interrupted else "done"
+        parts = [f"suite {self.suite} {head}: {self.stored} of {self.total} jobs stored in {self.out_dir}"]
+        parts.append(f"{self.ran} run now in {self.seconds:.1f} s ({where})")
+        if self.resumed:
+            parts.append(f"{self.resumed} kept from an earlier run")
+        parts.append(f"{self.failed} failed" if self.failed else "none failed")
+        text = "; ".join(parts) + "."
+        if self.failures:
+            job, err = self.failures[0]
+            more = f" (and {len(self.failures) - 1} more)" if len(self.failures) > 1 else ""
+            text += f" First failure: {job}: {err}{more}."
+        for note in self.notes:
+            text += f" Note: {note}."
+        if self.interrupted:
+            text += " Rerun the same command to resume."
+        return text
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a suite run: finished parts are kept; ``summary`` says how far it got."""
+
+    def __init__(self, summary: Summary) -> None:
+        super().__init__(summary.text())
+        self.summary = summary
+
+
+def _version(dist: str) -> str | None:
+    try:
+        return metadata.version(dist)
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def _normal(obj) -> object:
+    # Key order is kept: the order of [methods.*] tables is the job order.
+    return json.loads(json.dumps(obj, default=str))
+
+
+def run_suite(
+    suite: Suite | str | Path,
+    out_dir: str | Path,
+    executor: str = "ray",
+    address: str | None = None,
+    workers: int | None = None,
+    resume: bool = True,
+    progress: bool = True,
+) -> Summary:
+    """Run every job of ``suite`` not yet stored in ``out_dir``; return a Summary.
+
+    Raises InputError for a bad suite/executor/folder (one line) and
+    RunInterrupted on Ctrl-C (after cancelling pending work; parts kept).
+    """
+    if executor not in EXECUTORS:
+        raise InputError(f"unknown executor {executor!r}; choose from: {', '.join(EXECUTORS)}")
+    if address is not None and executor != "ray":
+        raise InputError("--address joins a Ray cluster: it needs --executor ray")
+    if workers is not None and workers < 1:
+        raise InputError(f"workers must be at least 1, got {workers}")
+    if not isinstance(suite, Suite):
+        suite = load_suite(suite)
+    jobs, notes = expand(suite)
+    store = Store(out_dir)
+    if store.root.exists() and not store.root.is_dir():
+        raise InputError(f"output {str(out_dir)!r} exists and is not a folder")
+
+    old = store.read_manifest() if resume else None
+    if old is not None and (old.get("definition") != _normal(suite.definition) or old.get("job_ids") != [j.job_id for j in jobs]):
+        raise InputError(
+            f"{str(out_dir)!r} holds results of a different suite definition ({old.get('suite')!r}); "
+            "use another --out or --no-resume"
+        )
+    if not resume:
+        store.clear()
+    store.prepare()
+
+    started = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    manifest = old or {
+        "suite": suite.name,
+        "description": suite.description,
+        "source": suite.source,
+        "definition": _normal(suite.definition),
+        "toml": suite.text,
+        "jobs": len(jobs),
+        "job_ids": [j.job_id for j in jobs],
+        "skipped": notes,
+        "started": started,
+        "versions": {
+            "mintet": _version("mintet"),
+            "numpy": np.__version__,
+            "ray": _version("ray"),
+            "pyarrow": _version("pyarrow"),
+            "pandas": _version("pandas"),
+            "python": platform.python_version(),
+        },
+        "host": platform.node(),
+        "sessions": [],
+    }
+    session = {"started": started, "executor": executor, "address": address, "workers": workers}
+    manifest["sessions"].append(session)
+    store.write_manifest(manifest)
+
+    done = store.done(j.job_id for j in jobs) if resume else set()
+    pending = [j for j in jobs if j.job_id not in done]
+    failed_before = _count_failed(store, [j for j in jobs if j.job_id in done])
+
+    bar = Progress(suite.name, len(jobs), len(done), enabled=progress)
+    failures: list[tuple[str, str]] = []
+    ran = 0
+    t0 = time.perf_counter()
+
+    def sink(job: Job, row: dict, gens: list) -> None:
+        nonlocal ran
+        store.write_job(row, gens)
+        ran += 1
+        if row["status"] != "ok":
+            failures.append((job.job_id, row["error"]))
+        bar.update(job.job_id, row["status"], row["error"])
+
+    pool = None
+    n_workers = 1 if executor == "local" else (workers or 1)
+    interrupted = False
+    try:
+        if executor == "local":
+            _run_local(pending, sink)
+        elif pending:
+            pool = _RayPool(address, workers)
+            n_workers = pool.slots
+            _run_ray(pending, sink, pool)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        bar.close()
+        if pool is not None:
+            # On Ctrl-C (or an unexpected error) a failing shutdown must not hide the cause.
+            _quietly(pool.close)
+    summary = Summary(suite.name, str(out_dir), executor, n_workers, len(jobs), len(done), ran,
+                      failed_before + len(failures), time.perf_counter() - t0, notes, failures, interrupted)
+    session.update(interrupted=interrupted, ran=ran, failed=len(failures),
+                   finished=datetime.now(timezone.utc).isoformat(timespec="seconds"))
+    if interrupted:
+        _quietly(store.write_manifest, manifest)
+        raise RunInterrupted(summary) from None
+    store.write_manifest(manifest)
+    return summary
+
+
+def _quietly(fn, *args) -> None:
+    # During Ctrl-C clean-up a second failure must not hide the first.
+    try:
+        fn(*args)
+    except BaseException:
+        pass
+
+
+def _count_failed(store: Store, jobs: list[Job]) -> int:
+    if not jobs:
+        return 0
+    import pyarrow.parquet as pq
+
+    from .store import part_name
+
+    failed = 0
+    for j in jobs:
+        try:
+            t = pq.read_table(store.runs / part_name(j.job_id), columns=["status"])
+            failed += t.column("status").to_pylist().count("failed")
+        except Exception:
+            pass  # a corrupt part is the reader's to report, not the runner's
+    return failed

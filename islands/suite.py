@@ -1,0 +1,438 @@
+"""Suites: a TOML file naming instances and methods, expanded into jobs with derived seeds.
+
+A suite (built-in name such as ``paper-table``, or a path to a TOML file)::
+
+    name = "my-suite"          # default: the file's stem
+    description = "..."
+    seed = 2002                # root seed of every derived seed
+
+    [ga]                       # shared GAConfig fields: defaults for ga and islands
+    crossover_rate = 0.05      # methods, the baselines' population size and the
+    mutation_rate = 0.7        # local-search flip budget
+
+    [[instances]]
+    kind = "sphere"            # a mintet.points generator
+    n = [10, 20]               # sizes (or k = [...] for bi-umbrella: n = k + 2)
+    sets = 10                  # point sets per size: set 0 .. sets-1
+    # seed = 7                 # optional root seed for this instance group
+    # optimum = 0              # optional known optimum (internal edges): also the
+    #                          # methods' stopping target unless they set one
+
+    [methods.ga_rp_random]     # name -> kind + parameters; table order = job order
+    kind = "ga"                # ga | islands | baseline | local_search | exact
+    init = "rp"
+
+Kinds and their keys:
+
+- ``ga``: GAConfig fields (generations/population omitted: the paper's 20 n and
+  40 for n <= 15, else 50).
+- ``islands``: ArchipelagoConfig fields: ``islands = [{init=..., mutation=...,
+  population=...}, ...]``, ``topology``, ``interval``, ``migrants``,
+  ``generations`` (default: the GA's, per island), ``population`` (TOTAL,
+  default: one GA run's), ``ga = {...}`` (GAConfig fields), ``target``.
+- ``baseline``: ``baseline = "rp" | "op" | "pulling" | "delaunay"``, ``report =
+  "best" | "one"`` (which of the two figures ``best`` holds), ``population``
+  (size of the initial population whose best chromosome is ``baseline_best``;
+  default: the GA's).  One draw: RP with the job's seed, the x-ordered OP,
+  the max-degree pulling.
+- ``local_search``: ``init``, ``flips`` (an integer or ``"auto"`` = round(
+  mutation_rate x (population - elitism) x generations) of the suite's GA at n),
+  ``target``, and optionally ``kick``, ``restart``, ``block``.
+- ``exact``: reserved; its jobs are skipped with a note while ``mintet.exact``
+  does not exist.
+
+Jobs are ordered instance group, size, set, method; ids are
+``<kind>-n<n>-s<set>/<method>``.  Seeds come from :func:`mintet.seeds.derive`
+with the keys (instance id) for the points and (instance id, method) for the
+method, so a job's result never depends on which other jobs run or where.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import json
+import re
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mintet.errors import InputError
+from mintet.ga import GAConfig
+from mintet.initializers import BASELINES
+from mintet.points import GENERATORS
+from mintet.seeds import derive
+
+__all__ = [
+    "Suite",
+    "Instance",
+    "Method",
+    "Job",
+    "METHOD_KINDS",
+    "builtin_suites",
+    "load_suite",
+    "parse_suite",
+    "expand",
+    "resolve_params",
+]
+
+METHOD_KINDS = ("ga", "islands", "baseline", "local_search", "exact")
+
+_GA_FIELDS = tuple(f.name for f in dataclasses.fields(GAConfig))
+# ArchipelagoConfig's fields, spelled out so a suite loads (and its typos are
+# caught) even where islands.archipelago cannot be imported.
+_ISLANDS_FIELDS = ("islands", "topology", "interval", "migrants", "generations", "population", "ga", "target")
+_ISLAND_SPEC_FIELDS = ("init", "mutation", "population")
+_ALLOWED = {
+    "ga": set(_GA_FIELDS),
+    "islands": set(_ISLANDS_FIELDS),
+    "baseline": {"baseline", "report", "population"},
+    "local_search": {"init", "flips", "target", "kick", "restart", "block"},
+    "exact": None,  # reserved: anything goes until mintet.exact defines it
+}
+_TOP_KEYS = {"name", "description", "seed", "ga", "instances", "methods"}
+_INSTANCE_KEYS = {"kind", "n", "k", "sets", "seed", "optimum"}
+_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
+
+
+@dataclass(frozen=True)
+class Instance:
+    """One group of point sets: a generator kind, sizes, number of sets, root seed."""
+
+    kind: str
+    sizes: tuple[int, ...]
+    sets: int
+    seed: int
+    optimum: int | None = None
+
+
+@dataclass(frozen=True)
+class Method:
+    """A named method: its kind and its raw (unresolved) parameters."""
+
+    name: str
+    kind: str
+    params: dict
+
+
+@dataclass
+class Suite:
+    """A parsed suite: what it is called, where it came from, and what it runs."""
+
+    name: str
+    description: str
+    seed: int
+    ga: dict
+    instances: list[Instance]
+    methods: list[Method]
+    source: str  # "builtin:<name>" or the TOML path
+    definition: dict = field(repr=False)  # the parsed TOML, as run
+    text: str = field(default="", repr=False)  # the TOML text itself
+
+    def jobs(self) -> list["Job"]:
+        """The runnable jobs (skipped methods left out; see :func:`expand`)."""
+        return expand(self)[0]
+
+
+@dataclass
+class Job:
+    """One (instance, method) pair with everything a worker needs; picklable."""
+
+    index: int
+    job_id: str
+    suite: str
+    instance_id: str
+    kind: str
+    n: int
+    set: int
+    optimum: int | None
+    method: str
+    method_kind: str
+    params: dict  # resolved for n (or the raw parameters if they do not resolve)
+    points_entropy: list[int]
+    seed: str  # the method's derived SeedSequence entropy, as text
+    method_seed: int  # the integer seed handed to the method
+    error: str | None = None  # set when the parameters do not resolve: the job fails
+
+    def points_seed(self) -> np.random.SeedSequence:
+        return np.random.SeedSequence(self.points_entropy)
+
+
+# ---------------------------------------------------------------------------
+# loading and validation
+# ---------------------------------------------------------------------------
+
+
+def builtin_suites() -> list[str]:
+    """Names of the built-in suites (the TOML files in islands/suites/)."""
+    folder = resources.files("islands") / "suites"
+    return sorted(p.name[: -len(".toml")] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def load_suite(name_or_path: str | Path) -> Suite:
+    """A built-in suite by name, or a suite TOML file by path (InputError if neither)."""
+    text_name = str(name_or_path)
+    path = Path(text_name)
+    if path.suffix == ".toml" or path.is_file() or "/" in text_name:
+        try:
+            text = path.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise InputError(f"no such suite file {text_name!r}") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InputError(f"cannot read suite {text_name!r}: {getattr(exc, 'strerror', None) or exc}") from None
+        return parse_suite(text, source=text_name, default_name=path.stem)
+    names = builtin_suites()
+    if text_name not in names:
+        raise InputError(f"unknown suite {text_name!r}: not a file; built-in suites: {', '.join(names)}")
+    text = (resources.files("islands") / "suites" / f"{text_name}.toml").read_text(encoding="utf-8")
+    return parse_suite(text, source=f"builtin:{text_name}", default_name=text_name)
+
+
+def _int(where: str, v: Any, minimum: int | None = None) -> int:
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise InputError(f"{where} must be an integer, got {v!r}")
+    if minimum is not None and v < minimum:
+        raise InputError(f"{where} must be >= {minimum}, got {v}")
+    return v
+
+
+def _unknown(where: str, keys, allowed) -> None:
+    extra = sorted(set(keys) - set(allowed))
+    if extra:
+        raise InputError(f"{where}: unknown key {extra[0]!r}; allowed: {', '.join(sorted(allowed))}")
+
+
+def parse_suite(text: str, source: str = "<string>", default_name: str = "suite") -> Suite:
+    """Parse and validate suite TOML text (structure and names; values are checked per job)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"suite {source!r} is not valid TOML: {exc}") from None
+    where = f"suite {source!r}"
+    _unknown(where, data, _TOP_KEYS)
+    name = data.get("name", default_name)
+    if not isinstance(name, str) or not _NAME_RE.match(name):
+        raise InputError(f"{where}: name must be letters, digits, '-' or '_', got {name!r}")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise InputError(f"{where}: description must be a string")
+    seed = _int(f"{where}: seed", data.get("seed", 0), 0)
+    ga = data.get("ga", {})
+    if not isinstance(ga, dict):
+        raise InputError(f"{where}: [ga] must be a table of GAConfig fields")
+    _unknown(f"{where}: [ga]", ga, _GA_FIELDS)
+
+    raw_instances = data.get("instances")
+    if not isinstance(raw_instances, list) or not raw_instances:
+        raise InputError(f"{where}: needs at least one [[instances]] table")
+    instances = []
+    for i, inst in enumerate(raw_instances):
+        w = f"{where}: instances[{i}]"
+        if not isinstance(inst, dict):
+            raise InputError(f"{w} must be a table")
+        _unknown(w, inst, _INSTANCE_KEYS)
+        kind = inst.get("kind")
+        if kind not in GENERATORS:
+            raise InputError(f"{w}: unknown generator kind {kind!r}; choose from: {', '.join(GENERATORS)}")
+        if ("n" in inst) == ("k" in inst):
+            raise InputError(f"{w}: give exactly one of n = [...] or k = [...] (bi-umbrella rim size)")
+        if "k" in inst and kind != "bi-umbrella":
+            raise InputError(f"{w}: k = [...] is only for bi-umbrella (n = k + 2); use n = [...]")
+        sizes = inst.get("n", inst.get("k"))
+        sizes = sizes if isinstance(sizes, list) else [sizes]
+        if not sizes:
+            raise InputError(f"{w}: no sizes")
+        sizes = [_int(f"{w}: size", s, 1) for s in sizes]
+        if "k" in inst:
+            sizes = [k + 2 for k in sizes]
+        sets = _int(f"{w}: sets", inst.get("sets", 1), 1)
+        iseed = _int(f"{w}: seed", inst.get("seed", seed), 0)
+        optimum = inst.get("optimum")
+        if optimum is not None:
+            optimum = _int(f"{w}: optimum", optimum, 0)
+        instances.append(Instance(kind, tuple(sizes), sets, iseed, optimum))
+
+    raw_methods = data.get("methods")
+    if not isinstance(raw_methods, dict) or not raw_methods:
+        raise InputError(f"{where}: needs at least one [methods.NAME] table")
+    methods = []
+    for mname, spec in raw_methods.items():
+        w = f"{where}: method {mname!r}"
+        if not _NAME_RE.match(mname) or "__" in mname:
+            raise InputError(f"{w}: names are letters, digits, '-' or '_' (no '__')")
+        if not isinstance(spec, dict):
+            raise InputError(f"{w} must be a table")
+        kind = spec.get("kind")
+        if kind not in METHOD_KINDS:
+            raise InputError(f"{w}: unknown kind {kind!r}; choose from: {', '.join(METHOD_KINDS)}")
+        params = {k: v for k, v in spec.items() if k != "kind"}
+        allowed = _ALLOWED[kind]
+        if allowed is not None:
+            _unknown(f"{w} ({kind})", params, allowed)
+        if kind == "islands":
+            if "ga" in params:
+                if not isinstance(params["ga"], dict):
+                    raise InputError(f"{w}: ga must be a table of GAConfig fields")
+                _unknown(f"{w}: ga", params["ga"], _GA_FIELDS)
+            if "islands" in params:
+                isl = params["islands"]
+                if not isinstance(isl, list) or not isl or not all(isinstance(s, dict) for s in isl):
+                    raise InputError(f"{w}: islands must be a non-empty list of tables like {{init = \"rp\"}}")
+                for s in isl:
+                    _unknown(f"{w}: an island", s, _ISLAND_SPEC_FIELDS)
+        methods.append(Method(mname, kind, params))
+
+    return Suite(name, description, seed, dict(ga), instances, methods, source, data, text)
+
+
+# ---------------------------------------------------------------------------
+# expansion
+# ---------------------------------------------------------------------------
+
+
+def _exact_available() -> bool:
+    try:
+        return importlib.util.find_spec("mintet.exact") is not None
+    except (ImportError, ValueError):
+        return False
+
+
+def _ga_base(suite_ga: dict, overrides: dict, n: int) -> GAConfig:
+    return GAConfig(**{**suite_ga, **overrides}).resolved(n)
+
+
+def resolve_params(suite: Suite, method: Method, n: int, optimum: int | None = None) -> dict:
+    """The method's parameters made explicit for n points (JSON-able); InputError if invalid.
+
+    What is stored in the runs table and what the worker runs are the same dict.
+    """
+    p = method.params
+    suite_ga = suite.ga
+    try:
+        if method.kind == "ga":
+            over = dict(p)
+            if optimum is not None and "target" not in over and "target" not in suite_ga:
+                over["target"] = optimum
+            return _ga_base(suite_ga, over, n).to_dict()
+        if method.kind == "islands":
+            ga_over = dict(p.get("ga", {}))
+            target = p.get("target", ga_over.get("target", suite_ga.get("target", optimum if optimum is not None else 0)))
+            ga_over["target"] = target
+            base = _ga_base(suite_ga, ga_over, n)
+            # The island GA's own generations/population are the archipelago's
+            # business (split of the TOTAL); keep them unresolved.
+            ga = GAConfig(**{**suite_ga, **ga_over}).to_dict()
+            specs = p.get("islands", [{"init": "rp"}, {"init": "op"}, {"init": "pulling"}])
+            islands = [{"init": s.get("init"), "mutation": s.get("mutation", "random"), "population": s.get("population")} for s in specs]
+            for s in islands:
+                GAConfig(init=s["init"], mutation=s["mutation"]).validate()
+            out = {
+                "islands": islands,
+                "topology": p.get("topology", "ring"),
+                "interval": p.get("interval", 10),
+                "migrants": p.get("migrants", 1),
+                "generations": p.get("generations", base.generations),
+                "population": p.get("population", base.population),
+                "ga": ga,
+                "target": target,
+            }
+            _int("islands: interval", out["interval"], 1)
+            _int("islands: migrants", out["migrants"], 0)
+            _int("islands: generations", out["generations"], 0)
+            _int("islands: population", out["population"], 1)
+            return out
+        if method.kind == "baseline":
+            name = p.get("baseline")
+            if name not in BASELINES:
+                raise InputError(f"unknown baseline {name!r}; choose from: {', '.join(BASELINES)}")
+            report = p.get("report", "best")
+            if report not in ("best", "one"):
+                raise InputError(f"report must be 'best' or 'one', got {report!r}")
+            population = p.get("population")
+            if population is None:
+                population = _ga_base(suite_ga, {}, n).population
+            population = _int("baseline: population", population, 1)
+            if name == "delaunay":
+                population = None  # deterministic: one draw is the whole story
+            return {"baseline": name, "report": report, "population": population}
+        if method.kind == "local_search":
+            from mintet.localsearch import ga_flip_budget
+
+            init = p.get("init", "rp")
+            GAConfig(init=init).validate()
+            flips = p.get("flips", "auto")
+            if flips == "auto":
+                # The flips one GA run spends: each non-elite child mutates with
+                # probability mutation_rate, once per generation.
+                flips = ga_flip_budget(GAConfig(**suite_ga), n)
+            flips = _int("local_search: flips", flips, 0)
+            target = p.get("target", suite_ga.get("target", optimum if optimum is not None else 0))
+            out = {"init": init, "flips": flips, "target": target}
+            for key in ("kick", "restart", "block"):
+                if key in p:
+                    out[key] = _int(f"local_search: {key}", p[key], 1)
+            return out
+        if method.kind == "exact":
+            return dict(p)
+    except TypeError as exc:  # e.g. a string where GAConfig compares numbers
+        raise InputError(f"bad parameter: {exc}") from None
+    raise InputError(f"unknown method kind {method.kind!r}")
+
+
+def instance_id(kind: str, n: int, set_index: int) -> str:
+    """The stable id of one point set: ``<kind>-n<n>-s<set>``."""
+    return f"{kind}-n{n}-s{set_index}"
+
+
+def expand(suite: Suite) -> tuple[list[Job], list[str]]:
+    """All jobs of the suite in order, and notes on what was skipped (and why)."""
+    notes: list[str] = []
+    methods = []
+    for m in suite.methods:
+        if m.kind == "exact" and not _exact_available():
+            notes.append(f"method {m.name!r} (exact) skipped: mintet.exact is not available yet")
+            continue
+        methods.append(m)
+    jobs: list[Job] = []
+    seen: set[str] = set()
+    for inst in suite.instances:
+        for n in inst.sizes:
+            for s in range(inst.sets):
+                iid = instance_id(inst.kind, n, s)
+                if iid in seen:
+                    raise InputError(f"suite {suite.source!r}: instance {iid} appears twice (same kind and size in two groups)")
+                seen.add(iid)
+                points_entropy = derive(inst.seed, "points", iid).entropy
+                for m in methods:
+                    ss = derive(inst.seed, iid, m.name)
+                    error = None
+                    try:
+                        params = resolve_params(suite, m, n, inst.optimum)
+                    except InputError as exc:
+                        params, error = dict(m.params), str(exc)
+                    jobs.append(
+                        Job(
+                            index=len(jobs),
+                            job_id=f"{iid}/{m.name}",
+                            suite=suite.name,
+                            instance_id=iid,
+                            kind=inst.kind,
+                            n=n,
+                            set=s,
+                            optimum=inst.optimum,
+                            method=m.name,
+                            method_kind=m.kind,
+                            params=params,
+                            points_entropy=list(points_entropy),
+                            seed=json.dumps(list(ss.entropy)),
+                            # 32 bits: what `mintet solve --seed` and every
+                            # method API accept, and derive() keeps intact.
+                            method_seed=int(ss.generate_state(1, np.uint32)[0]),
+                            error=error,
+                        )
+                    )
+    return jobs, notes

@@ -1,0 +1,134 @@
+"""Degenerate polyhedra: polygonal facets, coplanar interior quadruples, 2-2 and 4-4 flips."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from mintet import flips
+from mintet.errors import InputError
+from mintet.ga import GAConfig, evolve
+from mintet.initializers import ordered_peeling, pulling, random_peeling
+from mintet.points import generate
+from mintet.problem import prepare
+from mintet.rngs import Stream
+
+SOLIDS = [
+    ("cube", None),
+    ("octahedron", None),
+    ("prism", 6),
+    ("prism", 10),
+    ("antiprism", 8),
+    ("cuboctahedron", None),
+    ("truncated-tetrahedron", None),
+    ("rhombic-dodecahedron", None),
+]
+
+# The known minima (tetrahedra) the issue asks for.
+MINIMA = [("cube", None, 5), ("octahedron", None, 4), ("prism", 6, 3), ("prism", 10, 8), ("cuboctahedron", None, 13)]
+
+
+def _neutral_sets(T):
+    return set(T.c22.items), set(T.c44.items)
+
+
+@pytest.mark.parametrize("kind,n", SOLIDS)
+def test_initializers_verify_on_solids(kind, n):
+    pb = prepare(generate(kind, n))
+    assert pb.hull.degenerate or pb.degenerate
+    s = Stream(np.random.default_rng(0))
+    for T in [pulling(pb, v, s) for v in range(pb.n)] + [random_peeling(pb, np.random.default_rng(k)) for k in range(5)] + [
+        ordered_peeling(pb, a) for a in "xyz"
+    ]:
+        v = T.verify()
+        assert v, v.reason
+        assert T.tetrahedra == T.internal_edges + pb.n - 3
+
+
+def test_pulling_counts_polygon_triangles():
+    pb = prepare(generate("cube"))
+    # Pulling from a cube corner cones to the 3 squares not containing it: 3 * 2 tets.
+    assert all(pulling(pb, v).tetrahedra == 6 for v in range(8))
+
+
+@pytest.mark.parametrize("kind,n", SOLIDS + [("cube-perturbed", None)])
+def test_random_walks_keep_validity_and_candidate_sets(kind, n):
+    X = generate("cube", None, 3, perturb=1e-3) if kind == "cube-perturbed" else generate(kind, n)
+    pb = prepare(X)
+    s = Stream(np.random.default_rng(7))
+    T = pulling(pb, 0, s)
+    flips.ensure_candidates(T)
+    seen = set()
+    for _ in range(150):
+        e0 = T.internal_edges
+        kind_done = flips.mutate(T, s)
+        if kind_done is None:
+            break
+        seen.add(kind_done)
+        delta = {"23": 1, "32": -1, "22": 0, "44": 0}[kind_done]
+        assert T.internal_edges == e0 + delta
+        v = T.verify()
+        assert v, v.reason
+        c23, c32 = flips.recompute_candidates(T)
+        assert set(T.c23.items) == c23 and set(T.c32.items) == c32
+        if pb.degenerate:
+            assert _neutral_sets(T) == flips.recompute_neutral(T)
+    assert seen  # something was legal
+
+
+def test_square_pyramid_only_move_is_a_2_2_flip():
+    X = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0.5, 0.5, 1]], float)
+    pb = prepare(X)
+    T = pulling(pb, 4)
+    flips.ensure_candidates(T)
+    assert len(T.c23) == 0 and len(T.c32) == 0
+    assert len(T.c22) == 1 and len(T.c44) == 0
+    before = set(T.tets)
+    flips.flip22(T, T.c22.items[0])
+    assert T.verify() and T.tetrahedra == 2 and set(T.tets) != before
+    # and back
+    flips.flip22(T, T.c22.items[0])
+    assert set(T.tets) == before
+
+
+def test_octahedron_only_move_is_a_4_4_flip():
+    pb = prepare(generate("octahedron"))
+    T = pulling(pb, 0)
+    flips.ensure_candidates(T)
+    assert T.internal_edges == 1
+    assert len(T.c23) == 0 and len(T.c32) == 0 and len(T.c22) == 0
+    assert len(T.c44) == 1
+    axis = T.internal_edge_list()
+    flips.flip44(T, T.c44.items[0])
+    assert T.verify() and T.tetrahedra == 4
+    assert T.internal_edge_list() != axis
+
+
+@pytest.mark.parametrize("kind,n,minimum", MINIMA)
+@pytest.mark.parametrize("seed", [0, 1])
+def test_ga_reaches_the_known_minima(kind, n, minimum, seed):
+    r = evolve(generate(kind, n), GAConfig(), seed=seed)
+    assert r.tetrahedra == minimum
+    assert r.best.verify()
+
+
+def test_crossover_children_always_verify_on_degenerate_input():
+    from mintet.crossover import crossover
+
+    pb = prepare(generate("cuboctahedron"))
+    s = Stream(np.random.default_rng(2))
+    pool = [pulling(pb, v, s) for v in range(pb.n)]
+    for a, b in itertools.combinations(pool[:6], 2):
+        x = crossover(a, b, s)
+        assert x.child1.verify() and x.child2.verify()
+
+
+@pytest.mark.parametrize(
+    "extra,needle",
+    [([[0.5, 0.0, 0.0]], "point 8"), ([[0.5, 0.5, 0.0]], "point 8"), ([[0.5, 0.5, 0.5]], "8")],
+)
+def test_points_on_edges_facets_or_inside_are_named(extra, needle):
+    X = np.vstack([generate("cube"), extra])
+    with pytest.raises(InputError) as info:
+        prepare(X)
+    assert needle in str(info.value) and "\n" not in str(info.value)

@@ -1,0 +1,308 @@
+"""The suite runner end to end: suites -> jobs -> Parquet, under both executors.
+
+The ``smoke`` suite (28 small jobs, every method kind) is run once in-process
+and is the reference: a run on Ray (1 and 2 workers, and on a separately
+started local cluster), an interrupted-then-resumed run, and the stored
+certificates are all checked against it.  Only the timing columns may differ.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import signal
+import socket
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pytest
+
+from islands.runner import run_suite
+from islands.store import (
+    TIMING_COLUMNS,
+    read_generations,
+    read_generations_table,
+    read_manifest,
+    read_runs,
+    read_runs_table,
+)
+from islands.suite import builtin_suites, expand, load_suite, parse_suite
+from mintet.errors import InputError
+from mintet.problem import prepare
+from mintet.tetra import verify
+
+BIN = Path(sys.executable).parent
+SMOKE_JOBS = len(load_suite("smoke").jobs())
+
+
+def _content(folder) -> tuple[list[dict], list[dict]]:
+    """Both tables without their timing columns, as rows (pytest diffs them readably)."""
+    runs = read_runs_table(folder).drop_columns(list(TIMING_COLUMNS))
+    gens = read_generations_table(folder).drop_columns(list(TIMING_COLUMNS))
+    return runs.to_pylist(), gens.to_pylist()
+
+
+def _mintet(*args: str) -> list[str]:
+    exe = BIN / "mintet"
+    return [str(exe), *args] if exe.exists() else [sys.executable, "-m", "cli.main", *args]
+
+
+def _sigint_default() -> None:
+    # A child of a background job inherits SIGINT ignored; Ctrl-C must reach it.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _parts(folder: Path) -> int:
+    runs = folder / "runs"
+    return len(list(runs.glob("*.parquet"))) if runs.is_dir() else 0
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> Path:
+    """The smoke suite run in-process: the tables every other run must reproduce."""
+    out = tmp_path_factory.mktemp("smoke-local")
+    summary = run_suite("smoke", out, executor="local", progress=False)
+    assert summary.ran == summary.total == SMOKE_JOBS and summary.failed == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def ray_session():
+    ray = pytest.importorskip("ray")
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level=logging.ERROR)
+    yield ray
+    ray.shutdown()
+
+
+# ---------------------------------------------------------------------------
+# suites
+# ---------------------------------------------------------------------------
+
+
+def test_builtin_suites_expand_with_stable_ids_and_seeds():
+    assert {"paper-table", "paper-fig2", "known-optimum", "smoke"} <= set(builtin_suites())
+    suite = load_suite("paper-table")
+    jobs, notes = expand(suite)
+    assert notes == []
+    assert len(jobs) == 4 * 10 * 9
+    assert len({j.job_id for j in jobs}) == len(jobs)
+    assert jobs[0].job_id == "sphere-n10-s0/rp"
+    again = load_suite("paper-table").jobs()
+    assert [(j.job_id, j.seed, j.method_seed, j.points_entropy) for j in jobs] == [
+        (j.job_id, j.seed, j.method_seed, j.points_entropy) for j in again
+    ]
+    by = {j.job_id: j for j in jobs}
+    for n, pop in ((10, 40), (15, 40), (20, 50), (30, 50)):
+        ga = by[f"sphere-n{n}-s3/ga_rp_random"].params
+        assert (ga["generations"], ga["population"], ga["crossover_rate"], ga["elitism"], ga["mutation_rate"], ga["flip_rate"]) == (
+            20 * n, pop, 0.05, 1, 0.7, 0.5)
+        isl = by[f"sphere-n{n}-s3/islands"].params
+        assert (isl["generations"], isl["population"]) == (ga["generations"], ga["population"])
+        assert [s["init"] for s in isl["islands"]] == ["rp", "op", "pulling"]
+        assert by[f"sphere-n{n}-s3/local_search"].params["flips"] == round(0.7 * (pop - 1) * 20 * n)
+        assert by[f"sphere-n{n}-s3/rp"].params == {"baseline": "rp", "report": "best", "population": pop}
+    # A job's seeds depend on its own keys only, not on the rest of the suite.
+    small = parse_suite(textwrap.dedent("""
+        seed = 2002
+        [[instances]]
+        kind = "sphere"
+        n = [30]
+        sets = 4
+        [methods.ga_rp_random]
+        kind = "ga"
+    """))
+    j = small.jobs()[3]
+    assert j.job_id == "sphere-n30-s3/ga_rp_random"
+    assert (j.seed, j.method_seed, j.points_entropy) == (
+        by[j.job_id].seed, by[j.job_id].method_seed, by[j.job_id].points_entropy)
+    known = {j.job_id: j for j in load_suite("known-optimum").jobs()}
+    assert known["bi-umbrella-n22-s0/ga_rp_random"].params["target"] == 1
+    assert known["stacked-n100-s2/islands"].params["target"] == 0
+
+
+def test_suite_errors_and_exact_placeholder(tmp_path):
+    with pytest.raises(InputError, match="unknown suite 'nope'"):
+        load_suite("nope")
+    with pytest.raises(InputError, match="unknown key 'popsize'"):
+        parse_suite('[[instances]]\nkind="sphere"\nn=[8]\n[methods.g]\nkind="ga"\npopsize=3\n')
+    with pytest.raises(InputError, match="unknown generator kind"):
+        parse_suite('[[instances]]\nkind="cube"\nn=[8]\n[methods.g]\nkind="ga"\n')
+    suite = parse_suite('[[instances]]\nkind="sphere"\nn=[8]\n[methods.x]\nkind="exact"\ntime_limit=5\n[methods.g]\nkind="ga"\n')
+    jobs, notes = expand(suite)
+    try:
+        import mintet.exact  # noqa: F401
+    except ImportError:
+        assert [j.method for j in jobs] == ["g"]
+        assert "mintet.exact" in notes[0] and "skipped" in notes[0]
+    else:
+        assert [j.method for j in jobs] == ["x", "g"]
+
+
+# ---------------------------------------------------------------------------
+# runs
+# ---------------------------------------------------------------------------
+
+
+def test_every_stored_tetrahedralization_reverifies(reference):
+    runs = read_runs(reference)
+    assert len(runs) == SMOKE_JOBS and (runs.status == "ok").all()
+    assert set(runs.method_kind) == {"baseline", "ga", "islands", "local_search"}
+    for row in runs.itertuples():
+        points = np.stack(row.points)
+        tets = np.stack(row.tets)
+        problem = prepare(points)
+        verdict = verify(problem, tets)
+        assert verdict, f"{row.job_id}: {verdict.reason}"
+        assert len(tets) == row.tetrahedra == row.best + row.n - 3
+        if row.method_kind == "baseline":
+            assert row.initial_best == row.baseline_best <= row.baseline_one
+            assert row.best == (row.baseline_best if row.best_from == "baseline_best" else row.baseline_one)
+        else:
+            assert row.best_from == "search" and row.best <= row.initial_best == row.baseline_best
+    gens = read_generations(reference)
+    searched = runs[runs.method_kind != "baseline"]
+    assert set(gens.job_id) == set(searched.job_id)
+    assert not gens.duplicated(["job_id", "island", "generation"]).any()
+    manifest = read_manifest(reference)
+    assert manifest["suite"] == "smoke" and manifest["jobs"] == SMOKE_JOBS
+    assert {"mintet", "numpy", "ray"} <= set(manifest["versions"]) and manifest["started"]
+
+
+@pytest.mark.ray
+@pytest.mark.parametrize("workers", [1, 2])
+def test_ray_matches_local(reference, ray_session, tmp_path, workers):
+    summary = run_suite("smoke", tmp_path / "ray", executor="ray", workers=workers, progress=False)
+    assert summary.workers == workers and summary.ran == SMOKE_JOBS
+    assert _content(tmp_path / "ray") == _content(reference)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["ctrl-c", "kill"])
+def test_interrupted_run_resumes_to_the_same_tables(reference, tmp_path, sig):
+    out = tmp_path / "smoke"
+    proc = subprocess.Popen(_mintet("run", "smoke", "--executor", "local", "--out", str(out)),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_sigint_default)
+    try:
+        deadline = time.monotonic() + 60
+        while _parts(out) < 3 and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.01)
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    kept = _parts(out)
+    assert 3 <= kept < SMOKE_JOBS, "the run was not interrupted mid-way"
+    if sig == signal.SIGINT:
+        assert proc.returncode == 130
+        assert "Traceback" not in err and "interrupted" in err
+    summary = run_suite("smoke", out, executor="local", progress=False)
+    assert summary.resumed == kept and summary.resumed + summary.ran == SMOKE_JOBS
+    runs, gens = _content(out)
+    assert len({r["job_id"] for r in runs}) == len(runs) == SMOKE_JOBS
+    assert (runs, gens) == _content(reference)
+    # A further rerun has nothing left to do.
+    assert run_suite("smoke", out, executor="local", progress=False).ran == 0
+
+
+def test_failing_jobs_are_recorded_and_the_rest_finish(tmp_path):
+    toml = tmp_path / "broken.toml"
+    toml.write_text(textwrap.dedent("""
+        seed = 3
+        [ga]
+        generations = 5
+        population = 6
+        [[instances]]
+        kind = "sphere"
+        n = [3, 9]        # 3 points: not a polyhedron, every job on it fails
+        [methods.pulling]
+        kind = "baseline"
+        baseline = "pulling"
+        [methods.ga_bad]
+        kind = "ga"
+        mutation = "sideways"   # a bad parameter: fails wherever it runs
+        [methods.ga]
+        kind = "ga"
+    """))
+    out = tmp_path / "out"
+    summary = run_suite(str(toml), out, executor="local", progress=False)
+    assert summary.suite == "broken" and summary.total == 6 and summary.failed == 4
+    runs = read_runs(out).set_index("job_id")
+    assert list(runs.status) == ["failed", "failed", "failed", "ok", "failed", "ok"]
+    assert "needs n >= 4" in runs.loc["sphere-n3-s0/ga", "error"]
+    assert "unknown mutation 'sideways'" in runs.loc["sphere-n9-s0/ga_bad", "error"]
+    assert runs.loc["sphere-n3-s0/pulling", "tets"].size == 0
+    ok = runs[runs.status == "ok"]
+    assert ok.best.notna().all() and ok.error.isna().all()
+    # Failed jobs are results too: a rerun keeps them.
+    assert run_suite(str(toml), out, executor="local", progress=False).ran == 0
+    # A different suite into the same folder is refused rather than mixed in.
+    with pytest.raises(InputError, match="different suite"):
+        run_suite("smoke", out, executor="local", progress=False)
+
+
+def test_readers_report_empty_and_corrupt_folders(reference, tmp_path):
+    with pytest.raises(InputError, match="no runs"):
+        read_runs(tmp_path)
+    (tmp_path / "runs").mkdir()
+    for p in (reference / "runs").glob("*.parquet"):
+        (tmp_path / "runs" / p.name).write_bytes(p.read_bytes())
+        break
+    (tmp_path / "runs" / "zzz__broken.parquet").write_bytes(b"PAR1 not really")
+    with pytest.raises(InputError, match="corrupt part file .*zzz__broken"):
+        read_runs(tmp_path)
+    (tmp_path / "runs" / "zzz__broken.parquet").unlink()
+    # A temp file of an interrupted write is not a result.
+    (tmp_path / "runs" / ".x.parquet.abc.tmp").write_bytes(b"half")
+    assert len(read_runs(tmp_path)) == 1
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.ray
+def test_cli_joins_a_running_local_cluster(reference, tmp_path):
+    """`mintet run --address` against a cluster from `ray start --head` (loopback only).
+
+    The head runs with --block in its own session and is stopped by signalling
+    that process (it takes its Ray processes down with it): `ray stop` would
+    kill every Ray on the machine, not just this one.
+    """
+    ray_bin = BIN / "ray"
+    if not ray_bin.exists():
+        pytest.skip("no ray executable beside the interpreter")
+    port = _free_port()
+    log = tmp_path / "head.log"
+    with open(log, "w") as fh:
+        head = subprocess.Popen(
+            [str(ray_bin), "start", "--head", "--block", "--port", str(port), "--num-cpus", "2",
+             "--include-dashboard=false", "--node-ip-address", "127.0.0.1", "--disable-usage-stats"],
+            stdout=fh, stderr=subprocess.STDOUT, start_new_session=True,
+        )
+    try:
+        deadline = time.monotonic() + 120
+        while "Ray runtime started" not in log.read_text() and head.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert head.poll() is None, f"ray start failed:\n{log.read_text()[-2000:]}"
+        out = tmp_path / "cluster"
+        done = subprocess.run(_mintet("run", "smoke", "--address", f"127.0.0.1:{port}", "--workers", "2", "--out", str(out)),
+                              capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr[-2000:]
+        assert "Traceback" not in done.stderr
+        assert f"{SMOKE_JOBS} of {SMOKE_JOBS} jobs stored" in done.stdout
+        assert _content(out) == _content(reference)
+    finally:
+        if head.poll() is None:
+            head.send_signal(signal.SIGTERM)
+            try:
+                head.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                os.killpg(head.pid, signal.SIGKILL)
+                head.wait()
