@@ -43,7 +43,28 @@ def overlap(signs, s: tuple, t: tuple) -> bool:
 
 def _overlap(signs, s: tuple, t: tuple) -> bool:
     X = signs._xyz
-    if not (set(s) & set(t)):
+    common = set(s) & set(t)
+    if len(common) == 3:
+        # Across a shared face: overlap iff both apexes are on the same side of it.
+        a, b, c = sorted(common)
+        (p,) = set(s) - common
+        (q,) = set(t) - common
+        o = signs.orient
+        return o(a, b, c, p) == o(a, b, c, q)
+    if len(common) == 2:
+        # Around a shared edge ab: the tets overlap iff their dihedral wedges do; two
+        # wedges (< pi) around one axis are disjoint iff a boundary plane of one has
+        # the other wedge weakly on its far side.
+        a, b = sorted(common)
+        c, d = sorted(set(s) - common)
+        x, y = sorted(set(t) - common)
+        o = signs.orient
+        for (u, side), (p, q) in (((c, d), (x, y)), ((d, c), (x, y)), ((x, y), (c, d)), ((y, x), (c, d))):
+            sg = o(a, b, u, side)
+            if o(a, b, u, p) != sg and o(a, b, u, q) != sg:
+                return False
+        return True
+    if not common:
         # Disjoint bounding boxes (compared exactly: no arithmetic) cannot overlap.
         for k in range(3):
             lo_s = min(X[v][k] for v in s)

@@ -178,3 +178,32 @@ def test_local_search_verifies_and_respects_budget():
     assert r.internal_edges <= r.initial_best
     assert ga_flip_budget(GAConfig(), 30) == round(0.7 * 49 * 600)
     assert local_search(stacked(20, 1), 5000, seed=0).internal_edges == 0
+
+
+def test_overlap_shortcuts_agree_with_the_radon_test_on_all_pairs():
+    """Shared-face and shared-edge shortcuts give the same answer as the (2,3) crossing test."""
+    import itertools
+
+    from mintet.crossover import _EDGES, _TRIS, _overlap
+
+    pb = prepare(sphere(9, 3))
+    sg = pb.signs
+
+    def radon(s, t):
+        for u, v in ((s, t), (t, s)):
+            for i, j in _EDGES:
+                d, e = u[i], u[j]
+                for a, b, c in _TRIS:
+                    tri = (v[a], v[b], v[c])
+                    if d not in tri and e not in tri and sg.crosses(*tri, d, e):
+                        return True
+        return False
+
+    tets = list(itertools.combinations(range(9), 4))
+    kinds = Counter()
+    for s, t in itertools.combinations(tets, 2):
+        r = radon(s, t)
+        assert _overlap(sg, s, t) == r, (s, t)
+        kinds[(len(set(s) & set(t)), r)] += 1
+    # every sharing pattern occurs both overlapping and not
+    assert all(kinds[(k, r)] > 0 for k in (0, 1, 2, 3) for r in (True, False) if (k, r) != (0, True) or kinds[(0, True)])
