@@ -205,5 +205,6 @@ def test_overlap_shortcuts_agree_with_the_radon_test_on_all_pairs():
         r = radon(s, t)
         assert _overlap(sg, s, t) == r, (s, t)
         kinds[(len(set(s) & set(t)), r)] += 1
-    # every sharing pattern occurs both overlapping and not
-    assert all(kinds[(k, r)] > 0 for k in (0, 1, 2, 3) for r in (True, False) if (k, r) != (0, True) or kinds[(0, True)])
+    # every shortcut pattern occurs both overlapping and not, so each branch is exercised
+    for k in (1, 2, 3):
+        assert kinds[(k, True)] > 0 and kinds[(k, False)] > 0
