@@ -20,7 +20,7 @@ EXIT_INVALID = 1
 @click.option("--format", "fmt", type=click.Choice(["markdown", "csv"]), default="markdown", show_default=True)
 @click.option("--unit", type=click.Choice(["edges", "tets"]), default="edges", show_default=True,
               help="internal edges e, or tetrahedra t = e + n - 3")
-@click.option("--baseline", type=click.Choice(["best", "one", "suite"]), default="best", show_default=True,
+@click.option("--baseline", type=click.Choice(["best", "one", "suite"]), default="suite", show_default=True,
               help="baseline figure shown: best of the initial population, one draw, or as each suite method reports")
 @click.option("--verify", "check", is_flag=True, help="re-verify every stored tetrahedralization first (exit 1 if any fails)")
 def table(folder: str, fmt: str, unit: str, baseline: str, check: bool) -> None:

@@ -13,9 +13,10 @@ its values are converted like ours.
 Baselines.  A baseline run stores both figures: ``baseline_one`` (one draw:
 one random peeling, the x-ordered peeling, the max-degree pulling) and
 ``baseline_best`` (the best chromosome of a GA-sized initial population).
-``baseline="best"`` (the default) shows the best of the population,
-``"one"`` one draw, ``"suite"`` whatever each method's ``report`` setting put
-in ``best`` (paper-table: RP best of population, OP and pulling one draw).
+``baseline="suite"`` (the default) shows whatever each method's ``report``
+setting put in ``best`` -- in paper-table the reading of DESIGN.md: RP the best
+of the population, OP and pulling one draw; ``"best"`` the best of the
+population everywhere, ``"one"`` one draw everywhere.
 The other figure is always shown on its own row, and the title names the
 convention.
 
@@ -285,7 +286,7 @@ def _wtl_counts(col: pd.Series, ref: pd.Series) -> tuple[int, int, int] | None:
     return int((a < b).sum()), int((a == b).sum()), int((a > b).sum())
 
 
-def paper_table(runs: pd.DataFrame, unit: str = "edges", baseline: str = "best") -> pd.DataFrame:
+def paper_table(runs: pd.DataFrame, unit: str = "edges", baseline: str = "suite") -> pd.DataFrame:
     """The paper's result table from our runs, beside the paper's published values.
 
     Rows: a MultiIndex (n, row) for every n present (ascending), with rows
@@ -411,7 +412,7 @@ def paper_table(runs: pd.DataFrame, unit: str = "edges", baseline: str = "best")
     return table
 
 
-def method_table(runs: pd.DataFrame, unit: str = "edges", baseline: str = "best") -> pd.DataFrame:
+def method_table(runs: pd.DataFrame, unit: str = "edges", baseline: str = "suite") -> pd.DataFrame:
     """A table for any suite: rows (kind, n, row), columns = methods in job order.
 
     Row ``"mean"``: mean over the sets (status ok) of each method's value;
@@ -471,7 +472,7 @@ def is_paper_layout(runs: pd.DataFrame) -> bool:
     return kinds == {"sphere"} and bool(set(runs["method"].astype(str)) & {m for m, _ in PAPER_COLUMNS})
 
 
-def table(runs: pd.DataFrame, unit: str = "edges", baseline: str = "best") -> pd.DataFrame:
+def table(runs: pd.DataFrame, unit: str = "edges", baseline: str = "suite") -> pd.DataFrame:
     """:func:`paper_table` for the paper's experiment (:func:`is_paper_layout`), else :func:`method_table`."""
     _checked(runs, _RUNS_NEEDED, "runs")
     if is_paper_layout(runs):

@@ -395,7 +395,9 @@ class _RayPool:
             quiet = dict(logging_level=logging.WARNING, log_to_driver=False)
             try:
                 if address is None:
-                    ray.init(num_cpus=workers or os.cpu_count() or 1, include_dashboard=False, **quiet)
+                    # "local": always a fresh instance, even where a `ray start`
+                    # cluster (or a stale address file of one) is around.
+                    ray.init(address="local", num_cpus=workers or os.cpu_count() or 1, include_dashboard=False, **quiet)
                 elif address.startswith("ray://"):
                     ray.init(address=address)  # Ray Client forwards unknown kwargs to the server
                 else:
@@ -533,6 +535,8 @@ def run_suite(
     if not isinstance(suite, Suite):
         suite = load_suite(suite)
     jobs, notes = expand(suite)
+    if executor == "local" and workers and workers > 1:
+        notes = [*notes, f"the local executor runs one job at a time (--workers {workers} applies to Ray)"]
     store = Store(out_dir)
     if store.root.exists() and not store.root.is_dir():
         raise InputError(f"output {str(out_dir)!r} exists and is not a folder")

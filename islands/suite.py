@@ -65,6 +65,7 @@ from mintet.errors import InputError
 from mintet.ga import GAConfig
 from mintet.initializers import BASELINES
 from mintet.points import GENERATORS
+from mintet.solids import SOLIDS, solid
 from mintet.seeds import derive
 
 __all__ = [
@@ -236,8 +237,10 @@ def parse_suite(text: str, source: str = "<string>", default_name: str = "suite"
             raise InputError(f"{w} must be a table")
         _unknown(w, inst, _INSTANCE_KEYS)
         kind = inst.get("kind")
-        if kind not in GENERATORS:
-            raise InputError(f"{w}: unknown generator kind {kind!r}; choose from: {', '.join(GENERATORS)}")
+        if kind not in GENERATORS and kind not in SOLIDS:
+            raise InputError(f"{w}: unknown generator kind {kind!r}; choose from: {', '.join([*GENERATORS, *SOLIDS])}")
+        if kind in SOLIDS and not SOLIDS[kind][1] and "n" not in inst:
+            inst = {**inst, "n": len(solid(kind))}  # a fixed solid: its size is its own
         if ("n" in inst) == ("k" in inst):
             raise InputError(f"{w}: give exactly one of n = [...] or k = [...] (bi-umbrella rim size)")
         if "k" in inst and kind != "bi-umbrella":

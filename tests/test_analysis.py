@@ -82,7 +82,7 @@ def _synthetic() -> pd.DataFrame:
 
 
 def test_paper_table_means_counts_and_paper_values():
-    t = analysis.paper_table(_synthetic())
+    t = analysis.paper_table(_synthetic(), baseline="best")
     ours = t.xs("ours", level="row")
     # n = 10: means over the ok sets; baselines show the population best (rp 6, 4 -> 5; op 5, 7 -> 6).
     assert ours.loc[10, "sets"] == 2
@@ -114,7 +114,7 @@ def test_paper_table_means_counts_and_paper_values():
 
 def test_unit_and_baseline_conventions():
     runs = _synthetic()
-    e, t = analysis.paper_table(runs, "edges"), analysis.paper_table(runs, unit="tets")
+    e, t = analysis.paper_table(runs, "edges", baseline="best"), analysis.paper_table(runs, unit="tets", baseline="best")
     for n in (10, 15):
         for col in ("RP", "GA_RP random", "pulling", "islands"):
             assert t.loc[(n, "ours"), col] == e.loc[(n, "ours"), col] + n - 3

@@ -10,16 +10,17 @@ from __future__ import annotations
 
 import logging
 import os
+import shutil
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import textwrap
 import time
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
 import pytest
 
 from islands.runner import run_suite
@@ -74,7 +75,7 @@ def reference(tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def ray_session():
     ray = pytest.importorskip("ray")
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level=logging.ERROR)
+    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level=logging.ERROR)
     yield ray
     ray.shutdown()
 
@@ -269,7 +270,8 @@ def _free_port() -> int:
 
 @pytest.mark.ray
 def test_cli_joins_a_running_local_cluster(reference, tmp_path):
-    """`mintet run --address` against a cluster from `ray start --head` (loopback only).
+    """`mintet run --address` against a cluster from `ray start --head` (loopback only):
+    interrupted with Ctrl-C, then resumed, it stores the reference tables.
 
     The head runs with --block in its own session and is stopped by signalling
     that process (it takes its Ray processes down with it): `ray stop` would
@@ -280,11 +282,18 @@ def test_cli_joins_a_running_local_cluster(reference, tmp_path):
         pytest.skip("no ray executable beside the interpreter")
     port = _free_port()
     log = tmp_path / "head.log"
+    # Loopback only: without this Ray advertises (and binds) the host's address.
+    env = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0"}
+    # Its own short temp dir (Unix socket paths are limited to ~107 bytes), so
+    # the head does not leave /tmp/ray/ray_current_cluster behind for every
+    # later ray.init() on this machine to trip over.
+    temp_dir = tempfile.mkdtemp(prefix="mt-ray-", dir="/tmp")
     with open(log, "w") as fh:
         head = subprocess.Popen(
             [str(ray_bin), "start", "--head", "--block", "--port", str(port), "--num-cpus", "2",
-             "--include-dashboard=false", "--node-ip-address", "127.0.0.1", "--disable-usage-stats"],
-            stdout=fh, stderr=subprocess.STDOUT, start_new_session=True,
+             "--include-dashboard=false", "--node-ip-address", "127.0.0.1", "--disable-usage-stats",
+             "--temp-dir", temp_dir],
+            stdout=fh, stderr=subprocess.STDOUT, start_new_session=True, env=env,
         )
     try:
         deadline = time.monotonic() + 120
@@ -292,11 +301,29 @@ def test_cli_joins_a_running_local_cluster(reference, tmp_path):
             time.sleep(0.2)
         assert head.poll() is None, f"ray start failed:\n{log.read_text()[-2000:]}"
         out = tmp_path / "cluster"
-        done = subprocess.run(_mintet("run", "smoke", "--address", f"127.0.0.1:{port}", "--workers", "2", "--out", str(out)),
-                              capture_output=True, text=True, timeout=300)
+        cmd = _mintet("run", "smoke", "--address", f"127.0.0.1:{port}", "--workers", "2", "--out", str(out))
+        # Ctrl-C part-way: pending tasks are cancelled, finished parts kept, no traceback.
+        first = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                 preexec_fn=_sigint_default, env=env)
+        try:
+            deadline = time.monotonic() + 120
+            while _parts(out) < 3 and first.poll() is None and time.monotonic() < deadline:
+                time.sleep(0.01)
+            first.send_signal(signal.SIGINT)
+            _, err = first.communicate(timeout=120)
+        finally:
+            if first.poll() is None:
+                first.kill()
+        assert "Traceback" not in err
+        if first.returncode != 0:  # 0: it finished before the signal landed (a fast machine)
+            assert first.returncode == 130 and "interrupted" in err, err[-2000:]
+        kept = _parts(out)
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
         assert done.returncode == 0, done.stderr[-2000:]
         assert "Traceback" not in done.stderr
         assert f"{SMOKE_JOBS} of {SMOKE_JOBS} jobs stored" in done.stdout
+        if kept:
+            assert f"{kept} kept from an earlier run" in done.stdout
         assert _content(out) == _content(reference)
     finally:
         if head.poll() is None:
@@ -306,3 +333,4 @@ def test_cli_joins_a_running_local_cluster(reference, tmp_path):
             except subprocess.TimeoutExpired:
                 os.killpg(head.pid, signal.SIGKILL)
                 head.wait()
+        shutil.rmtree(temp_dir, ignore_errors=True)
