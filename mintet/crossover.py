@@ -115,7 +115,8 @@ def _by_vertex(tets) -> dict[int, list]:
 def _overlapping(signs, s: tuple, other: Tetrahedralization, diff: set, by_vertex: dict) -> list:
     """The tets of ``diff`` (a part of ``other``) whose interiors overlap tet s."""
     start = None
-    for v in s:
+    # The vertex with the fewest candidate tets first: high-degree hubs cost most.
+    for v in sorted(s, key=lambda v: len(by_vertex.get(v, ()))):
         for t in by_vertex.get(v, ()):
             if overlap(signs, s, t):
                 start = t
@@ -138,8 +139,15 @@ def _overlapping(signs, s: tuple, other: Tetrahedralization, diff: set, by_verte
     return found
 
 
-def component(T1: Tetrahedralization, T2: Tetrahedralization, seeds: list) -> tuple[set, set]:
-    """The overlap-graph component of T1 \\ T2 and T2 \\ T1 containing ``seeds`` (tets of T1 \\ T2)."""
+class RegionTooLarge(Exception):
+    """The region grew past the size limit of a crossover."""
+
+
+def component(T1: Tetrahedralization, T2: Tetrahedralization, seeds: list, limit: int | None = None) -> tuple[set, set]:
+    """The overlap-graph component of T1 \\ T2 and T2 \\ T1 containing ``seeds`` (tets of T1 \\ T2).
+
+    Raises RegionTooLarge once it holds more than ``limit`` tets (None: no limit).
+    """
     signs = T1.problem.signs
     D1 = T1.tets - T2.tets
     D2 = T2.tets - T1.tets
@@ -156,6 +164,8 @@ def component(T1: Tetrahedralization, T2: Tetrahedralization, seeds: list) -> tu
             if t not in mine:
                 mine.add(t)
                 queue.append((other_side, t))
+        if limit is not None and len(C1) + len(C2) > limit:
+            raise RegionTooLarge
     return C1, C2
 
 
@@ -178,11 +188,20 @@ def _swap(T: Tetrahedralization, out: set, into: set) -> Tetrahedralization:
     return C
 
 
-def crossover(T1: Tetrahedralization, T2: Tetrahedralization, stream: Stream) -> Crossed:
+# A region of more tets than this is not swapped.  Growing a region costs about
+# its size times the local degree in overlap tests; at n ~ 1000 whole-difference
+# regions of thousands of tets made crossover 80% of a run (profiled), and such
+# a swap exchanges most of the two parents anyway (the paper's "no SUB" case).
+REGION_LIMIT = 400
+
+
+def crossover(T1: Tetrahedralization, T2: Tetrahedralization, stream: Stream, limit: int | None = REGION_LIMIT) -> Crossed:
     """SUB crossover of two tetrahedralizations of the same points.
 
     Picks a random internal edge of T1 absent from T2 (or of T2 absent from T1
     when T1 has none), grows its component and swaps it.  Parents are unchanged.
+    A component that is the whole difference, or larger than ``limit`` tets,
+    gives copies of the parents (no swap).
     """
     n = T1.problem.n
     hull = T1.problem.hull.edge_codes
@@ -195,7 +214,10 @@ def crossover(T1: Tetrahedralization, T2: Tetrahedralization, stream: Stream) ->
         return Crossed(T1.copy(), T2.copy(), False)
     d, e = divmod(edges[int(stream.random() * len(edges))], n)
     seeds = [t for t in first.tets - second.tets if d in t and e in t]
-    C1, C2 = component(first, second, seeds)
+    try:
+        C1, C2 = component(first, second, seeds, limit)
+    except RegionTooLarge:
+        return Crossed(T1.copy(), T2.copy(), False)
     if len(C1) == len(first.tets - second.tets):
         # The component is the whole difference: the swap would just exchange the parents.
         return Crossed(T1.copy(), T2.copy(), False)

@@ -54,8 +54,8 @@ def _det_int(pa, pb, pc, pd) -> int:
     return bx * (cy * dz - cz * dy) - by * (cx * dz - cz * dx) + bz * (cx * dy - cy * dx)
 
 
-def orient3d(a, b, c, d) -> int:
-    """Filtered exact orientation sign of four points given as float 3-sequences."""
+def _filtered(a, b, c, d) -> int | None:
+    """The orientation sign when the float evaluation certifies it, else None."""
     adx, ady, adz = a[0] - d[0], a[1] - d[1], a[2] - d[2]
     bdx, bdy, bdz = b[0] - d[0], b[1] - d[1], b[2] - d[2]
     cdx, cdy, cdz = c[0] - d[0], c[1] - d[1], c[2] - d[2]
@@ -75,7 +75,13 @@ def orient3d(a, b, c, d) -> int:
             return -1
         if -det > bound:
             return 1
-    return orient3d_exact(a, b, c, d)
+    return None
+
+
+def orient3d(a, b, c, d) -> int:
+    """Filtered exact orientation sign of four points given as float 3-sequences."""
+    s = _filtered(a, b, c, d)
+    return orient3d_exact(a, b, c, d) if s is None else s
 
 
 def orient3d_signs(points: np.ndarray, quads: np.ndarray) -> np.ndarray:
@@ -194,6 +200,19 @@ class SignCache:
         self.computed = 0
         self._table: bytes | None = None
         self._table_tried = False
+        self._ints: list | None = None  # exact integer coordinates, made on the first hard case
+
+    def _o(self, i: int, j: int, k: int, l: int) -> int:
+        """orient of four point indices: float filter, then integers (no Fractions)."""
+        X = self._xyz
+        s = _filtered(X[i], X[j], X[k], X[l])
+        if s is None:
+            if self._ints is None:
+                self._ints = exact_coordinates(self.points)[0]
+            I = self._ints
+            det = _det_int(I[i], I[j], I[k], I[l])
+            s = (det > 0) - (det < 0)
+        return s
 
     @property
     def table(self) -> bytes | None:
@@ -236,8 +255,7 @@ class SignCache:
         ckey = ((p * n + q) * n + r) * n + s_
         cs = memo.get(ckey)
         if cs is None:
-            X = self._xyz
-            cs = orient3d(X[p], X[q], X[r], X[s_])
+            cs = self._o(p, q, r, s_)
             memo[ckey] = cs
             self.computed += 1
         s = cs * par
@@ -267,11 +285,10 @@ class SignCache:
             else:
                 # Straight from the coordinates: the crossing memo is the cache here,
                 # so the five signs need not be memoised one by one as well.
-                X = self._xyz
-                A, B, C, D, E = X[a], X[b], X[c], X[d], X[e]
-                if orient3d(A, B, C, D) * orient3d(A, B, C, E) < 0:
-                    t = orient3d(D, E, A, B)
-                    r = t != 0 and orient3d(D, E, B, C) == t and orient3d(D, E, C, A) == t
+                o = self._o
+                if o(a, b, c, d) * o(a, b, c, e) < 0:
+                    t = o(d, e, a, b)
+                    r = t != 0 and o(d, e, b, c) == t and o(d, e, c, a) == t
                 self.computed += 1
             self.cross_memo[key] = r
         return r
@@ -288,10 +305,9 @@ class SignCache:
             t = tbl[(de + a) * n + b]
             r = t != 1 and tbl[(de + b) * n + c] == t and tbl[(de + c) * n + a] == t
         else:
-            X = self._xyz
-            A, B, C, D, E = X[a], X[b], X[c], X[d], X[e]
-            t = orient3d(D, E, A, B)
-            r = t != 0 and orient3d(D, E, B, C) == t and orient3d(D, E, C, A) == t
+            o = self._o
+            t = o(d, e, a, b)
+            r = t != 0 and o(d, e, b, c) == t and o(d, e, c, a) == t
             self.computed += 1
         self.cross_memo[key] = r
         return r
@@ -305,9 +321,8 @@ class SignCache:
             abc = ((a * n + b) * n + c) * n
             r = (tbl[abc + d] - 1) * (tbl[abc + e] - 1) < 0
         else:
-            X = self._xyz
-            A, B, C = X[a], X[b], X[c]
-            r = orient3d(A, B, C, X[d]) * orient3d(A, B, C, X[e]) < 0
+            o = self._o
+            r = o(a, b, c, d) * o(a, b, c, e) < 0
             self.computed += 1
         self.cross_memo[key] = r
         return r

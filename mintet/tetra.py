@@ -241,9 +241,9 @@ def verify(problem: Problem, tets) -> Verdict:
     n = problem.n
     P = problem.points
     hull = problem.hull
-    if len(tets) == 0:
-        return Verdict(False, "no tetrahedra")
     try:
+        if np.size(tets) == 0:
+            return Verdict(False, "no tetrahedra")
         T = as_tet_array(tets)
     except ValueError as exc:
         return Verdict(False, str(exc))
