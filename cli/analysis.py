@@ -35,7 +35,8 @@ def table(folder: str, fmt: str, unit: str, baseline: str, check: bool) -> None:
                 click.echo(f"invalid: {p}", err=True)
             sys.exit(EXIT_INVALID)
         click.echo(f"verified: {int((runs['status'] == 'ok').sum())} stored tetrahedralizations", err=True)
-    click.echo(analysis.render(analysis.table(runs, unit=unit, baseline=baseline), fmt), nl=False)
+    text = analysis.render(analysis.table(runs, unit=unit, baseline=baseline), fmt)
+    click.echo(text if text.endswith("\n") else text + "\n", nl=False)
 
 
 @click.command()
