@@ -221,16 +221,15 @@ def _run_local_search(job: Job, problem: Problem):
 
 
 def _run_exact(job: Job, problem: Problem):
-    # Reserved for a later issue: the suite only lets these jobs through once
-    # mintet.exact exists; its entry point is expected to be solve(points, **params).
-    import mintet.exact as exact
+    """The proven minimum by integer programming; ``best_from`` says whether it is proven."""
+    from mintet.exact import solve_exact
 
-    solve = getattr(exact, "solve", None)
-    if solve is None:
-        raise InputError("mintet.exact has no solve(points, **params) entry point")
-    res = solve(problem.points, **job.params)
-    T = getattr(res, "best", res)
-    return T, dict(best_from="search", best_generation=None, generations=None, initial_best=None, baseline_one=None, baseline_best=None), []
+    res = solve_exact(problem, time_limit=job.params.get("time_limit", 60))
+    # "optimal"/"certified": proven; "time limit": the best found, with res.lower_bound below it.
+    proven = res.status in ("certified", "optimal")
+    fields = dict(best_from="optimal" if proven else "time limit", best_generation=None, generations=None,
+                  initial_best=None, baseline_one=None, baseline_best=None)
+    return res.tetrahedralization, fields, []
 
 
 def execute_job(job: Job) -> tuple[dict, list[dict]]:

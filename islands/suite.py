@@ -93,7 +93,7 @@ _ALLOWED = {
     "islands": set(_ISLANDS_FIELDS),
     "baseline": {"baseline", "report", "population"},
     "local_search": {"init", "flips", "target", "kick", "restart", "block"},
-    "exact": None,  # reserved: anything goes until mintet.exact defines it
+    "exact": {"time_limit"},
 }
 _TOP_KEYS = {"name", "description", "seed", "ga", "instances", "methods"}
 _INSTANCE_KEYS = {"kind", "n", "k", "sets", "seed", "optimum"}

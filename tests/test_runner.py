@@ -86,11 +86,11 @@ def ray_session():
 
 
 def test_builtin_suites_expand_with_stable_ids_and_seeds():
-    assert {"paper-table", "paper-fig2", "known-optimum", "smoke"} <= set(builtin_suites())
+    assert {"paper-table", "paper-fig2", "known-optimum", "polytopes", "smoke"} <= set(builtin_suites())
     suite = load_suite("paper-table")
     jobs, notes = expand(suite)
     assert notes == []
-    assert len(jobs) == 4 * 10 * 9
+    assert len(jobs) == 4 * 10 * 10  # nine heuristic columns and exact
     assert len({j.job_id for j in jobs}) == len(jobs)
     assert jobs[0].job_id == "sphere-n10-s0/rp"
     again = load_suite("paper-table").jobs()
