@@ -161,6 +161,9 @@ cli.add_command(_run)
 from cli.analysis import table as _table, plot as _plot, show as _show  # noqa: E402
 for _c in (_table, _plot, _show): cli.add_command(_c)
 
+from cli.exact import exact as _exact  # noqa: E402
+cli.add_command(_exact)
+
 
 def main(argv=None) -> None:
     """Entry point: run the group, turning every expected failure into one line."""

@@ -150,9 +150,9 @@ class ExactResult:
     lower_bound: int
     lp_bound: float
     seconds: float
-    columns: int  # columns in the final restricted master LP
-    total_columns: int  # non-degenerate 4-subsets (all columns priced)
     tetrahedralization: Tetrahedralization
+    columns: int = 0  # columns in the (last) master LP
+    total_columns: int = 0  # non-degenerate 4-subsets (all of them priced)
     exact_lower_bound: int = 0
     lp_converged: bool = False
     lp_integral: bool = False
@@ -221,6 +221,29 @@ class _Space:
         self.volume = problem.hull.volume6 / 6.0 / 8.0 ** problem.hull.shift
         self.mu = np.zeros(n**3)
         self.mu[self.tcode] = det / 6.0 / self.volume
+
+    def hull_rich(self, problem: Problem, k: int) -> np.ndarray:
+        """Global indices of the non-degenerate columns with at least k hull edges.
+
+        At the LP optimum most columns of small reduced cost have three or more
+        hull edges (n = 30: 8% of all columns, 58% of the nearly tight ones), so
+        they make a good first master.
+        """
+        n = self.n
+        HE = np.zeros((n, n), dtype=np.int8)
+        for e in problem.hull.edge_codes:
+            u, v = divmod(e, n)
+            HE[u, v] = HE[v, u] = 1
+        out = []
+        tri = self.tri
+        for a in range(n - 3):
+            lo, hi = int(self.offsets[a]), int(self.offsets[a + 1])
+            T = tri[int(self.sfx[a]):]
+            b, c, d = T[:, 0], T[:, 1], T[:, 2]
+            cnt = HE[a, b] + HE[a, c] + HE[a, d] + HE[b, c] + HE[b, d] + HE[c, d]
+            sel = np.flatnonzero((cnt >= k) & (self.signs[lo:hi] != 0))
+            out.append(sel + lo)
+        return np.concatenate(out) if out else np.zeros(0, dtype=np.int64)
 
     # -- index conversions ----------------------------------------------------
     def quads(self, g: np.ndarray) -> np.ndarray:
@@ -384,247 +407,181 @@ def _volumes(P: np.ndarray, Q: np.ndarray, V: float) -> np.ndarray:
     return np.abs(det) / 6.0 / V
 
 
-_WARM = True
-_STEPS: tuple = ()
-_COLLECT_ALL = False
-_COLD_AFTER_RECENTRE = True
-_PDLP = True
-_K_CAP = 20_000
-_PDLP_BOX = True
-_PDLP_TOL = 1e-4
-_K_ADD = 1.5
-_DELTA = 0.5
+# Scalings of a master dual tried when bounding (cheap passes; a dual slightly
+# off dual-feasibility often bounds better scaled down a little).
+_THETAS = (1.0, 0.9999, 0.999, 0.99)
+# Largest MIP handed to HiGHS (columns); beyond it the result is not proven.
+_MIP_MAX = 300_000
 
 
-class _Master:
-    """The restricted master LP of column generation, box-step stabilised.
+# ---------------------------------------------------------------------------
+# the LP master: columns -> HiGHS
+# ---------------------------------------------------------------------------
 
-    min sum x + sum_rows (c+ s+ + c- s-)  s.t.  A x + s+ - s- = b,  x, s in [0, 1],
-    with rows added lazily (a triangle's row appears with the first column on
-    it; the volume row is row 0).  Slack costs c+- = centre +- delta make the
-    duals stay within delta of the stability centre unless leaving the box
-    pays: the master is massively degenerate, and among its many optimal
-    duals HiGHS otherwise returns ones that price terribly.  x <= 1 and
-    s <= 1 keep it bounded and feasible (x = 0, s = b is a solution).
+# Columns per master above which the LP runs as column generation instead of on
+# every column at once.  Measured (see the report in ExactResult's docs): with
+# HiGHS's PDLP solving the master, the full column set beats column generation
+# at every n tried (30..80) -- the generated masters grow to 40-60% of all
+# columns -- so the default keeps n <= 100 (3.9M columns) in one master.
+FULL_COLUMNS = 4_000_000
+PDLP_TOLERANCE = 1e-4
 
-    Two backends, same results up to the choice among optimal solutions:
-    HiGHS kept alive between rounds through scipy's own binding
-    (``scipy.optimize._highspy``), so every round warm-starts from the last
-    basis; or, if that private binding is unavailable, ``linprog`` from
-    scratch each round.
+
+@dataclass
+class _LPResult:
+    status: str  # "optimal", "time limit" or "failed"
+    x: np.ndarray | None  # primal values of the master's columns
+    y: np.ndarray | None  # dual per used row (row 0 = volume)
+    rows: np.ndarray  # global row ids of the master's rows (0 = volume, 1 + lexicographic triangle index)
+    objective: float
+
+
+def _build(S: _Space, P: np.ndarray, g: np.ndarray, drop_one_sided: bool = False):
+    """The equality rows of the model restricted to columns g, in CSC arrays.
+
+    Rows are numbered globally (0 = volume row, 1 + lexicographic index of a
+    triangle) and compressed to the rows the columns touch plus every hull
+    facet.  With ``drop_one_sided`` columns are peeled off while some face of
+    theirs is an interior triangle with master columns on one side only: they
+    are 0 in every master solution, and such rows' duals are unbounded one
+    way.  Returns (kept column ids, indptr, indices, data, rhs, global rows).
     """
-
-    def __init__(self, S: "_Space", delta: float, warm: bool = True):
-        self.S = S
-        self.delta = float(delta)
-        self.row_of = np.full(S.n**3, -1, dtype=np.int64)  # triangle code -> row (0 = volume)
-        self.row_codes = np.zeros(0, dtype=np.int64)
-        self.rhs = np.ones(1)
-        self.row_center = np.zeros(1)  # the centre's dual per row (volume row: folded, 0)
-        self.ncols = 0
-        self.col_parts: list[tuple[np.ndarray, np.ndarray]] = []  # (rows, vals), 5 per column
-        # Warm backend's column layout: real columns and slacks interleaved by batch.
-        self.is_real = np.zeros(0, dtype=bool)
-        self.slack_row = np.zeros(0, dtype=np.int64)
-        self.slack_sign = np.zeros(0)
-        self.H = None
-        self.recentred = False
-        if warm:
-            try:
-                from scipy.optimize._highspy import _core  # private, but shipped with scipy's HiGHS
-
-                H = _core._Highs()
-                H.setOptionValue("output_flag", False)
-                H.setOptionValue("presolve", "off")  # re-solves start from the previous basis
-                H.setOptionValue("solver", "simplex")
-                H.addRows(1, np.array([1.0]), np.array([1.0]), 0, np.zeros(1, dtype=np.int32),
-                          np.zeros(0, dtype=np.int32), np.zeros(0))
-                self._core = _core
-                self.H = H
-                self._add_slacks(np.array([0]))
-            except Exception:  # noqa: BLE001 -- any trouble with the private binding: fall back
-                self.H = None
-
-    @property
-    def warm(self) -> bool:
-        return self.H is not None
-
-    def _add_slacks(self, rows: np.ndarray) -> None:
-        k = len(rows)
-        sign = np.concatenate([np.ones(k), -np.ones(k)])
-        rr = np.concatenate([rows, rows])
-        cost = sign * self.row_center[rr] + self.delta
-        self.H.addCols(2 * k, cost, np.zeros(2 * k), np.ones(2 * k), 2 * k, np.arange(2 * k, dtype=np.int32),
-                       rr.astype(np.int32), sign)
-        self.is_real = np.concatenate([self.is_real, np.zeros(2 * k, dtype=bool)])
-        self.slack_row = np.concatenate([self.slack_row, rr])
-        self.slack_sign = np.concatenate([self.slack_sign, sign])
-
-    def add_columns(self, Q: np.ndarray, s: np.ndarray, vol: np.ndarray, center: np.ndarray) -> None:
-        """Add tets Q (sorted quads) with signs s and volume coefficients vol (rows as needed)."""
-        S = self.S
-        n = S.n
-        a, b, c, d = Q[:, 0], Q[:, 1], Q[:, 2], Q[:, 3]
-        faces = np.column_stack([(a * n + b) * n + c, (a * n + b) * n + d, (a * n + c) * n + d, (b * n + c) * n + d])
-        new = np.unique(faces.ravel())
-        if len(self.row_codes) == 0:
-            new = np.union1d(new, S.hull_codes)  # every hull facet must be covered
-        new = new[self.row_of[new] < 0]
-        if len(new):
-            first = 1 + len(self.row_codes)
-            rows_new = np.arange(first, first + len(new))
-            self.row_of[new] = rows_new
-            self.row_codes = np.concatenate([self.row_codes, new])
-            b_new = np.zeros(len(new))
-            pos = np.searchsorted(new, S.hull_codes)
-            hit = (pos < len(new)) & (new[np.minimum(pos, len(new) - 1)] == S.hull_codes)
-            b_new[pos[hit]] = S.hull_sign[hit]
-            self.rhs = np.concatenate([self.rhs, b_new])
-            self.row_center = np.concatenate([self.row_center, center[new]])
-            if self.H is not None:
-                k = len(new)
-                self.H.addRows(k, b_new, b_new, 0, np.zeros(k, dtype=np.int32), np.zeros(0, dtype=np.int32), np.zeros(0))
-                self._add_slacks(rows_new)
-        k = len(Q)
-        rows = np.column_stack([self.row_of[faces], np.zeros(k, dtype=np.int64)])  # 4 faces + volume row
-        sf = s.astype(np.float64)
-        vals = np.column_stack([sf, -sf, sf, -sf, vol])
-        self.col_parts.append((rows, vals))
-        if self.H is not None:
-            self.H.addCols(k, np.ones(k), np.zeros(k), np.ones(k), 5 * k, (5 * np.arange(k)).astype(np.int32),
-                           rows.ravel().astype(np.int32), vals.ravel())
-            self.is_real = np.concatenate([self.is_real, np.ones(k, dtype=bool)])
-            self.slack_row = np.concatenate([self.slack_row, np.full(k, -1)])
-            self.slack_sign = np.concatenate([self.slack_sign, np.zeros(k)])
-        self.ncols += k
-
-    def set_center(self, center: np.ndarray) -> None:
-        """Re-centre the box on a new stability centre (slack costs only: the basis stays valid)."""
-        self.row_center = np.concatenate([[0.0], center[self.row_codes]])
-        self.set_center_values()
-        self.recentred = True
-
-    def widen(self, factor: float) -> None:
-        """Widen the box (delta *= factor)."""
-        self.delta *= factor
-        self.set_center_values()
-
-    def set_center_values(self) -> None:
-        if self.H is not None:
-            ids = np.flatnonzero(~self.is_real)
-            cost = self.slack_sign[ids] * self.row_center[self.slack_row[ids]] + self.delta
-            self.H.changeColsCost(len(ids), ids.astype(np.int32), cost)
-
-    def _solve_pdlp(self, time_left):
-        from scipy.optimize._highspy import _core as h
-
-        m = 1 + len(self.row_codes)
-        rows = np.concatenate([r.ravel() for r, _ in self.col_parts])
-        vals = np.concatenate([v.ravel() for _, v in self.col_parts])
-        cols = np.repeat(np.arange(self.ncols), 5)
-        A = sp.csc_matrix((vals, (rows, cols)), shape=(m, self.ncols))
-        c = np.ones(self.ncols)
-        if _PDLP_BOX:
-            I = sp.identity(m, format="csc")
-            A = sp.hstack([A, I, -I], format="csc")
-            ctr = self.row_center
-            c = np.concatenate([c, ctr + self.delta, self.delta - ctr])
-        k = A.shape[1]
-        H = h._Highs()
-        H.setOptionValue("output_flag", False)
-        H.setOptionValue("solver", "pdlp")
-        H.setOptionValue("pdlp_d_gap_tol", _PDLP_TOL)
-        H.setOptionValue("primal_feasibility_tolerance", _PDLP_TOL)
-        H.setOptionValue("dual_feasibility_tolerance", _PDLP_TOL)
-        if time_left is not None:
-            H.setOptionValue("time_limit", max(time_left, 0.0))
-        lp = h.HighsLp()
-        lp.num_col_ = k
-        lp.num_row_ = m
-        lp.col_cost_ = c
-        lp.col_lower_ = np.zeros(k)
-        lp.col_upper_ = np.ones(k)
-        lp.row_lower_ = self.rhs
-        lp.row_upper_ = self.rhs
-        lp.a_matrix_.format_ = h.MatrixFormat.kColwise
-        lp.a_matrix_.start_ = A.indptr
-        lp.a_matrix_.index_ = A.indices
-        lp.a_matrix_.value_ = A.data
-        lp.a_matrix_.num_col_ = k
-        lp.a_matrix_.num_row_ = m
-        H.passModel(lp)
-        H.run()
-        st = H.getModelStatus()
-        if st == h.HighsModelStatus.kTimeLimit:
-            return "time limit", None, None, 0.0
-        sol = H.getSolution()
-        xv = np.asarray(sol.col_value)
-        return "optimal", xv[: self.ncols], np.asarray(sol.row_dual), float(xv[self.ncols:].sum())
-
-    def solve(self, time_left: float | None):
-        """('optimal' | 'time limit', x of the real columns in order added, row duals, slack sum)."""
-        m = 1 + len(self.row_codes)
-        if self.H is not None and not _PDLP:
-            H = self.H
-            H.setOptionValue("time_limit", 1e30 if time_left is None else H.getRunTime() + max(time_left, 0.0))
-            if self.recentred and _COLD_AFTER_RECENTRE:
-                # New slack costs everywhere: the old basis is far from optimal, and
-                # HiGHS from scratch (with presolve) beats a long primal simplex.
-                H.clearSolver()
-                H.setOptionValue("presolve", "on")
-                H.run()
-                H.setOptionValue("presolve", "off")
-            else:
-                H.run()
-            self.recentred = False
-            st = H.getModelStatus()
-            if st == self._core.HighsModelStatus.kTimeLimit:
-                return "time limit", None, None, 0.0
-            if st != self._core.HighsModelStatus.kOptimal:
-                raise RuntimeError(f"exact: master LP failed: {H.modelStatusToString(st)}")
-            sol = H.getSolution()
-            xv = np.asarray(sol.col_value)
-            y = np.asarray(sol.row_dual)
-            return "optimal", xv[self.is_real], y, float(xv[~self.is_real].sum())
-        if _PDLP:
-            return self._solve_pdlp(time_left)
-        # linprog: rebuild everything, from scratch (the cold fallback).
-        rows = np.concatenate([r.ravel() for r, _ in self.col_parts])
-        vals = np.concatenate([v.ravel() for _, v in self.col_parts])
-        cols = np.repeat(np.arange(self.ncols), 5)
-        A = sp.csr_matrix((vals, (rows, cols)), shape=(m, self.ncols))
-        I = sp.identity(m, format="csr")
-        A = sp.hstack([A, I, -I], format="csr")
-        ctr = self.row_center
-        c = np.concatenate([np.ones(self.ncols), ctr + self.delta, self.delta - ctr])
-        opts: dict = {"presolve": True}
-        if time_left is not None:
-            opts["time_limit"] = max(time_left, 0.0)
-        res = linprog(c, A_eq=A, b_eq=self.rhs, bounds=(0, 1), method="highs-ds", options=opts)
-        if res.status == 1:
-            return "time limit", None, None, 0.0
-        if res.status != 0 or res.x is None:
-            raise RuntimeError(f"exact: master LP failed: {res.message}")
-        return "optimal", res.x[: self.ncols], res.eqlin.marginals, float(res.x[self.ncols:].sum())
-
-
-def _matrix(S: _Space, Q: np.ndarray, s: np.ndarray, vol: np.ndarray):
-    """Equality rows of the model restricted to columns Q: (A, b, row codes); last row = volume."""
     n = S.n
+    Q = S.quads(g)
     a, b, c, d = Q[:, 0], Q[:, 1], Q[:, 2], Q[:, 3]
-    faces = [(a * n + b) * n + c, (a * n + b) * n + d, (a * n + c) * n + d, (b * n + c) * n + d]
-    codes, inv = np.unique(np.concatenate(faces + [S.hull_codes]), return_inverse=True)
-    k = len(Q)
-    m = len(codes)
-    s = s.astype(np.float64)
-    rows = np.concatenate([inv[: 4 * k], np.full(k, m)])
-    cols = np.concatenate([np.tile(np.arange(k), 4), np.arange(k)])
-    vals = np.concatenate([s, -s, s, -s, vol])
-    A = sp.csr_matrix((vals, (rows, cols)), shape=(m + 1, k))
-    rhs = np.zeros(m + 1)
-    rhs[inv[4 * k:]] = S.hull_sign
-    rhs[m] = 1.0
-    return A, rhs, codes
+    R = np.empty((len(g), 5), dtype=np.int64)
+    R[:, 0] = 0
+    R[:, 1] = 1 + S.tri_index[(a * n + b) * n + c]
+    R[:, 2] = 1 + S.tri_index[(a * n + b) * n + d]
+    R[:, 3] = 1 + S.tri_index[(a * n + c) * n + d]
+    R[:, 4] = 1 + S.tri_index[(b * n + c) * n + d]
+    s = S.signs[g].astype(np.float64)
+    V = np.empty((len(g), 5))
+    V[:, 0] = _volumes(P, Q, S.volume)
+    V[:, 1], V[:, 2], V[:, 3], V[:, 4] = s, -s, s, -s
+    m_all = 1 + len(S.tri)
+    rhs_all = np.zeros(m_all)
+    rhs_all[0] = 1.0
+    hull_rows = 1 + S.tri_index[S.hull_codes]
+    rhs_all[hull_rows] = S.hull_sign
+    keep = np.ones(len(g), dtype=bool)
+    if drop_one_sided:
+        free = rhs_all == 0
+        free[0] = False
+        while True:
+            rr, vv = R[keep, 1:].ravel(), V[keep, 1:].ravel()
+            pos = np.bincount(rr[vv > 0], minlength=m_all) > 0
+            neg = np.bincount(rr[vv < 0], minlength=m_all) > 0
+            drop = keep & (free & (pos != neg))[R[:, 1:]].any(axis=1)
+            if not drop.any():
+                break
+            keep &= ~drop
+        R, V, g = R[keep], V[keep], g[keep]
+    used = np.zeros(m_all, dtype=bool)
+    used[R.ravel()] = True
+    used[hull_rows] = True
+    used[0] = True
+    new_id = np.cumsum(used) - 1
+    indices = new_id[R].ravel().astype(np.int32)
+    indptr = (5 * np.arange(len(g) + 1)).astype(np.int32)
+    return g, indptr, indices, V.ravel(), rhs_all[used], np.flatnonzero(used)
+
+
+def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float):
+    """PDLP through scipy's bundled HiGHS binding; None if that binding is unavailable.
+
+    ``scipy.optimize.linprog`` offers HiGHS's simplex and interior point but not
+    its first-order PDLP solver, which is by far the fastest on these
+    degenerate LPs (n = 50: 12 s on all 230k columns; dual simplex > 5 min).
+    """
+    try:
+        from scipy.optimize._highspy import _core as h
+    except Exception:  # noqa: BLE001 -- a scipy without the binding: use linprog
+        return None
+    k = len(indptr) - 1
+    m = len(rhs)
+    H = h._Highs()
+    H.setOptionValue("output_flag", False)
+    H.setOptionValue("solver", "pdlp")
+    for opt in ("pdlp_optimality_tolerance", "primal_feasibility_tolerance", "dual_feasibility_tolerance"):
+        H.setOptionValue(opt, float(tol))
+    if time_left is not None:
+        H.setOptionValue("time_limit", max(float(time_left), 1e-3))
+    lp = h.HighsLp()
+    lp.num_col_ = k
+    lp.num_row_ = m
+    lp.col_cost_ = np.ones(k)
+    lp.col_lower_ = np.zeros(k)
+    lp.col_upper_ = np.ones(k)  # valid for tetrahedralizations; keeps the LP bounded
+    lp.row_lower_ = rhs
+    lp.row_upper_ = rhs
+    lp.a_matrix_.format_ = h.MatrixFormat.kColwise
+    lp.a_matrix_.start_ = indptr
+    lp.a_matrix_.index_ = indices
+    lp.a_matrix_.value_ = data
+    lp.a_matrix_.num_col_ = k
+    lp.a_matrix_.num_row_ = m
+    if H.passModel(lp) == h.HighsStatus.kError:
+        return None
+    H.run()
+    st = H.getModelStatus()
+    sol = H.getSolution()
+    status = {h.HighsModelStatus.kOptimal: "optimal", h.HighsModelStatus.kTimeLimit: "time limit"}.get(
+        st, H.modelStatusToString(st))
+    # Any dual is usable: the bound is recomputed exactly from it, whatever its quality.
+    y = np.asarray(sol.row_dual) if sol.dual_valid else None
+    x = np.asarray(sol.col_value) if sol.value_valid else None
+    obj = float(H.getObjectiveValue()) if x is not None else float("nan")
+    return status, x, y, obj
+
+
+def _solve_master(S: _Space, P: np.ndarray, g: np.ndarray, time_left: float | None,
+                  drop_one_sided: bool = False) -> tuple[np.ndarray, _LPResult]:
+    """min sum x over the columns g, x in [0, 1], the model's equalities; PDLP or linprog."""
+    g, indptr, indices, data, rhs, rows = _build(S, P, g, drop_one_sided)
+    res = _highs_pdlp(indptr, indices, data, rhs, time_left, PDLP_TOLERANCE)
+    if res is None:
+        # Public fallback: linprog's interior point without crossover (central duals;
+        # run_crossover is a HiGHS option linprog hands over verbatim, with a warning).
+        A = sp.csc_matrix((data, indices, indptr), shape=(len(rhs), len(g)))
+        opts: dict = {"run_crossover": "off"}
+        if time_left is not None:
+            opts["time_limit"] = max(float(time_left), 1e-3)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", OptimizeWarning)
+            r = linprog(np.ones(len(g)), A_eq=A, b_eq=rhs, bounds=(0, 1), method="highs-ipm", options=opts)
+        status = "optimal" if r.status == 0 else ("time limit" if r.status == 1 else "failed")
+        y = None if r.x is None else np.asarray(r.eqlin.marginals)
+        res = (status, r.x, y, float(r.fun) if r.x is not None else float("nan"))
+    status, x, y, obj = res
+    return g, _LPResult(status, x, y, rows, obj)
+
+
+def _dense_dual(S: _Space, lp: _LPResult, base: np.ndarray) -> np.ndarray:
+    """The master's dual as a dense vector over triangle codes, volume dual folded in.
+
+    Rows outside the master keep ``base`` (their dual is free there).
+    """
+    y = base.copy()
+    tri_rows = lp.rows[1:] - 1
+    y[S.tcode[tri_rows]] = lp.y[1:]
+    return y + lp.y[0] * S.mu
+
+
+def _mip(S: _Space, P: np.ndarray, g: np.ndarray, U: int, time_left: float | None):
+    """HiGHS MIP over columns g with the cut sum x <= U: (status, tets or None, dual bound)."""
+    g, indptr, indices, data, rhs, _ = _build(S, P, g)
+    A = sp.csc_matrix((data, indices, indptr), shape=(len(rhs), len(g)))
+    opts: dict = {"mip_rel_gap": 1e-9, "presolve": True}
+    if time_left is not None:
+        opts["time_limit"] = max(float(time_left), 1e-3)
+    k = len(g)
+    cons = [LinearConstraint(A, rhs, rhs), LinearConstraint(np.ones((1, k)), -np.inf, U)]
+    res = milp(np.ones(k), constraints=cons, integrality=np.ones(k), bounds=Bounds(0, 1), options=opts)
+    status = {0: "optimal", 1: "limit", 2: "infeasible"}.get(res.status, f"status {res.status}")
+    tets = None if res.x is None else S.quads(g[res.x > 0.5])
+    dual = getattr(res, "mip_dual_bound", None)
+    return status, tets, (float(dual) if dual is not None else float("nan"))
 
 
 def _best_seed(problem: Problem, rng_seed: int = 0, peelings: int = 8) -> tuple[Tetrahedralization, list]:
@@ -649,17 +606,19 @@ def _best_seed(problem: Problem, rng_seed: int = 0, peelings: int = 8) -> tuple[
 
 
 def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None, *,
-                max_rounds: int = 10_000, verbose: bool = False) -> ExactResult:
+                columns: str = "auto", verbose: bool = False) -> ExactResult:
     """A minimum tetrahedralization by integer programming, with an honest status.
 
     Contract: the returned ``tets`` always pass :func:`~mintet.tetra.verify`;
-    ``status`` is "certified" only when the exact bound proves them optimal,
-    "optimal" only when HiGHS proved it (and the tets verified), otherwise
-    "time limit"; ``lower_bound`` <= the true optimum <= ``tetrahedra``.
-    ``time_limit`` (seconds, None = unlimited) bounds the LP and MIP phases;
-    setting up the C(n, 4) signs and the seed comes on top (about a second at
-    n = 100).  ``seed_tets`` (a verified tetrahedralization, e.g. a GA's best)
-    is the starting incumbent; by default the best pulling / peeling is.
+    ``status`` is "certified" only when an exact argument (the LP-dual bound,
+    Euler's t >= n - 3, or exact reduced-cost fixing) proves them optimal,
+    "optimal" only when HiGHS proved it (tets still verified exactly),
+    otherwise "time limit"; always ``lower_bound`` <= optimum <= ``tetrahedra``.
+    ``time_limit`` (seconds, None = none) bounds the whole call, but the
+    C(n, 4) signs and the seed are always computed (about 2 s at n = 100).
+    ``seed_tets`` (e.g. a GA's best) joins the default incumbents (the best
+    pulling / peeling).  ``columns``: "full" (one master with every column),
+    "cg" (column generation) or "auto" (full up to FULL_COLUMNS columns).
     Raises InputError for invalid points, an invalid ``seed_tets``, polygonal
     hull facets or more than MAX_POINTS points (see the module docstring).
     """
@@ -667,16 +626,22 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     problem = prepare(points_or_problem)
     if time_limit is not None and not (time_limit >= 0):
         raise InputError(f"exact: time limit must be >= 0 seconds, got {time_limit}")
+    if columns not in ("auto", "full", "cg"):
+        raise InputError(f"exact: columns must be auto, full or cg, got {columns!r}")
     _check_supported(problem)
     n = problem.n
     P = problem.points
     timings: dict[str, float] = {}
+    deadline = None if time_limit is None else t_start + float(time_limit)
+
+    def remaining() -> float | None:
+        return None if deadline is None else max(0.0, deadline - time.perf_counter())
 
     def log(msg: str) -> None:
         if verbose:
             print(f"[exact {time.perf_counter() - t_start:7.2f}s] {msg}", flush=True)
 
-    # -- incumbent and starting columns --------------------------------------
+    # -- incumbent --------------------------------------------------------------
     best_T, pool = _best_seed(problem)
     if seed_tets is not None:
         seed_arr = np.asarray(seed_tets.tet_array() if isinstance(seed_tets, Tetrahedralization) else seed_tets)
@@ -690,179 +655,163 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     seed_count = best_T.tetrahedra
     timings["seed"] = time.perf_counter() - t_start
 
-    S = _space(problem)
-    timings["signs"] = time.perf_counter() - t_start - timings["seed"]
-    deadline = None if time_limit is None else time.perf_counter() + float(time_limit)
-
-    def remaining() -> float | None:
-        return None if deadline is None else max(0.0, deadline - time.perf_counter())
+    def accept(tets) -> bool:
+        nonlocal best_T
+        if tets is None or len(tets) == 0 or len(tets) >= best_T.tetrahedra or not verify(problem, tets):
+            return False
+        best_T = Tetrahedralization(problem, tets)
+        log(f"incumbent {best_T.tetrahedra}")
+        return True
 
     euler = n - 3  # t = e + n - 3 >= n - 3, exactly
-    best_bound = Fraction(euler)  # an exact lower bound
-    cert: DualCertificate | None = None
-    fix = None  # (Y, bits, bound numerator) of the best dual, for reduced-cost fixing
+    state = dict(bound=Fraction(euler), lp=None, fix=None, cert=None)  # best exact bound and its dual
+
+    def certified() -> bool:
+        return state["bound"] > best_T.tetrahedra - 1
+
+    def result(status: str, **kw) -> ExactResult:
+        tets = best_T.tet_array()
+        assert verify(problem, tets), "exact: internal error, the incumbent does not verify"
+        exact_lb = min(best_T.tetrahedra, math.ceil(state["bound"]))
+        mip_lb = kw.pop("mip_lb", None) or 0
+        lower = best_T.tetrahedra if status in ("certified", "optimal") else max(exact_lb, mip_lb)
+        lpb = state["lp"]
+        return ExactResult(
+            tets=tets, tetrahedra=best_T.tetrahedra, internal_edges=best_T.internal_edges, status=status,
+            lower_bound=int(lower), lp_bound=float(lpb) if lpb is not None else float("nan"),
+            seconds=time.perf_counter() - t_start, tetrahedralization=best_T, exact_lower_bound=int(exact_lb),
+            seed_tetrahedra=seed_count, certificate=state["cert"], timings=timings, **kw)
+
+    if certified():  # Euler: no internal edge
+        return result("certified", columns=0, total_columns=0)
+
+    S = _space(problem)
+    timings["signs"] = time.perf_counter() - t_start - timings["seed"]
+    all_g = np.flatnonzero(S.signs != 0)
+    mode = columns if columns != "auto" else ("full" if S.valid <= FULL_COLUMNS else "cg")
+
+    def price(y: np.ndarray, present=None, k: int = 0):
+        """Exact Lagrangian bound of dual y (and of a few scalings of it); the k most negative columns."""
+        best = None
+        for theta in _THETAS:
+            Y, bits = _round_dual(theta * y, S)
+            tol = max(1, int((1 << bits) * 1e-9))
+            neg, cand, _ = S.scan(Y, bits, present, k if theta == 1.0 else 0, tol)
+            num = S.bound_numerator(Y, bits, neg)
+            b = Fraction(num, 1 << bits)
+            if theta == 1.0:
+                cands = cand
+            if best is None or b > best[0]:
+                best = (b, Y, bits, num)
+        b, Y, bits, num = best
+        if state["lp"] is None or b > state["lp"]:
+            state["lp"], state["fix"] = b, (Y, bits, num)
+            if b > state["bound"]:
+                state["bound"] = b
+            if b > euler:
+                state["cert"] = DualCertificate(Y, bits, b)
+        return b, cands
+
+    # -- the LP relaxation -------------------------------------------------------
+    t_lp = time.perf_counter()
     rounds = 0
     converged = False
     lp_integral = False
-    status = None
-
-    def accept(tets: np.ndarray) -> bool:
-        nonlocal best_T
-        if len(tets) >= best_T.tetrahedra or not verify(problem, tets):
-            return False
-        best_T = Tetrahedralization(problem, tets)
-        return True
-
-    def certified() -> bool:
-        return best_bound > best_T.tetrahedra - 1
-
-    # -- column generation for the LP relaxation ----------------------------
-    present = np.zeros(S.N, dtype=bool)
-    g0 = np.unique(S.index(np.sort(np.array(pool, dtype=np.int64), axis=1)))
-    g0 = g0[S.signs[g0] != 0]
-    k_add = int(min(_K_CAP, max(300, _K_ADD * n * n)))
-    center = np.zeros(n**3)  # the stability centre (dual 0: bound 0, every d = 1)
-    center_bound = Fraction(0)
-    fix = (np.zeros(n**3, dtype=np.int64), 0, 0)  # (Y, bits, bound numerator) of the centre
-    master = _Master(S, _DELTA, warm=_WARM)
-    col_g: list[np.ndarray] = []
-
-    def add(g: np.ndarray) -> None:
+    x_support = np.zeros(0, dtype=np.int64)
+    master_cols = 0
+    if mode == "full":
+        g, lp = _solve_master(S, P, all_g, remaining())
+        rounds = 1
+        master_cols = len(g)
+        if lp.y is not None:
+            y = _dense_dual(S, lp, np.zeros(n**3))
+            b, _ = price(y)
+            converged = lp.status == "optimal"
+            log(f"lp ({lp.status}): {lp.objective:.6f} over {len(g)} columns; exact bound {float(b):.6f}")
+        if lp.x is not None:
+            x_support = g[lp.x > 1e-6]
+            if np.all(np.abs(lp.x - np.rint(lp.x)) <= 1e-6):
+                lp_integral = accept(S.quads(g[lp.x > 0.5])) or True
+    else:
+        present = np.zeros(S.N, dtype=bool)
+        g = np.unique(S.index(np.sort(np.array(pool, dtype=np.int64), axis=1)))
+        g = np.union1d(g[S.signs[g] != 0], S.hull_rich(problem, 3))
         present[g] = True
-        col_g.append(g)
-        Q = S.quads(g)
-        master.add_columns(Q, S.signs[g], _volumes(P, Q, S.volume), center)
-
-    def price(y: np.ndarray, collect: bool = True):
-        """Exact bound of dual y (float, dense) and the columns it prices in; moves the centre."""
-        nonlocal best_bound, cert, fix, center, center_bound
-        Y, bits = _round_dual(y, S)
-        tol = max(1, int((1 << bits) * 1e-9))
-        neg_total, cand, _ = S.scan(Y, bits, present, k_add if collect else 0, tol)
-        num = S.bound_numerator(Y, bits, neg_total)
-        bound = Fraction(num, 1 << bits)
-        if bound > center_bound:
-            center, center_bound = y, bound  # a serious step
-            fix = (Y, bits, num)
-            master.set_center(center)
-            if bound > best_bound:
-                best_bound = bound
-            if bound > euler:
-                cert = DualCertificate(Y, bits, bound)
-        return bound, cand
-
-    add(g0)
-    t_lp = time.perf_counter()
-    while not certified() and rounds < max_rounds:
-        rem = remaining()
-        if rem is not None and rem <= 0:
-            break
-        st, x, marg, slack = master.solve(rem)
-        rounds += 1
-        if st != "optimal":
-            break
-        cols = np.concatenate(col_g)
-        frac = np.abs(x - np.rint(x)) > 1e-6
-        if not frac.any() and slack <= 1e-7:
-            accept(S.quads(cols[x > 0.5]))
-        # The master's dual on its rows, the centre's elsewhere (rows without columns
-        # have free duals), and the volume row's dual folded in through mu.
-        y = center.copy()
-        y[master.row_codes] = marg[1:]
-        y += marg[0] * S.mu
-        # Line search from the centre towards the master's dual: pricing is cheap next
-        # to a master solve, and a point short of y often bounds better (and moves
-        # the centre, a serious step).  Columns come from the master's own dual.
-        c0 = center
-        bound, cand = price(y)
-        for t in _STEPS:
-            b_t, c_t = price(c0 + t * (y - c0), collect=_COLLECT_ALL)
-            if _COLLECT_ALL and len(c_t):
-                cand = np.union1d(cand, c_t)
-        primal = float(x.sum())
-        log(f"round {rounds}: columns {len(cols)}, rows {len(marg)}, lp {primal:.6f}, slack {slack:.3g}, "
-            f"delta {master.delta:g}, bound {float(bound):.6f}, best {float(center_bound):.6f}, new {len(cand)}, "
-            f"incumbent {best_T.tetrahedra}")
-        if slack <= 1e-7 and center_bound >= Fraction(primal) - Fraction(1, 10**6):
-            converged = True  # a feasible master solution within 1e-6 of the exact bound
-            lp_integral = not frac.any()
-            break
-        if len(cand) == 0:
-            master.widen(2.0)  # nothing to price in: the box binds, widen it
-            continue
-        add(cand)
+        center = np.zeros(n**3)
+        k_add = int(min(100_000, 3 * n * n))
+        while not certified():
+            rem = remaining()
+            if rem is not None and rem <= 0:
+                break
+            gk, lp = _solve_master(S, P, g, rem)
+            rounds += 1
+            master_cols = len(gk)
+            if lp.y is None:
+                break
+            y = _dense_dual(S, lp, center)
+            b, cand = price(y, present, k_add)
+            if b >= state["lp"]:
+                center = y  # rows outside later masters keep the best dual's values
+            log(f"round {rounds}: master {len(gk)}/{len(g)} columns, lp {lp.objective:.6f} ({lp.status}), "
+                f"bound {float(b):.6f}, best {float(state['lp']):.6f}, new {len(cand)}")
+            if lp.x is not None:
+                x_support = gk[lp.x > 1e-6]
+            if lp.status == "time limit":
+                break
+            if len(cand) == 0:
+                converged = True
+                break
+            present[cand] = True
+            g = np.concatenate([g, cand])
     timings["lp"] = time.perf_counter() - t_lp
-    lp_cols = master.ncols
+    info = dict(columns=int(master_cols), total_columns=S.valid, lp_converged=converged,
+                lp_integral=bool(lp_integral), lp_rounds=rounds)
+    if certified():
+        return result("certified", **info)
+    if state["fix"] is None:
+        return result("time limit", **info)
 
-    mip_cols = 0
+    # -- MIP over the columns that can appear in a better solution ---------------
+    # Reduced-cost fixing, exact: with the dual Y / 2**bits and its bound L, any
+    # tetrahedralization x has  #tets = L + sum over d_s > 0 of d_s x_s, so one with
+    # at most U tets uses only columns with d_s <= U - L.
+    t_mip = time.perf_counter()
+    Y, bits, num = state["fix"]
     mip_status = ""
-    mip_lb: int | None = None
+    mip_lb = None
+    mip_cols = 0
+    # Stage A: the nearly tight columns (and the LP's support) -- a small MIP that
+    # usually finds an optimal tetrahedralization, certified if it meets the bound.
+    U = best_T.tetrahedra - 1
+    _, _, near = S.scan(Y, bits, threshold=min(U * (1 << bits) - num, (1 << bits) // 100))
+    near = np.union1d(near, x_support)
+    if 0 < len(near) <= _MIP_MAX and (remaining() is None or remaining() > 0):
+        st, tets, _ = _mip(S, P, near, U, remaining())
+        accept(tets)
+        log(f"mip A: {len(near)} columns -> {st}, incumbent {best_T.tetrahedra}")
+    if certified():
+        timings["mip"] = time.perf_counter() - t_mip
+        return result("certified", mip_columns=len(near), mip_status="A", **info)
+    # Stage B: every column that can appear in a better solution.
+    U = best_T.tetrahedra - 1
+    _, _, sel = S.scan(Y, bits, threshold=U * (1 << bits) - num)
+    mip_cols = len(sel)
+    status = "time limit"
+    if mip_cols == 0:
+        status, mip_status = "certified", "no columns"  # exact: nothing can beat the incumbent
+        state["bound"] = Fraction(best_T.tetrahedra)
+    elif mip_cols > _MIP_MAX:
+        mip_status = f"skipped ({mip_cols} columns)"
+    elif remaining() is None or remaining() > 0:
+        st, tets, dual = _mip(S, P, sel, U, remaining())
+        found = accept(tets)
+        mip_status = st
+        if st == "infeasible" or (st == "optimal" and (found or tets is None)):
+            status = "optimal"  # HiGHS: nothing better than the incumbent among the columns that could be
+        if np.isfinite(dual):
+            mip_lb = min(best_T.tetrahedra, math.ceil(dual - 1e-6))
+        log(f"mip B: {mip_cols} columns -> {st}, dual bound {dual}, incumbent {best_T.tetrahedra}")
+    timings["mip"] = time.perf_counter() - t_mip
     if certified():
         status = "certified"
-    elif converged and fix is not None:
-        # -- MIP over the columns that can appear in a better solution ----------
-        t_mip = time.perf_counter()
-        Y, bits, num = fix
-        U = best_T.tetrahedra - 1
-        # d_s <= U - bound, i.e. D_s <= U * 2**bits - num (exact integers).
-        _, _, sel = S.scan(Y, bits, threshold=U * (1 << bits) - num)
-        mip_cols = len(sel)
-        rem = remaining()
-        log(f"mip: {mip_cols} columns (reduced cost <= {U - float(Fraction(num, 1 << bits)):.4f}), "
-            f"time left {rem}")
-        if mip_cols == 0:
-            status, mip_status = "certified", "no columns"  # exact: nothing can beat the incumbent
-            best_bound = Fraction(best_T.tetrahedra)
-        elif rem is None or rem > 0:
-            Q = S.quads(sel)
-            A, rhs, _ = _matrix(S, Q, S.signs[sel], _volumes(P, Q, S.volume))
-            opts = {"mip_rel_gap": 1e-9, "presolve": True}
-            if rem is not None:
-                opts["time_limit"] = rem
-            cons = [LinearConstraint(A, rhs, rhs), LinearConstraint(np.ones((1, mip_cols)), -np.inf, U)]
-            res = milp(np.ones(mip_cols), constraints=cons, integrality=np.ones(mip_cols),
-                       bounds=Bounds(0, 1), options=opts)
-            mip_status = {0: "optimal", 1: "limit", 2: "infeasible"}.get(res.status, f"status {res.status}")
-            found_valid = True
-            if res.x is not None:
-                found_valid = accept(Q[res.x > 0.5])
-            if res.status == 2:
-                status = "optimal"  # HiGHS: no tetrahedralization with <= U tets
-            elif res.status == 0 and found_valid:
-                status = "optimal"
-            dual = getattr(res, "mip_dual_bound", None)
-            if dual is not None and np.isfinite(dual):
-                mip_lb = min(best_T.tetrahedra, math.ceil(dual - 1e-6))
-            log(f"mip: {mip_status}, dual bound {dual}, incumbent {best_T.tetrahedra}")
-        timings["mip"] = time.perf_counter() - t_mip
-    if status is None:
-        status = "time limit"
-
-    exact_lb = min(best_T.tetrahedra, math.ceil(best_bound))
-    if status in ("certified", "optimal"):
-        lower = best_T.tetrahedra
-    else:
-        lower = max(exact_lb, mip_lb or 0)
-    tets = best_T.tet_array()
-    assert verify(problem, tets), "exact: internal error, the incumbent does not verify"
-    return ExactResult(
-        tets=tets,
-        tetrahedra=best_T.tetrahedra,
-        internal_edges=best_T.internal_edges,
-        status=status,
-        lower_bound=int(lower),
-        lp_bound=float(center_bound),
-        seconds=time.perf_counter() - t_start,
-        columns=lp_cols,
-        total_columns=S.valid,
-        tetrahedralization=best_T,
-        exact_lower_bound=int(exact_lb),
-        lp_converged=converged,
-        lp_integral=lp_integral,
-        lp_rounds=rounds,
-        mip_columns=mip_cols,
-        mip_status=mip_status,
-        seed_tetrahedra=seed_count,
-        certificate=cert,
-        timings=timings,
-    )
+    return result(status, mip_columns=mip_cols, mip_status=mip_status, mip_lb=mip_lb, **info)
