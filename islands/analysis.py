@@ -917,15 +917,9 @@ def write_vtu(points, tets, path) -> None:
 def show_result(result_path, path, vtu=None) -> dict:
     """:func:`show` for a result JSON, reading the points from the JSON itself."""
     from mintet.problem import prepare
-    from mintet.results import read_result
+    from mintet.results import load_json, read_result
 
-    try:
-        with open(result_path) as fh:
-            data = json.load(fh)
-    except OSError as exc:
-        raise InputError(f"cannot read result {str(result_path)!r}: {exc.strerror}") from None
-    except json.JSONDecodeError as exc:
-        raise InputError(f"cannot read result {str(result_path)!r}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+    data = load_json(result_path)
     if not isinstance(data, dict) or not data.get("points"):
         raise InputError(f"result {str(result_path)!r} has no 'points' list to draw")
     try:

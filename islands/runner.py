@@ -152,21 +152,24 @@ def _run_baseline(job: Job, problem: Problem):
     return T, fields, []
 
 
+def _search_fields(res, baseline_one: int) -> dict:
+    """The runs fields of a search (GA, islands, local search) result."""
+    return dict(
+        best_from="search",
+        best_generation=res.best_generation,
+        generations=res.generations,
+        initial_best=res.initial_best,
+        baseline_one=baseline_one,
+        baseline_best=res.initial_best,
+    )
+
+
 def _run_ga(job: Job, problem: Problem):
     cfg = GAConfig(**job.params)
     clock = _Clock()
     res = evolve(problem, cfg, seed=job.method_seed, callback=clock)
     gens = [_gen_row(job, r, 0, cfg.init, clock.at(i)) for i, r in enumerate(res.history)]
-    one = one_baseline(problem, cfg.init, job.method_seed)
-    fields = dict(
-        best_from="search",
-        best_generation=res.best_generation,
-        generations=res.generations,
-        initial_best=res.initial_best,
-        baseline_one=one.internal_edges,
-        baseline_best=res.initial_best,
-    )
-    return res.best, fields, gens
+    return res.best, _search_fields(res, one_baseline(problem, cfg.init, job.method_seed).internal_edges), gens
 
 
 def _run_islands(job: Job, problem: Problem):
@@ -189,15 +192,7 @@ def _run_islands(job: Job, problem: Problem):
     gens = [_gen_row(job, r, int(r["island"]), r.get("init"), r.get("seconds")) for r in res.history]
     inits = sorted({s["init"] for s in p["islands"]})
     one = min(one_baseline(problem, init, job.method_seed).internal_edges for init in inits)
-    fields = dict(
-        best_from="search",
-        best_generation=res.best_generation,
-        generations=res.generations,
-        initial_best=res.initial_best,
-        baseline_one=one,
-        baseline_best=res.initial_best,
-    )
-    return res.best, fields, gens
+    return res.best, _search_fields(res, one), gens
 
 
 def _run_local_search(job: Job, problem: Problem):
@@ -208,16 +203,7 @@ def _run_local_search(job: Job, problem: Problem):
     clock = _Clock()
     res = local_search(problem.points, flips, init=init, seed=job.method_seed, callback=clock, **p)
     gens = [_gen_row(job, r, 0, init, clock.at(i)) for i, r in enumerate(res.history)]
-    one = one_baseline(problem, init, job.method_seed)
-    fields = dict(
-        best_from="search",
-        best_generation=res.best_generation,
-        generations=res.generations,
-        initial_best=res.initial_best,
-        baseline_one=one.internal_edges,
-        baseline_best=res.initial_best,
-    )
-    return res.best, fields, gens
+    return res.best, _search_fields(res, one_baseline(problem, init, job.method_seed).internal_edges), gens
 
 
 def _run_exact(job: Job, problem: Problem):

@@ -13,7 +13,7 @@ from .errors import InputError
 from .problem import Problem
 from .tetra import Tetrahedralization, as_tet_array
 
-__all__ = ["result_dict", "write_json", "read_result"]
+__all__ = ["result_dict", "write_json", "load_json", "read_result"]
 
 
 def result_dict(T: Tetrahedralization, method: str, seed=None, **extra) -> dict:
@@ -45,15 +45,20 @@ def write_json(path, obj) -> None:
         raise
 
 
-def read_result(path, problem: Problem) -> np.ndarray:
-    """The tets of a result JSON as a (t, 4) array, checked against ``problem``'s points."""
+def load_json(path):
+    """A result file's JSON object; InputError (one line) if it cannot be read or parsed."""
     try:
         with open(path) as f:
-            data = json.load(f)
+            return json.load(f)
     except OSError as exc:
         raise InputError(f"cannot read result {str(path)!r}: {exc.strerror}") from None
     except json.JSONDecodeError as exc:
         raise InputError(f"cannot read result {str(path)!r}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+
+
+def read_result(path, problem: Problem) -> np.ndarray:
+    """The tets of a result JSON as a (t, 4) array, checked against ``problem``'s points."""
+    data = load_json(path)
     if not isinstance(data, dict) or "tets" not in data:
         raise InputError(f"result {str(path)!r} has no 'tets' list")
     if "points" in data:
