@@ -1,23 +1,33 @@
-"""``mintet exact``: the proven minimum tetrahedralization by integer programming."""
+"""``mintet exact``: a minimum tetrahedralization by integer programming, with its proof status."""
 
 from __future__ import annotations
+
+import math
 
 import click
 
 
 @click.command()
 @click.argument("points", type=click.Path(dir_okay=False))
-@click.option("--time-limit", type=click.FloatRange(min=0), default=60.0, show_default=True, help="seconds for the LP and MIP phases")
+@click.option("--time-limit", type=click.FloatRange(min=0), default=60.0, show_default=True,
+              help="seconds for the whole solve ('inf' for none)")
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False), help="result JSON")
 def exact(points: str, time_limit: float, out: str | None) -> None:
-    """Solve POINTS exactly: status certified / optimal / time limit, with the bound."""
+    """Solve POINTS exactly; the status says what is proven.
+
+    certified: an exact LP-dual bound (or Euler) proves the count optimal;
+    optimal: HiGHS's MIP proved it; time limit: the best found, with a lower bound.
+    """
     from mintet.exact import solve_exact
     from mintet.points import read_points
+    from mintet.problem import prepare
     from mintet.results import result_dict, write_json
 
-    r = solve_exact(read_points(points), time_limit=time_limit)
-    click.echo(f"{r.status}: {r.tetrahedra} tetrahedra, {r.internal_edges} internal edges (n={len(r.tetrahedralization.problem.points)}; verified)")
-    click.echo(f"lower bound {r.lower_bound} tetrahedra, LP bound {r.lp_bound:.4f}; {r.columns} of {r.total_columns} columns; {r.seconds:.2f} s")
+    problem = prepare(read_points(points))
+    r = solve_exact(problem, time_limit=None if math.isinf(time_limit) else time_limit)
+    lp = "n/a" if math.isnan(r.lp_bound) else f"{r.lp_bound:.4f}"
+    click.echo(f"exact: {r.status}  tetrahedra={r.tetrahedra}  internal_edges={r.internal_edges}  (n={problem.n}, verified)")
+    click.echo(f"lp_bound={lp}  lower_bound={r.lower_bound} tetrahedra  time={r.seconds:.2f} s")
     if out:
         write_json(out, result_dict(r.tetrahedralization, "exact", None, status=r.status, lower_bound=r.lower_bound,
-                                    lp_bound=r.lp_bound, seconds=r.seconds))
+                                    lp_bound=None if math.isnan(r.lp_bound) else r.lp_bound, seconds=r.seconds))

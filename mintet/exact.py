@@ -409,7 +409,7 @@ def _volumes(P: np.ndarray, Q: np.ndarray, V: float) -> np.ndarray:
 
 # Scalings of a master dual tried when bounding (cheap passes; a dual slightly
 # off dual-feasibility often bounds better scaled down a little).
-_THETAS = (1.0, 0.9999, 0.999, 0.99)
+_THETAS = (1.0, 0.9999, 0.999, 0.99, 0.97, 0.9)
 # Largest MIP handed to HiGHS (columns); beyond it the result is not proven.
 _MIP_MAX = 300_000
 
@@ -436,15 +436,12 @@ class _LPResult:
     objective: float
 
 
-def _build(S: _Space, P: np.ndarray, g: np.ndarray, drop_one_sided: bool = False):
+def _build(S: _Space, P: np.ndarray, g: np.ndarray):
     """The equality rows of the model restricted to columns g, in CSC arrays.
 
     Rows are numbered globally (0 = volume row, 1 + lexicographic index of a
     triangle) and compressed to the rows the columns touch plus every hull
-    facet.  With ``drop_one_sided`` columns are peeled off while some face of
-    theirs is an interior triangle with master columns on one side only: they
-    are 0 in every master solution, and such rows' duals are unbounded one
-    way.  Returns (kept column ids, indptr, indices, data, rhs, global rows).
+    facet.  Returns (column ids, indptr, indices, data, rhs, global row ids).
     """
     n = S.n
     Q = S.quads(g)
@@ -464,19 +461,6 @@ def _build(S: _Space, P: np.ndarray, g: np.ndarray, drop_one_sided: bool = False
     rhs_all[0] = 1.0
     hull_rows = 1 + S.tri_index[S.hull_codes]
     rhs_all[hull_rows] = S.hull_sign
-    keep = np.ones(len(g), dtype=bool)
-    if drop_one_sided:
-        free = rhs_all == 0
-        free[0] = False
-        while True:
-            rr, vv = R[keep, 1:].ravel(), V[keep, 1:].ravel()
-            pos = np.bincount(rr[vv > 0], minlength=m_all) > 0
-            neg = np.bincount(rr[vv < 0], minlength=m_all) > 0
-            drop = keep & (free & (pos != neg))[R[:, 1:]].any(axis=1)
-            if not drop.any():
-                break
-            keep &= ~drop
-        R, V, g = R[keep], V[keep], g[keep]
     used = np.zeros(m_all, dtype=bool)
     used[R.ravel()] = True
     used[hull_rows] = True
@@ -503,6 +487,9 @@ def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float)
     H = h._Highs()
     H.setOptionValue("output_flag", False)
     H.setOptionValue("solver", "pdlp")
+    # No presolve: it finds nothing to remove here, costs seconds, and at a time
+    # limit it leaves no dual (the un-presolved PDLP iterate's dual is usable).
+    H.setOptionValue("presolve", "off")
     for opt in ("pdlp_optimality_tolerance", "primal_feasibility_tolerance", "dual_feasibility_tolerance"):
         H.setOptionValue(opt, float(tol))
     if time_left is not None:
@@ -535,10 +522,9 @@ def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float)
     return status, x, y, obj
 
 
-def _solve_master(S: _Space, P: np.ndarray, g: np.ndarray, time_left: float | None,
-                  drop_one_sided: bool = False) -> tuple[np.ndarray, _LPResult]:
+def _solve_master(S: _Space, P: np.ndarray, g: np.ndarray, time_left: float | None) -> tuple[np.ndarray, _LPResult]:
     """min sum x over the columns g, x in [0, 1], the model's equalities; PDLP or linprog."""
-    g, indptr, indices, data, rhs, rows = _build(S, P, g, drop_one_sided)
+    g, indptr, indices, data, rhs, rows = _build(S, P, g)
     res = _highs_pdlp(indptr, indices, data, rhs, time_left, PDLP_TOLERANCE)
     if res is None:
         # Public fallback: linprog's interior point without crossover (central duals;
@@ -719,7 +705,7 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     lp_integral = False
     x_support = np.zeros(0, dtype=np.int64)
     master_cols = 0
-    if mode == "full":
+    if mode == "full" and (remaining() is None or remaining() > 0):
         g, lp = _solve_master(S, P, all_g, remaining())
         rounds = 1
         master_cols = len(g)
@@ -732,7 +718,7 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
             x_support = g[lp.x > 1e-6]
             if np.all(np.abs(lp.x - np.rint(lp.x)) <= 1e-6):
                 lp_integral = accept(S.quads(g[lp.x > 0.5])) or True
-    else:
+    elif mode == "cg":
         present = np.zeros(S.N, dtype=bool)
         g = np.unique(S.index(np.sort(np.array(pool, dtype=np.int64), axis=1)))
         g = np.union1d(g[S.signs[g] != 0], S.hull_rich(problem, 3))

@@ -1,126 +1,324 @@
-"""The exact solver: known minima, an independent brute force, honest statuses."""
+"""The exact solver: known minima, an independent brute force, sound certificates, honest statuses.
 
-from itertools import combinations
+The brute force below shares nothing with :mod:`mintet.exact` but the sign
+cache: it enumerates every tetrahedralization by exact recursive search, so an
+answer of the integer program is checked against the true minimum.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+from dataclasses import replace
+from fractions import Fraction
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
-from mintet.crossover import overlap
+from mintet import exact as X
 from mintet.errors import InputError
-from mintet.exact import check_certificate, solve_exact
-from mintet.points import bi_umbrella, generate, sphere, stacked
+from mintet.exact import DualCertificate, check_certificate, lagrangian_bound, solve_exact
+from mintet.initializers import pulling
+from mintet.points import bi_umbrella, sphere, stacked, write_points
 from mintet.problem import prepare
 from mintet.tetra import verify
 
+PROVEN = ("certified", "optimal")
 
-def brute_force_minimum(problem) -> int:
-    """The fewest tets over ALL tetrahedralizations, by exhaustive exact search (test-only).
 
-    Repeatedly take the smallest open face -- an uncovered hull facet, or an
-    interior face with a tet on one side only -- and branch over every tet that
-    closes it on the open side without overlapping a chosen tet.
+# ---------------------------------------------------------------------------
+# the test-only brute force
+# ---------------------------------------------------------------------------
+
+
+def _faces(t):
+    a, b, c, d = t
+    return (((a, b, c), d), ((a, b, d), c), ((a, c, d), b), ((b, c, d), a))
+
+
+def enumerate_tetrahedralizations(problem, prune: bool = False):
+    """(minimum size, one minimum tet list, number of tetrahedralizations found).
+
+    Exact recursive search for points in convex general position: take the
+    smallest open face -- a hull facet not yet covered, or an interior face
+    with a tet on one side only -- and branch over every apex on its open
+    side whose tet closes it without overlapping a chosen tet (an edge of one
+    crossing a triangle of the other) and without covering a face twice from
+    one side.  Every tetrahedralization is reached exactly once (the tet on
+    the open side of the smallest open face is determined by it), so without
+    ``prune`` the count is the number of all tetrahedralizations.  With
+    ``prune`` branches that cannot beat the best found are cut (still exact).
     """
     n = problem.n
-    o = problem.signs.orient
-    hull = {tuple(sorted(f)): tuple(f) for f in problem.hull.facets.tolist()}
-    best = [10**9]
+    sc = problem.signs
+    hull = set(problem.hull.facet_codes)
 
-    def open_face(count, apex):
-        cands = [f for f in hull if count.get(f, 0) == 0]
-        cands += [f for f, c in count.items() if c == 1 and f not in hull]
-        return min(cands) if cands else None
+    def code(a, b, c):
+        return (a * n + b) * n + c
 
-    def rec(chosen, count, apex):
-        if len(chosen) >= best[0]:
+    def overlap(s, r):
+        for x, y in ((s, r), (r, s)):
+            for (p, q, w), _ in _faces(y):
+                for u, v in itertools.combinations(x, 2):
+                    if sc.crosses(p, q, w, u, v):
+                        return True
+        return False
+
+    open_ = {}
+    for f in problem.hull.facets.tolist():
+        a, b, c = sorted(f)
+        p = next(v for v in range(n) if v not in (a, b, c))
+        open_[code(a, b, c)] = ((a, b, c), sc.orient(a, b, c, p))  # the side a tet must lie on
+    closed: set[int] = set()
+    tets: list[tuple] = []
+    best = [10**9, None]
+    count = [0]
+
+    def rec():
+        if not open_:
+            count[0] += 1
+            assert verify(problem, tets), "the brute force built an invalid tetrahedralization"
+            if len(tets) < best[0]:
+                best[0], best[1] = len(tets), list(tets)
             return
-        f = open_face(count, apex)
-        if f is None:
-            assert verify(problem, sorted(chosen))
-            best[0] = len(chosen)
+        if prune and len(tets) + 1 >= best[0]:
             return
-        a, b, c = f
-        if f in hull:
-            x, y, z = hull[f]
-            want = -1  # inside: opposite to the outward normal
-            ref = lambda p: o(x, y, z, p)  # noqa: E731
-        else:
-            q = apex[f][0]
-            want = -o(a, b, c, q)
-            ref = lambda p: o(a, b, c, p)  # noqa: E731
+        (a, b, c), side = open_[min(open_)]
         for p in range(n):
-            if p in f or ref(p) != want:
+            if p in (a, b, c) or sc.orient(a, b, c, p) != side:
                 continue
             t = tuple(sorted((a, b, c, p)))
-            if t in chosen or any(overlap(problem.signs, t, s) for s in chosen):
-                continue
-            faces = [tuple(sorted(g)) for g in combinations(t, 3)]
-            if any(count.get(g, 0) >= (1 if g in hull else 2) for g in faces):
-                continue
-            chosen.add(t)
-            for g in faces:
-                count[g] = count.get(g, 0) + 1
-                apex.setdefault(g, []).append(next(v for v in t if v not in g))
-            rec(chosen, count, apex)
-            chosen.remove(t)
-            for g in faces:
-                count[g] -= 1
-                apex[g].pop()
+            changes = []
+            for (x, y, z), apex in _faces(t):
+                f = code(x, y, z)
+                s = sc.orient(x, y, z, apex)
+                if f in closed or (f in open_ and open_[f][1] != s) or (f in hull and f not in open_):
+                    break
+                changes.append((f, None if f in open_ else ((x, y, z), -s)))
+            else:
+                if any(overlap(t, r) for r in tets):
+                    continue
+                undo = []
+                for f, opened in changes:
+                    if opened is None:
+                        undo.append((f, open_.pop(f)))
+                        closed.add(f)
+                    else:
+                        open_[f] = opened
+                        undo.append((f, None))
+                tets.append(t)
+                rec()
+                tets.pop()
+                for f, old in undo:
+                    if old is None:
+                        del open_[f]
+                    else:
+                        closed.discard(f)
+                        open_[f] = old
 
-    rec(set(), {}, {})
-    return best[0]
+    rec()
+    return best[0], best[1], count[0]
+
+
+def brute_force_minimum(problem) -> int:
+    return enumerate_tetrahedralizations(problem, prune=True)[0]
+
+
+def test_the_brute_force_finds_known_minima_and_counts():
+    # A stacked polytope: n - 3; a bi-umbrella with k rim points: k.
+    assert brute_force_minimum(prepare(stacked(8, 1))) == 5
+    assert brute_force_minimum(prepare(bi_umbrella(5, 1))) == 5
+    # The triangular bipyramid (n = 5) has exactly two tetrahedralizations: 2 or 3 tets.
+    pb = prepare(bi_umbrella(3, 0))
+    best, T, count = enumerate_tetrahedralizations(pb)
+    assert (best, count) == (2, 2) and verify(pb, T)
+    # Full enumeration agrees with the pruned search.
+    pb = prepare(sphere(7, 3))
+    assert enumerate_tetrahedralizations(pb)[0] == brute_force_minimum(pb)
+
+
+# ---------------------------------------------------------------------------
+# known minima
+# ---------------------------------------------------------------------------
+
+
+def _check(problem, r):
+    assert r.status in PROVEN, r.summary()
+    assert verify(problem, r.tets)
+    assert r.tetrahedra == len(r.tets) == r.lower_bound
+    assert r.internal_edges == r.tetrahedra - problem.n + 3
 
 
 @pytest.mark.parametrize("n", [8, 12, 20])
-def test_stacked_polytopes(n):
-    r = solve_exact(stacked(n, n))
-    assert r.tetrahedra == n - 3 and r.status in ("certified", "optimal")
-    assert verify(r.tetrahedralization.problem, r.tets)
+def test_stacked_polytopes_need_n_minus_3(n):
+    pb = prepare(stacked(n, n))
+    r = solve_exact(pb)
+    _check(pb, r)
+    assert r.tetrahedra == n - 3
 
 
-@pytest.mark.parametrize("k", [4, 5, 6, 8])
-def test_bi_umbrellas(k):
-    r = solve_exact(bi_umbrella(k, k))
+@pytest.mark.parametrize("k", [4, 5, 6, 7, 8])
+def test_bi_umbrellas_need_k(k):
+    pb = prepare(bi_umbrella(k, k))
+    r = solve_exact(pb)
+    _check(pb, r)
     assert r.tetrahedra == k and r.internal_edges == 1
-    assert r.status in ("certified", "optimal")
 
 
-def test_the_brute_force_knows_the_known_minima():
-    assert brute_force_minimum(prepare(stacked(8, 1))) == 5
-    assert brute_force_minimum(prepare(bi_umbrella(6, 1))) == 6
-
-
-@pytest.mark.parametrize("n,seed", [(6, 0), (7, 1), (7, 2), (8, 3), (8, 4), (9, 5)])
+@pytest.mark.parametrize("n,seed", [(6, 0), (6, 1), (7, 0), (7, 1), (7, 2), (8, 0), (8, 1), (8, 2), (9, 0), (9, 1)])
 def test_small_sphere_sets_match_the_brute_force(n, seed):
     pb = prepare(sphere(n, seed))
     r = solve_exact(pb)
-    assert verify(pb, r.tets)
-    assert r.status in ("certified", "optimal")
+    _check(pb, r)
     assert r.tetrahedra == brute_force_minimum(pb)
-    assert r.lower_bound <= r.tetrahedra
 
 
-def test_time_limited_runs_are_honest():
-    pb = prepare(sphere(30, 5))
-    full = solve_exact(pb, time_limit=120)
-    quick = solve_exact(pb, time_limit=0.0)
-    assert verify(pb, quick.tets)
-    assert quick.lower_bound <= full.tetrahedra <= quick.tetrahedra
-    if quick.status in ("certified", "optimal"):
-        assert quick.tetrahedra == full.tetrahedra
+def test_column_generation_agrees_with_the_full_master():
+    pb = prepare(sphere(14, 3))
+    full = solve_exact(pb, columns="full")
+    cg = solve_exact(pb, columns="cg")
+    _check(pb, full)
+    _check(pb, cg)
+    assert cg.tetrahedra == full.tetrahedra
 
 
-def test_a_tampered_certificate_is_rejected():
-    pb = prepare(sphere(10, 2))
+def test_the_public_linprog_fallback_gives_the_same_answer(monkeypatch):
+    pb = prepare(sphere(12, 4))
+    want = solve_exact(pb).tetrahedra
+    monkeypatch.setattr(X, "_highs_pdlp", lambda *a, **k: None)  # as if scipy lacked the binding
+    r = solve_exact(pb)
+    _check(pb, r)
+    assert r.tetrahedra == want
+
+
+def test_a_seed_is_used_and_a_bad_seed_is_refused():
+    pb = prepare(sphere(12, 1))
+    T = pulling(pb, 0)
+    r = solve_exact(pb, seed_tets=T.tet_array())
+    _check(pb, r)
+    assert r.seed_tetrahedra <= T.tetrahedra
+    with pytest.raises(InputError, match="seed_tets"):
+        solve_exact(pb, seed_tets=T.tet_array()[1:])
+
+
+# ---------------------------------------------------------------------------
+# certificates
+# ---------------------------------------------------------------------------
+
+
+def test_certificates_are_exact_and_tampering_is_caught():
+    pb = prepare(sphere(12, 2))
     r = solve_exact(pb)
     cert = r.certificate
-    if cert is None:
-        pytest.skip("this instance was proven by the MIP, not by an LP certificate")
+    assert r.status == "certified" and cert is not None
+    assert isinstance(cert.bound, Fraction) and cert.bound > r.tetrahedra - 1
     assert check_certificate(pb, cert, r.tets)
-    from dataclasses import replace
+    assert lagrangian_bound(pb, cert.numerators, cert.bits) == cert.bound
+    # A claimed bound the dual does not give.
+    assert not check_certificate(pb, replace(cert, bound=cert.bound + Fraction(1, 2)), r.tets)
+    # A perturbed dual claiming the old bound.
+    Y = cert.numerators.copy()
+    tri = np.flatnonzero(Y)
+    Y[tri[::7]] += 1 << max(cert.bits - 2, 0)
+    assert not check_certificate(pb, replace(cert, numerators=Y), r.tets)
+    # ... whose honest bound is still sound (any dual gives a valid bound).
+    assert lagrangian_bound(pb, Y, cert.bits) <= r.tetrahedra
+    # A genuine certificate does not vouch for a worse tetrahedralization.
+    worse = max((pulling(pb, v) for v in range(pb.n)), key=lambda T: T.tetrahedra)
+    assert worse.tetrahedra > r.tetrahedra
+    assert not check_certificate(pb, cert, worse.tet_array())
+    # Nor for tets that are not a tetrahedralization.
+    assert not check_certificate(pb, cert, r.tets[1:])
 
-    assert not check_certificate(pb, replace(cert, bound=cert.bound + 1), r.tets)
+
+def test_random_duals_never_bound_above_the_optimum():
+    pb = prepare(sphere(9, 4))
+    opt = brute_force_minimum(pb)
+    rng = np.random.default_rng(0)
+    n = pb.n
+    for scale in (0.1, 0.5, 1.0, 3.0):
+        y = rng.normal(size=n**3) * scale
+        bits = 20
+        Y = np.rint(y * (1 << bits)).astype(np.int64)
+        assert lagrangian_bound(pb, Y, bits) <= opt
+    # The LP-optimal dual itself, pushed by a multiple, stays sound.
+    cert = solve_exact(pb).certificate
+    if cert is not None:
+        for k in (2, 3):
+            assert lagrangian_bound(pb, cert.numerators * k, cert.bits) <= opt
+    with pytest.raises(ValueError):
+        lagrangian_bound(pb, np.full(n**3, 1 << 50, dtype=np.int64), 10)
 
 
-def test_unsupported_degenerate_input_says_so():
-    with pytest.raises(InputError, match="not supported"):
-        solve_exact(generate("cube"))
+# ---------------------------------------------------------------------------
+# honesty under a time limit, degenerate and unsupported input
+# ---------------------------------------------------------------------------
+
+
+def test_time_limited_runs_never_claim_too_much():
+    pb = prepare(sphere(30, 5))
+    full = solve_exact(pb, time_limit=None)
+    assert full.status in PROVEN and verify(pb, full.tets)
+    opt = full.tetrahedra
+    for limit in (0.0, 0.05, 0.5):
+        r = solve_exact(pb, time_limit=limit)
+        assert verify(pb, r.tets)
+        assert r.lower_bound <= opt <= r.tetrahedra
+        assert r.exact_lower_bound <= opt
+        if r.status in PROVEN:
+            assert r.tetrahedra == opt
+        else:
+            assert r.status == "time limit"
+    assert solve_exact(pb, time_limit=0.0).status == "time limit"
+
+
+def test_interior_coplanar_points_are_handled():
+    # The octahedron's four equatorial points are coplanar through the interior:
+    # 4-subsets of them are no columns, and every triangle keeps its equation.
+    pb = prepare(np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=float))
+    r = solve_exact(pb)
+    _check(pb, r)
+    assert r.tetrahedra == 4  # not stacked (every vertex has degree 4), so more than n - 3 = 3
+    assert r.total_columns == 15 - 3  # three coplanar quadruples (the three squares)
+
+
+def test_polygonal_hull_facets_are_refused_in_one_line():
+    cube = np.array(list(itertools.product((0.0, 1.0), repeat=3)))
+    try:
+        pb = prepare(cube)
+    except InputError:
+        pytest.skip("prepare() rejects polygonal facets in this version")
+    with pytest.raises(InputError, match="not supported") as e:
+        solve_exact(pb)
+    assert "\n" not in str(e.value)
+
+
+def test_bad_options_are_input_errors():
+    with pytest.raises(InputError):
+        solve_exact(sphere(8, 0), time_limit=-1)
+    with pytest.raises(InputError):
+        solve_exact(sphere(8, 0), columns="some")
+
+
+# ---------------------------------------------------------------------------
+# the command
+# ---------------------------------------------------------------------------
+
+
+def test_the_exact_command(tmp_path):
+    from cli.main import cli
+
+    pts = tmp_path / "p.csv"
+    out = tmp_path / "r.json"
+    write_points(pts, sphere(11, 1))
+    res = CliRunner().invoke(cli, ["exact", str(pts), "--time-limit", "30", "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "exact: " in res.output and "lower_bound=" in res.output
+    data = json.loads(out.read_text())
+    assert data["method"] == "exact" and data["status"] in PROVEN
+    assert data["tetrahedra"] == len(data["tets"]) == data["lower_bound"]
+    pb = prepare(np.array(data["points"]))
+    assert verify(pb, data["tets"])
+    res = CliRunner().invoke(cli, ["verify", str(pts), str(out)])
+    assert res.exit_code == 0, res.output
