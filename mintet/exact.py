@@ -26,10 +26,10 @@ quadruples are allowed):
    (tets on t's far side - tets on its near side) = 0 by the equations.  Just
    inside a hull facet exactly one tet is present (the facet equation), so
    f = 1 almost everywhere in the hull: the chosen tets cover the hull and
-   have pairwise disjoint interiors.  (This is linear in x: every real
-   solution satisfies the volume equation, which is therefore redundant here;
-   it is kept because it is what makes the model correct when hull facets are
-   polygons, where facet triangles get no equation.)
+   have pairwise disjoint interiors.  (The argument is linear in x: every
+   real solution has f = 1 a.e., so it satisfies the volume equation, which
+   therefore cuts nothing here.  It is kept for polygonal hull facets, whose
+   triangles get no equation and where it is what pins f to 1.)
 2. Face to face: for a face F of a chosen tet and a point q in F's relative
    interior, the chosen tets containing F cover a neighbourhood of q inside
    the hull -- for a triangle, its equation gives the partner on the other
@@ -49,26 +49,38 @@ InputError for them rather than risk a wrong answer.
 
 Algorithm
 ---------
-The LP relaxation is solved by column generation: a restricted master LP
-(``scipy.optimize.linprog``, HiGHS) over a growing set of columns, seeded with
-the tets of the incumbent and of the pullings / peelings; its duals price all
-C(n, 4) columns in vectorised chunks and the most negative are added.  Every
-pricing pass also yields an **exact** Lagrangian lower bound: the duals (with
-the volume row's dual folded into the triangle rows through the exact identity
-vol(s) = sum_t A[t, s] det(t, o) / 6) are rounded to dyadic rationals
-Y / 2**bits, every column's reduced cost d_s = 1 - sum_t A[t, s] Y_t / 2**bits
-is computed exactly in int64, and since 0 <= x_s <= 1 in any
-tetrahedralization,
+1. Incumbent: the best of all n pullings and a few random peelings (or a
+   given ``seed_tets``).  Euler's t >= n - 3 certifies it at once when it has
+   no internal edge (stacked polytopes).
+2. LP relaxation, over x in [0, 1].  The master is solved by HiGHS's
+   first-order PDLP (reached through scipy's bundled HiGHS binding;
+   ``linprog``'s interior point is the fallback).  Up to FULL_COLUMNS columns
+   (n <= 100) one master holds every column; above, or with
+   ``columns="cg"``, column generation: a master over the seed's tets, the
+   pullings' and peelings' and every tet with three hull edges, grown by the
+   columns its duals price most negative.  Pricing runs over all C(n, 4)
+   columns in vectorised chunks.  (Measured: column generation's masters grow
+   to 40-60% of all columns on these very degenerate LPs, whatever the
+   stabilisation tried -- box steps, Wentges smoothing, IPM duals -- so up to
+   n = 100 the single master is faster: n = 50 in ~15 s, n = 80 in ~4 min.)
+3. Exact bound.  Every dual y (the volume row's dual folded into the triangle
+   rows through the identity vol(s)/V = sum_t A[t, s] det(t, o)/(6V)) is
+   rounded to dyadic rationals Y / 2**bits; every column's reduced cost
+   d_s = 1 - sum_t A[t, s] Y_t / 2**bits is computed exactly in int64, and as
+   0 <= x_s <= 1 in any tetrahedralization,
 
-    tets = sum_t (Y_t/2**bits) b_t + sum_s d_s x_s >= y.b + sum_s min(0, d_s),
+       #tets = sum_t (Y_t / 2**bits) b_t + sum_s d_s x_s >= y.b + sum_s min(0, d_s),
 
-an exact rational.  It holds for *any* Y, so a wrong dual can only weaken it.
-If an incumbent with t tets has bound > t - 1 it is optimal: status
-"certified".  Otherwise ``scipy.optimize.milp`` runs on the columns that can
-appear in a better solution (reduced-cost fixing: d_s <= t - 1 - bound) with
-the cut sum x <= t - 1; HiGHS proving it infeasible or optimal gives status
-"optimal" (HiGHS's proof, in floating point; the tets are still verified
-exactly), a time limit gives "time limit" with HiGHS's dual bound.
+   an exact rational.  It holds for *any* Y, so a poor dual (a time-limited
+   PDLP iterate) only weakens it.  An incumbent with t tets and bound > t - 1
+   is optimal: status "certified".
+4. MIP, by ``scipy.optimize.milp`` with the cut sum x <= t - 1, on columns
+   chosen by exact reduced-cost fixing (a solution with at most U tets uses
+   only columns with d_s <= U - bound): first the nearly tight ones (a small
+   MIP that usually finds an optimum, certified by step 3), then all that can
+   appear in a better solution.  HiGHS proving that MIP infeasible or optimal
+   gives status "optimal" (HiGHS's floating-point proof; the tets are still
+   verified exactly); otherwise "time limit", with HiGHS's dual bound.
 """
 
 from __future__ import annotations
@@ -139,8 +151,11 @@ class ExactResult:
     ``lower_bound``: every tetrahedralization has at least this many tets
     (the exact bound, raised by HiGHS's dual bound when a MIP ran).
     ``exact_lower_bound``: the part of it that is exact (Euler / LP dual).
-    ``lp_bound``: the best exact Lagrangian LP bound found, as a float (the LP
-    optimum over all C(n, 4) columns when ``lp_converged``).
+    ``lp_bound``: the best exact Lagrangian bound of an LP dual, as a float:
+    within PDLP's tolerance (1e-4 relative) of the LP optimum over all C(n, 4)
+    columns when ``lp_converged``; nan when no LP dual was obtained (Euler
+    certified first, or the time ran out).  ``certificate`` holds that dual,
+    checkable with :func:`check_certificate`.
     """
 
     tets: np.ndarray
@@ -393,7 +408,12 @@ def _check_supported(problem: Problem) -> None:
 
 
 def _round_dual(y: np.ndarray, S: _Space) -> tuple[np.ndarray, int]:
-    """Dyadic rounding Y / 2**bits of a float dual, with bits as large as exactness allows."""
+    """Dyadic rounding Y / 2**bits of a float dual, with bits as large as exactness allows.
+
+    Non-finite entries become 0 and huge ones are clipped: any dual gives a
+    valid bound, so this only keeps the int64 evaluation exact.
+    """
+    y = np.clip(np.nan_to_num(y, nan=0.0, posinf=0.0, neginf=0.0), -(2.0**36), 2.0**36)
     m = float(np.abs(y[S.tcode]).max(initial=0.0))
     bits = int(min(40, max(0, math.floor(40 - math.log2(4.0 * m + 1.0)))))
     Y = np.rint(y * float(1 << bits)).astype(np.int64)
@@ -409,7 +429,7 @@ def _volumes(P: np.ndarray, Q: np.ndarray, V: float) -> np.ndarray:
 
 # Scalings of a master dual tried when bounding (cheap passes; a dual slightly
 # off dual-feasibility often bounds better scaled down a little).
-_THETAS = (1.0, 0.9999, 0.999, 0.99, 0.97, 0.9)
+_THETAS = (1.0, 0.9999, 0.999, 0.99, 0.97, 0.9, 0.75, 0.5)
 # Largest MIP handed to HiGHS (columns); beyond it the result is not proven.
 _MIP_MAX = 300_000
 
@@ -522,9 +542,10 @@ def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float)
     return status, x, y, obj
 
 
-def _solve_master(S: _Space, P: np.ndarray, g: np.ndarray, time_left: float | None) -> tuple[np.ndarray, _LPResult]:
+def _solve_master(S: _Space, P: np.ndarray, g: np.ndarray, deadline: float | None) -> tuple[np.ndarray, _LPResult]:
     """min sum x over the columns g, x in [0, 1], the model's equalities; PDLP or linprog."""
     g, indptr, indices, data, rhs, rows = _build(S, P, g)
+    time_left = None if deadline is None else deadline - time.perf_counter()
     res = _highs_pdlp(indptr, indices, data, rhs, time_left, PDLP_TOLERANCE)
     if res is None:
         # Public fallback: linprog's interior point without crossover (central duals;
@@ -554,9 +575,10 @@ def _dense_dual(S: _Space, lp: _LPResult, base: np.ndarray) -> np.ndarray:
     return y + lp.y[0] * S.mu
 
 
-def _mip(S: _Space, P: np.ndarray, g: np.ndarray, U: int, time_left: float | None):
+def _mip(S: _Space, P: np.ndarray, g: np.ndarray, U: int, deadline: float | None):
     """HiGHS MIP over columns g with the cut sum x <= U: (status, tets or None, dual bound)."""
     g, indptr, indices, data, rhs, _ = _build(S, P, g)
+    time_left = None if deadline is None else deadline - time.perf_counter()
     A = sp.csc_matrix((data, indices, indptr), shape=(len(rhs), len(g)))
     opts: dict = {"mip_rel_gap": 1e-9, "presolve": True}
     if time_left is not None:
@@ -596,12 +618,14 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     """A minimum tetrahedralization by integer programming, with an honest status.
 
     Contract: the returned ``tets`` always pass :func:`~mintet.tetra.verify`;
-    ``status`` is "certified" only when an exact argument (the LP-dual bound,
-    Euler's t >= n - 3, or exact reduced-cost fixing) proves them optimal,
+    ``status`` is "certified" only when an exact argument (the LP-dual bound
+    of ``certificate``, or Euler's t >= n - 3) proves them optimal,
     "optimal" only when HiGHS proved it (tets still verified exactly),
     otherwise "time limit"; always ``lower_bound`` <= optimum <= ``tetrahedra``.
     ``time_limit`` (seconds, None = none) bounds the whole call, but the
-    C(n, 4) signs and the seed are always computed (about 2 s at n = 100).
+    C(n, 4) signs and the seed are always computed (about 3 s at n = 100),
+    and HiGHS checks its limit only now and then (a 60 s limit ends after
+    ~66 s at n = 80, ~80 s at n = 100).
     ``seed_tets`` (e.g. a GA's best) joins the default incumbents (the best
     pulling / peeling).  ``columns``: "full" (one master with every column),
     "cg" (column generation) or "auto" (full up to FULL_COLUMNS columns).
@@ -706,7 +730,7 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     x_support = np.zeros(0, dtype=np.int64)
     master_cols = 0
     if mode == "full" and (remaining() is None or remaining() > 0):
-        g, lp = _solve_master(S, P, all_g, remaining())
+        g, lp = _solve_master(S, P, all_g, deadline)
         rounds = 1
         master_cols = len(g)
         if lp.y is not None:
@@ -729,7 +753,7 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
             rem = remaining()
             if rem is not None and rem <= 0:
                 break
-            gk, lp = _solve_master(S, P, g, rem)
+            gk, lp = _solve_master(S, P, g, deadline)
             rounds += 1
             master_cols = len(gk)
             if lp.y is None:
@@ -772,7 +796,7 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     _, _, near = S.scan(Y, bits, threshold=min(U * (1 << bits) - num, (1 << bits) // 100))
     near = np.union1d(near, x_support)
     if 0 < len(near) <= _MIP_MAX and (remaining() is None or remaining() > 0):
-        st, tets, _ = _mip(S, P, near, U, remaining())
+        st, tets, _ = _mip(S, P, near, U, deadline)
         accept(tets)
         log(f"mip A: {len(near)} columns -> {st}, incumbent {best_T.tetrahedra}")
     if certified():
@@ -783,16 +807,13 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     _, _, sel = S.scan(Y, bits, threshold=U * (1 << bits) - num)
     mip_cols = len(sel)
     status = "time limit"
-    if mip_cols == 0:
-        status, mip_status = "certified", "no columns"  # exact: nothing can beat the incumbent
-        state["bound"] = Fraction(best_T.tetrahedra)
-    elif mip_cols > _MIP_MAX:
+    if mip_cols > _MIP_MAX:
         mip_status = f"skipped ({mip_cols} columns)"
     elif remaining() is None or remaining() > 0:
-        st, tets, dual = _mip(S, P, sel, U, remaining())
+        st, tets, dual = _mip(S, P, sel, U, deadline)
         found = accept(tets)
         mip_status = st
-        if st == "infeasible" or (st == "optimal" and (found or tets is None)):
+        if st == "infeasible" or (st == "optimal" and found):
             status = "optimal"  # HiGHS: nothing better than the incumbent among the columns that could be
         if np.isfinite(dual):
             mip_lb = min(best_T.tetrahedra, math.ceil(dual - 1e-6))

@@ -18,13 +18,13 @@ from click.testing import CliRunner
 
 from mintet import exact as X
 from mintet.errors import InputError
-from mintet.exact import DualCertificate, check_certificate, lagrangian_bound, solve_exact
+from mintet.exact import STATUSES, check_certificate, lagrangian_bound, solve_exact
 from mintet.initializers import pulling
 from mintet.points import bi_umbrella, sphere, stacked, write_points
 from mintet.problem import prepare
 from mintet.tetra import verify
 
-PROVEN = ("certified", "optimal")
+PROVEN = STATUSES[:2]  # ("certified", "optimal")
 
 
 # ---------------------------------------------------------------------------
