@@ -166,7 +166,7 @@ def test_bi_umbrellas_need_k(k):
     assert r.tetrahedra == k and r.internal_edges == 1
 
 
-@pytest.mark.parametrize("n,seed", [(6, 0), (6, 1), (7, 0), (7, 1), (7, 2), (8, 0), (8, 1), (8, 2), (9, 0), (9, 1)])
+@pytest.mark.parametrize("n,seed", [(6, 0), (6, 1), (7, 0), (7, 1), (7, 2), (8, 0), (8, 1), (8, 2), (9, 0), (9, 1), (9, 2), (9, 3)])
 def test_small_sphere_sets_match_the_brute_force(n, seed):
     pb = prepare(sphere(n, seed))
     r = solve_exact(pb)
