@@ -75,7 +75,7 @@ RUNS_SCHEMA = pa.schema(
         pa.field("error", _str),
         pa.field("best", _i32),  # internal edges
         pa.field("tetrahedra", _i32),
-        pa.field("best_from", _str),  # search | baseline_best | baseline_one
+        pa.field("best_from", _str),  # search | baseline_best | baseline_one | optimal | time limit (exact)
         pa.field("best_generation", _i32),
         pa.field("generations", _i32),
         pa.field("initial_best", _i32),

@@ -41,8 +41,6 @@ __all__ = [
     "mutate",
 ]
 
-_TRIPLES = list(combinations(range(5), 3))
-_PAIRS = list(combinations(range(5), 2))
 
 
 def legal23(T: Tetrahedralization, fc: int) -> bool:
