@@ -6,11 +6,16 @@ One variable x_s in {0, 1} per non-degenerate 4-subset s of the n points (a
 candidate tetrahedron).  For a triangle t = abc (a < b < c) and a tet s = t + d
 let A[t, s] = orient(a, b, c, d) in {+1, -1}: the side of t that s lies on.
 
-- every hull facet t:      sum over s containing t of x_s = 1   (written as
-                           sum A[t, s] x_s = h_t, h_t = the common side sign);
+- every triangular hull facet t:  sum over s containing t of x_s = 1
+                           (written as sum A[t, s] x_s = h_t, h_t = the
+                           common side sign);
+- every edge uw of a polygonal hull facet F (four or more corners): the
+                           triangles uwz of F are covered once in all,
+                           sum over z in F, s containing uwz of x_s = 1
+                           (a "cell row"; F's triangles get no row of their own);
 - every other triangle t:  sum A[t, s] x_s = 0  (as many tets on its positive
                            side as on its negative side);
-- volume:                  sum vol(s) x_s = vol(hull);
+- volume (simplicial hulls only): sum vol(s) x_s = vol(hull);
 - minimise sum x_s (the number of tetrahedra).
 
 Why the 0/1 solutions are exactly the tetrahedralizations (the points are in
@@ -24,17 +29,23 @@ quadruples are allowed):
    boundary have p in the relative interior of a face lying in that plane, so
    the jump of f is the sum over the triangles t of that plane containing p of
    (tets on t's far side - tets on its near side) = 0 by the equations.  Just
-   inside a hull facet exactly one tet is present (the facet equation), so
-   f = 1 almost everywhere in the hull: the chosen tets cover the hull and
-   have pairwise disjoint interiors.  (The argument is linear in x: every
-   real solution has f = 1 a.e., so it satisfies the volume equation, which
-   therefore cuts nothing here.  It is kept for polygonal hull facets, whose
-   triangles get no equation and where it is what pins f to 1.)
+   inside a triangular hull facet exactly one tet is present (the facet
+   equation); just inside a polygonal facet F near the middle of its edge
+   uw, the tets present are exactly those on a triangle uwz of F, once in
+   all (the cell row).  So f = 1 almost everywhere in the hull: the chosen
+   tets cover the hull and have pairwise disjoint interiors.  (The argument
+   is linear in x: every real solution has f = 1 a.e., so it satisfies the
+   volume equation, which therefore cuts nothing; nor would a row for every
+   cell of a polygonal facet's diagonals, or "each triangle of F at most
+   once".  The volume row is kept on simplicial hulls, where its dual folds
+   into the triangle duals, see :class:`_Space`.)
 2. Face to face: for a face F of a chosen tet and a point q in F's relative
    interior, the chosen tets containing F cover a neighbourhood of q inside
    the hull -- for a triangle, its equation gives the partner on the other
    side; for an edge, the tets around it, chained through their triangles,
-   sweep a full turn (or the half-turn between two hull facets).  A chosen
+   sweep a full turn (or the half-turn between two boundary triangles:
+   corners are in convex position, so a boundary triangle's neighbours near
+   q are boundary triangles or the tets' own partners).  A chosen
    tet containing q but not F would overlap one of them.  So if q lies in two
    chosen tets, the smallest faces containing q in each are equal; hence any
    two chosen tets meet in a common face.
@@ -42,10 +53,11 @@ quadruples are allowed):
 
 With interior coplanarities (four points on a plane through the hull) the
 coplanar 4-subsets are simply not columns, and every triangle in that plane
-keeps its own equation; the argument above holds unchanged.  Hull facets that
-are polygons (four or more coplanar corners), which :func:`~mintet.problem.prepare`
-may accept, are *not* supported here yet: :func:`solve_exact` raises
-InputError for them rather than risk a wrong answer.
+keeps its own equation; the argument above holds unchanged.  On a polygonal
+facet, two triangles of corners that overlap would give overlapping tets
+(f = 2 near the overlap), so the boundary triangles of a solution tile every
+facet, edge to edge (no three corners are collinear).  Checked against an
+exhaustive search over every triangulation of the facets (tests/test_exact.py).
 
 Algorithm
 ---------
@@ -132,13 +144,18 @@ class DualCertificate:
     """An exact lower bound on every tetrahedralization's size, checkable by anyone.
 
     ``numerators`` (int64, length n**3) holds Y_t for the triangle with code
-    (a*n + b)*n + c, a < b < c (other entries are ignored); the dual is
-    Y / 2**bits.  ``bound`` is the claimed value of :func:`lagrangian_bound`.
+    (a*n + b)*n + c, a < b < c (other entries, and those of triangles inside
+    a polygonal hull facet, are ignored); the dual is Y / 2**bits.  ``cells``
+    (int64, one per edge of every polygonal hull facet, in the order of
+    :func:`cell_edges`) holds the duals of the facets' cover rows; None when
+    the hull is simplicial.  ``bound`` is the claimed value of
+    :func:`lagrangian_bound`.
     """
 
     numerators: np.ndarray
     bits: int
     bound: Fraction
+    cells: np.ndarray | None = None
 
 
 @dataclass(eq=False)
@@ -223,19 +240,67 @@ class _Space:
             q = np.column_stack([np.full(len(T), a, dtype=np.int64), T])
             self.signs[lo:hi] = orient3d_signs(P, q)
         self.valid = int(np.count_nonzero(self.signs))
-        # Hull side sign h_t of each facet: every tet on it has A[t, s] = h_t.
-        F = np.sort(problem.hull.facets, axis=1)
+        hull = problem.hull
+        polys = [tuple(int(v) for v in p) for p in hull.polygons]
+        # Hull side sign h_t of each triangular facet: every tet on it has A[t, s] = h_t.
+        F = np.sort(np.array([p for p in polys if len(p) == 3], dtype=np.int64).reshape(-1, 3), axis=1)
         self.hull_codes = (F[:, 0] * n + F[:, 1]) * n + F[:, 2]
-        other = np.array([min(set(range(4)) - set(f)) for f in F.tolist()], dtype=np.int64)
-        self.hull_sign = orient3d_signs(P, np.column_stack([F, other])).astype(np.int64)
-        # mu_t = det(t, o) / (6 V): vol(s)/V = sum_t A[t, s] mu_t for every tet s, so a
-        # volume-row dual y_v is the triangle dual y_v * mu (exactly, in real arithmetic).
-        o = P.mean(axis=0)
-        A, B, C = P[tri[:, 0]], P[tri[:, 1]], P[tri[:, 2]]
-        det = np.einsum("ij,ij->i", np.cross(B - A, C - A), o - A)
+        other = np.array([min(set(range(4)) - set(f)) for f in F.tolist()], dtype=np.int64).reshape(-1)
+        self.hull_sign = orient3d_signs(P, np.column_stack([F, other])).astype(np.int64) if len(F) \
+            else np.zeros(0, dtype=np.int64)
+        # Polygonal facets: their triangles get no row of their own; each polygon edge
+        # uw gets the cell row "the facet triangles on uw are covered exactly once".
+        # ptri marks those triangles, tri_cells lists the cell rows of their polygon
+        # edges (-1 padded), tri_sign is their h_t.
+        T = len(tri)
+        self.ptri = np.zeros(T, dtype=bool)
+        self.tri_cells = np.full((T, 3), -1, dtype=np.int64)
+        self.tri_sign = np.zeros(T, dtype=np.int64)
+        self.cell_edges: list[tuple[int, int]] = []
+        for p in polys:
+            if len(p) == 3:
+                continue
+            k = len(p)
+            edge_id = {frozenset((p[i], p[(i + 1) % k])): len(self.cell_edges) + i for i in range(k)}
+            self.cell_edges += [(p[i], p[(i + 1) % k]) for i in range(k)]
+            x = next(v for v in range(n) if v not in p)  # off the facet's plane: its corners are all on it
+            trip = np.array(list(combinations(sorted(p), 3)), dtype=np.int64)
+            ti = self.tri_index[(trip[:, 0] * n + trip[:, 1]) * n + trip[:, 2]]
+            self.ptri[ti] = True
+            self.tri_sign[ti] = orient3d_signs(P, np.column_stack([trip, np.full(len(trip), x)]))
+            for r, (a, b, c) in zip(ti.tolist(), trip.tolist()):
+                ids = [edge_id[e] for e in (frozenset((a, b)), frozenset((a, c)), frozenset((b, c))) if e in edge_id]
+                self.tri_cells[r, :len(ids)] = ids
+        self.n_cells = len(self.cell_edges)
+        self.ptri_codes = self.tcode[self.ptri]
+        # The volume row is redundant given the facet rows (module docstring); it is
+        # kept for simplicial hulls only, where its dual folds into the triangle duals:
+        # mu_t = det(t, o) / (6 V) gives vol(s)/V = sum_t A[t, s] mu_t for every tet s,
+        # so a volume-row dual y_v is the triangle dual y_v * mu (exactly, in real
+        # arithmetic).  With polygonal facets the sum over a facet's triangles would
+        # count its area several times, so there the cell rows alone fix the volume.
+        self.volume_row = self.n_cells == 0
         self.volume = problem.hull.volume6 / 6.0 / 8.0 ** problem.hull.shift
         self.mu = np.zeros(n**3)
-        self.mu[self.tcode] = det / 6.0 / self.volume
+        if self.volume_row:
+            o = P.mean(axis=0)
+            A, B, C = P[tri[:, 0]], P[tri[:, 1]], P[tri[:, 2]]
+            det = np.einsum("ij,ij->i", np.cross(B - A, C - A), o - A)
+            self.mu[self.tcode] = det / 6.0 / self.volume
+
+    def effective(self, Y: np.ndarray, Z: np.ndarray | None) -> np.ndarray:
+        """Y with each polygonal-facet triangle t set to h_t * (sum of its polygon edges' cell duals Z).
+
+        A cell row's dual enters the reduced cost of every tet on one of its
+        triangles with coefficient 1 = A[t, s] h_t, so this folds the cell rows
+        into the triangle-indexed scan.  Exact integers in, exact integers out.
+        """
+        if not self.n_cells:
+            return Y
+        Zp = np.concatenate([np.asarray(Z, dtype=np.int64), np.zeros(1, dtype=np.int64)])  # index -1 -> 0
+        Y = Y.copy()
+        Y[self.ptri_codes] = self.tri_sign[self.ptri] * Zp[self.tri_cells[self.ptri]].sum(axis=1)
+        return Y
 
     def hull_rich(self, problem: Problem, k: int) -> np.ndarray:
         """Global indices of the non-degenerate columns with at least k hull edges.
@@ -324,9 +389,10 @@ class _Space:
         sel = np.concatenate(below) if below else np.zeros(0, dtype=np.int64)
         return neg_total, cand, sel
 
-    def bound_numerator(self, Y: np.ndarray, bits: int, neg_total: int) -> int:
-        """2**bits times the Lagrangian bound y.b + sum min(0, d), exactly."""
-        return int(np.dot(self.hull_sign, Y[self.hull_codes])) + neg_total
+    def bound_numerator(self, Y: np.ndarray, bits: int, neg_total: int, Z: np.ndarray | None = None) -> int:
+        """2**bits times the Lagrangian bound y.b + sum min(0, d), exactly (cell rows have b = 1)."""
+        cells = 0 if Z is None or not self.n_cells else sum(int(z) for z in np.asarray(Z, dtype=np.int64))
+        return int(np.dot(self.hull_sign, Y[self.hull_codes])) + cells + neg_total
 
 
 _SPACES: "weakref.WeakKeyDictionary[Problem, _Space]" = weakref.WeakKeyDictionary()
@@ -340,14 +406,27 @@ def _space(problem: Problem) -> _Space:
     return sp_
 
 
-def lagrangian_bound(problem: Problem, numerators: np.ndarray, bits: int) -> Fraction:
-    """The exact Lagrangian lower bound of the dual Y / 2**bits on every tetrahedralization's size.
+def cell_edges(problem) -> list[tuple[int, int]]:
+    """The polygon edges (u, w) whose cover rows :class:`DualCertificate`'s ``cells`` index.
 
-    Valid for any integer vector Y (indexed by triangle code, see
-    :class:`DualCertificate`): bound = sum over hull facets of h_t Y_t / 2**bits
-    + sum over all non-degenerate 4-subsets of min(0, reduced cost), computed
-    in exact integer arithmetic.  Raises ValueError for entries too large for
-    the exact int64 evaluation (|Y| > 2**44 or bits outside 0..44).
+    Every hull facet with four or more corners, in ``problem.hull.polygons``
+    order, contributes its edges p[i] p[i+1] in cyclic order; the row of edge
+    uw says: the triangles uwz of that facet are covered exactly once.
+    """
+    problem = prepare(problem)
+    _check_supported(problem)
+    return list(_space(problem).cell_edges)
+
+
+def lagrangian_bound(problem: Problem, numerators: np.ndarray, bits: int, cells=None) -> Fraction:
+    """The exact Lagrangian lower bound of the dual (Y, Z) / 2**bits on every tetrahedralization's size.
+
+    Valid for any integer vectors Y (indexed by triangle code) and Z (one per
+    polygon edge, see :class:`DualCertificate`; zeros when None): bound = sum
+    over triangular hull facets of h_t Y_t / 2**bits + sum Z / 2**bits + sum
+    over all non-degenerate 4-subsets of min(0, reduced cost), computed in
+    exact integer arithmetic.  Raises ValueError for entries too large for
+    the exact int64 evaluation (|Y| > 2**44, |Z| > 2**42, bits outside 0..44).
     """
     problem = prepare(problem)
     _check_supported(problem)
@@ -356,10 +435,17 @@ def lagrangian_bound(problem: Problem, numerators: np.ndarray, bits: int) -> Fra
     if Y.shape != (problem.n**3,) or Y.dtype.kind not in "iu":
         raise ValueError(f"numerators must be an integer vector of length n**3 = {problem.n**3}")
     Y = Y.astype(np.int64)
-    if not (0 <= int(bits) <= _MAX_BITS) or int(np.abs(Y[S.tcode]).max(initial=0)) > (1 << _MAX_BITS):
-        raise ValueError(f"dual too large for exact evaluation (need |Y| <= 2**{_MAX_BITS}, 0 <= bits <= {_MAX_BITS})")
+    Z = np.zeros(S.n_cells, dtype=np.int64) if cells is None else np.asarray(cells)
+    if Z.shape != (S.n_cells,) or (S.n_cells and Z.dtype.kind not in "iu"):
+        raise ValueError(f"cells must be an integer vector of length {S.n_cells} (one per polygon edge)")
+    Z = Z.astype(np.int64)
+    if (not (0 <= int(bits) <= _MAX_BITS) or int(np.abs(Y[S.tcode]).max(initial=0)) > (1 << _MAX_BITS)
+            or int(np.abs(Z).max(initial=0)) > (1 << (_MAX_BITS - 2))):
+        raise ValueError(f"dual too large for exact evaluation (need |Y| <= 2**{_MAX_BITS}, "
+                         f"|Z| <= 2**{_MAX_BITS - 2}, 0 <= bits <= {_MAX_BITS})")
+    Y = S.effective(Y, Z)
     neg_total, _, _ = S.scan(Y, int(bits))
-    return Fraction(S.bound_numerator(Y, int(bits), neg_total), 1 << int(bits))
+    return Fraction(S.bound_numerator(Y, int(bits), neg_total, Z), 1 << int(bits))
 
 
 def check_certificate(problem, certificate: DualCertificate, tets) -> bool:
@@ -373,7 +459,7 @@ def check_certificate(problem, certificate: DualCertificate, tets) -> bool:
     if not verify(problem, tets):
         return False
     try:
-        bound = lagrangian_bound(problem, certificate.numerators, certificate.bits)
+        bound = lagrangian_bound(problem, certificate.numerators, certificate.bits, certificate.cells)
     except ValueError:
         return False
     return bound == certificate.bound and bound > len(np.asarray(tets)) - 1
@@ -389,35 +475,38 @@ def _check_supported(problem: Problem) -> None:
     n = problem.n
     if n > MAX_POINTS:
         raise InputError(f"exact: at most {MAX_POINTS} points are supported (C(n, 4) columns), got {n}")
-    F = np.asarray(problem.hull.facets, dtype=np.int64)
-    # Exactly three points on every facet plane: triangular facets only.  Decided
-    # here from the signs, independently of how the hull labels its facets.
+    # Every facet plane holds exactly its polygon's corners: the cell rows and the
+    # "ignored" polygon triangles rest on it.  Decided here from the exact signs,
+    # independently of how the hull labels its facets.
+    polys = problem.hull.polygons
+    F = np.array([p[:3] for p in polys], dtype=np.int64).reshape(-1, 3)
     S = plane_signs(problem.points, F)
-    on_plane = (S == 0).sum(axis=1)
-    if (on_plane != 3).any() or len(problem.hull.facet_codes) != len(F):
-        r = int(np.flatnonzero(on_plane != 3)[0]) if (on_plane != 3).any() else 0
-        pts = sorted(np.flatnonzero(S[r] == 0).tolist())
-        raise InputError(
-            f"exact: hull facets with four or more coplanar corners (points {', '.join(map(str, pts[:10]))}) "
-            "are not supported yet"
-        )
+    for r, p in enumerate(polys):
+        on = np.flatnonzero(S[r] == 0)
+        if sorted(on.tolist()) != sorted(int(v) for v in p):
+            raise InputError(f"exact: hull facet {tuple(int(v) for v in p)} does not hold exactly the points "
+                             f"on its plane ({', '.join(map(str, on[:10].tolist()))})")
     used = np.zeros(n, dtype=bool)
-    used[F.ravel()] = True
+    used[[int(v) for p in polys for v in p]] = True
     if not used.all():
         raise InputError(f"exact: point {int(np.flatnonzero(~used)[0])} is not a hull vertex")
 
 
-def _round_dual(y: np.ndarray, S: _Space) -> tuple[np.ndarray, int]:
-    """Dyadic rounding Y / 2**bits of a float dual, with bits as large as exactness allows.
+def _round_dual(y: np.ndarray, z: np.ndarray, S: _Space) -> tuple[np.ndarray, np.ndarray, int]:
+    """Dyadic rounding (Y, Z) / 2**bits of a float dual, with bits as large as exactness allows.
 
     Non-finite entries become 0 and huge ones are clipped: any dual gives a
     valid bound, so this only keeps the int64 evaluation exact.
     """
-    y = np.clip(np.nan_to_num(y, nan=0.0, posinf=0.0, neginf=0.0), -(2.0**36), 2.0**36)
-    m = float(np.abs(y[S.tcode]).max(initial=0.0))
+    def clean(v):
+        return np.clip(np.nan_to_num(v, nan=0.0, posinf=0.0, neginf=0.0), -(2.0**36), 2.0**36)
+
+    y, z = clean(y), clean(z)
+    m = max(float(np.abs(y[S.tcode]).max(initial=0.0)), float(np.abs(z).max(initial=0.0)))
     bits = int(min(40, max(0, math.floor(40 - math.log2(4.0 * m + 1.0)))))
     Y = np.rint(y * float(1 << bits)).astype(np.int64)
-    return Y, bits
+    Z = np.rint(z * float(1 << bits)).astype(np.int64)
+    return Y, Z, bits
 
 
 def _volumes(P: np.ndarray, Q: np.ndarray, V: float) -> np.ndarray:
@@ -460,9 +549,12 @@ def _build(S: _Space, P: np.ndarray, g: np.ndarray):
     """The equality rows of the model restricted to columns g, in CSC arrays.
 
     Rows are numbered globally (0 = volume row, 1 + lexicographic index of a
-    triangle) and compressed to the rows the columns touch plus every hull
-    facet.  Returns (column ids, indptr, indices, data, rhs, global row ids).
+    triangle, 1 + #triangles + index of a polygon edge's cell row) and
+    compressed to the rows the columns touch plus every facet and cell row.
+    Returns (column ids, indptr, indices, data, rhs, global row ids).
     """
+    if S.n_cells:
+        return _build_polygonal(S, g)
     n = S.n
     Q = S.quads(g)
     a, b, c, d = Q[:, 0], Q[:, 1], Q[:, 2], Q[:, 3]
@@ -489,6 +581,46 @@ def _build(S: _Space, P: np.ndarray, g: np.ndarray):
     indices = new_id[R].ravel().astype(np.int32)
     indptr = (5 * np.arange(len(g) + 1)).astype(np.int32)
     return g, indptr, indices, V.ravel(), rhs_all[used], np.flatnonzero(used)
+
+
+def _build_polygonal(S: _Space, g: np.ndarray):
+    """:func:`_build` for hulls with polygonal facets: no volume row, cell rows instead of their triangles."""
+    n = S.n
+    T = len(S.tri)
+    Q = S.quads(g)
+    a, b, c, d = Q[:, 0], Q[:, 1], Q[:, 2], Q[:, 3]
+    k = len(g)
+    col = np.arange(k, dtype=np.int64)
+    s = S.signs[g].astype(np.float64)
+    R, C, V = [], [], []
+    for ti, val in ((S.tri_index[(a * n + b) * n + c], s), (S.tri_index[(a * n + b) * n + d], -s),
+                    (S.tri_index[(a * n + c) * n + d], s), (S.tri_index[(b * n + c) * n + d], -s)):
+        pm = S.ptri[ti]
+        R.append(1 + ti[~pm])
+        C.append(col[~pm])
+        V.append(val[~pm])
+        for j in range(3):  # a tet on a polygon triangle counts once in each of its edges' cell rows
+            cr = S.tri_cells[ti[pm], j]
+            m = cr >= 0
+            R.append(1 + T + cr[m])
+            C.append(col[pm][m])
+            V.append(np.ones(int(m.sum())))
+    R_, C_, V_ = np.concatenate(R), np.concatenate(C), np.concatenate(V)
+    m_all = 1 + T + S.n_cells
+    rhs_all = np.zeros(m_all)
+    hull_rows = 1 + S.tri_index[S.hull_codes]
+    rhs_all[hull_rows] = S.hull_sign
+    cell_rows = 1 + T + np.arange(S.n_cells)
+    rhs_all[cell_rows] = 1.0
+    used = np.zeros(m_all, dtype=bool)
+    used[R_] = True
+    used[hull_rows] = True
+    used[cell_rows] = True
+    new_id = np.cumsum(used) - 1
+    A = sp.csc_matrix((V_, (new_id[R_], C_)), shape=(int(used.sum()), k))
+    A.sort_indices()
+    return (g, A.indptr.astype(np.int32), A.indices.astype(np.int32), A.data.astype(np.float64),
+            rhs_all[used], np.flatnonzero(used))
 
 
 def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float):
@@ -564,15 +696,22 @@ def _solve_master(S: _Space, P: np.ndarray, g: np.ndarray, deadline: float | Non
     return g, _LPResult(status, x, y, rows, obj)
 
 
-def _dense_dual(S: _Space, lp: _LPResult, base: np.ndarray) -> np.ndarray:
-    """The master's dual as a dense vector over triangle codes, volume dual folded in.
+def _dense_dual(S: _Space, lp: _LPResult, base: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The master's dual: a dense vector over triangle codes (volume dual folded in) and the cell duals.
 
-    Rows outside the master keep ``base`` (their dual is free there).
+    Triangle rows outside the master keep ``base`` (their dual is free there).
     """
     y = base.copy()
-    tri_rows = lp.rows[1:] - 1
-    y[S.tcode[tri_rows]] = lp.y[1:]
-    return y + lp.y[0] * S.mu
+    T = len(S.tri)
+    rows, yv = lp.rows, np.asarray(lp.y)
+    tm = (rows >= 1) & (rows <= T)
+    y[S.tcode[rows[tm] - 1]] = yv[tm]
+    if S.volume_row and len(rows) and rows[0] == 0:
+        y = y + yv[0] * S.mu
+    z = np.zeros(S.n_cells)
+    cm = rows > T
+    z[rows[cm] - 1 - T] = yv[cm]
+    return y, z
 
 
 def _mip(S: _Space, P: np.ndarray, g: np.ndarray, U: int, deadline: float | None):
@@ -629,8 +768,9 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     ``seed_tets`` (e.g. a GA's best) joins the default incumbents (the best
     pulling / peeling).  ``columns``: "full" (one master with every column),
     "cg" (column generation) or "auto" (full up to FULL_COLUMNS columns).
-    Raises InputError for invalid points, an invalid ``seed_tets``, polygonal
-    hull facets or more than MAX_POINTS points (see the module docstring).
+    Polygonal hull facets and coplanar interior quadruples are modelled
+    exactly (see the module docstring).  Raises InputError for invalid points,
+    an invalid ``seed_tets`` or more than MAX_POINTS points.
     """
     t_start = time.perf_counter()
     problem = prepare(points_or_problem)
@@ -700,26 +840,28 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     all_g = np.flatnonzero(S.signs != 0)
     mode = columns if columns != "auto" else ("full" if S.valid <= FULL_COLUMNS else "cg")
 
-    def price(y: np.ndarray, present=None, k: int = 0):
-        """Exact Lagrangian bound of dual y (and of a few scalings of it); the k most negative columns."""
+    def price(dual: tuple[np.ndarray, np.ndarray], present=None, k: int = 0):
+        """Exact Lagrangian bound of a dual (y, z) (and of a few scalings of it); the k most negative columns."""
+        y, z = dual
         best = None
         for theta in _THETAS:
-            Y, bits = _round_dual(theta * y, S)
+            Y, Z, bits = _round_dual(theta * y, theta * z, S)
+            Ye = S.effective(Y, Z)
             tol = max(1, int((1 << bits) * 1e-9))
-            neg, cand, _ = S.scan(Y, bits, present, k if theta == 1.0 else 0, tol)
-            num = S.bound_numerator(Y, bits, neg)
+            neg, cand, _ = S.scan(Ye, bits, present, k if theta == 1.0 else 0, tol)
+            num = S.bound_numerator(Ye, bits, neg, Z)
             b = Fraction(num, 1 << bits)
             if theta == 1.0:
                 cands = cand
             if best is None or b > best[0]:
-                best = (b, Y, bits, num)
-        b, Y, bits, num = best
+                best = (b, Y, Z, Ye, bits, num)
+        b, Y, Z, Ye, bits, num = best
         if state["lp"] is None or b > state["lp"]:
-            state["lp"], state["fix"] = b, (Y, bits, num)
+            state["lp"], state["fix"] = b, (Ye, bits, num)
             if b > state["bound"]:
                 state["bound"] = b
             if b > euler:
-                state["cert"] = DualCertificate(Y, bits, b)
+                state["cert"] = DualCertificate(Y, bits, b, Z if S.n_cells else None)
         return b, cands
 
     # -- the LP relaxation -------------------------------------------------------
@@ -761,7 +903,7 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
             y = _dense_dual(S, lp, center)
             b, cand = price(y, present, k_add)
             if b >= state["lp"]:
-                center = y  # rows outside later masters keep the best dual's values
+                center = y[0]  # rows outside later masters keep the best dual's values
             log(f"round {rounds}: master {len(gk)}/{len(g)} columns, lp {lp.objective:.6f} ({lp.status}), "
                 f"bound {float(b):.6f}, best {float(state['lp']):.6f}, new {len(cand)}")
             if lp.x is not None:

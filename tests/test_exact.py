@@ -22,6 +22,7 @@ from mintet.exact import STATUSES, check_certificate, lagrangian_bound, solve_ex
 from mintet.initializers import pulling
 from mintet.points import bi_umbrella, sphere, stacked, write_points
 from mintet.problem import prepare
+from mintet.solids import solid
 from mintet.tetra import verify
 
 PROVEN = STATUSES[:2]  # ("certified", "optimal")
@@ -37,7 +38,7 @@ def _faces(t):
     return (((a, b, c), d), ((a, b, d), c), ((a, c, d), b), ((b, c, d), a))
 
 
-def enumerate_tetrahedralizations(problem, prune: bool = False):
+def enumerate_tetrahedralizations(problem, prune: bool = False, facets=None):
     """(minimum size, one minimum tet list, number of tetrahedralizations found).
 
     Exact recursive search for points in convex general position: take the
@@ -49,6 +50,8 @@ def enumerate_tetrahedralizations(problem, prune: bool = False):
     the open side of the smallest open face is determined by it), so without
     ``prune`` the count is the number of all tetrahedralizations.  With
     ``prune`` branches that cannot beat the best found are cut (still exact).
+    ``facets`` fixes the boundary triangles (default: the hull's facets); a
+    polygonal hull's other triangles are never covered.
     """
     n = problem.n
     sc = problem.signs
@@ -66,9 +69,9 @@ def enumerate_tetrahedralizations(problem, prune: bool = False):
         return False
 
     open_ = {}
-    for f in problem.hull.facets.tolist():
+    for f in (problem.hull.facets if facets is None else facets).tolist():
         a, b, c = sorted(f)
-        p = next(v for v in range(n) if v not in (a, b, c))
+        p = next(v for v in range(n) if v not in (a, b, c) and sc.orient(a, b, c, v) != 0)
         open_[code(a, b, c)] = ((a, b, c), sc.orient(a, b, c, p))  # the side a tet must lie on
     closed: set[int] = set()
     tets: list[tuple] = []
@@ -122,7 +125,29 @@ def enumerate_tetrahedralizations(problem, prune: bool = False):
 
 
 def brute_force_minimum(problem) -> int:
-    return enumerate_tetrahedralizations(problem, prune=True)[0]
+    """The minimum over every triangulation of the polygonal hull facets (each searched as above)."""
+    if not problem.hull.degenerate:
+        return enumerate_tetrahedralizations(problem, prune=True)[0]
+    return min(enumerate_tetrahedralizations(problem, prune=True, facets=np.array(F))[0]
+               for F in _boundary_triangulations(problem))
+
+
+def _polygon_triangulations(p):
+    """Every triangulation of the convex polygon p (a vertex tuple) as a list of triangles."""
+    if len(p) == 3:
+        return [[tuple(p)]]
+    out = []
+    a, b = p[0], p[-1]  # the triangle on the edge (a, b) has some apex p[i]
+    for i in range(1, len(p) - 1):
+        for left in _polygon_triangulations(p[: i + 1]) if i >= 2 else [[]]:
+            for right in _polygon_triangulations(p[i:]) if len(p) - i >= 3 else [[]]:
+                out.append([(a, p[i], b)] + left + right)
+    return out
+
+
+def _boundary_triangulations(problem):
+    for choice in itertools.product(*(_polygon_triangulations(tuple(p)) for p in problem.hull.polygons)):
+        yield [t for tris in choice for t in tris]
 
 
 def test_the_brute_force_finds_known_minima_and_counts():
@@ -283,15 +308,84 @@ def test_interior_coplanar_points_are_handled():
     assert r.total_columns == 15 - 3  # three coplanar quadruples (the three squares)
 
 
-def test_polygonal_hull_facets_are_refused_in_one_line():
-    cube = np.array(list(itertools.product((0.0, 1.0), repeat=3)))
-    try:
-        pb = prepare(cube)
-    except InputError:
-        pytest.skip("prepare() rejects polygonal facets in this version")
-    with pytest.raises(InputError, match="not supported") as e:
-        solve_exact(pb)
-    assert "\n" not in str(e.value)
+# Solids with polygonal facets: (name, size) -> minimum number of tetrahedra.  The
+# first five are the literature's (cube 5, octahedron 4, triangular prism 3,
+# pentagonal prism 8, cuboctahedron 13); the brute force below confirms the small ones.
+SOLID_MINIMA = {
+    ("cube", None): 5, ("octahedron", None): 4, ("prism", 6): 3, ("prism", 10): 8, ("cuboctahedron", None): 13,
+    ("prism", 8): 5, ("prism", 12): 10, ("antiprism", 8): 7, ("antiprism", 12): 13,
+    ("truncated-tetrahedron", None): 10, ("rhombic-dodecahedron", None): 12,
+}
+
+
+@pytest.mark.parametrize("name,size", list(SOLID_MINIMA))
+def test_solids_with_polygonal_facets_are_solved_exactly(name, size):
+    pb = prepare(solid(name, size))
+    r = solve_exact(pb)
+    _check(pb, r)
+    assert r.tetrahedra == SOLID_MINIMA[name, size]
+    if r.certificate is not None:  # (None when Euler alone certifies: no internal edge)
+        assert check_certificate(pb, r.certificate, r.tets)
+        assert (r.certificate.cells is None) == (not pb.hull.degenerate)
+
+
+@pytest.mark.parametrize("name,size", [("cube", None), ("octahedron", None), ("prism", 6), ("prism", 8),
+                                       ("antiprism", 8), ("prism", 10)])
+def test_solids_match_the_brute_force_over_every_facet_triangulation(name, size):
+    pb = prepare(solid(name, size))
+    assert brute_force_minimum(pb) == SOLID_MINIMA[name, size] == solve_exact(pb).tetrahedra
+
+
+def test_the_brute_force_enumerates_facet_triangulations():
+    assert [len(_polygon_triangulations(tuple(range(k)))) for k in range(3, 9)] == [1, 2, 5, 14, 42, 132]  # Catalan
+    pb = prepare(solid("cube"))
+    assert len(list(_boundary_triangulations(pb))) == 2**6
+
+
+def test_cell_row_certificates_are_exact_and_tampering_is_caught():
+    pb = prepare(solid("cuboctahedron"))
+    r = solve_exact(pb)
+    cert = r.certificate
+    assert r.status == "certified" and cert is not None and cert.cells is not None
+    edges = X.cell_edges(pb)
+    assert len(edges) == len(cert.cells) == 6 * 4  # six square facets
+    assert check_certificate(pb, cert, r.tets)
+    # The polygon triangles' own entries are ignored: the cell duals stand for them.
+    Y = cert.numerators.copy()
+    n = pb.n
+    for p in pb.hull.polygons:
+        if len(p) == 4:
+            a, b, c = sorted(p[:3])
+            Y[(a * n + b) * n + c] += 12345
+    assert check_certificate(pb, replace(cert, numerators=Y), r.tets)
+    # Cell duals do matter: pushed up, the bound they claim is no longer theirs, and stays sound.
+    Z = cert.cells + (1 << max(cert.bits - 1, 0))
+    assert not check_certificate(pb, replace(cert, cells=Z), r.tets)
+    assert lagrangian_bound(pb, cert.numerators, cert.bits, Z) <= r.tetrahedra
+    with pytest.raises(ValueError):
+        lagrangian_bound(pb, cert.numerators, cert.bits, cert.cells[:-1])
+
+
+def test_random_duals_never_bound_above_a_solids_optimum():
+    pb = prepare(solid("prism", 10))
+    opt = SOLID_MINIMA["prism", 10]
+    rng = np.random.default_rng(1)
+    m = len(X.cell_edges(pb))
+    for scale in (0.1, 0.5, 1.0, 3.0):
+        bits = 20
+        Y = np.rint(rng.normal(size=pb.n**3) * scale * (1 << bits)).astype(np.int64)
+        Z = np.rint(rng.normal(size=m) * scale * (1 << bits)).astype(np.int64)
+        assert lagrangian_bound(pb, Y, bits, Z) <= opt
+    cert = solve_exact(pb).certificate
+    for k in (2, 3):
+        assert lagrangian_bound(pb, cert.numerators * k, cert.bits, cert.cells * k) <= opt
+
+
+def test_polygonal_solids_under_a_time_limit_stay_honest():
+    pb = prepare(solid("cuboctahedron"))
+    r = solve_exact(pb, time_limit=0.0)
+    assert r.status == "time limit" and verify(pb, r.tets)
+    assert r.lower_bound <= 13 <= r.tetrahedra
 
 
 def test_bad_options_are_input_errors():
