@@ -132,3 +132,27 @@ def test_points_on_edges_facets_or_inside_are_named(extra, needle):
     with pytest.raises(InputError) as info:
         prepare(X)
     assert needle in str(info.value) and "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("kind,n", [("cube", None), ("prism", 10), ("cuboctahedron", None), ("antiprism", 8),
+                                    ("truncated-tetrahedron", None), ("rhombic-dodecahedron", None)])
+def test_solve_and_exact_agree_from_the_command_line(kind, n, tmp_path):
+    """What a user types: gen, then solve and exact; both outputs verify and have the same size."""
+    import json
+
+    from click.testing import CliRunner
+
+    from cli.main import cli as main
+
+    pts, run = str(tmp_path / "p.csv"), CliRunner()
+    r = run.invoke(main, ["gen", kind, "-o", pts] + ([] if n is None else ["--n", str(n)]))
+    assert r.exit_code == 0, r.output
+    sizes = []
+    for cmd in (["solve", pts, "--seed", "3"], ["exact", pts]):
+        out = str(tmp_path / f"{cmd[0]}.json")
+        r = run.invoke(main, cmd + ["-o", out])
+        assert r.exit_code == 0, r.output
+        assert run.invoke(main, ["verify", pts, out]).exit_code == 0
+        sizes.append(len(json.load(open(out))["tets"]))
+    assert "certified" in r.output
+    assert sizes[0] == sizes[1]
