@@ -199,8 +199,10 @@ def test_small_sphere_sets_match_the_brute_force(n, seed):
     assert r.tetrahedra == brute_force_minimum(pb)
 
 
-def test_column_generation_agrees_with_the_full_master():
-    pb = prepare(sphere(14, 3))
+@pytest.mark.parametrize("points", [sphere(14, 3), solid("rhombic-dodecahedron"), solid("prism", 12)],
+                         ids=["sphere", "rhombic-dodecahedron", "hexagonal-prism"])
+def test_column_generation_agrees_with_the_full_master(points):
+    pb = prepare(points)
     full = solve_exact(pb, columns="full")
     cg = solve_exact(pb, columns="cg")
     _check(pb, full)
@@ -208,8 +210,9 @@ def test_column_generation_agrees_with_the_full_master():
     assert cg.tetrahedra == full.tetrahedra
 
 
-def test_the_public_linprog_fallback_gives_the_same_answer(monkeypatch):
-    pb = prepare(sphere(12, 4))
+@pytest.mark.parametrize("points", [sphere(12, 4), solid("cuboctahedron")], ids=["sphere", "cuboctahedron"])
+def test_the_public_linprog_fallback_gives_the_same_answer(monkeypatch, points):
+    pb = prepare(points)
     want = solve_exact(pb).tetrahedra
     monkeypatch.setattr(X, "_highs_pdlp", lambda *a, **k: None)  # as if scipy lacked the binding
     r = solve_exact(pb)
