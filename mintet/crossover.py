@@ -19,10 +19,11 @@ from collections import deque
 from dataclasses import dataclass
 
 from .flips import refresh_tets
+from .predicates import det6_exact
 from .rngs import Stream
 from .tetra import Tetrahedralization
 
-__all__ = ["overlap", "component", "crossover", "Crossed"]
+__all__ = ["overlap", "component", "crossover", "swap_is_valid", "Crossed"]
 
 _EDGES = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
 _TRIS = ((0, 1, 2), (0, 1, 3), (0, 2, 3), (1, 2, 3))
@@ -178,6 +179,47 @@ class Crossed:
     effective: bool
 
 
+def swap_is_valid(parent: Tetrahedralization, child: Tetrahedralization, out: set, into: set) -> bool:
+    """Is ``child`` = ``parent`` - ``out`` + ``into`` a tetrahedralization?  (parent valid; exact; O(|out| + |into|).)
+
+    The certificate of :func:`~mintet.tetra.verify`, checked only where it can
+    have changed: every face of a removed or added tet bounds one tet and lies
+    on a hull facet, or two tets on opposite sides; the number of boundary
+    triangles stays 2n - 4; and ``out`` and ``into`` have the same exact volume.
+    Faces elsewhere are the parent's, which satisfied it already.
+    """
+    problem = parent.problem
+    n = problem.n
+    hull = problem.hull.facet_codes
+    orient = problem.signs.orient
+    touched = set()
+    for a, b, c, d in (*out, *into):
+        touched.update(((a * n + b) * n + c, (a * n + b) * n + d, (a * n + c) * n + d, (b * n + c) * n + d))
+    boundary = 0
+    for fc in touched:
+        before = parent.faces.get(fc)
+        if before is not None and len(before) == 1:
+            boundary -= 1
+        after = child.faces.get(fc)
+        if after is None:
+            continue
+        if len(after) == 1:
+            if fc not in hull:
+                return False
+            boundary += 1
+        elif len(after) == 2:
+            a, r = divmod(fc, n * n)
+            b, c = divmod(r, n)
+            if orient(a, b, c, after[0]) == orient(a, b, c, after[1]):
+                return False
+        else:
+            return False
+    if boundary:
+        return False
+    ints = problem.hull.exact_ints
+    return sum(abs(v) for v in det6_exact(ints, sorted(out))) == sum(abs(v) for v in det6_exact(ints, sorted(into)))
+
+
 def _swap(T: Tetrahedralization, out: set, into: set) -> Tetrahedralization:
     C = T.copy()
     for t in sorted(into):
@@ -223,9 +265,10 @@ def crossover(T1: Tetrahedralization, T2: Tetrahedralization, stream: Stream, li
         return Crossed(T1.copy(), T2.copy(), False)
     a = _swap(first, C1, C2)
     b = _swap(second, C2, C1)
-    if T1.problem.degenerate and not (a.verify() and b.verify()):
+    if not T1.problem.general_position and not (swap_is_valid(first, a, C1, C2) and swap_is_valid(second, b, C2, C1)):
         # With coplanar points a region's boundary may be triangulated differently in
         # the two parents (and (2,2) overlaps escape the (2,3) test): reject the swap.
+        # Only a proven general position (Problem.general_position) skips the check.
         return Crossed(T1.copy(), T2.copy(), False)
     if first is T2:
         a, b = b, a

@@ -140,13 +140,23 @@ def recompute_neutral(T: Tetrahedralization) -> tuple[set[int], set[int]]:
 
 def _check_neutral(T: Tetrahedralization, pairs) -> None:
     n = T.problem.n
+    links = T.links
+    diagonals = T.problem.hull.diagonals
+    hull_edges = T.problem.hull.edge_codes
+    c22, c44 = T.c22, T.c44
     for d, e in pairs:
         ec = d * n + e
-        for cands, split in ((T.c22, _split22), (T.c44, _split44)):
-            if split(T, ec):
-                cands.add(ec)
-            else:
-                cands.discard(ec)
+        # The cheap necessary conditions first (link sizes 3 / 4): most edges fail them.
+        lk = links.get(ec)
+        k = 0 if lk is None else len(lk)
+        if k == 3 and ec in diagonals and _split22(T, ec):
+            c22.add(ec)
+        elif ec in c22.pos:
+            c22.discard(ec)
+        if k == 4 and ec not in hull_edges and _split44(T, ec):
+            c44.add(ec)
+        elif ec in c44.pos:
+            c44.discard(ec)
 
 
 def flip22(T: Tetrahedralization, ec: int) -> None:
