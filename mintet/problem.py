@@ -30,22 +30,15 @@ class Problem:
 
         Only degenerate problems keep 2-2 / 4-4 flip candidates (tracking them
         costs about 30% of flip throughput, measured).  Above the scan limit a
-        simplicial hull is not scanned: no 4-4 flips there, but crossover still
-        checks its children (see :attr:`general_position`), so results stay valid.
+        simplicial hull is not scanned, so coplanar quadruples inside go
+        without 4-4 flips; results stay valid (flips test strict crossings,
+        crossover's regions are valid on any input).
         """
         if self._degenerate is None:
             self._degenerate = self.hull.degenerate or (
                 self.n <= self.COPLANAR_SCAN_MAX_N and _has_coplanar_quadruple(self.points)
             )
         return self._degenerate
-
-    @property
-    def general_position(self) -> bool:
-        """Proven free of coplanar quadruples (simplicial hull, n <= COPLANAR_SCAN_MAX_N, scan clean).
-
-        False also when merely unknown (larger n): crossover then checks its children.
-        """
-        return not self.degenerate and self.n <= self.COPLANAR_SCAN_MAX_N
 
     def __reduce__(self):
         # Ship only the points: the receiver rebuilds the hull and starts its own cache.

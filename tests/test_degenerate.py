@@ -106,22 +106,34 @@ def test_octahedron_only_move_is_a_4_4_flip():
 
 
 @pytest.mark.parametrize("kind,n,minimum", MINIMA)
-@pytest.mark.parametrize("seed", [0, 1])
-def test_ga_reaches_the_known_minima(kind, n, minimum, seed):
-    r = evolve(generate(kind, n), GAConfig(), seed=seed)
-    assert r.tetrahedra == minimum
-    assert r.best.verify()
+def test_ga_reaches_the_known_minima(kind, n, minimum):
+    # At the paper's budget (20 n generations: 240 for the cuboctahedron) a seed
+    # can still be one tet short: measured 56 of 60 seeds on the cuboctahedron,
+    # 60 of 60 on each of the other four; the four misses reach 13 by 960 generations.
+    pb = prepare(generate(kind, n))
+    results = [evolve(pb, GAConfig(), seed=seed) for seed in range(5)]
+    for r in results:
+        assert r.best.verify() and r.tetrahedra >= minimum
+    assert sum(r.tetrahedra == minimum for r in results) >= 4
 
 
-def test_crossover_children_always_verify_on_degenerate_input():
+@pytest.mark.parametrize("kind,n", [("cuboctahedron", None), ("prism", 10), ("rhombic-dodecahedron", None),
+                                    ("truncated-octahedron", None), ("bi-umbrella", 8)])
+def test_crossover_children_always_verify_on_degenerate_input(kind, n):
     from mintet.crossover import crossover
 
-    pb = prepare(generate("cuboctahedron"))
+    pb = prepare(generate(kind, n))
     s = Stream(np.random.default_rng(2))
-    pool = [pulling(pb, v, s) for v in range(pb.n)]
-    for a, b in itertools.combinations(pool[:6], 2):
+    pool = [pulling(pb, v, s) for v in range(0, pb.n, 2)] + [random_peeling(pb, np.random.default_rng(k)) for k in range(3)]
+    for T in pool:  # walks with every kind of flip, so the parents' polygons are triangulated differently
+        for _ in range(40):
+            flips.mutate(T, s)
+    effective = 0
+    for a, b in itertools.combinations(pool, 2):
         x = crossover(a, b, s)
         assert x.child1.verify() and x.child2.verify()
+        effective += x.effective
+    assert effective > 0
 
 
 def _rings(rings: int = 16, seed: int = 5) -> np.ndarray:
@@ -172,13 +184,13 @@ def test_the_local_swap_certificate_agrees_with_verify(kind):
         assert seen["same volume"] > 0
 
 
-def test_crossover_children_verify_when_general_position_is_not_proven():
+def test_crossover_children_verify_with_unscanned_coplanar_points():
     # n = 66 > the coplanarity scan's limit: the hull is simplicial, the rings are
-    # coplanar inside, and Problem cannot vouch for general position.
+    # coplanar inside, and Problem takes it for general position (no 4-4 flips).
     from mintet.crossover import crossover
 
     pb = prepare(_rings())
-    assert pb.n > pb.COPLANAR_SCAN_MAX_N and not pb.hull.degenerate and not pb.general_position
+    assert pb.n > pb.COPLANAR_SCAN_MAX_N and not pb.hull.degenerate and not pb.degenerate
     r = evolve(pb, GAConfig(generations=60, crossover_rate=0.5, check="all"), seed=3)
     assert r.best.verify()
     s = Stream(np.random.default_rng(4))

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from mintet import flips
-from mintet.crossover import component, crossover, overlap
+from mintet.crossover import component, crossover, overlap, overlap_component
 from mintet.errors import InputError
 from mintet.ga import GAConfig, Population, evolve, initial_population
 from mintet.initializers import ordered_peeling, pulling, random_peeling
@@ -70,6 +70,18 @@ def test_component_is_closed_under_overlap():
 
     ints = pb.hull.exact_ints
     assert sum(map(abs, det6_exact(ints, sorted(C1)))) == sum(map(abs, det6_exact(ints, sorted(C2))))
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(6, 26), seed=st.integers(0, 10_000))
+def test_the_face_closure_is_the_overlap_component_in_general_position(n, seed):
+    pb, a, b, s = _parents(n, seed)
+    D1 = sorted(a.tets - b.tets)
+    if not D1:
+        return
+    rng = np.random.default_rng(seed)
+    for k in rng.choice(len(D1), min(3, len(D1)), replace=False):
+        assert component(a, b, [D1[k]]) == overlap_component(a, b, [D1[k]])
 
 
 def test_overlap_matches_a_geometric_witness():
