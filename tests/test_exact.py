@@ -313,7 +313,10 @@ def test_interior_coplanar_points_are_handled():
 
 # Solids with polygonal facets: (name, size) -> minimum number of tetrahedra.  The
 # first five are the literature's (cube 5, octahedron 4, triangular prism 3,
-# pentagonal prism 8, cuboctahedron 13); the brute force below confirms the small ones.
+# pentagonal prism 8, cuboctahedron 13); the brute force below confirms the small
+# ones (and the square prism and 8-point antiprism).  The rest are this solver's
+# certified values, which the GA also reaches (test_degenerate, results/polytopes):
+# a regression guard rather than an independent check.
 SOLID_MINIMA = {
     ("cube", None): 5, ("octahedron", None): 4, ("prism", 6): 3, ("prism", 10): 8, ("cuboctahedron", None): 13,
     ("prism", 8): 5, ("prism", 12): 10, ("antiprism", 8): 7, ("antiprism", 12): 13,
