@@ -7,7 +7,7 @@ The region used is the one containing the tets of T1 around a random
 internal edge of T1 that T2 lacks: the paper's region, computed exactly.
 
 :func:`component` finds it without geometry: the smallest pair of regions
-with one oriented boundary, by face lookups (two forced moves, see its
+with one oriented boundary, by face lookups (three forced moves, see its
 docstring).  That is the overlap component in general position, and on
 degenerate input -- where a region's boundary may be triangulated
 differently in the two parents -- it still gives valid children or none.
@@ -28,11 +28,10 @@ from dataclasses import dataclass
 from itertools import combinations
 
 from .flips import refresh_tets
-from .predicates import det6_exact
 from .rngs import Stream
 from .tetra import Tetrahedralization
 
-__all__ = ["overlap", "component", "overlap_component", "crossover", "swap_is_valid", "Crossed"]
+__all__ = ["overlap", "component", "overlap_component", "crossover", "Crossed"]
 
 _EDGES = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
 _TRIS = ((0, 1, 2), (0, 1, 3), (0, 2, 3), (1, 2, 3))
@@ -186,7 +185,6 @@ def component(T1: Tetrahedralization, T2: Tetrahedralization, seeds: list, limit
         for x, y, z, apex in ((a, b, c, d), (a, b, d, c), (a, c, d, b), (b, c, d, a)):
             fc = (x * n + y) * n + z
             ap = other.get(fc)
-            w = None
             if ap is not None:
                 if len(ap) == 1:
                     w = ap[0]  # a boundary face there: its tet is inside, on s's side
@@ -204,7 +202,7 @@ def component(T1: Tetrahedralization, T2: Tetrahedralization, seeds: list, limit
                     continue
                 w = mine[0] if mine[1] == apex else mine[1]
                 into = side
-            t = _s4(x, y, z, w)
+            t = _with_apex(x, y, z, w)
             if t not in C[into]:
                 C[into].add(t)
                 queue.append((into, t))
@@ -230,19 +228,19 @@ def _facet_triangles(problem) -> dict:
             for a, b, c in combinations(sorted(int(v) for v in poly), 3):
                 tris.append(((a * n + b) * n + c, tuple(sorted((pos[a], pos[b], pos[c])))))
             for code, p in tris:
-                out[code] = (p, tris, len(poly))
+                out[code] = (p, tris)
         _FACETS[problem] = out
     return out
 
 
-def _facet_overlaps(problem, fc: int, other: Tetrahedralization | dict) -> list:
+def _facet_overlaps(problem, fc: int, other: dict) -> list:
     """The tets of ``other`` (a faces dict) on triangles of fc's polygonal facet overlapping fc.
 
     Corners of a convex polygon: two corner triangles have disjoint interiors
     iff one's corners lie on a single closed arc between two corners of the other.
     """
     n = problem.n
-    (i, j, k), tris, m = _facet_triangles(problem)[fc]
+    (i, j, k), tris = _facet_triangles(problem)[fc]
     out = []
     for code, q in tris:
         ap = other.get(code)
@@ -252,12 +250,12 @@ def _facet_overlaps(problem, fc: int, other: Tetrahedralization | dict) -> list:
             continue
         a, r = divmod(code, n * n)
         b, c = divmod(r, n)
-        out.append(_s4(a, b, c, ap[0]))
+        out.append(_with_apex(a, b, c, ap[0]))
     return out
 
 
-def _s4(x: int, y: int, z: int, w: int) -> tuple:
-    """(x, y, z) sorted plus w, sorted."""
+def _with_apex(x: int, y: int, z: int, w: int) -> tuple:
+    """The sorted tet of the sorted triangle (x, y, z) and the apex w."""
     if w < y:
         return (w, x, y, z) if w < x else (x, w, y, z)
     return (x, y, w, z) if w < z else (x, y, z, w)
@@ -298,47 +296,6 @@ class Crossed:
     child1: Tetrahedralization
     child2: Tetrahedralization
     effective: bool
-
-
-def swap_is_valid(parent: Tetrahedralization, child: Tetrahedralization, out: set, into: set) -> bool:
-    """Is ``child`` = ``parent`` - ``out`` + ``into`` a tetrahedralization?  (parent valid; exact; O(|out| + |into|).)
-
-    The certificate of :func:`~mintet.tetra.verify`, checked only where it can
-    have changed: every face of a removed or added tet bounds one tet and lies
-    on a hull facet, or two tets on opposite sides; the number of boundary
-    triangles stays 2n - 4; and ``out`` and ``into`` have the same exact volume.
-    Faces elsewhere are the parent's, which satisfied it already.
-    """
-    problem = parent.problem
-    n = problem.n
-    hull = problem.hull.facet_codes
-    orient = problem.signs.orient
-    touched = set()
-    for a, b, c, d in (*out, *into):
-        touched.update(((a * n + b) * n + c, (a * n + b) * n + d, (a * n + c) * n + d, (b * n + c) * n + d))
-    boundary = 0
-    for fc in touched:
-        before = parent.faces.get(fc)
-        if before is not None and len(before) == 1:
-            boundary -= 1
-        after = child.faces.get(fc)
-        if after is None:
-            continue
-        if len(after) == 1:
-            if fc not in hull:
-                return False
-            boundary += 1
-        elif len(after) == 2:
-            a, r = divmod(fc, n * n)
-            b, c = divmod(r, n)
-            if orient(a, b, c, after[0]) == orient(a, b, c, after[1]):
-                return False
-        else:
-            return False
-    if boundary:
-        return False
-    ints = problem.hull.exact_ints
-    return sum(abs(v) for v in det6_exact(ints, sorted(out))) == sum(abs(v) for v in det6_exact(ints, sorted(into)))
 
 
 def _swap(T: Tetrahedralization, out: set, into: set) -> Tetrahedralization:
@@ -384,7 +341,7 @@ def crossover(T1: Tetrahedralization, T2: Tetrahedralization, stream: Stream, li
     if len(C1) == len(first.tets - second.tets):
         # The component is the whole difference: the swap would just exchange the parents.
         return Crossed(T1.copy(), T2.copy(), False)
-    # Valid by construction (component's docstring); swap_is_valid is the check for any other swap.
+    # Valid by construction on any input (component's docstring): no verify needed.
     a = _swap(first, C1, C2)
     b = _swap(second, C2, C1)
     if first is T2:

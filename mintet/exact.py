@@ -251,11 +251,11 @@ class _Space:
         # Polygonal facets: their triangles get no row of their own; each polygon edge
         # uw gets the cell row "the facet triangles on uw are covered exactly once".
         # ptri marks those triangles, tri_cells lists the cell rows of their polygon
-        # edges (-1 padded), tri_sign is their h_t.
+        # edges (-1 padded), tri_sign their h_t.
         T = len(tri)
         self.ptri = np.zeros(T, dtype=bool)
         self.tri_cells = np.full((T, 3), -1, dtype=np.int64)
-        self.tri_sign = np.zeros(T, dtype=np.int64)
+        tri_sign = np.zeros(T, dtype=np.int64)
         self.cell_edges: list[tuple[int, int]] = []
         for p in polys:
             if len(p) == 3:
@@ -267,12 +267,15 @@ class _Space:
             trip = np.array(list(combinations(sorted(p), 3)), dtype=np.int64)
             ti = self.tri_index[(trip[:, 0] * n + trip[:, 1]) * n + trip[:, 2]]
             self.ptri[ti] = True
-            self.tri_sign[ti] = orient3d_signs(P, np.column_stack([trip, np.full(len(trip), x)]))
+            tri_sign[ti] = orient3d_signs(P, np.column_stack([trip, np.full(len(trip), x)]))
             for r, (a, b, c) in zip(ti.tolist(), trip.tolist()):
                 ids = [edge_id[e] for e in (frozenset((a, b)), frozenset((a, c)), frozenset((b, c))) if e in edge_id]
                 self.tri_cells[r, :len(ids)] = ids
         self.n_cells = len(self.cell_edges)
+        # What effective() folds, gathered once: codes, h_t and cell rows (-1 -> the zero pad).
         self.ptri_codes = self.tcode[self.ptri]
+        self.ptri_sign = tri_sign[self.ptri]
+        self.ptri_cells = np.where(self.tri_cells[self.ptri] < 0, self.n_cells, self.tri_cells[self.ptri])
         # The volume row is redundant given the facet rows (module docstring); it is
         # kept for simplicial hulls only, where its dual folds into the triangle duals:
         # mu_t = det(t, o) / (6 V) gives vol(s)/V = sum_t A[t, s] mu_t for every tet s,
@@ -297,9 +300,9 @@ class _Space:
         """
         if not self.n_cells:
             return Y
-        Zp = np.concatenate([np.asarray(Z, dtype=np.int64), np.zeros(1, dtype=np.int64)])  # index -1 -> 0
+        Zp = np.concatenate([np.asarray(Z, dtype=np.int64), np.zeros(1, dtype=np.int64)])
         Y = Y.copy()
-        Y[self.ptri_codes] = self.tri_sign[self.ptri] * Zp[self.tri_cells[self.ptri]].sum(axis=1)
+        Y[self.ptri_codes] = self.ptri_sign * Zp[self.ptri_cells].sum(axis=1)
         return Y
 
     def hull_rich(self, problem: Problem, k: int) -> np.ndarray:

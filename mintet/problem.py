@@ -29,7 +29,7 @@ class Problem:
         """Polygonal facets, or (for n <= COPLANAR_SCAN_MAX_N) four coplanar points anywhere.
 
         Only degenerate problems keep 2-2 / 4-4 flip candidates (tracking them
-        costs about 30% of flip throughput, measured).  Above the scan limit a
+        cost 18-39% of flip throughput in measurements at n = 30 and 300).  Above the scan limit a
         simplicial hull is not scanned, so coplanar quadruples inside go
         without 4-4 flips; results stay valid (flips test strict crossings,
         crossover's regions are valid on any input).

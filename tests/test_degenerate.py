@@ -10,7 +10,6 @@ from mintet.errors import InputError
 from mintet.ga import GAConfig, evolve
 from mintet.initializers import ordered_peeling, pulling, random_peeling
 from mintet.points import generate
-from mintet.predicates import det6_exact
 from mintet.problem import prepare
 from mintet.rngs import Stream
 
@@ -108,7 +107,7 @@ def test_octahedron_only_move_is_a_4_4_flip():
 @pytest.mark.parametrize("kind,n,minimum", MINIMA)
 def test_ga_reaches_the_known_minima(kind, n, minimum):
     # At the paper's budget (20 n generations: 240 for the cuboctahedron) a seed
-    # can still be one tet short: measured 56 of 60 seeds on the cuboctahedron,
+    # can still be one tet short: measured 116 of 120 seeds (0-119) on the cuboctahedron,
     # 60 of 60 on each of the other four; the four misses reach 13 by 960 generations.
     pb = prepare(generate(kind, n))
     results = [evolve(pb, GAConfig(), seed=seed) for seed in range(5)]
@@ -144,44 +143,6 @@ def _rings(rings: int = 16, seed: int = 5) -> np.ndarray:
         r = np.sqrt(1 - z * z)
         pts += [[r * np.cos(t), r * np.sin(t), z] for t in rng.uniform(0, 2 * np.pi, 4)]
     return np.array(pts)
-
-
-@pytest.mark.parametrize("kind", ["cuboctahedron", "prism", "sphere", "rings"])
-def test_the_local_swap_certificate_agrees_with_verify(kind):
-    """swap_is_valid (only the faces a swap touches, plus exact volumes) == full verify of the child."""
-    from mintet.crossover import _swap, swap_is_valid
-
-    pts = {"cuboctahedron": lambda: generate("cuboctahedron"), "prism": lambda: generate("prism", 10),
-           "sphere": lambda: generate("sphere", 14, 1), "rings": _rings}[kind]()
-    pb = prepare(pts)
-    rng = np.random.default_rng(0)
-    s = Stream(np.random.default_rng(1))
-    pool = [pulling(pb, v, s) for v in range(0, pb.n, max(1, pb.n // 6))]
-    pool += [random_peeling(pb, np.random.default_rng(k)) for k in range(4)]
-    seen = {True: 0, False: 0}
-    for a, b in itertools.combinations(pool, 2):
-        D1, D2 = sorted(a.tets - b.tets), sorted(b.tets - a.tets)
-        if not D1 or not D2:
-            continue
-        for _ in range(6):  # arbitrary sub-swaps: mostly invalid, sometimes the whole difference
-            k1 = int(rng.integers(1, len(D1) + 1))
-            out = {D1[i] for i in rng.choice(len(D1), k1, replace=False)}
-            into = set(D2) if k1 == len(D1) else {D2[i] for i in rng.choice(len(D2), int(rng.integers(1, len(D2) + 1)), replace=False)}
-            child = _swap(a, out, into)
-            ok = swap_is_valid(a, child, out, into)
-            assert ok == bool(child.verify())
-            seen[ok] += 1
-        # One tet for another of the same exact volume: only the face checks can tell.
-        vol = dict(zip(D1 + D2, (abs(v) for v in det6_exact(pb.hull.exact_ints, D1 + D2))))
-        for t1 in D1[:8]:
-            for t2 in D2:
-                if vol[t1] == vol[t2] and len(set(t1) & set(t2)) < 4:
-                    child = _swap(a, {t1}, {t2})
-                    assert swap_is_valid(a, child, {t1}, {t2}) == bool(child.verify())
-                    seen["same volume"] = seen.get("same volume", 0) + 1
-    assert seen[True] and seen[False]
-    if kind == "cuboctahedron":
-        assert seen["same volume"] > 0
 
 
 def test_crossover_children_verify_with_unscanned_coplanar_points():
