@@ -1,0 +1,38 @@
+# The compiled core of mintet: built by scikit-build-core when the package is installed.
+cmake_minimum_required(VERSION 3.18...3.31)
+
+# Languages are enabled only after the check below, so that a machine without a
+# C++ compiler gets one sentence that says so instead of CMake's generic error.
+project(mintet_core LANGUAGES NONE)
+include(CheckLanguage)
+check_language(CXX)
+if(NOT CMAKE_CXX_COMPILER)
+  message(FATAL_ERROR
+    "mintet needs a C++17 compiler to build its core (mintet/core), and none was found: "
+    "install g++ or clang++ (Debian: apt-get install g++) and run the install again.")
+endif()
+enable_language(CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+find_package(Python 3.11 COMPONENTS Interpreter Development.Module REQUIRED)
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
+  OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
+find_package(nanobind CONFIG REQUIRED)
+
+nanobind_add_module(_core NB_STATIC
+  binding.cpp
+  predicates.cpp
+  problem.cpp
+  tetra.cpp
+  crossover.cpp
+  search.cpp)
+# No -ffast-math or FMA contraction: the float filter's error bound assumes
+# IEEE round-to-nearest evaluation of exactly the written expression.
+target_compile_options(_core PRIVATE -O2 -ffp-contract=off)
+install(TARGETS _core LIBRARY DESTINATION mintet)

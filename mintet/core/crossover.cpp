@@ -1,0 +1,179 @@
+#include "crossover.hpp"
+
+#include <algorithm>
+
+namespace mintet {
+
+namespace {
+
+// A set of tets of one tetrahedralization: a tet is its smallest face plus an
+// apex, and a face has at most two apexes there, so the set is exact for any n.
+class TetSet {
+ public:
+  explicit TetSet(const Problem& p) : P(p) {}
+  bool contains(const Tet& t) const {
+    const auto* r = map_.find(P.face_code(t[0], t[1], t[2]));
+    return r && ((*r)[0] == t[3] || (*r)[1] == t[3]);
+  }
+  void insert(const Tet& t) {
+    uint64_t code = P.face_code(t[0], t[1], t[2]);
+    if (auto* r = map_.find(code))
+      (*r)[1] = t[3];
+    else
+      map_.insert(code, {t[3], -1});
+    items.push_back(t);
+  }
+  std::vector<Tet> items;
+
+ private:
+  const Problem& P;
+  FlatMap<std::array<int32_t, 2>> map_;
+};
+
+inline Tet with_apex(int x, int y, int z, int w) {  // x < y < z
+  if (w < y) return w < x ? Tet{w, x, y, z} : Tet{x, w, y, z};
+  return w < z ? Tet{x, y, w, z} : Tet{x, y, z, w};
+}
+
+// The other parent's tets on triangles of fc's polygonal facet that overlap fc
+// (corners of a convex polygon: two corner triangles have disjoint interiors iff
+// one's corners lie on a single closed arc between two corners of the other).
+void facet_overlaps(const Problem& P, uint64_t fc, const Tetra& other, std::vector<Tet>& out) {
+  const FacetTri* ft = P.facet_tris.find(fc);
+  if (!ft) return;
+  const int i = ft->pos[0], j = ft->pos[1], k = ft->pos[2];
+  const uint64_t n = uint64_t(P.n);
+  for (const auto& [code, q] : P.poly_tris[size_t(ft->polygon)]) {
+    const FaceRec* f = other.faces.find(code);
+    if (!f) continue;
+    auto all = [&](auto pred) { return pred(q[0]) && pred(q[1]) && pred(q[2]); };
+    if (all([&](int v) { return i <= v && v <= j; }) || all([&](int v) { return j <= v && v <= k; }) ||
+        all([&](int v) { return v >= k || v <= i; }))
+      continue;
+    out.push_back(with_apex(int(code / (n * n)), int((code / n) % n), int(code % n), f->a0));
+  }
+}
+
+}  // namespace
+
+Region component(const Tetra& t1, const Tetra& t2, const std::vector<Tet>& seeds, int limit) {
+  const Problem& P = *t1.P;
+  const Tetra* parent[2] = {&t1, &t2};
+  TetSet C[2] = {TetSet(P), TetSet(P)};
+  std::vector<std::pair<int, Tet>> queue;
+  std::vector<Tet> sorted_seeds(seeds);
+  std::sort(sorted_seeds.begin(), sorted_seeds.end());
+  for (const Tet& s : sorted_seeds)
+    if (!C[0].contains(s)) {
+      C[0].insert(s);
+      queue.emplace_back(0, s);
+    }
+  std::vector<Tet> overlaps;
+  Region out;
+  for (size_t head = 0; head < queue.size(); ++head) {
+    const int side = queue[head].first;
+    const Tet s = queue[head].second;
+    const Tetra& own = *parent[side];
+    const Tetra& other = *parent[1 - side];
+    const int fx[4][4] = {{s[0], s[1], s[2], s[3]}, {s[0], s[1], s[3], s[2]}, {s[0], s[2], s[3], s[1]}, {s[1], s[2], s[3], s[0]}};
+    for (const auto& f : fx) {
+      const int x = f[0], y = f[1], z = f[2], apex = f[3];
+      const uint64_t fc = P.face_code(x, y, z);
+      int w, into;
+      if (const FaceRec* ap = other.faces.find(fc)) {
+        // (a) The other parent's tet on s's side of the face overlaps s.
+        if (ap->a1 < 0) {
+          w = ap->a0;  // a boundary face there: its tet is inside, on s's side
+        } else {
+          int sg = P.orient(x, y, z, apex);
+          w = P.orient(x, y, z, ap->a0) == sg ? ap->a0 : ap->a1;
+        }
+        into = 1 - side;
+      } else {
+        const FaceRec* mine = own.faces.find(fc);
+        if (mine->a1 < 0) {
+          // (c) A facet triangle the other parent does not use.
+          overlaps.clear();
+          facet_overlaps(P, fc, other, overlaps);
+          for (const Tet& t : overlaps)
+            if (!C[1 - side].contains(t)) {
+              C[1 - side].insert(t);
+              queue.emplace_back(1 - side, t);
+            }
+          continue;
+        }
+        // (b) An interior face the other parent lacks is not on the common boundary.
+        w = mine->a0 == apex ? mine->a1 : mine->a0;
+        into = side;
+      }
+      Tet t = with_apex(x, y, z, w);
+      if (!C[into].contains(t)) {
+        C[into].insert(t);
+        queue.emplace_back(into, t);
+      }
+    }
+    if (limit >= 0 && int(C[0].items.size() + C[1].items.size()) > limit) {
+      out.too_large = true;
+      return out;
+    }
+  }
+  out.c1 = std::move(C[0].items);
+  out.c2 = std::move(C[1].items);
+  return out;
+}
+
+namespace {
+
+std::shared_ptr<Tetra> swapped(const Tetra& t, const std::vector<Tet>& out, const std::vector<Tet>& into) {
+  auto child = std::make_shared<Tetra>(t);
+  std::vector<Tet> o(out), i(into);
+  std::sort(o.begin(), o.end());
+  std::sort(i.begin(), i.end());
+  child->replace(o, i);
+  return child;
+}
+
+// Internal edges of a absent from b, sorted.
+std::vector<uint64_t> edges_missing(const Tetra& a, const Tetra& b) {
+  std::vector<uint64_t> out;
+  for (const auto& s : a.edges.slots())
+    if (s.key != kEmpty && !b.edges.contains(s.key) && !a.P->is_hull_edge(s.key)) out.push_back(s.key);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
+Crossed crossover(const std::shared_ptr<const Tetra>& t1, const std::shared_ptr<const Tetra>& t2, Rng& rng, int limit) {
+  auto copies = [&]() { return Crossed{std::make_shared<Tetra>(*t1), std::make_shared<Tetra>(*t2), false}; };
+  const Tetra* first = t1.get();
+  const Tetra* second = t2.get();
+  std::vector<uint64_t> cand = edges_missing(*first, *second);
+  if (cand.empty()) {
+    std::swap(first, second);
+    cand = edges_missing(*first, *second);
+  }
+  if (cand.empty()) return copies();
+  const uint64_t n = uint64_t(first->n());
+  const uint64_t ec = cand[size_t(rng.below(int64_t(cand.size())))];
+  const int d = int(ec / n), e = int(ec % n);
+  std::vector<Tet> seeds;
+  size_t diff = 0;
+  for (const Tet& t : first->tets()) {
+    if (second->has_tet(t)) continue;
+    ++diff;
+    bool hd = t[0] == d || t[1] == d || t[2] == d || t[3] == d;
+    bool he = t[0] == e || t[1] == e || t[2] == e || t[3] == e;
+    if (hd && he) seeds.push_back(t);
+  }
+  Region r = component(*first, *second, seeds, limit);
+  // The whole difference would just exchange the parents.
+  if (r.too_large || r.c1.size() == diff) return copies();
+  // Valid by construction on any input (see component): no verify needed.
+  auto a = swapped(*first, r.c1, r.c2);
+  auto b = swapped(*second, r.c2, r.c1);
+  if (first == t2.get()) std::swap(a, b);
+  return Crossed{a, b, true};
+}
+
+}  // namespace mintet

@@ -1,0 +1,34 @@
+// SUB crossover (the paper's common sub-boundary) by face closure; see mintet/crossover.py.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "rng.hpp"
+#include "tetra.hpp"
+
+namespace mintet {
+
+struct Region {
+  std::vector<Tet> c1, c2;  // tets of T1 \ T2 and of T2 \ T1
+  bool too_large = false;
+};
+
+// The smallest regions C1 of T1 \ T2 (holding `seeds`) and C2 of T2 \ T1 with one
+// oriented boundary, by the three forced moves of mintet.crossover.component.
+// Stops with too_large once they hold more than `limit` tets (limit < 0: none).
+Region component(const Tetra& t1, const Tetra& t2, const std::vector<Tet>& seeds, int limit);
+
+struct Crossed {
+  std::shared_ptr<Tetra> child1, child2;
+  bool effective;
+};
+
+// Picks a random internal edge of T1 absent from T2 (or of T2 absent from T1),
+// grows its component and swaps it; copies of the parents when there is no
+// such edge, the component is the whole difference, or it exceeds `limit`.
+Crossed crossover(const std::shared_ptr<const Tetra>& t1, const std::shared_ptr<const Tetra>& t2, Rng& rng, int limit);
+
+constexpr int kRegionLimit = 400;  // as mintet.crossover.REGION_LIMIT
+
+}  // namespace mintet

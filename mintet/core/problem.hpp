@@ -1,0 +1,66 @@
+// One point set in convex position and what every tetrahedralization of it shares:
+// coordinates, the hull's edges / diagonals / facet triangles, and the memo of
+// exactly computed orientation signs.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+#include "flatmap.hpp"
+#include "predicates.hpp"
+
+namespace mintet {
+
+// A triangle on the corners of a polygonal facet (four or more corners).
+struct FacetTri {
+  std::array<int, 3> pos;  // sorted positions of its corners around the polygon
+  int polygon;             // index into Problem::poly_tris
+};
+
+class Problem {
+ public:
+  // xyz: 3n doubles; hull_edges: codes u*n+w (u < w) of every segment between
+  // two corners of one facet; diagonals: those that are not polygon sides;
+  // polygons: facets as cyclic corner lists; degenerate: track 2-2 / 4-4 flips.
+  Problem(std::vector<double> xyz, const std::vector<uint64_t>& hull_edges,
+          const std::vector<uint64_t>& diagonals, const std::vector<std::vector<int>>& polygons,
+          bool degenerate);
+
+  int n;
+  std::vector<double> xyz;
+  FlatSet hull_edges;
+  FlatSet diagonals;
+  bool degenerate;
+  FlatMap<FacetTri> facet_tris;  // triangle code -> its polygon, for polygonal facets only
+  std::vector<std::vector<std::pair<uint64_t, std::array<int, 3>>>> poly_tris;
+
+  const double* p(int i) const { return &xyz[3 * size_t(i)]; }
+  uint64_t face_code(int a, int b, int c) const { return (uint64_t(a) * n + b) * n + c; }  // a < b < c
+  uint64_t edge_code(int a, int b) const { return a < b ? uint64_t(a) * n + b : uint64_t(b) * n + a; }
+  bool is_hull_edge(uint64_t ec) const { return hull_edges.contains(ec); }
+
+  // Exact orientation sign of four point indices (filter, then the memoised exact value).
+  int orient(int a, int b, int c, int d) const {
+    int s = orient_filtered(p(a), p(b), p(c), p(d));
+    return s != 0 ? s : orient_slow(a, b, c, d);
+  }
+  // Does segment de cross the interior of triangle abc? (the legality of 2-3 and 3-2 flips)
+  bool crosses(int a, int b, int c, int d, int e) const;
+
+  uint64_t exact_calls() const { return exact_calls_; }
+  size_t memo_size() const { return memo_.size(); }
+
+ private:
+  int orient_slow(int a, int b, int c, int d) const;
+  struct QuadHash {
+    size_t operator()(const std::array<int, 4>& q) const;
+  };
+  // Signs the filter could not certify, by sorted quadruple: exact arithmetic is
+  // slow and degenerate solids ask for the same coplanar quadruples again and again.
+  mutable std::unordered_map<std::array<int, 4>, int8_t, QuadHash> memo_;
+  mutable uint64_t exact_calls_ = 0;
+};
+
+}  // namespace mintet
