@@ -1,4 +1,5 @@
-"""``mintet table``, ``mintet plot``, ``mintet show``: thin wrappers over :mod:`islands.analysis`.
+"""``mintet table``, ``mintet plot``, ``mintet show``: thin wrappers over :mod:`islands.tables`,
+:mod:`islands.verification`, :mod:`islands.plots` and :mod:`mintet.render`.
 
 Bad input (a folder without runs, a corrupt part file, runs of another
 layout, an unreadable result) raises :class:`mintet.errors.InputError`, which
@@ -25,17 +26,19 @@ EXIT_INVALID = 1
 @click.option("--verify", "check", is_flag=True, help="re-verify every stored tetrahedralization first (exit 1 if any fails)")
 def table(folder: str, fmt: str, unit: str, baseline: str, check: bool) -> None:
     """The result table of a suite run folder DIR (the paper's layout for paper-table)."""
-    from islands import analysis
+    from islands.frames import load_runs
+    from islands.tables import render, table as make_table
+    from islands.verification import verify_runs
 
-    runs = analysis.load_runs(folder)
+    runs = load_runs(folder)
     if check:
-        problems = analysis.verify_runs(runs)
+        problems = verify_runs(runs)
         if problems:
             for p in problems:
                 click.echo(f"invalid: {p}", err=True)
             sys.exit(EXIT_INVALID)
         click.echo(f"verified: {int((runs['status'] == 'ok').sum())} stored tetrahedralizations", err=True)
-    text = analysis.render(analysis.table(runs, unit=unit, baseline=baseline), fmt)
+    text = render(make_table(runs, unit=unit, baseline=baseline), fmt)
     click.echo(text if text.endswith("\n") else text + "\n", nl=False)
 
 
@@ -44,9 +47,9 @@ def table(folder: str, fmt: str, unit: str, baseline: str, check: bool) -> None:
 @click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), help="figure file (.png, .pdf, .svg)")
 def plot(folder: str, out: str) -> None:
     """The figure of a suite run folder DIR: Figure 2 for paper-fig2, convergence otherwise."""
-    from islands import analysis
+    from islands.plots import plot as make_plot
 
-    click.echo(analysis.plot(folder, out))
+    click.echo(make_plot(folder, out))
 
 
 @click.command()
@@ -55,9 +58,9 @@ def plot(folder: str, out: str) -> None:
 @click.option("--vtu", type=click.Path(dir_okay=False), help="also write a VTK unstructured grid (ParaView)")
 def show(result: str, out: str, vtu: str | None) -> None:
     """Draw RESULT.json (points read from it): hull grey, internal edges red."""
-    from islands import analysis
+    from mintet.render import show_result
 
-    s = analysis.show_result(result, out, vtu)
+    s = show_result(result, out, vtu)
     state = "verified" if s["valid"] else f"INVALID: {s['reason']}"
     extra = f" and {vtu}" if vtu else ""
     click.echo(f"n={s['n']}  tetrahedra={s['tetrahedra']}  internal_edges={s['internal_edges']}  ({state}) -> {out}{extra}")
