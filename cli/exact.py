@@ -11,14 +11,16 @@ import click
 @click.argument("points", type=click.Path(dir_okay=False))
 @click.option("--time-limit", type=click.FloatRange(min=0), default=60.0, show_default=True,
               help="seconds for the whole solve ('inf' for none)")
-@click.option("-o", "--output", "out", type=click.Path(dir_okay=False), help="result JSON")
+@click.option("-o", "--output", "out", type=click.Path(dir_okay=False),
+              help="result JSON (with the LP-dual certificate that `mintet verify` re-checks)")
 def exact(points: str, time_limit: float, out: str | None) -> None:
     """Solve POINTS exactly; the status says what is proven.
 
     certified: an exact LP-dual bound (or Euler) proves the count optimal;
-    optimal: HiGHS's MIP proved it; time limit: the best found, with a lower bound.
+    optimal: HiGHS's MIP proved it; time limit: the best found, with the best
+    lower bound proven so far and the gap between them.
     """
-    from mintet.exact import solve_exact
+    from mintet.exact import certificate_json, solve_exact
     from mintet.points import read_points
     from mintet.problem import prepare
     from mintet.results import result_dict, write_json
@@ -26,8 +28,12 @@ def exact(points: str, time_limit: float, out: str | None) -> None:
     problem = prepare(read_points(points))
     r = solve_exact(problem, time_limit=None if math.isinf(time_limit) else time_limit)
     lp = "n/a" if math.isnan(r.lp_bound) else f"{r.lp_bound:.4f}"
+    gap = r.tetrahedra - r.lower_bound
     click.echo(f"exact: {r.status}  tetrahedra={r.tetrahedra}  internal_edges={r.internal_edges}  (n={problem.n}, verified)")
-    click.echo(f"lp_bound={lp}  lower_bound={r.lower_bound} tetrahedra  time={r.seconds:.2f} s")
+    click.echo(f"lp_bound={lp}  lower_bound={r.lower_bound} tetrahedra  gap={gap}  time={r.seconds:.2f} s")
     if out:
-        write_json(out, result_dict(r.tetrahedralization, "exact", None, status=r.status, lower_bound=r.lower_bound,
-                                    lp_bound=None if math.isnan(r.lp_bound) else r.lp_bound, seconds=r.seconds))
+        extra = dict(status=r.status, lower_bound=r.lower_bound, exact_lower_bound=r.exact_lower_bound, gap=gap,
+                     lp_bound=None if math.isnan(r.lp_bound) else r.lp_bound, seconds=r.seconds)
+        if r.certificate is not None:
+            extra["certificate"] = certificate_json(problem, r.certificate)
+        write_json(out, result_dict(r.tetrahedralization, "exact", None, **extra), compact=r.certificate is not None)

@@ -77,18 +77,39 @@ def baseline(points: str, method: str, seed: int, out: str | None) -> None:
 @click.argument("points", type=click.Path(dir_okay=False))
 @click.argument("result", type=click.Path(dir_okay=False))
 def verify(points: str, result: str) -> None:
-    """Check RESULT.json against POINTS with the exact certificate (exit 1 if invalid)."""
-    from mintet.results import read_result
+    """Check RESULT.json against POINTS with the exact certificate (exit 1 if invalid).
+
+    When RESULT.json carries an LP-dual certificate (``mintet exact``), its
+    lower bound is re-derived independently by an exact scan over every
+    4-subset (:mod:`mintet.certificate`); a certificate that does not check
+    exits 1 too.
+    """
+    from mintet.certificate import check
+    from mintet.results import read_result_file
     from mintet.tetra import verify as certify
 
     problem = _load(points)
-    tets = read_result(result, problem)
+    tets, data = read_result_file(result, problem)
     verdict = certify(problem, tets)
     if not verdict:
         click.echo(f"invalid: {verdict.reason}", err=True)
         sys.exit(EXIT_INVALID)
-    e = len({(min(a, b), max(a, b)) for t in tets.tolist() for a in t for b in t if a != b}) - problem.hull_edges
-    click.echo(f"valid: {len(tets)} tetrahedra, {e} internal edges (n={problem.n})")
+    t = len(tets)
+    e = len({(min(a, b), max(a, b)) for q in tets.tolist() for a in q for b in q if a != b}) - problem.hull_edges
+    click.echo(f"valid: {t} tetrahedra, {e} internal edges (n={problem.n})")
+    if "certificate" in data:
+        c = check(problem.points, data["certificate"], t)
+        if not c.ok:
+            click.echo(f"certificate does not check: {c.reason}", err=True)
+            sys.exit(EXIT_INVALID)
+        if c.lower_bound >= t:
+            click.echo(f"optimal (certificate checks): every tetrahedralization has at least {c.lower_bound} "
+                       f"tetrahedra (LP-dual bound {float(c.bound):.6f})")
+        else:
+            click.echo(f"lower bound {c.lower_bound} tetrahedra (certificate checks; LP-dual bound "
+                       f"{float(c.bound):.6f}); gap {t - c.lower_bound} to this result, not proven optimal")
+    elif e == 0:
+        click.echo(f"optimal: no internal edge, so t = n - 3 = {t}, the least possible")
 
 
 class _Progress:

@@ -121,6 +121,7 @@ __all__ = [
     "solve_exact",
     "lagrangian_bound",
     "check_certificate",
+    "certificate_json",
     "STATUSES",
     "MAX_POINTS",
 ]
@@ -466,6 +467,32 @@ def check_certificate(problem, certificate: DualCertificate, tets) -> bool:
     except ValueError:
         return False
     return bound == certificate.bound and bound > len(np.asarray(tets)) - 1
+
+
+def certificate_json(problem, certificate: DualCertificate) -> dict:
+    """The certificate in the result-file format of :mod:`mintet.certificate` (exact integers over 2**bits).
+
+    Only the rows with a nonzero dual are listed; the triangles of polygonal
+    facets are dropped (their cell rows stand for them), and the volume row's
+    dual is already folded into the triangle rows.
+    """
+    from . import certificate as C
+
+    problem = prepare(problem)
+    S = _space(problem)
+    Y = np.asarray(certificate.numerators, dtype=np.int64)
+    keep = (Y[S.tcode] != 0) & ~S.ptri
+    tris = S.tri[keep]
+    cells = []
+    if certificate.cells is not None and S.n_cells:
+        facet_of = [tuple(sorted(int(v) for v in p)) for p in problem.hull.polygons if len(p) > 3
+                    for _ in range(len(p))]
+        for (u, w), F, z in zip(S.cell_edges, facet_of, np.asarray(certificate.cells).tolist()):
+            if z:
+                cells.append((F, (min(u, w), max(u, w)), int(z)))
+    cert = C.Certificate(1 << int(certificate.bits), [tuple(t) for t in tris.tolist()], Y[S.tcode][keep].tolist(),
+                         cells, certificate.bound, math.ceil(certificate.bound))
+    return C.to_json(cert)
 
 
 # ---------------------------------------------------------------------------

@@ -13,7 +13,7 @@ from .errors import InputError
 from .problem import Problem
 from .tetra import Tetrahedralization, as_tet_array
 
-__all__ = ["result_dict", "write_json", "load_json", "read_result"]
+__all__ = ["result_dict", "write_json", "load_json", "read_result", "read_result_file"]
 
 
 def result_dict(T: Tetrahedralization, method: str, seed=None, **extra) -> dict:
@@ -30,14 +30,18 @@ def result_dict(T: Tetrahedralization, method: str, seed=None, **extra) -> dict:
     return out
 
 
-def write_json(path, obj) -> None:
-    """Write JSON atomically (temporary file in the same folder, then rename)."""
+def write_json(path, obj, compact: bool = False) -> None:
+    """Write JSON atomically (temporary file in the same folder, then rename).
+
+    ``compact``: no indentation (a certificate at n = 100 lists ~160k triangle
+    rows; indented, each takes five lines).
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "w") as f:
-            json.dump(obj, f, indent=1)
+            json.dump(obj, f, indent=None if compact else 1, separators=(",", ":") if compact else None)
             f.write("\n")
         os.replace(tmp, path)
     except BaseException:
@@ -58,6 +62,11 @@ def load_json(path):
 
 def read_result(path, problem: Problem) -> np.ndarray:
     """The tets of a result JSON as a (t, 4) array, checked against ``problem``'s points."""
+    return read_result_file(path, problem)[0]
+
+
+def read_result_file(path, problem: Problem) -> tuple[np.ndarray, dict]:
+    """:func:`read_result`'s tets and the whole JSON object (e.g. its ``certificate``)."""
     data = load_json(path)
     if not isinstance(data, dict) or "tets" not in data:
         raise InputError(f"result {str(path)!r} has no 'tets' list")
@@ -76,4 +85,4 @@ def read_result(path, problem: Problem) -> np.ndarray:
         raise InputError(f"result {str(path)!r}: 'tets' is empty")
     if tets.min() < 0 or tets.max() >= problem.n:
         raise InputError(f"result {str(path)!r}: a tet refers to a point index outside 0..{problem.n - 1}")
-    return tets
+    return tets, data

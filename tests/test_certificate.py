@@ -1,0 +1,196 @@
+"""The independent certificate check: it agrees with the solver, and every kind of tampering fails it.
+
+:mod:`mintet.certificate` and :mod:`mintet.exact` compute the Lagrangian
+bound with separate code (signs, hull facets, scans); equal exact bounds on
+many duals are a check of both.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import json
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from mintet import certificate as C
+from mintet.exact import certificate_json, lagrangian_bound, solve_exact
+from mintet.points import sphere, write_points
+from mintet.predicates import orient3d_signs
+from mintet.problem import prepare
+from mintet.solids import solid
+
+
+def _solved(points):
+    pb = prepare(points)
+    r = solve_exact(pb)
+    assert r.status == "certified" and r.certificate is not None, r.summary()
+    return pb, r, certificate_json(pb, r.certificate)
+
+
+@pytest.fixture(scope="module")
+def sphere_cert():
+    return _solved(sphere(14, 2))
+
+
+@pytest.fixture(scope="module")
+def solid_cert():
+    return _solved(solid("cuboctahedron"))
+
+
+@pytest.mark.parametrize("which", ["sphere_cert", "solid_cert"])
+def test_the_solvers_certificate_checks(which, request):
+    pb, r, obj = request.getfixturevalue(which)
+    c = C.check(pb.points, obj, r.tetrahedra)
+    assert c.ok, c.reason
+    assert c.bound == r.certificate.bound and c.lower_bound == r.tetrahedra
+    assert json.loads(json.dumps(obj)) == obj  # plain JSON: ints and strings only
+    assert obj["denominator"] == 1 << r.certificate.bits
+    assert all(abs(y) < 2**53 for y in obj["triangle_duals"])  # exact even for a double-based JSON reader
+    assert bool(obj["cell_rows"]) == pb.hull.degenerate
+
+
+def test_tampered_duals_fail(sphere_cert):
+    pb, r, obj = sphere_cert
+    bad = copy.deepcopy(obj)
+    bad["triangle_duals"][len(bad["triangle_duals"]) // 2] += obj["denominator"] // 4
+    c = C.check(pb.points, bad, r.tetrahedra)
+    assert not c.ok and "not the" in c.reason
+    assert c.bound < r.certificate.bound  # moving off the optimum only lowers the bound: it stays valid
+
+
+def test_a_dropped_row_fails(sphere_cert, solid_cert):
+    pb, r, obj = sphere_cert
+    bad = copy.deepcopy(obj)
+    i = int(np.argmax(np.abs(bad["triangle_duals"])))
+    del bad["triangles"][i], bad["triangle_duals"][i]
+    assert not C.check(pb.points, bad, r.tetrahedra).ok
+    pb, r, obj = solid_cert
+    bad = copy.deepcopy(obj)
+    del bad["cell_rows"][0]
+    assert not C.check(pb.points, bad, r.tetrahedra).ok
+
+
+def test_a_wrong_denominator_fails(sphere_cert):
+    pb, r, obj = sphere_cert
+    for D in (obj["denominator"] * 2, obj["denominator"] - 1):
+        c = C.check(pb.points, dict(obj, denominator=D), r.tetrahedra)
+        assert not c.ok and "not the" in c.reason
+    assert "positive" in C.check(pb.points, dict(obj, denominator=0)).reason
+
+
+def test_a_certificate_from_other_points_fails(sphere_cert):
+    pb, r, obj = sphere_cert
+    other = prepare(sphere(14, 3))
+    c = C.check(other.points, obj)
+    assert not c.ok
+
+
+def test_claims_must_match_the_duals(sphere_cert):
+    pb, r, obj = sphere_cert
+    b = Fraction(obj["bound"])
+    assert not C.check(pb.points, dict(obj, bound=str(b + Fraction(1, 10**6))), r.tetrahedra).ok
+    assert "lower_bound" in C.check(pb.points, dict(obj, lower_bound=obj["lower_bound"] + 1), r.tetrahedra).reason
+    # A genuine bound does not make a smaller tetrahedralization possible.
+    assert "exceeds" in C.check(pb.points, obj, r.tetrahedra - 1).reason
+
+
+def test_rows_must_exist_for_the_points(sphere_cert, solid_cert):
+    pb, r, obj = solid_cert
+    n = pb.n
+    sq = next(sorted(map(int, p)) for p in pb.hull.polygons if len(p) == 4)
+    # A triangle row inside a square facet: its tets are counted by the edge rows.
+    bad = dict(obj, triangles=obj["triangles"] + [sq[:3]], triangle_duals=obj["triangle_duals"] + [1])
+    assert "polygonal hull facet" in C.check(pb.points, bad).reason
+    row = dict(obj["cell_rows"][0])
+    assert "not a polygonal hull facet" in C.check(
+        pb.points, dict(obj, cell_rows=[dict(row, facet=row["facet"][:3])] + obj["cell_rows"][1:])).reason
+    # A diagonal of the square is no edge of it.
+    assert "not an edge" in C.check(
+        pb.points, dict(obj, cell_rows=[dict(row, facet=sq, edge=_diagonal(pb, sq))] + obj["cell_rows"][1:])).reason
+    pb, r, obj = sphere_cert
+    assert "outside" in C.check(pb.points, dict(obj, triangles=[[0, 1, pb.n]] + obj["triangles"][1:])).reason
+    for broken in (dict(obj, format="x"), {k: v for k, v in obj.items() if k != "denominator"},
+                   dict(obj, triangle_duals=obj["triangle_duals"][:-1]), dict(obj, triangles=[[2, 1, 0]] + obj["triangles"][1:]),
+                   dict(obj, volume_dual=1), dict(obj, denominator=1.5), dict(obj, bound="x/y")):
+        c = C.check(pb.points, broken)
+        assert not c.ok and c.reason
+
+
+def _diagonal(pb, sq):
+    """Two corners of the square facet sq that are not joined by one of its edges."""
+    edges = {tuple(sorted((p[i], p[(i + 1) % 4]))) for p in pb.hull.polygons if sorted(map(int, p)) == sq for i in range(4)}
+    return next(list(e) for e in itertools.combinations(sq, 2) if e not in edges)
+
+
+def test_points_not_in_convex_position_are_refused():
+    P = np.vstack([sphere(10, 1), [[0.0, 0.0, 0.0]]])
+    with pytest.raises(C.CertificateError, match="not on the hull"):
+        C._Geometry(P)
+    cube = solid("cube")
+    a, b, c = prepare(cube).hull.polygons[0][:3]
+    inside = 0.5 * cube[a] + 0.3 * cube[b] + 0.2 * cube[c]  # inside a square facet, exactly on its plane
+    with pytest.raises(C.CertificateError, match="not one of its corners"):
+        C._Geometry(np.vstack([cube, inside]))
+
+
+@pytest.mark.parametrize("points", [sphere(11, 7), solid("prism", 10), solid("rhombic-dodecahedron")],
+                         ids=["sphere", "pentagonal-prism", "rhombic-dodecahedron"])
+def test_random_duals_give_the_solvers_bound(points):
+    """Two separate implementations, one exact value -- on duals far from optimal too."""
+    pb = prepare(points)
+    n = pb.n
+    rng = np.random.default_rng(5)
+    G = C._Geometry(pb.points)
+    tris = [t for t in itertools.combinations(range(n), 3) if (t[0] * n + t[1]) * n + t[2] not in G.poly_side]
+    polys = [tuple(int(v) for v in p) for p in pb.hull.polygons if len(p) > 3]
+    cells = [(tuple(sorted(p)), tuple(sorted((p[i], p[(i + 1) % len(p)])))) for p in polys for i in range(len(p))]
+    for scale in (0.05, 0.3, 1.0):
+        bits = 24
+        Y = np.rint(rng.normal(size=len(tris)) * scale * (1 << bits)).astype(np.int64)
+        Z = np.rint(rng.normal(size=len(cells)) * scale * (1 << bits)).astype(np.int64)
+        dense = np.zeros(n**3, dtype=np.int64)
+        dense[[(a * n + b) * n + c for a, b, c in tris]] = Y
+        want = lagrangian_bound(pb, dense, bits, Z if cells else None)
+        cert = C.Certificate(1 << bits, tris, Y.tolist(), [(F, e, int(z)) for (F, e), z in zip(cells, Z)], want, 0)
+        assert C.lagrangian_bound(pb.points, cert, G) == want
+        # The same duals over a denominator too large for int64: the Python-integer scan.
+        k = 1 << 30
+        big = C.Certificate(cert.denominator * k, tris, [y * k for y in cert.triangle_duals],
+                            [(F, e, z * k) for F, e, z in cert.cell_rows], want, 0)
+        assert C.lagrangian_bound(pb.points, big, G) == want
+
+
+def test_the_checkers_signs_are_exact_on_near_degenerate_points():
+    # Cube corners (many coplanar quadruples) nudged by an ulp or two: signs the float filter cannot decide.
+    rng = np.random.default_rng(3)
+    P = solid("cube")[rng.integers(0, 8, 14)] * 3.0
+    P = P + rng.integers(-2, 3, P.shape) * np.spacing(P + 1.0)
+    q = np.array(list(itertools.combinations(range(len(P)), 4)), dtype=np.int64)
+    got = C._signs(P, C._exact_ints(P), q)
+    assert np.array_equal(got, orient3d_signs(P, q))
+    assert 0 < np.count_nonzero(got == 0) < len(q) and np.count_nonzero(got) > 0
+
+
+def test_verify_checks_the_certificate_in_the_file(tmp_path, sphere_cert):
+    from cli.main import cli
+
+    pts, out = tmp_path / "p.csv", tmp_path / "r.json"
+    write_points(pts, sphere(13, 4))
+    run = CliRunner()
+    assert run.invoke(cli, ["exact", str(pts), "-o", str(out)]).exit_code == 0
+    res = run.invoke(cli, ["verify", str(pts), str(out)])
+    assert res.exit_code == 0 and "optimal (certificate checks)" in res.output, res.output
+    data = json.loads(out.read_text())
+    data["certificate"]["triangle_duals"][0] += data["certificate"]["denominator"] // 4
+    out.write_text(json.dumps(data))
+    res = run.invoke(cli, ["verify", str(pts), str(out)])
+    assert res.exit_code == 1 and "certificate does not check" in res.output
+    # Another point set's certificate pasted into this result.
+    data["certificate"] = sphere_cert[2]
+    out.write_text(json.dumps(data))
+    res = run.invoke(cli, ["verify", str(pts), str(out)])
+    assert res.exit_code == 1 and "certificate does not check" in res.output
