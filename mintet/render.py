@@ -9,14 +9,13 @@ use too.  Nothing here needs Ray or the island model.
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
 
 from mintet.errors import InputError
 
-__all__ = ["figure", "save_figure", "show", "show_result", "write_vtu"]
+__all__ = ["MESH_FORMATS", "figure", "save_figure", "show", "show_result", "oriented", "write_mesh"]
 
 
 def figure(w: float, h: float):
@@ -38,23 +37,26 @@ def save_figure(fig, path) -> None:
 
 
 def edges_of(tets: np.ndarray) -> set[tuple[int, int]]:
+    """The edges (i < j) of the tets."""
     return {(int(min(a, b)), int(max(a, b))) for t in tets.tolist() for i, a in enumerate(t) for b in t[i + 1:]}
 
 
-def show(points, tets, path, vtu=None) -> dict:
-    """Draw a tetrahedralization like the paper's Figure 4, optionally export it as VTU.
+def show(points, tets, path, mesh=None) -> dict:
+    """Draw a tetrahedralization like the paper's Figure 4, optionally export it as a mesh.
 
     The hull wireframe is light grey and the internal edges bold red, so fewer
     internal edges is visibly better; two viewing angles side by side; the
     title gives n, t (tetrahedra) and e (internal edges) and whether the exact
     certificate accepts it (an invalid one is still drawn, for debugging).
-    ``vtu``: also write a VTK XML unstructured grid (:func:`write_vtu`).
+    ``mesh``: also write it as a volume mesh (:func:`write_mesh`; .vtu, .vtk, .msh, .xdmf).
     Returns {"n", "tetrahedra", "internal_edges", "valid", "reason"}.
     InputError for invalid points or tets that are not (t, 4) indices into them.
     """
     from mintet.problem import prepare
     from mintet.tetra import as_tet_array, verify
 
+    if mesh is not None:
+        _mesh_format(mesh)  # a bad extension fails before anything is drawn
     problem = prepare(np.asarray(points, dtype=np.float64))
     P = problem.points
     try:
@@ -82,17 +84,27 @@ def show(points, tets, path, vtu=None) -> dict:
     status = "verified" if verdict else f"INVALID: {verdict.reason}"
     fig.suptitle(f"n = {n} points: t = {t} tetrahedra, e = {e} internal edges (red; hull edges grey) — {status}")
     save_figure(fig, path)
-    if vtu is not None:
-        write_vtu(P, T, vtu)
+    if mesh is not None:
+        write_mesh(P, T, mesh)
     return {"n": n, "tetrahedra": t, "internal_edges": e, "valid": bool(verdict), "reason": verdict.reason}
 
 
-def write_vtu(points, tets, path) -> None:
-    """Write a VTK XML UnstructuredGrid (ASCII) of the tets: cell type 10 (VTK_TETRA).
+#: Mesh formats by extension: meshio's format name and its writer options.  ".msh" is
+#: Gmsh 4.1 (binary: meshio's ASCII Gmsh writer garbles numpy 2 integers), not ANSYS,
+#: which meshio would guess; XDMF keeps its arrays inline (no .h5 beside it).
+MESH_FORMATS: dict[str, tuple[str, dict]] = {
+    ".vtu": ("vtu", {}),
+    ".vtk": ("vtk", {}),
+    ".msh": ("gmsh", {}),
+    ".xdmf": ("xdmf", {"data_format": "XML"}),
+}
 
-    Cells are oriented positively (VTK's convention: det[p1-p0, p2-p0, p3-p0]
-    > 0, by the exact orientation test), with cell data ``tet`` (index) and
-    point data ``point`` (index), so ParaView can label and colour them.
+
+def oriented(points, tets) -> np.ndarray:
+    """The tets with each row ordered positively: det[p1-p0, p2-p0, p3-p0] > 0 (exact sign).
+
+    That is the node order of a linear tetrahedron in VTK, Gmsh and XDMF alike.
+    A degenerate tet (sign 0, only in an invalid input) is left as it is.
     """
     from mintet.predicates import orient3d_signs
 
@@ -101,36 +113,41 @@ def write_vtu(points, tets, path) -> None:
     if len(T):
         neg = orient3d_signs(P, T) < 0
         T[neg, 0], T[neg, 1] = T[neg, 1].copy(), T[neg, 0].copy()
+    return T
 
-    def array(parent, typ, name, values, comps=None):
-        attrs = {"type": typ, "Name": name, "format": "ascii"}
-        if comps:
-            attrs["NumberOfComponents"] = str(comps)
-        el = ET.SubElement(parent, "DataArray", attrs)
-        el.text = "\n" + values + "\n"
-        return el
 
-    root = ET.Element("VTKFile", {"type": "UnstructuredGrid", "version": "1.0", "byte_order": "LittleEndian", "header_type": "UInt64"})
-    grid = ET.SubElement(root, "UnstructuredGrid")
-    piece = ET.SubElement(grid, "Piece", {"NumberOfPoints": str(len(P)), "NumberOfCells": str(len(T))})
-    pts = ET.SubElement(piece, "Points")
-    array(pts, "Float64", "Points", "\n".join(" ".join(repr(float(x)) for x in p) for p in P.tolist()), 3)
-    cells = ET.SubElement(piece, "Cells")
-    array(cells, "Int64", "connectivity", "\n".join(" ".join(map(str, t)) for t in T.tolist()))
-    array(cells, "Int64", "offsets", " ".join(str(4 * (i + 1)) for i in range(len(T))))
-    array(cells, "UInt8", "types", " ".join(["10"] * len(T)))
-    cd = ET.SubElement(piece, "CellData", {"Scalars": "tet"})
-    array(cd, "Int32", "tet", " ".join(map(str, range(len(T)))))
-    pd_ = ET.SubElement(piece, "PointData", {"Scalars": "point"})
-    array(pd_, "Int32", "point", " ".join(map(str, range(len(P)))))
-    ET.indent(root)
+def _mesh_format(path) -> tuple[str, dict]:
     path = Path(path)
+    fmt = MESH_FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        raise InputError(f"unknown mesh format {path.suffix or path.name!r}; choose from: {', '.join(MESH_FORMATS)}")
     if path.parent and not path.parent.exists():
         raise InputError(f"cannot write {str(path)!r}: no such folder {str(path.parent)!r}")
-    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
+    return fmt
 
 
-def show_result(result_path, path, vtu=None) -> dict:
+def write_mesh(points, tets, path) -> None:
+    """Write the tets as a volume mesh through meshio, in the format of ``path``'s extension.
+
+    ``.vtu`` / ``.vtk`` (ParaView), ``.msh`` (Gmsh 4.1) or ``.xdmf``.  Cells
+    are positively oriented (:func:`oriented`); point data ``point`` and cell
+    data ``tet`` hold the 0-based indices of the result JSON, so a viewer can
+    label what mintet reports.  InputError for another extension or a missing
+    folder.
+    """
+    import meshio
+
+    name, options = _mesh_format(path)
+    P = np.asarray(points, dtype=np.float64)
+    T = oriented(P, tets)
+    # Gmsh stores node and element data as doubles; VTK and XDMF keep integers.
+    index = np.float64 if name == "gmsh" else np.int32
+    mesh = meshio.Mesh(P, [("tetra", T)], point_data={"point": np.arange(len(P), dtype=index)},
+                       cell_data={"tet": [np.arange(len(T), dtype=index)]})
+    meshio.write(Path(path), mesh, file_format=name, **options)
+
+
+def show_result(result_path, path, mesh=None) -> dict:
     """:func:`show` for a result JSON, reading the points from the JSON itself."""
     from mintet.problem import prepare
     from mintet.results import load_json, read_result
@@ -145,4 +162,4 @@ def show_result(result_path, path, vtu=None) -> dict:
             raise InputError(f"result {str(result_path)!r}: {exc}") from None
         raise InputError(f"result {str(result_path)!r}: 'points' is not a list of [x, y, z]") from None
     tets = read_result(result_path, problem)
-    return show(problem.points, tets, path, vtu)
+    return show(problem.points, tets, path, mesh)
