@@ -32,6 +32,7 @@ from typing import Callable
 
 import numpy as np
 
+from mintet.engine import resolve_engine
 from mintet.errors import InputError
 from mintet.ga import GAConfig
 from mintet.problem import prepare
@@ -150,8 +151,10 @@ def island_configs(config: ArchipelagoConfig, n: int) -> tuple[list[GAConfig], l
 class _Local:
     """The islands as objects in this process."""
 
-    def __init__(self, points, configs, seeds, offsets):
-        self.islands = [Island(points, c, s, index=i, offset=o) for i, (c, s, o) in enumerate(zip(configs, seeds, offsets))]
+    def __init__(self, points, configs, seeds, offsets, engine):
+        self.islands = [
+            Island(points, c, s, index=i, offset=o, engine=engine) for i, (c, s, o) in enumerate(zip(configs, seeds, offsets))
+        ]
 
     def call(self, method: str, args: list[tuple]) -> list:
         return [getattr(isl, method)(*a) for isl, a in zip(self.islands, args)]
@@ -163,7 +166,7 @@ class _Local:
 class _Ray:
     """The islands as one Ray actor each; a call runs on all of them in parallel."""
 
-    def __init__(self, points, configs, seeds, offsets):
+    def __init__(self, points, configs, seeds, offsets, engine):
         import ray
 
         self.ray = ray
@@ -175,7 +178,9 @@ class _Ray:
         try:
             cls = remote_island()
             ref = ray.put(points)
-            self.actors = [cls.remote(ref, c, s, index=i, offset=o) for i, (c, s, o) in enumerate(zip(configs, seeds, offsets))]
+            self.actors = [
+                cls.remote(ref, c, s, index=i, offset=o, engine=engine) for i, (c, s, o) in enumerate(zip(configs, seeds, offsets))
+            ]
         except BaseException:
             self.close()
             raise
@@ -197,6 +202,7 @@ def run_archipelago(
     seed: int | np.random.SeedSequence = 0,
     executor: str = "local",
     on_generation: Callable[[dict], None] | None = None,
+    engine: str | None = None,
 ) -> ArchipelagoResult:
     """Run the island model on ``points`` and return the best tetrahedralization found (verified).
 
@@ -204,10 +210,12 @@ def run_archipelago(
     running Ray, or starts and afterwards stops a local one with 2 CPUs).
     ``on_generation`` gets every row of ``history``, in its order: generation 0
     of each island, then per epoch island by island.  Everything but timings
-    is the same under both executors for the same seed.
+    is the same under both executors for the same seed.  ``engine`` (see
+    :mod:`mintet.engine`) is resolved here and passed to every island.
     """
     if executor not in EXECUTORS:
         raise InputError(f"unknown executor {executor!r}; choose from: {', '.join(EXECUTORS)}")
+    engine = resolve_engine(engine)
     t0 = time.perf_counter()
     problem = prepare(points)
     n, k = problem.n, len(config.islands)
@@ -232,7 +240,7 @@ def run_archipelago(
         # Islands stop themselves at the target; a row shows when any did.
         return target is not None and any(b <= target for b in best_seen)
 
-    pool = (_Ray if executor == "ray" else _Local)(problem.points, configs, seeds, offsets)
+    pool = (_Ray if executor == "ray" else _Local)(problem.points, configs, seeds, offsets, engine)
     try:
         record(pool.call("initial", [()] * k))
         gen = 0

@@ -16,11 +16,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mintet.flips import ensure_candidates
-from mintet.ga import GAConfig, Population, initial_population
+from mintet.engine import chromosome, resolve_engine
+from mintet.ga import GAConfig, initial_population, make_population
 from mintet.problem import prepare
 from mintet.rngs import Stream
-from mintet.tetra import Tetrahedralization
 
 if TYPE_CHECKING:  # Ray is imported only when an actor class is asked for
     from ray.actor import ActorClass
@@ -53,17 +52,20 @@ class Island:
     ``config`` is resolved for n points (init, mutation, population, generations
     and target are all taken from it); ``seed`` (int or SeedSequence) is the
     island's whole randomness; ``offset`` starts the op/pulling cycle elsewhere
-    so that two islands with the same initializer do not start identical.
+    so that two islands with the same initializer do not start identical;
+    ``engine`` (see :mod:`mintet.engine`) is resolved by the caller, so that
+    actors do not depend on their own environment.
     """
 
-    def __init__(self, points, config: GAConfig, seed, *, index: int = 0, offset: int = 0):
+    def __init__(self, points, config: GAConfig, seed, *, index: int = 0, offset: int = 0, engine: str | None = None):
         t0 = time.perf_counter()
         self.index = index
+        self.engine = resolve_engine(engine)
         self.problem = prepare(points)
         self.config = config.resolved(self.problem.n)
         stream = Stream(np.random.default_rng(seed))
-        members = initial_population(self.problem, self.config.init, self.config.population, stream, offset)
-        self.population = Population(self.problem, self.config, stream, members)
+        members = initial_population(self.problem, self.config.init, self.config.population, stream, offset, self.engine)
+        self.population = make_population(self.problem, self.config, stream, members, engine=self.engine)
         self._arrived = 0  # migrants accepted since the last generation: reported in the next row
         zero = dict(flips_23=0, flips_32=0, crossovers=0)
         self._initial = self._row(self.population.stats(**zero), time.perf_counter() - t0)
@@ -104,11 +106,7 @@ class Island:
 
         Each migrant replaces the current worst non-elite chromosome only if strictly better.
         """
-        migrants = []
-        for tets in tet_lists:
-            T = Tetrahedralization(self.problem, tets)
-            ensure_candidates(T)
-            migrants.append(T)
+        migrants = [chromosome(self.problem, tets, self.engine) for tets in tet_lists]
         accepted = self.population.immigrate(migrants)
         self._arrived += accepted
         return accepted

@@ -26,15 +26,26 @@ from typing import Callable
 
 import numpy as np
 
-from .crossover import crossover
+from .crossover import REGION_LIMIT, crossover
+from .engine import chromosome, core, core_rng, resolve_engine, to_python
 from .errors import InputError
 from .flips import ensure_candidates, mutate
-from .initializers import AXIS_ORDERS, ordered_peeling, pulling, pulling_order, random_peeling
+from .initializers import AXIS_ORDERS, axis_order, placing_tets, pulling_order, pulling_tets, random_order
 from .problem import Problem, prepare
 from .rngs import Stream, as_stream
-from .tetra import Tetrahedralization
+from .tetra import Tetrahedralization, verify
 
-__all__ = ["GAConfig", "Population", "Result", "evolve", "initial_population", "INITS", "MUTATIONS"]
+__all__ = [
+    "GAConfig",
+    "Population",
+    "CompiledPopulation",
+    "make_population",
+    "Result",
+    "evolve",
+    "initial_population",
+    "INITS",
+    "MUTATIONS",
+]
 
 INITS = ("rp", "op", "pulling")
 MUTATIONS = ("random", "ranking")
@@ -88,38 +99,40 @@ class GAConfig:
         return asdict(self)
 
 
-def initial_population(problem: Problem, init: str, size: int, stream: Stream, offset: int = 0) -> list[Tetrahedralization]:
-    """``size`` chromosomes from one initializer.
+def initial_population(
+    problem: Problem, init: str, size: int, stream: Stream, offset: int = 0, engine: str = "python"
+) -> list:
+    """``size`` chromosomes of ``engine`` from one initializer.
 
     rp: a fresh random order each; op: cycling through the axis orders (x, y, z,
     ascending then descending); pulling: cycling through the vertices by
     decreasing hull degree.  ``offset`` starts the cycle elsewhere (islands).
-    Duplicates are kept; the statistics count distinct chromosomes.
+    Duplicates are kept (as one shared object); the statistics count distinct
+    chromosomes.  Both engines draw the same random numbers here.
     """
-    out: list[Tetrahedralization] = []
+    out: list = []
     cache: dict = {}
     apexes = pulling_order(problem) if init == "pulling" else None
     for i in range(size):
         if init == "rp":
-            T = random_peeling(problem, stream.rng)
+            T = chromosome(problem, placing_tets(problem, random_order(problem, stream)), engine)
         elif init == "op":
             key = AXIS_ORDERS[(i + offset) % len(AXIS_ORDERS)]
             if key not in cache:
-                cache[key] = ordered_peeling(problem, *key)
+                cache[key] = chromosome(problem, placing_tets(problem, axis_order(problem.points, *key)), engine)
             T = cache[key]
         elif init == "pulling":
             key = apexes[(i + offset) % len(apexes)]
             if problem.hull.degenerate:
                 # A fresh random triangulation of the polygonal facets per chromosome,
                 # so the population does not start with one frozen choice.
-                T = pulling(problem, key, stream)
+                T = chromosome(problem, pulling_tets(problem, key, stream), engine)
             else:
                 if key not in cache:
-                    cache[key] = pulling(problem, key)
+                    cache[key] = chromosome(problem, pulling_tets(problem, key), engine)
                 T = cache[key]
         else:
             raise InputError(f"unknown initializer {init!r}; choose from: {', '.join(INITS)}")
-        ensure_candidates(T)
         out.append(T)
     return out
 
@@ -278,8 +291,111 @@ class Population:
         return t is not None and self.best_ever.internal_edges <= t
 
 
+class CompiledPopulation:
+    """:class:`Population`'s interface with the generation loop in the compiled core.
+
+    Members are :class:`mintet._core.Tetra` objects.  ``check``: "all" verifies
+    every member after every generation; "sample" and "none" leave verification
+    to whoever reports a result (:func:`evolve` verifies its best, islands their
+    reports): an intermediate best that is superseded is never reported, and
+    verifying each (0.7 ms at n = 30) would cost more than the run.
+    """
+
+    def __init__(self, problem: Problem, config: GAConfig, stream: Stream, members: list | None = None, offset: int = 0):
+        self.problem = problem
+        self.config = cfg = config.resolved(problem.n)
+        if members is None:
+            members = initial_population(problem, cfg.init, cfg.population, stream, offset, engine="cpp")
+        self._pop = core().Population(
+            members,
+            elitism=cfg.elitism,
+            crossover_rate=cfg.crossover_rate,
+            mutation_rate=cfg.mutation_rate,
+            flip_rate=cfg.flip_rate,
+            ranking=cfg.mutation == "ranking",
+            region_limit=REGION_LIMIT,
+            target=-1 if cfg.target is None else cfg.target,
+            rng=core_rng(stream.rng),
+        )
+        self.last_stats: dict = {}
+
+    @property
+    def members(self) -> list:
+        return self._pop.members
+
+    @property
+    def fit(self) -> list[int]:
+        return self._pop.fit
+
+    @property
+    def generation(self) -> int:
+        return self._pop.generation
+
+    @property
+    def best_ever(self):
+        return self._pop.best_ever
+
+    @property
+    def best_generation(self) -> int:
+        return self._pop.best_generation
+
+    @property
+    def migrants_in(self) -> int:
+        return self._pop.migrants_in
+
+    def fitness(self) -> list[int]:
+        return list(self.fit)
+
+    def ranking(self) -> list[int]:
+        return self._pop.ranking()
+
+    def best(self):
+        fit = self.fit
+        return self.members[fit.index(min(fit))]
+
+    def distinct(self) -> int:
+        return len({T.zkey for T in self.members})
+
+    def stats(self, **counts) -> dict:
+        s = self._pop.stats()
+        for k in ("flips_23", "flips_32", "crossovers", "crossover_attempts"):
+            del s[k]
+        s.update(counts)
+        return s
+
+    def step(self) -> dict:
+        self.last_stats = self._pop.step()
+        if self.config.check == "all":
+            for T in self.members:
+                _assert_valid_tets(self.problem, T)
+        return self.last_stats
+
+    def emigrants(self, m: int) -> list:
+        return self._pop.emigrants(m)
+
+    def immigrate(self, migrants: list) -> int:
+        return self._pop.immigrate(migrants)
+
+    def done(self) -> bool:
+        return self._pop.done()
+
+
+def make_population(
+    problem: Problem, config: GAConfig, stream: Stream, members: list | None = None, offset: int = 0, engine: str | None = None
+):
+    """A :class:`Population` (engine "python") or :class:`CompiledPopulation` ("cpp"; see :mod:`mintet.engine`)."""
+    cls = CompiledPopulation if resolve_engine(engine) == "cpp" else Population
+    return cls(problem, config, stream, members, offset)
+
+
 def _assert_valid(T: Tetrahedralization) -> None:
     v = T.verify()
+    if not v:
+        raise AssertionError(f"GA produced an invalid tetrahedralization: {v.reason}")
+
+
+def _assert_valid_tets(problem: Problem, T) -> None:
+    v = verify(problem, T.tet_array())
     if not v:
         raise AssertionError(f"GA produced an invalid tetrahedralization: {v.reason}")
 
@@ -305,17 +421,19 @@ def evolve(
     config: GAConfig = GAConfig(),
     seed=0,
     callback: Callable[[dict], None] | None = None,
+    engine: str | None = None,
 ) -> Result:
-    """Run the GA on ``points`` (array or Problem) and return the best found.
+    """Run the GA on ``points`` (array or Problem) and return the best found (verified).
 
     Statistics of generation 0 (the initial population) and of every later
-    generation go to ``callback`` and to ``Result.history``.
+    generation go to ``callback`` and to ``Result.history``.  ``engine``: see
+    :mod:`mintet.engine`; ``Result.best`` is a Tetrahedralization either way.
     """
     t0 = time.perf_counter()
     problem = prepare(points)
     cfg = config.resolved(problem.n)
     stream = as_stream(seed)
-    pop = Population(problem, cfg, stream)
+    pop = make_population(problem, cfg, stream, engine=engine)
     history = [pop.stats(flips_23=0, flips_32=0, crossovers=0, crossover_attempts=0)]
     initial_best, initial_distinct = history[0]["best"], history[0]["distinct"]
     if callback:
@@ -327,7 +445,7 @@ def evolve(
         history.append(s)
         if callback:
             callback(s)
-    best = pop.best_ever
+    best = to_python(problem, pop.best_ever)
     _assert_valid(best)
     return Result(
         best=best,

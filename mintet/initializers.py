@@ -21,9 +21,12 @@ from .tetra import Tetrahedralization, verify
 
 __all__ = [
     "placing",
+    "placing_tets",
+    "random_order",
     "random_peeling",
     "ordered_peeling",
     "pulling",
+    "pulling_tets",
     "triangulate_polygon",
     "max_degree_vertex",
     "pulling_order",
@@ -37,16 +40,26 @@ __all__ = [
 AXIS_ORDERS = [("x", False), ("y", False), ("z", False), ("x", True), ("y", True), ("z", True)]
 
 
+def placing_tets(problem: Problem, order) -> list[tuple[int, int, int, int]]:
+    """The tets of the placing triangulation of the points inserted in ``order``."""
+    tets, _ = beneath_beyond(problem.points, order)
+    return tets
+
+
 def placing(problem: Problem, order) -> Tetrahedralization:
     """The placing triangulation of the points inserted in ``order``."""
-    tets, _ = beneath_beyond(problem.points, order)
-    return Tetrahedralization(problem, tets)
+    return Tetrahedralization(problem, placing_tets(problem, order))
+
+
+def random_order(problem: Problem, stream: Stream | np.random.Generator) -> np.ndarray:
+    """A uniformly random insertion order (drawn from ``stream``): random peeling's."""
+    rng = stream.rng if isinstance(stream, Stream) else stream
+    return rng.permutation(problem.n)
 
 
 def random_peeling(problem: Problem, stream: Stream | np.random.Generator) -> Tetrahedralization:
     """Placing in a uniformly random order (drawn from ``stream``)."""
-    rng = stream.rng if isinstance(stream, Stream) else stream
-    return placing(problem, rng.permutation(problem.n))
+    return placing(problem, random_order(problem, stream))
 
 
 def axis_order(points: np.ndarray, axis: str = "x", descending: bool = False) -> np.ndarray:
@@ -96,21 +109,25 @@ def triangulate_polygon(poly: tuple, stream: Stream | None = None) -> list[tuple
     return out
 
 
-def pulling(problem: Problem, apex: int | None = None, stream: Stream | None = None) -> Tetrahedralization:
-    """Cone from ``apex`` (default: a maximum-degree vertex) to every facet not containing it.
-
-    Polygonal facets are triangulated by a fan, or at random when ``stream`` is given.
-    """
+def pulling_tets(problem: Problem, apex: int | None = None, stream: Stream | None = None) -> list[tuple[int, int, int, int]]:
+    """The tets of the pulling from ``apex`` (see :func:`pulling`)."""
     v = max_degree_vertex(problem) if apex is None else int(apex)
     if not 0 <= v < problem.n:
         raise InputError(f"pulling apex {v} is not a point index (0..{problem.n - 1})")
-    tets = [
+    return [
         (a, b, c, v)
         for poly in problem.hull.polygons
         if v not in poly
         for a, b, c in triangulate_polygon(poly, stream)
     ]
-    return Tetrahedralization(problem, tets)
+
+
+def pulling(problem: Problem, apex: int | None = None, stream: Stream | None = None) -> Tetrahedralization:
+    """Cone from ``apex`` (default: a maximum-degree vertex) to every facet not containing it.
+
+    Polygonal facets are triangulated by a fan, or at random when ``stream`` is given.
+    """
+    return Tetrahedralization(problem, pulling_tets(problem, apex, stream))
 
 
 def delaunay(problem: Problem) -> Tetrahedralization:

@@ -14,10 +14,12 @@ from __future__ import annotations
 import time
 from typing import Callable
 
+from .engine import core, core_rng, resolve_engine, to_python
 from .flips import ensure_candidates, flip23, flip32
 from .ga import GAConfig, Result, initial_population
 from .problem import prepare
 from .rngs import as_stream
+from .tetra import verify
 
 __all__ = ["local_search", "ga_flip_budget"]
 
@@ -38,11 +40,18 @@ def local_search(
     block: int = 35,
     target: int | None = 0,
     callback: Callable[[dict], None] | None = None,
+    engine: str | None = None,
 ) -> Result:
-    """Descent with tabu kicks for ``flips`` flips; history has one row per ``block`` flips."""
+    """Descent with tabu kicks for ``flips`` flips; history has one row per ``block`` flips.
+
+    ``engine``: see :mod:`mintet.engine` (the compiled one reports its rows to
+    ``callback`` when the run ends); ``Result.best`` is verified either way.
+    """
     t0 = time.perf_counter()
     problem = prepare(points)
     stream = as_stream(seed)
+    if resolve_engine(engine) == "cpp":
+        return _compiled(problem, stream, flips, init, kick, restart, block, target, callback, t0)
     T = initial_population(problem, init, 1, stream)[0].copy()
     ensure_candidates(T)
     n = problem.n
@@ -109,11 +118,41 @@ def local_search(
     )
 
 
+def _compiled(problem, stream, flips, init, kick, restart, block, target, callback, t0) -> Result:
+    start = initial_population(problem, init, 1, stream, engine="cpp")[0]
+    best, best_at, _, rows = core().local_search(
+        start, core_rng(stream.rng), int(flips), kick, restart, block, -1 if target is None else int(target)
+    )
+    history = [_row_of(*r) for r in rows.tolist()]
+    if callback:
+        for row in history:
+            callback(row)
+    v = verify(problem, best.tet_array())
+    if not v:
+        raise AssertionError(f"local search produced an invalid tetrahedralization: {v.reason}")
+    best = to_python(problem, best)
+    return Result(
+        best=best,
+        internal_edges=best.internal_edges,
+        tetrahedra=best.tetrahedra,
+        best_generation=-(-best_at // block),
+        generations=len(history) - 1,
+        initial_best=start.internal_edges,
+        initial_distinct=1,
+        seconds=time.perf_counter() - t0,
+        config=GAConfig(init=init, population=1, elitism=0),
+        history=history,
+    )
+
+
 def _row(generation: int, best, current, n23: int, n32: int) -> dict:
-    e = current.internal_edges
+    return _row_of(generation, best.internal_edges, current.internal_edges, n23, n32)
+
+
+def _row_of(generation: int, best: int, e: int, n23: int, n32: int) -> dict:
     return {
         "generation": generation,
-        "best": best.internal_edges,
+        "best": best,
         "mean": float(e),
         "worst": e,
         "distinct": 1,

@@ -32,8 +32,8 @@ nb::ndarray<nb::numpy, T> to_numpy(std::vector<T> v, std::initializer_list<size_
   return nb::ndarray<nb::numpy, T>(heap->data(), shape, owner);
 }
 
-nb::ndarray<nb::numpy, int32_t> tets_array(const std::vector<Tet>& tets) {
-  std::vector<int32_t> flat;
+nb::ndarray<nb::numpy, int64_t> tets_array(const std::vector<Tet>& tets) {
+  std::vector<int64_t> flat;
   flat.reserve(4 * tets.size());
   for (const Tet& t : tets)
     for (int v : t) flat.push_back(v);
@@ -90,6 +90,8 @@ Rng make_rng(const std::array<uint64_t, 4>& w) { return Rng(w[0], w[1], w[2], w[
 }  // namespace
 
 NB_MODULE(_core, m) {
+  // Problems live in caches (functools, problem.__dict__) until the interpreter exits.
+  nb::set_leak_warnings(false);
   m.doc() = "mintet's compiled core: exact orientation, tetrahedralizations with incremental flips, "
             "crossover, the GA population and local search (see mintet/core/*.hpp)";
 
@@ -125,7 +127,7 @@ NB_MODULE(_core, m) {
            [](Tetra* self, std::shared_ptr<Problem> p, TetArray tets) { new (self) Tetra(p, tets_from(tets)); },
            "problem"_a, "tets"_a)
       .def("copy", [](const Tetra& t) { return std::make_shared<Tetra>(t); })
-      .def("tets", [](const Tetra& t) { return tets_array(t.tets()); }, "The tets as a sorted (t, 4) int32 array.")
+      .def("tet_array", [](const Tetra& t) { return tets_array(t.tets()); }, "The tets as a sorted (t, 4) int64 array.")
       .def_ro("tetrahedra", &Tetra::ntets)
       .def_prop_ro("internal_edges", &Tetra::internal_edges)
       .def_ro("zkey", &Tetra::zkey)
@@ -175,6 +177,14 @@ NB_MODULE(_core, m) {
       .def("flip44", [](Tetra& t, uint64_t code) { flip_by_code(t, t.c44, code, [&](CandN& c) { t.flip44(c); }, "4-4"); })
       .def("mutate", [](Tetra& t, Rng& rng, double p32, bool ranking) { return int(mutate(t, rng, p32, ranking)); },
            "rng"_a, "p32"_a = 0.5, "ranking"_a = false, "One flip; returns 23, 32, 22, 44 or 0 (none legal).")
+      .def("walk",
+           [](Tetra& t, Rng& rng, int64_t steps, double p32, bool ranking) {
+             int64_t made = 0;
+             for (int64_t i = 0; i < steps; ++i) made += mutate(t, rng, p32, ranking) != kNone;
+             return made;
+           },
+           "rng"_a, "steps"_a, "p32"_a = 0.5, "ranking"_a = false,
+           "`steps` mutations in a row (no Python in between); returns how many flipped.")
       .def("choose_ranked", [](const Tetra& t, int kind, Rng& rng) {
              if (kind == 23 ? t.c23.empty() : t.c32.empty()) throw std::invalid_argument("no candidate of that kind");
              size_t i = choose_ranked(t, kind, rng);
