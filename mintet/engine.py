@@ -23,7 +23,7 @@ import numpy as np
 from .errors import InputError
 from .problem import Problem
 
-__all__ = ["ENGINES", "resolve_engine", "core", "core_problem", "core_rng", "chromosome", "to_python"]
+__all__ = ["ENGINES", "resolve_engine", "core", "core_problem", "core_rng", "chromosome", "placing_tets", "to_python"]
 
 ENGINES = ("cpp", "python")
 
@@ -77,6 +77,15 @@ def chromosome(problem: Problem, tets, engine: str):
     T = Tetrahedralization(problem, tets)
     ensure_candidates(T)
     return T
+
+
+def placing_tets(problem: Problem, order, engine: str):
+    """The placing triangulation's tets for insertion ``order`` (the same tets in both engines)."""
+    if engine == "cpp":
+        return core().placing(core_problem(problem), np.ascontiguousarray(order, dtype=np.int64))
+    from .initializers import placing_tets as python_placing
+
+    return python_placing(problem, order)
 
 
 def to_python(problem: Problem, T):

@@ -27,10 +27,10 @@ from typing import Callable
 import numpy as np
 
 from .crossover import REGION_LIMIT, crossover
-from .engine import chromosome, core, core_rng, resolve_engine, to_python
+from .engine import chromosome, core, core_rng, placing_tets, resolve_engine, to_python
 from .errors import InputError
 from .flips import ensure_candidates, mutate
-from .initializers import AXIS_ORDERS, axis_order, placing_tets, pulling_order, pulling_tets, random_order
+from .initializers import AXIS_ORDERS, axis_order, pulling_order, pulling_tets, random_order
 from .problem import Problem, prepare
 from .rngs import Stream, as_stream
 from .tetra import Tetrahedralization, verify
@@ -115,11 +115,11 @@ def initial_population(
     apexes = pulling_order(problem) if init == "pulling" else None
     for i in range(size):
         if init == "rp":
-            T = chromosome(problem, placing_tets(problem, random_order(problem, stream)), engine)
+            T = chromosome(problem, placing_tets(problem, random_order(problem, stream), engine), engine)
         elif init == "op":
             key = AXIS_ORDERS[(i + offset) % len(AXIS_ORDERS)]
             if key not in cache:
-                cache[key] = chromosome(problem, placing_tets(problem, axis_order(problem.points, *key)), engine)
+                cache[key] = chromosome(problem, placing_tets(problem, axis_order(problem.points, *key), engine), engine)
             T = cache[key]
         elif init == "pulling":
             key = apexes[(i + offset) % len(apexes)]

@@ -405,3 +405,46 @@ def test_engine_selection(monkeypatch):
     monkeypatch.setenv("MINTET_ENGINE", "fortran")
     with pytest.raises(InputError, match="unknown engine 'fortran'"):
         resolve_engine()
+
+
+# ---------------------------------------------------------------------------
+# initializers and problem facts computed by the core
+# ---------------------------------------------------------------------------
+
+
+@settings(database=None, max_examples=40, **SLOW_OK)
+@given(pr=problems(), seed=seeds)
+def test_core_placing_equals_beneath_beyond(pr, seed):
+    from mintet.engine import placing_tets
+    from mintet.hull import beneath_beyond
+
+    order = np.random.default_rng(seed).permutation(pr.n)
+    ref = sorted(tuple(sorted(t)) for t in beneath_beyond(pr.points, order)[0])
+    got = sorted(map(tuple, placing_tets(pr, order, "cpp").tolist()))
+    assert got == ref
+
+
+def test_core_placing_refuses_bad_orders_and_points():
+    pr = problem_of("sphere", 10, 0)
+    cp = core_problem(pr)
+    with pytest.raises(ValueError, match="every point once"):
+        _core.placing(cp, np.arange(9))
+    with pytest.raises(ValueError, match="every point once"):
+        _core.placing(cp, np.array([0, 0, 1, 2, 3, 4, 5, 6, 7, 8]))
+    # A point inside the hull of the others is named.
+    P = np.vstack([pr.points, [[0.0, 0.0, 0.0]]])
+    inner = _core.Problem(P, [], [], [], False)
+    with pytest.raises(ValueError, match="point 10 is not a vertex"):
+        _core.placing(inner, np.arange(11))
+
+
+@pytest.mark.parametrize("kind,n", [("sphere", 12), ("stacked", 20), ("cube", None), ("prism", 8), ("icosahedron", None)])
+def test_core_coplanar_scan_equals_numpy(kind, n):
+    from itertools import combinations
+
+    from mintet.predicates import orient3d_signs
+    from mintet.problem import _has_coplanar_quadruple
+
+    pr = problem_of(kind, n, 1)
+    quads = np.array(list(combinations(range(pr.n), 4)))
+    assert _has_coplanar_quadruple(pr.points) == bool((orient3d_signs(pr.points, quads) == 0).any())

@@ -31,6 +31,7 @@ nanobind_add_module(_core NB_STATIC
   problem.cpp
   tetra.cpp
   crossover.cpp
+  initial.cpp
   search.cpp)
 # No -ffast-math or FMA contraction: the float filter's error bound assumes
 # IEEE round-to-nearest evaluation of exactly the written expression.

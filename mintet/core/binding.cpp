@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "crossover.hpp"
+#include "initial.hpp"
 #include "predicates.hpp"
 #include "problem.hpp"
 #include "rng.hpp"
@@ -113,6 +114,7 @@ NB_MODULE(_core, m) {
       .def_ro("n", &Problem::n)
       .def_ro("degenerate", &Problem::degenerate)
       .def_prop_ro("exact_calls", &Problem::exact_calls)
+      .def("has_coplanar_quadruple", &Problem::has_coplanar_quadruple)
       .def("orient", &Problem::orient)
       .def("crosses", &Problem::crosses);
 
@@ -149,8 +151,8 @@ NB_MODULE(_core, m) {
              std::vector<uint64_t> k;
              std::vector<int32_t> a0, a1;
              for (const auto& s : t.faces.slots())
-               if (s.key != kEmpty) {
-                 k.push_back(s.key);
+               if (s.key() != kEmpty) {
+                 k.push_back(s.key());
                  a0.push_back(s.val.a0);
                  a1.push_back(s.val.a1);
                }
@@ -163,8 +165,8 @@ NB_MODULE(_core, m) {
              std::vector<uint64_t> k;
              std::vector<int32_t> cnt;
              for (const auto& s : t.edges.slots())
-               if (s.key != kEmpty) {
-                 k.push_back(s.key);
+               if (s.key() != kEmpty) {
+                 k.push_back(s.key());
                  cnt.push_back(s.val.count);
                }
              size_t m = k.size();
@@ -195,6 +197,13 @@ NB_MODULE(_core, m) {
                     t.degree.capacity() * sizeof(int32_t) + t.c23.capacity() * sizeof(Cand23) +
                     t.c32.capacity() * sizeof(Cand32) + (t.c22.capacity() + t.c44.capacity()) * sizeof(CandN);
            }, "Bytes held by the tables of this chromosome.");
+
+  m.def("placing",
+        [](const Problem& p, nb::ndarray<const int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu> order) {
+          std::vector<int> o(order.data(), order.data() + order.shape(0));
+          return tets_array(placing(p, o));
+        },
+        "problem"_a, "order"_a, "The placing triangulation's tets for the insertion order (sorted rows, in creation order).");
 
   m.def("crossover",
         [](std::shared_ptr<Tetra> a, std::shared_ptr<Tetra> b, Rng& rng, int limit) {

@@ -124,8 +124,9 @@ Region component(const Tetra& t1, const Tetra& t2, const std::vector<Tet>& seeds
 
 namespace {
 
-std::shared_ptr<Tetra> swapped(const Tetra& t, const std::vector<Tet>& out, const std::vector<Tet>& into) {
-  auto child = std::make_shared<Tetra>(t);
+std::shared_ptr<Tetra> swapped(const Tetra& t, const std::vector<Tet>& out, const std::vector<Tet>& into, Cloner clone,
+                               void* ctx) {
+  auto child = clone(t, ctx);
   std::vector<Tet> o(out), i(into);
   std::sort(o.begin(), o.end());
   std::sort(i.begin(), i.end());
@@ -137,15 +138,18 @@ std::shared_ptr<Tetra> swapped(const Tetra& t, const std::vector<Tet>& out, cons
 std::vector<uint64_t> edges_missing(const Tetra& a, const Tetra& b) {
   std::vector<uint64_t> out;
   for (const auto& s : a.edges.slots())
-    if (s.key != kEmpty && !b.edges.contains(s.key) && !a.P->is_hull_edge(s.key)) out.push_back(s.key);
+    if (s.key() != kEmpty && !b.edges.contains(s.key()) && !a.P->is_hull_edge(s.key())) out.push_back(s.key());
   std::sort(out.begin(), out.end());
   return out;
 }
 
 }  // namespace
 
-Crossed crossover(const std::shared_ptr<const Tetra>& t1, const std::shared_ptr<const Tetra>& t2, Rng& rng, int limit) {
-  auto copies = [&]() { return Crossed{std::make_shared<Tetra>(*t1), std::make_shared<Tetra>(*t2), false}; };
+std::shared_ptr<Tetra> plain_clone(const Tetra& t, void*) { return std::make_shared<Tetra>(t); }
+
+Crossed crossover(const std::shared_ptr<const Tetra>& t1, const std::shared_ptr<const Tetra>& t2, Rng& rng, int limit,
+                  Cloner clone, void* ctx) {
+  auto copies = [&]() { return Crossed{clone(*t1, ctx), clone(*t2, ctx), false}; };
   const Tetra* first = t1.get();
   const Tetra* second = t2.get();
   std::vector<uint64_t> cand = edges_missing(*first, *second);
@@ -170,8 +174,8 @@ Crossed crossover(const std::shared_ptr<const Tetra>& t1, const std::shared_ptr<
   // The whole difference would just exchange the parents.
   if (r.too_large || r.c1.size() == diff) return copies();
   // Valid by construction on any input (see component): no verify needed.
-  auto a = swapped(*first, r.c1, r.c2);
-  auto b = swapped(*second, r.c2, r.c1);
+  auto a = swapped(*first, r.c1, r.c2, clone, ctx);
+  auto b = swapped(*second, r.c2, r.c1, clone, ctx);
   if (first == t2.get()) std::swap(a, b);
   return Crossed{a, b, true};
 }

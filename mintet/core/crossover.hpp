@@ -24,10 +24,15 @@ struct Crossed {
   bool effective;
 };
 
+// Makes copies of chromosomes; a population passes one that reuses retired members.
+using Cloner = std::shared_ptr<Tetra> (*)(const Tetra& t, void* ctx);
+std::shared_ptr<Tetra> plain_clone(const Tetra& t, void* ctx);
+
 // Picks a random internal edge of T1 absent from T2 (or of T2 absent from T1),
 // grows its component and swaps it; copies of the parents when there is no
 // such edge, the component is the whole difference, or it exceeds `limit`.
-Crossed crossover(const std::shared_ptr<const Tetra>& t1, const std::shared_ptr<const Tetra>& t2, Rng& rng, int limit);
+Crossed crossover(const std::shared_ptr<const Tetra>& t1, const std::shared_ptr<const Tetra>& t2, Rng& rng, int limit,
+                  Cloner clone = plain_clone, void* ctx = nullptr);
 
 constexpr int kRegionLimit = 400;  // as mintet.crossover.REGION_LIMIT
 

@@ -2,7 +2,8 @@
 // copy is one memcpy-like vector copy and a lookup touches one cache line.
 //
 // Open addressing with linear probing and backward-shift deletion (no
-// tombstones), Fibonacci hashing, load factor at most 1/2.  The slot layout is
+// tombstones), Fibonacci hashing, load factor at most 3/4 (copies are the GA's
+// main cost, so tables are kept small; probe runs stay short at this load).  The slot layout is
 // a deterministic function of the sequence of inserts and erases, so anything
 // that iterates a map in slot order stays reproducible; orders that reach a
 // random choice are sorted anyway.
@@ -19,17 +20,24 @@ constexpr uint64_t kEmpty = ~uint64_t(0);
 template <class V>
 class FlatMap {
  public:
+  // The key in two 32-bit halves keeps the slot 4-byte aligned: a 12-byte value
+  // makes a 20-byte slot, not 24, and copies shrink by a sixth.
   struct Slot {
-    uint64_t key;
+    uint32_t key_lo, key_hi;
     V val;
+    uint64_t key() const { return uint64_t(key_hi) << 32 | key_lo; }
+    void set_key(uint64_t k) {
+      key_lo = uint32_t(k);
+      key_hi = uint32_t(k >> 32);
+    }
   };
 
   explicit FlatMap(size_t expected = 8) { reset(expected); }
 
   void reset(size_t expected) {
     size_t cap = 16;
-    while (cap < 2 * expected) cap <<= 1;
-    slots_.assign(cap, Slot{kEmpty, V{}});
+    while (3 * cap < 4 * expected) cap <<= 1;
+    slots_.assign(cap, empty_slot());
     mask_ = cap - 1;
     shift_ = 64 - log2(cap);
     size_ = 0;
@@ -42,8 +50,9 @@ class FlatMap {
   V* find(uint64_t key) {
     for (size_t i = home(key);; i = (i + 1) & mask_) {
       Slot& s = slots_[i];
-      if (s.key == key) return &s.val;
-      if (s.key == kEmpty) return nullptr;
+      const uint64_t k = s.key();
+      if (k == key) return &s.val;
+      if (k == kEmpty) return nullptr;
     }
   }
   const V* find(uint64_t key) const { return const_cast<FlatMap*>(this)->find(key); }
@@ -51,10 +60,10 @@ class FlatMap {
 
   // Inserts `key` (which must be absent); the returned reference is valid until the next insert or erase.
   V& insert(uint64_t key, const V& val) {
-    if (2 * (size_ + 1) > slots_.size()) grow();
+    if (4 * (size_ + 1) > 3 * slots_.size()) grow();
     size_t i = home(key);
-    while (slots_[i].key != kEmpty) i = (i + 1) & mask_;
-    slots_[i].key = key;
+    while (slots_[i].key() != kEmpty) i = (i + 1) & mask_;
+    slots_[i].set_key(key);
     slots_[i].val = val;
     ++size_;
     return slots_[i].val;
@@ -63,28 +72,33 @@ class FlatMap {
   bool erase(uint64_t key) {
     size_t i = home(key);
     for (;; i = (i + 1) & mask_) {
-      if (slots_[i].key == key) break;
-      if (slots_[i].key == kEmpty) return false;
+      if (slots_[i].key() == key) break;
+      if (slots_[i].key() == kEmpty) return false;
     }
     // Backward shift: move later members of the probe run into the hole when
     // their home position does not lie cyclically in (hole, their slot].
     size_t j = i;
     for (;;) {
       j = (j + 1) & mask_;
-      if (slots_[j].key == kEmpty) break;
-      size_t h = home(slots_[j].key);
+      if (slots_[j].key() == kEmpty) break;
+      size_t h = home(slots_[j].key());
       bool stays = (i <= j) ? (i < h && h <= j) : (i < h || h <= j);
       if (!stays) {
         slots_[i] = slots_[j];
         i = j;
       }
     }
-    slots_[i].key = kEmpty;
+    slots_[i].set_key(kEmpty);
     --size_;
     return true;
   }
 
  private:
+  static Slot empty_slot() {
+    Slot s{};
+    s.set_key(kEmpty);
+    return s;
+  }
   static int log2(size_t x) {
     int k = 0;
     while ((size_t(1) << k) < x) ++k;
@@ -96,12 +110,12 @@ class FlatMap {
     std::vector<Slot> old;
     old.swap(slots_);
     size_t cap = old.size() * 2;
-    slots_.assign(cap, Slot{kEmpty, V{}});
+    slots_.assign(cap, empty_slot());
     mask_ = cap - 1;
     shift_ = 64 - log2(cap);
     size_ = 0;
     for (const Slot& s : old)
-      if (s.key != kEmpty) insert(s.key, s.val);
+      if (s.key() != kEmpty) insert(s.key(), s.val);
   }
 
   std::vector<Slot> slots_;

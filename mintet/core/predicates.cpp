@@ -126,14 +126,19 @@ Big from_scaled(int64_t mant, int shift) {
 
 }  // namespace
 
+double static_orient_bound(double ex, double ey, double ez) {
+  const double b = kErrBoundA * 6.0 * ex * ey * ez * (1.0 + 1e-10);
+  // Above 1e-270 a determinant that beats the bound has a permanent above the
+  // dynamic filter's underflow threshold, so the stage-A analysis applies.
+  if (!(b >= 1e-270) || !std::isfinite(b)) return 0.0;
+  return b;
+}
+
 int orient_filtered(const double* a, const double* b, const double* c, const double* d) {
   const double adx = a[0] - d[0], ady = a[1] - d[1], adz = a[2] - d[2];
   const double bdx = b[0] - d[0], bdy = b[1] - d[1], bdz = b[2] - d[2];
   const double cdx = c[0] - d[0], cdy = c[1] - d[1], cdz = c[2] - d[2];
-  const double bc = bdy * cdz - bdz * cdy;
-  const double ca = cdy * adz - cdz * ady;
-  const double ab = ady * bdz - adz * bdy;
-  const double det = adx * bc + bdx * ca + cdx * ab;
+  const double det = orient_det(a, b, c, d);
   const double perm = (std::fabs(bdy * cdz) + std::fabs(bdz * cdy)) * std::fabs(adx) +
                       (std::fabs(cdy * adz) + std::fabs(cdz * ady)) * std::fabs(bdx) +
                       (std::fabs(ady * bdz) + std::fabs(adz * bdy)) * std::fabs(cdx);

@@ -16,6 +16,16 @@ Problem::Problem(std::vector<double> xyz_, const std::vector<uint64_t>& hull_edg
   if (xyz.size() % 3 != 0 || n < 4) throw std::invalid_argument("points must be an (n, 3) array with n >= 4");
   // Codes of triangles need n^3 < 2^64.
   if (n > 2000000) throw std::invalid_argument("at most 2,000,000 points");
+  {
+    double lo[3], hi[3];
+    for (int k = 0; k < 3; ++k) lo[k] = hi[k] = xyz[size_t(k)];
+    for (int i = 0; i < n; ++i)
+      for (int k = 0; k < 3; ++k) {
+        lo[k] = std::min(lo[k], xyz[3 * size_t(i) + k]);
+        hi[k] = std::max(hi[k], xyz[3 * size_t(i) + k]);
+      }
+    static_bound_ = static_orient_bound(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
+  }
   for (uint64_t e : hull_edges_)
     if (!hull_edges.contains(e)) hull_edges.insert(e, Empty{});
   for (uint64_t e : diagonals_)
@@ -68,6 +78,15 @@ int Problem::orient_slow(int a, int b, int c, int d) const {
     memo_.emplace(q, int8_t(s));
   }
   return s * parity;
+}
+
+bool Problem::has_coplanar_quadruple() const {
+  for (int a = 0; a < n; ++a)
+    for (int b = a + 1; b < n; ++b)
+      for (int c = b + 1; c < n; ++c)
+        for (int d = c + 1; d < n; ++d)
+          if (orient(a, b, c, d) == 0) return true;
+  return false;
 }
 
 bool Problem::crosses(int a, int b, int c, int d, int e) const {

@@ -43,11 +43,19 @@ class Problem {
 
   // Exact orientation sign of four point indices (filter, then the memoised exact value).
   int orient(int a, int b, int c, int d) const {
+    // A static filter first (one bound for the whole point set), then the
+    // per-quadruple filter, then exact arithmetic.
+    const double det = orient_det(p(a), p(b), p(c), p(d));
+    if (det > static_bound_) return -1;
+    if (-det > static_bound_) return 1;
     int s = orient_filtered(p(a), p(b), p(c), p(d));
     return s != 0 ? s : orient_slow(a, b, c, d);
   }
   // Does segment de cross the interior of triangle abc? (the legality of 2-3 and 3-2 flips)
   bool crosses(int a, int b, int c, int d, int e) const;
+
+  // Are some four of the points coplanar?  (All C(n, 4) quadruples, exactly.)
+  bool has_coplanar_quadruple() const;
 
   uint64_t exact_calls() const { return exact_calls_; }
   size_t memo_size() const { return memo_.size(); }
@@ -61,6 +69,7 @@ class Problem {
   // slow and degenerate solids ask for the same coplanar quadruples again and again.
   mutable std::unordered_map<std::array<int, 4>, int8_t, QuadHash> memo_;
   mutable uint64_t exact_calls_ = 0;
+  double static_bound_ = 0.0;
 };
 
 }  // namespace mintet

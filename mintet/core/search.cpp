@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <numeric>
-#include <unordered_set>
 
 namespace mintet {
 
@@ -20,16 +19,14 @@ size_t choose_ranked(const Tetra& t, int kind, Rng& rng) {
       if (s == top) best.emplace_back(t.c23[i].code, i);
     }
   } else {
-    const uint64_t n = uint64_t(t.n());
     int64_t top = INT64_MAX;
     for (size_t i = 0; i < t.c32.size(); ++i) {
-      uint64_t ec = t.c32[i].code;
-      int64_t s = deg[size_t(ec / n)] + deg[size_t(ec % n)];
+      int64_t s = deg[size_t(t.c32[i].d)] + deg[size_t(t.c32[i].e)];
       if (s < top) {
         top = s;
         best.clear();
       }
-      if (s == top) best.emplace_back(ec, i);
+      if (s == top) best.emplace_back(t.c32[i].code, i);
     }
   }
   // Candidate-set order depends on history; ties are broken by code.
@@ -77,6 +74,14 @@ Population::Population(std::vector<TetraPtr> members_, const GAParams& params_, 
   best_ever = members[size_t(std::min_element(fit.begin(), fit.end()) - fit.begin())];
 }
 
+TetraPtr Population::clone(const Tetra& t) {
+  if (spare_.empty()) return std::make_shared<Tetra>(t);
+  TetraPtr p = std::move(spare_.back());
+  spare_.pop_back();
+  *p = t;  // vectors keep their capacity: a copy without allocation
+  return p;
+}
+
 void Population::set_member(size_t i, TetraPtr t) {
   fit[i] = t->internal_edges();
   members[i] = std::move(t);
@@ -90,8 +95,11 @@ std::vector<size_t> Population::ranking() const {
 }
 
 GenStats Population::stats(int64_t f23, int64_t f32, int64_t cx, int64_t att) const {
-  std::unordered_set<uint64_t> keys;
-  for (const auto& m : members) keys.insert(m->zkey);
+  std::vector<uint64_t> keys;
+  keys.reserve(members.size());
+  for (const auto& m : members) keys.push_back(m->zkey);
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
   int64_t sum = 0;
   for (int64_t f : fit) sum += f;
   return GenStats{generation,
@@ -140,7 +148,9 @@ GenStats Population::step() {
     bool fresh;
     if (rng.random() < params.crossover_rate) {
       ++attempts;
-      Crossed x = crossover(p1, p2, rng, params.region_limit);
+      Crossed x = crossover(
+          p1, p2, rng, params.region_limit,
+          [](const Tetra& t, void* self) { return static_cast<Population*>(self)->clone(t); }, this);
       effective += x.effective;
       kids[0] = x.child1;
       kids[1] = x.child2;
@@ -153,7 +163,7 @@ GenStats Population::step() {
     for (int k = 0; k < 2 && next.size() < size; ++k) {
       TetraPtr t = kids[k];
       if (rng.random() < params.mutation_rate) {
-        if (!fresh) t = std::make_shared<Tetra>(*t);
+        if (!fresh) t = clone(*t);
         FlipKind kind = mutate(*t, rng, params.flip_rate, params.ranking);
         n23 += kind == k23;
         n32 += kind == k32;
@@ -161,6 +171,9 @@ GenStats Population::step() {
       next.push_back(std::move(t));
     }
   }
+  // Members that left the population and are held by nobody else are reused.
+  for (TetraPtr& old : members)
+    if (old.use_count() == 1) spare_.push_back(std::move(old));
   members = std::move(next);
   for (size_t i = 0; i < size; ++i) fit[i] = members[i]->internal_edges();
   ++generation;

@@ -60,6 +60,9 @@ class Population {
   bool done() const { return params.target >= 0 && best_ever->internal_edges() <= params.target; }
   void set_member(size_t i, TetraPtr t);
 
+  // A copy of t in a retired member's storage when one is free (no allocation).
+  TetraPtr clone(const Tetra& t);
+
   std::vector<TetraPtr> members;
   std::vector<int64_t> fit;
   GAParams params;
@@ -71,6 +74,7 @@ class Population {
 
  private:
   void note_best();
+  std::vector<TetraPtr> spare_;  // retired members nobody else holds
 };
 
 struct SearchRow {

@@ -36,19 +36,28 @@ constexpr int kEdgeOf[6][4] = {{0, 1, 2, 3}, {0, 2, 1, 3}, {0, 3, 1, 2}, {1, 2, 
 }  // namespace
 
 Tet sort4(int a, int b, int c, int d) {
-  Tet t = {a, b, c, d};
-  std::sort(t.begin(), t.end());
-  return t;
+  // A sorting network (five compare-exchanges).
+  if (a > b) std::swap(a, b);
+  if (c > d) std::swap(c, d);
+  if (a > c) std::swap(a, c);
+  if (b > d) std::swap(b, d);
+  if (b > c) std::swap(b, c);
+  return {a, b, c, d};
 }
 
 uint64_t tet_hash(int n, const Tet& t) {
-  // Nested mixing: an XOR of these over two different tet sets is equal only by accident.
-  uint64_t f = (uint64_t(t[0]) * n + t[1]) * n + t[2];
-  return splitmix(splitmix(f) + uint64_t(t[3]));
+  // A bijective mix of the tet's code (wrapping for n > 65535): an XOR of these
+  // over two different tet sets is equal only by accident.
+  const uint64_t m = uint64_t(n);
+  return splitmix(((uint64_t(t[0]) * m + t[1]) * m + t[2]) * m + t[3]);
 }
 
 Tetra::Tetra(std::shared_ptr<const Problem> problem, std::vector<Tet> tets)
-    : P(std::move(problem)), faces(3 * tets.size() + P->n), edges(2 * tets.size() + 3 * P->n), degree(P->n, 0) {
+    : P(std::move(problem)),
+      // A tetrahedralization with t tets has 2t + n - 2 faces and t + 2n - 3 edges (Euler).
+      faces(2 * tets.size() + size_t(P->n)),
+      edges(tets.size() + 2 * size_t(P->n)),
+      degree(P->n, 0) {
   const int n = P->n;
   for (Tet& t : tets) {
     for (int v : t)
@@ -76,8 +85,8 @@ std::vector<Tet> Tetra::tets() const {
   out.reserve(size_t(ntets));
   const uint64_t n = uint64_t(P->n);
   for (const auto& s : faces.slots()) {
-    if (s.key == kEmpty) continue;
-    int a = int(s.key / (n * n)), b = int((s.key / n) % n), c = int(s.key % n);
+    if (s.key() == kEmpty) continue;
+    int a = int(s.key() / (n * n)), b = int((s.key() / n) % n), c = int(s.key() % n);
     if (s.val.a0 > c) out.push_back({a, b, c, s.val.a0});
     if (s.val.a1 > c) out.push_back({a, b, c, s.val.a1});
   }
@@ -228,17 +237,15 @@ void Tetra::cn_drop(EdgeRec& e, bool diagonal) {
   set.pop_back();
 }
 
-bool Tetra::legal23(uint64_t fc, Cand23* out) const {
-  const FaceRec* f = faces.find(fc);
+bool Tetra::legal23(int a, int b, int c, Cand23* out) const {
+  const FaceRec* f = faces.find(P->face_code(a, b, c));
   if (!f || f->a1 < 0) return false;
-  const uint64_t n = uint64_t(P->n);
-  int a = int(fc / (n * n)), b = int((fc / n) % n), c = int(fc % n);
   int d = std::min(f->a0, f->a1), e = std::max(f->a0, f->a1);
   // d and e are on opposite sides of abc (a valid tetrahedralization), so only
   // "does line de meet the triangle's interior" is left to decide.
   int t = P->orient(d, e, a, b);
   if (t == 0 || P->orient(d, e, b, c) != t || P->orient(d, e, c, a) != t) return false;
-  if (out) *out = Cand23{fc, d, e};
+  if (out) *out = Cand23{P->face_code(a, b, c), a, b, c, d, e};
   return true;
 }
 
@@ -293,62 +300,63 @@ int Tetra::link(int u, int w, int x0, int* out, int maxk) const {
   return int(path.size());
 }
 
-bool Tetra::legal32(uint64_t ec, int x0, Cand32* out) const {
+bool Tetra::legal32(int u, int w, int x0, Cand32* out) const {
+  const uint64_t ec = P->edge_code(u, w);
   const EdgeRec* e = edges.find(ec);
   if (!e || e->count != 3 || P->is_hull_edge(ec)) return false;
-  const uint64_t n = uint64_t(P->n);
-  int d = int(ec / n), w = int(ec % n);
-  int lk[3];
-  if (link(d, w, x0, lk, 3) != 3) return false;
-  int a = lk[0], b = lk[1], c = lk[2];
+  // The link of a link-size-3 edge: x0 and the two apexes of face u-w-x0.
+  int a = u, b = w, c = x0;
   sort3(a, b, c);
-  // With the three tets around dw present, "d, w strictly on opposite sides of
-  // plane abc" is the same as "dw crosses the interior of abc".
-  if (P->orient(a, b, c, d) * P->orient(a, b, c, w) >= 0) return false;
-  if (out) *out = Cand32{ec, a, b, c};
+  const FaceRec* f = faces.find(P->face_code(a, b, c));
+  a = x0;
+  b = f->a0;
+  c = f->a1;
+  sort3(a, b, c);
+  // With the three tets around uw present, "u, w strictly on opposite sides of
+  // plane abc" is the same as "uw crosses the interior of abc".
+  if (P->orient(a, b, c, u) * P->orient(a, b, c, w) >= 0) return false;
+  if (out) *out = Cand32{ec, u, w, a, b, c};
   return true;
 }
 
-bool Tetra::split22(uint64_t ec, int x0, CandN* out) const {
+bool Tetra::split22(int u, int w, int x0, CandN* out) const {
+  const uint64_t ec = P->edge_code(u, w);
   const EdgeRec* e = edges.find(ec);
   if (!e || e->count != 3 || !P->diagonals.contains(ec)) return false;
-  const uint64_t n = uint64_t(P->n);
-  int a = int(ec / n), c = int(ec % n);
   int lk[3];
-  if (link(a, c, x0, lk, 3) != 3) return false;
-  // Path b - x - d: the boundary faces acb, acd lie on the facet, acx inside.
+  if (link(u, w, x0, lk, 3) != 3) return false;
+  // Path b - x - d: the boundary faces u-w-b, u-w-d lie on the facet, u-w-x inside.
   int x = lk[1], b = std::min(lk[0], lk[2]), d = std::max(lk[0], lk[2]);
   {
-    int p = a, q = c, r = x;
+    int p = u, q = w, r = x;
     sort3(p, q, r);
     const FaceRec* f = faces.find(P->face_code(p, q, r));
     if (!f || f->a1 < 0) return false;
   }
-  // Two tets abc-x and acd-x; abcd convex: a and c strictly on opposite sides of plane bdx.
-  if (P->orient(b, d, x, a) * P->orient(b, d, x, c) >= 0) return false;
-  if (out) *out = CandN{ec, b, d, x, -1};
+  // Two tets abc-x and acd-x (a = u, c = w); abcd convex: a and c strictly on opposite sides of plane bdx.
+  if (P->orient(b, d, x, u) * P->orient(b, d, x, w) >= 0) return false;
+  if (out) *out = CandN{ec, u, w, b, d, x, -1};
   return true;
 }
 
-bool Tetra::split44(uint64_t ec, int x0, CandN* out) const {
+bool Tetra::split44(int u, int w, int x0, CandN* out) const {
+  const uint64_t ec = P->edge_code(u, w);
   const EdgeRec* e = edges.find(ec);
   if (!e || e->count != 4 || P->is_hull_edge(ec)) return false;
-  const uint64_t n = uint64_t(P->n);
-  int a = int(ec / n), c = int(ec % n);
   int lk[4];
-  if (link(a, c, x0, lk, 4) != 4) return false;
+  if (link(u, w, x0, lk, 4) != 4) return false;
   // The two diagonals of the link cycle, the one through the smallest vertex
-  // first (the reference engine's order: when both are coplanar with ac and
+  // first (the reference engine's order: when both are coplanar with uw and
   // both flips are legal, the two engines then make the same one).
   int m = int(std::min_element(lk, lk + 4) - lk) % 2;
   for (int i : {m, 1 - m}) {
     int b = lk[i], d = lk[i + 2];
-    if (P->orient(a, c, b, d) != 0) continue;
+    if (P->orient(u, w, b, d) != 0) continue;
     int x = lk[1 - i], y = lk[3 - i];
     if (b > d) std::swap(b, d);
     if (x > y) std::swap(x, y);
-    if (P->orient(b, d, x, a) * P->orient(b, d, x, c) < 0) {
-      if (out) *out = CandN{ec, b, d, x, y};
+    if (P->orient(b, d, x, u) * P->orient(b, d, x, w) < 0) {
+      if (out) *out = CandN{ec, u, w, b, d, x, y};
       return true;
     }
   }
@@ -356,112 +364,131 @@ bool Tetra::split44(uint64_t ec, int x0, CandN* out) const {
 }
 
 void Tetra::check_face(int a, int b, int c) {
-  uint64_t fc = P->face_code(a, b, c);
-  FaceRec* f = faces.find(fc);
+  FaceRec* f = faces.find(P->face_code(a, b, c));
   if (!f) return;  // an erased face has left c23 already
   Cand23 cand;
-  if (legal23(fc, &cand))
+  if (legal23(a, b, c, &cand))
     c23_put(*f, cand);
   else if (f->pos >= 0)
     c23_drop(*f);
 }
 
 void Tetra::check_edge(int u, int w, int x0) {
-  uint64_t ec = P->edge_code(u, w);
-  EdgeRec* e = edges.find(ec);
+  if (u > w) std::swap(u, w);
+  EdgeRec* e = edges.find(P->edge_code(u, w));
   if (!e) return;  // an erased edge has left its sets already
   Cand32 cand;
-  if (legal32(ec, x0, &cand))
+  if (legal32(u, w, x0, &cand))
     c32_put(*e, cand);
   else if (e->pos32 >= 0)
     c32_drop(*e);
   if (P->degenerate) check_neutral(u, w, x0, e);
 }
 
-void Tetra::check_neutral(int u, int w, int x0, const EdgeRec* e) {
-  uint64_t ec = P->edge_code(u, w);
-  bool diagonal = P->diagonals.contains(ec);
+void Tetra::check_neutral(int u, int w, int x0, EdgeRec* e) {
+  if (u > w) std::swap(u, w);
+  bool diagonal = P->diagonals.contains(P->edge_code(u, w));
   CandN cand;
-  bool ok = diagonal ? split22(ec, x0, &cand) : split44(ec, x0, &cand);
-  EdgeRec* m = const_cast<EdgeRec*>(e);
+  bool ok = diagonal ? split22(u, w, x0, &cand) : split44(u, w, x0, &cand);
   if (ok)
-    cn_put(*m, diagonal, cand);
-  else if (m->posn >= 0)
-    cn_drop(*m, diagonal);
+    cn_put(*e, diagonal, cand);
+  else if (e->posn >= 0)
+    cn_drop(*e, diagonal);
 }
 
 int Tetra::link_vertex(uint64_t ec) const {
   const uint64_t n = uint64_t(P->n);
   int u = int(ec / n), w = int(ec % n);
   for (const auto& s : faces.slots()) {
-    if (s.key == kEmpty) continue;
-    int a = int(s.key / (n * n)), b = int((s.key / n) % n), c = int(s.key % n);
+    if (s.key() == kEmpty) continue;
+    int a = int(s.key() / (n * n)), b = int((s.key() / n) % n), c = int(s.key() % n);
     int hits = (a == u || a == w) + (b == u || b == w) + (c == u || c == w);
     if (hits == 2) return (a != u && a != w) ? a : (b != u && b != w) ? b : c;
   }
   return -1;
 }
 
+namespace {
+
+// Every edge of the given tets once (u < w), with one of its link vertices.
+struct EdgeWithLink {
+  int u, w, x0;
+};
+std::vector<EdgeWithLink> edges_of(const std::vector<Tet>& tets) {
+  std::vector<EdgeWithLink> out;
+  out.reserve(6 * tets.size());
+  for (const Tet& t : tets)
+    for (const auto& k : kEdgeOf) out.push_back({t[k[0]], t[k[1]], t[k[2]]});
+  std::sort(out.begin(), out.end(), [](const EdgeWithLink& x, const EdgeWithLink& y) {
+    return x.u != y.u ? x.u < y.u : x.w < y.w;
+  });
+  out.erase(std::unique(out.begin(), out.end(),
+                        [](const EdgeWithLink& x, const EdgeWithLink& y) { return x.u == y.u && x.w == y.w; }),
+            out.end());
+  return out;
+}
+
+// Every face of the given tets once, as sorted corners.
+std::vector<std::array<int, 3>> faces_of_tets(const std::vector<Tet>& tets) {
+  std::vector<std::array<int, 3>> out;
+  out.reserve(4 * tets.size());
+  for (const Tet& t : tets) {
+    FaceOf fs[4];
+    faces_of(t, fs);
+    for (const FaceOf& f : fs) out.push_back({f.x, f.y, f.z});
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+}  // namespace
+
 void Tetra::build_candidates() {
   c23.clear();
   c32.clear();
   c22.clear();
   c44.clear();
-  const uint64_t n = uint64_t(P->n);
-  // Codes in sorted order give the canonical (history-free) candidate order.
-  std::vector<uint64_t> fcodes;
-  fcodes.reserve(faces.size());
-  for (const auto& s : faces.slots())
-    if (s.key != kEmpty) fcodes.push_back(s.key);
-  std::sort(fcodes.begin(), fcodes.end());
-  for (uint64_t fc : fcodes) {
-    Cand23 cand;
-    if (legal23(fc, &cand)) c23_put(*faces.find(fc), cand);
-  }
-  // Each edge with one link vertex, from the tets (sorted by edge code).
-  std::vector<std::pair<uint64_t, int>> ecodes;
-  ecodes.reserve(size_t(6 * ntets));
-  for (const Tet& t : tets())
-    for (const auto& k : kEdgeOf) ecodes.emplace_back(P->edge_code(t[k[0]], t[k[1]]), t[k[2]]);
-  std::sort(ecodes.begin(), ecodes.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
-  for (size_t i = 0; i < ecodes.size(); ++i) {
-    if (i > 0 && ecodes[i].first == ecodes[i - 1].first) continue;
-    uint64_t ec = ecodes[i].first;
-    check_edge(int(ec / n), int(ec % n), ecodes[i].second);
-  }
+  // Sorted codes give the canonical (history-free) candidate order: faces and
+  // edges are visited in code order (sorted corners are sorted codes).
+  const std::vector<Tet> all = tets();
+  for (const auto& f : faces_of_tets(all)) check_face(f[0], f[1], f[2]);
+  for (const EdgeWithLink& e : edges_of(all)) check_edge(e.u, e.w, e.x0);
 }
 
 Tetra::Codes Tetra::recompute() const {
   Codes out;
-  const uint64_t n = uint64_t(P->n);
-  for (const auto& s : faces.slots())
-    if (s.key != kEmpty && legal23(s.key, nullptr)) out.c23.push_back(s.key);
-  std::vector<std::pair<uint64_t, int>> ecodes;
-  for (const Tet& t : tets())
-    for (const auto& k : kEdgeOf) ecodes.emplace_back(P->edge_code(t[k[0]], t[k[1]]), t[k[2]]);
-  std::sort(ecodes.begin(), ecodes.end());
-  for (size_t i = 0; i < ecodes.size(); ++i) {
-    if (i > 0 && ecodes[i].first == ecodes[i - 1].first) continue;
-    uint64_t ec = ecodes[i].first;
-    int x0 = ecodes[i].second;
-    if (legal32(ec, x0, nullptr)) out.c32.push_back(ec);
+  const std::vector<Tet> all = tets();
+  for (const auto& f : faces_of_tets(all))
+    if (legal23(f[0], f[1], f[2], nullptr)) out.c23.push_back(P->face_code(f[0], f[1], f[2]));
+  for (const EdgeWithLink& e : edges_of(all)) {
+    const uint64_t ec = P->edge_code(e.u, e.w);
+    if (legal32(e.u, e.w, e.x0, nullptr)) out.c32.push_back(ec);
     if (P->degenerate) {
-      if (split22(ec, x0, nullptr)) out.c22.push_back(ec);
-      if (split44(ec, x0, nullptr)) out.c44.push_back(ec);
+      if (split22(e.u, e.w, e.x0, nullptr)) out.c22.push_back(ec);
+      if (split44(e.u, e.w, e.x0, nullptr)) out.c44.push_back(ec);
     }
   }
-  (void)n;
   for (auto* v : {&out.c23, &out.c32, &out.c22, &out.c44}) std::sort(v->begin(), v->end());
   return out;
 }
 
 // -- flips -------------------------------------------------------------------
 
+EdgeRec* Tetra::edge_inc_ref(int u, int w) {
+  uint64_t ec = P->edge_code(u, w);
+  if (EdgeRec* e = edges.find(ec)) {
+    ++e->count;
+    return e;
+  }
+  ++degree[u];
+  ++degree[w];
+  return &edges.insert(ec, EdgeRec{1, -1, -1});
+}
+
 void Tetra::flip23(const Cand23& cand) {
-  const uint64_t n = uint64_t(P->n);
-  const uint64_t fc = cand.code;
-  const int a = int(fc / (n * n)), b = int((fc / n) % n), c = int(fc % n);
-  const int d = cand.d, e = cand.e;
+  const int a = cand.a, b = cand.b, c = cand.c, d = cand.d, e = cand.e;
+  const int n = P->n;
   // The six outer faces keep their tet across and change the apex on this side.
   swap_apex(a, b, d, c, e);
   swap_apex(b, c, d, a, e);
@@ -469,26 +496,29 @@ void Tetra::flip23(const Cand23& cand) {
   swap_apex(a, b, e, c, d);
   swap_apex(b, c, e, a, d);
   swap_apex(a, c, e, b, d);
-  face_erase(fc);
+  face_erase(cand.code);
   edge_dec(a, b);
   edge_dec(b, c);
   edge_dec(a, c);
-  const int tri[3][3] = {{a, b, c}, {b, a, c}, {c, a, b}};  // x and the other two (apexes of xde)
+  // The new faces xde and the edges xd, xe; these gained a link vertex, so their
+  // links have at least four vertices now and they leave c32.
+  const int tri[3][3] = {{a, b, c}, {b, a, c}, {c, a, b}};  // x and the apexes of xde
   for (const auto& t : tri) {
     int x = t[0], y = d, z = e;
     sort3(x, y, z);
     faces.insert(P->face_code(x, y, z), FaceRec{t[1], t[2], -1});
-    edge_inc(t[0], d);
-    edge_inc(t[0], e);
-    edge_inc(d, e);
+    EdgeRec* r = edge_inc_ref(t[0], d);
+    if (r->pos32 >= 0) c32_drop(*r);
+    r = edge_inc_ref(t[0], e);
+    if (r->pos32 >= 0) c32_drop(*r);
+    edge_inc_ref(d, e);
   }
   ntets += 1;
-  zkey ^= tet_hash(P->n, sort4(a, b, c, d)) ^ tet_hash(P->n, sort4(a, b, c, e)) ^
-          tet_hash(P->n, sort4(a, b, d, e)) ^ tet_hash(P->n, sort4(b, c, d, e)) ^ tet_hash(P->n, sort4(a, c, d, e));
-  // What can have changed: abc is gone; the three new faces and the six outer
-  // faces have new apexes; de is new and its 3-2 (the reverse flip) is legal;
-  // ab, bc, ca lost a link vertex; the six edges from a, b, c to d, e gained one,
-  // so their links have at least four vertices now.
+  zkey ^= tet_hash(n, sort4(a, b, c, d)) ^ tet_hash(n, sort4(a, b, c, e)) ^ tet_hash(n, sort4(a, b, d, e)) ^
+          tet_hash(n, sort4(b, c, d, e)) ^ tet_hash(n, sort4(a, c, d, e));
+  // What else can have changed: the new faces and the six outer faces have new
+  // apexes; de is new and its 3-2 (the reverse flip) is legal; ab, bc, ca lost
+  // a link vertex.
   const int abc[3] = {a, b, c};
   for (int x : abc) {
     int p = x, q = d, r = e;
@@ -496,41 +526,30 @@ void Tetra::flip23(const Cand23& cand) {
     check_face(p, q, r);
   }
   for (int i = 0; i < 3; ++i)
-    for (int j = i + 1; j < 3; ++j) {
-      int x = abc[i], y = abc[j];
+    for (int j = i + 1; j < 3; ++j)
       for (int z : {d, e}) {
-        int p = x, q = y, r = z;
+        int p = abc[i], q = abc[j], r = z;
         sort3(p, q, r);
         check_face(p, q, r);
       }
-    }
-  {
-    EdgeRec* de = edges.find(P->edge_code(d, e));
-    c32_put(*de, Cand32{P->edge_code(d, e), a, b, c});
-  }
-  for (int x : abc)
-    for (int y : {d, e}) {
-      EdgeRec* r = edges.find(P->edge_code(x, y));
-      if (r->pos32 >= 0) c32_drop(*r);
-    }
+  const uint64_t de = P->edge_code(d, e);
+  c32_put(*edges.find(de), Cand32{de, d, e, a, b, c});
   check_edge(a, b, d);
   check_edge(b, c, d);
   check_edge(a, c, d);
   if (P->degenerate) {
     for (int x : abc) {
-      int other = x == a ? b : a;
+      int other = x == a ? b : a;  // in tet abde or acde with x, d and e
       check_neutral(x, d, other, edges.find(P->edge_code(x, d)));
       check_neutral(x, e, other, edges.find(P->edge_code(x, e)));
     }
-    check_neutral(d, e, a, edges.find(P->edge_code(d, e)));
+    check_neutral(d, e, a, edges.find(de));
   }
 }
 
 void Tetra::flip32(const Cand32& cand) {
-  const uint64_t n = uint64_t(P->n);
-  const uint64_t ec = cand.code;
-  const int d = int(ec / n), e = int(ec % n);
-  const int a = cand.a, b = cand.b, c = cand.c;
+  const int d = cand.d, e = cand.e, a = cand.a, b = cand.b, c = cand.c;
+  const int n = P->n;
   swap_apex(a, b, d, e, c);
   swap_apex(b, c, d, e, a);
   swap_apex(a, c, d, e, b);
@@ -546,20 +565,20 @@ void Tetra::flip32(const Cand32& cand) {
     edge_dec(x, e);
     edge_dec(d, e);
   }
-  faces.insert(P->face_code(a, b, c), FaceRec{d, e, -1});
-  edge_inc(a, b);
-  edge_inc(b, c);
-  edge_inc(a, c);
+  const uint64_t fc = P->face_code(a, b, c);
+  faces.insert(fc, FaceRec{d, e, -1});
+  // ab, bc, ca gained a link vertex (four or more now): they leave c32.
+  for (int i = 0; i < 3; ++i)
+    for (int j = i + 1; j < 3; ++j) {
+      EdgeRec* r = edge_inc_ref(abc[i], abc[j]);
+      if (r->pos32 >= 0) c32_drop(*r);
+    }
   ntets -= 1;
-  zkey ^= tet_hash(P->n, sort4(a, b, c, d)) ^ tet_hash(P->n, sort4(a, b, c, e)) ^
-          tet_hash(P->n, sort4(a, b, d, e)) ^ tet_hash(P->n, sort4(b, c, d, e)) ^ tet_hash(P->n, sort4(a, c, d, e));
+  zkey ^= tet_hash(n, sort4(a, b, c, d)) ^ tet_hash(n, sort4(a, b, c, e)) ^ tet_hash(n, sort4(a, b, d, e)) ^
+          tet_hash(n, sort4(b, c, d, e)) ^ tet_hash(n, sort4(a, c, d, e));
   // The mirror image of flip23: ade, bde, cde and de are gone; abc is new and its
-  // 2-3 is the reverse flip; ab, bc, ca gained a link vertex (four or more now);
-  // the six edges from a, b, c to d, e lost one.
-  {
-    FaceRec* f = faces.find(P->face_code(a, b, c));
-    c23_put(*f, Cand23{P->face_code(a, b, c), std::min(d, e), std::max(d, e)});
-  }
+  // 2-3 is the reverse flip; the six edges from a, b, c to d, e lost a link vertex.
+  c23_put(*faces.find(fc), Cand23{fc, a, b, c, d, e});
   for (int i = 0; i < 3; ++i)
     for (int j = i + 1; j < 3; ++j)
       for (int z : {d, e}) {
@@ -567,13 +586,8 @@ void Tetra::flip32(const Cand32& cand) {
         sort3(p, q, r);
         check_face(p, q, r);
       }
-  for (int i = 0; i < 3; ++i)
-    for (int j = i + 1; j < 3; ++j) {
-      EdgeRec* r = edges.find(P->edge_code(abc[i], abc[j]));
-      if (r->pos32 >= 0) c32_drop(*r);
-    }
   for (int x : abc) {
-    int other = x == a ? b : a;
+    int other = x == a ? b : a;  // in tet abcd and abce with x
     check_edge(x, d, other);
     check_edge(x, e, other);
   }
@@ -585,14 +599,12 @@ void Tetra::flip32(const Cand32& cand) {
 }
 
 void Tetra::flip22(const CandN& cand) {
-  const uint64_t n = uint64_t(P->n);
-  const int a = int(cand.code / n), c = int(cand.code % n), b = cand.b, d = cand.d, x = cand.x;
+  const int a = cand.a, c = cand.c, b = cand.b, d = cand.d, x = cand.x;
   replace({sort4(a, b, c, x), sort4(a, c, d, x)}, {sort4(a, b, d, x), sort4(b, c, d, x)});
 }
 
 void Tetra::flip44(const CandN& cand) {
-  const uint64_t n = uint64_t(P->n);
-  const int a = int(cand.code / n), c = int(cand.code % n), b = cand.b, d = cand.d, x = cand.x, y = cand.y;
+  const int a = cand.a, c = cand.c, b = cand.b, d = cand.d, x = cand.x, y = cand.y;
   replace({sort4(a, b, c, x), sort4(a, c, d, x), sort4(a, b, c, y), sort4(a, c, d, y)},
           {sort4(a, b, d, x), sort4(b, c, d, x), sort4(a, b, d, y), sort4(b, c, d, y)});
 }
@@ -603,36 +615,22 @@ void Tetra::replace(const std::vector<Tet>& old_tets, const std::vector<Tet>& ne
   for (const Tet& t : new_tets) add_tet(t);
   // Faces whose apexes changed are faces of the old or new tets; edges whose
   // links changed are edges of those faces.
-  std::vector<uint64_t> fcodes;
-  std::vector<std::pair<uint64_t, int>> ecodes;  // edge, a link vertex (-1: unknown)
-  fcodes.reserve(4 * (old_tets.size() + new_tets.size()));
-  for (const auto* group : {&old_tets, &new_tets})
-    for (const Tet& t : *group) {
-      FaceOf fs[4];
-      faces_of(t, fs);
-      for (const FaceOf& f : fs) fcodes.push_back(P->face_code(f.x, f.y, f.z));
-      const bool added = group == &new_tets;
-      for (const auto& k : kEdgeOf) ecodes.emplace_back(P->edge_code(t[k[0]], t[k[1]]), added ? t[k[2]] : -1);
-    }
-  std::sort(fcodes.begin(), fcodes.end());
-  fcodes.erase(std::unique(fcodes.begin(), fcodes.end()), fcodes.end());
-  const uint64_t n = uint64_t(P->n);
-  for (uint64_t fc : fcodes) check_face(int(fc / (n * n)), int((fc / n) % n), int(fc % n));
-  // Known link vertices first within each edge, so that one is used when there is one.
-  std::sort(ecodes.begin(), ecodes.end(), [](const auto& x, const auto& y) {
-    return x.first != y.first ? x.first < y.first : x.second > y.second;
-  });
-  for (size_t i = 0; i < ecodes.size(); ++i) {
-    if (i > 0 && ecodes[i].first == ecodes[i - 1].first) continue;
-    uint64_t ec = ecodes[i].first;
+  std::vector<Tet> both(old_tets);
+  both.insert(both.end(), new_tets.begin(), new_tets.end());
+  for (const auto& f : faces_of_tets(both)) check_face(f[0], f[1], f[2]);
+  // Edges of new tets come with a link vertex; an edge of old tets only that
+  // survives (not seen in flips, nor in crossover in general position) needs a scan.
+  std::vector<EdgeWithLink> fresh = edges_of(new_tets);
+  for (const EdgeWithLink& e : fresh) check_edge(e.u, e.w, e.x0);
+  for (const EdgeWithLink& e : edges_of(old_tets)) {
+    const uint64_t ec = P->edge_code(e.u, e.w);
     if (!edges.contains(ec)) continue;
-    int x0 = ecodes[i].second;
-    if (x0 < 0) {
-      // An edge of old tets only that survives: its link is found by a scan.
-      ++link_scans;
-      x0 = link_vertex(ec);
-    }
-    check_edge(int(ec / n), int(ec % n), x0);
+    bool seen = std::binary_search(fresh.begin(), fresh.end(), e, [](const EdgeWithLink& x, const EdgeWithLink& y) {
+      return x.u != y.u ? x.u < y.u : x.w < y.w;
+    });
+    if (seen) continue;
+    ++link_scans;
+    check_edge(e.u, e.w, link_vertex(ec));
   }
 }
 

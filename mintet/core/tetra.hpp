@@ -37,21 +37,25 @@ struct EdgeRec {
   int32_t posn;   // index in c22 (hull diagonal) or c44 (internal edge), or -1
 };
 
+// Candidates carry their vertices: decoding a code costs two 64-bit divisions.
 struct Cand23 {
-  uint64_t code;  // face abc
-  int32_t d, e;   // its apexes, d < e
+  uint64_t code;        // face abc
+  int32_t a, b, c;      // sorted
+  int32_t d, e;         // its apexes, d < e
 };
 
 struct Cand32 {
-  uint64_t code;     // edge de
-  int32_t a, b, c;   // its link, sorted
+  uint64_t code;        // edge de
+  int32_t d, e;         // d < e
+  int32_t a, b, c;      // its link, sorted
 };
 
 // 2-2 on boundary diagonal ac (tets abc-x, acd-x) or 4-4 on internal edge ac
 // across the coplanar convex quadrilateral abcd (tets abc-x, acd-x, abc-y, acd-y).
 struct CandN {
-  uint64_t code;  // edge ac
-  int32_t b, d, x, y;  // y = -1 for 2-2
+  uint64_t code;        // edge ac
+  int32_t a, c;         // a < c
+  int32_t b, d, x, y;   // y = -1 for 2-2
 };
 
 enum FlipKind : int { kNone = 0, k23 = 23, k32 = 32, k22 = 22, k44 = 44 };
@@ -106,8 +110,9 @@ class Tetra {
   // Candidates.
   void build_candidates();
   void check_face(int a, int b, int c);             // sorted
-  void check_edge(int u, int w, int x0);           // x0: a link vertex of uw
-  void check_neutral(int u, int w, int x0, const EdgeRec* e);
+  void check_edge(int u, int w, int x0);           // u < w; x0: a link vertex of uw
+  void check_neutral(int u, int w, int x0, EdgeRec* e);
+  EdgeRec* edge_inc_ref(int u, int w);
   void c23_put(FaceRec& f, const Cand23& c);
   void c23_drop(FaceRec& f);
   void c32_put(EdgeRec& e, const Cand32& c);
@@ -117,10 +122,11 @@ class Tetra {
 
  public:
   // Legality from the current incidence (the definitions; also used by tests).
-  bool legal23(uint64_t fc, Cand23* out) const;
-  bool legal32(uint64_t ec, int x0, Cand32* out) const;
-  bool split22(uint64_t ec, int x0, CandN* out) const;
-  bool split44(uint64_t ec, int x0, CandN* out) const;
+  // Faces come as sorted corners, edges as u < w, with one link vertex x0.
+  bool legal23(int a, int b, int c, Cand23* out) const;
+  bool legal32(int u, int w, int x0, Cand32* out) const;
+  bool split22(int u, int w, int x0, CandN* out) const;
+  bool split44(int u, int w, int x0, CandN* out) const;
   // The link of edge uw in cyclic (internal) or path (boundary) order, walked
   // from link vertex x0; returns its size, or -1 when it exceeds `maxk`.
   int link(int u, int w, int x0, int* out, int maxk) const;
