@@ -369,7 +369,15 @@ def _check_reachable(address: str, timeout: float = 5.0) -> None:
 
 
 class _RayPool:
-    """Ray set-up and tear-down: joins ``address`` or starts a local Ray it then owns."""
+    """Ray set-up and tear-down: joins ``address`` or starts a local Ray it then owns.
+
+    The local Ray is private to this run (``address="local"``) and has no
+    dashboard.  Its ports listen on every interface (Ray has no option to bind
+    them to loopback), so what guards them is Ray's token authentication, on by
+    default from Ray 2.59 (``ray.init`` creates ~/.ray/auth_token if it is
+    missing); only an explicit ``RAY_AUTH_MODE=disabled`` turns it off, and
+    Ray then warns.
+    """
 
     def __init__(self, address: str | None, workers: int | None) -> None:
         import ray
@@ -390,6 +398,14 @@ class _RayPool:
                     ray.init(address=address, **quiet)
             except InputError:
                 raise
+            except ray.exceptions.AuthenticationError as exc:
+                if address is None:  # e.g. RAY_AUTH_TOKEN_PATH naming a missing file
+                    raise InputError(f"cannot start a local Ray: {_one_line(exc)}") from None
+                # Ray's own message is a paragraph; say what to do in one line.
+                raise InputError(
+                    f"the Ray cluster at {address!r} did not accept this client's authentication token (missing or "
+                    "wrong): put the token that `ray get-auth-token` prints on the head node in ~/.ray/auth_token "
+                    "here, or in RAY_AUTH_TOKEN (a cluster started with RAY_AUTH_MODE=disabled needs it here too)") from None
             except (ConnectionError, ValueError, RuntimeError) as exc:
                 where = f"the Ray cluster at {address!r}" if address else "a local Ray"
                 raise InputError(f"cannot start or join {where}: {_one_line(exc)}") from None

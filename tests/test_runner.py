@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import os
+import secrets
 import shutil
 import signal
 import socket
@@ -268,57 +269,157 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-@pytest.mark.ray
-def test_cli_joins_a_running_local_cluster(reference, tmp_path):
-    """`mintet run --address` against a cluster from `ray start --head` (loopback only)
-    stores the reference tables; a rerun resumes with nothing to do.
+def _job_cli_missing() -> str | None:
+    """Why Ray's job CLI cannot run here (it needs ray[default]: the dashboard's packages), or None."""
+    try:
+        import ray.dashboard.optional_deps  # noqa: F401  (the import Ray itself uses to decide)
+    except ImportError as exc:
+        return f"Ray's job CLI needs ray[default] (pip install -e '.[cluster]'): {exc}"
+    return None
 
-    The head runs with --block in its own session and is stopped by signalling
-    that process (it takes its Ray processes down with it): `ray stop` would
-    kill every Ray on the machine, not just this one.
+
+def _stop_group(proc: subprocess.Popen) -> None:
+    # The head runs with --block in its own session: SIGTERM takes its Ray
+    # processes down with it (`ray stop` would stop every Ray on the machine).
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
+@pytest.fixture(scope="module")
+def ray_head(tmp_path_factory):
+    """A `ray start --head` cluster on loopback with token authentication, as README's cluster section runs it.
+
+    The token is this fixture's own (RAY_AUTH_TOKEN), so ~/.ray/auth_token is
+    neither read nor written; the dashboard (which serves `ray job submit`)
+    is on, on 127.0.0.1 only, where ray[default] is installed.  Yields
+    (GCS address, dashboard address or None, the clients' environment).
     """
     ray_bin = BIN / "ray"
     if not ray_bin.exists():
         pytest.skip("no ray executable beside the interpreter")
-    port = _free_port()
-    log = tmp_path / "head.log"
-    # Loopback only: without this Ray advertises (and binds) the host's address.
-    env = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0"}
+    port, dash_port = _free_port(), _free_port()
+    log = tmp_path_factory.mktemp("head") / "head.log"
+    env = {k: v for k, v in os.environ.items() if not k.startswith("RAY_AUTH")}
+    # Loopback only: without RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0 and --node-ip-address
+    # Ray advertises (and binds) the host's address.
+    env.update(RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0", RAY_AUTH_MODE="token", RAY_AUTH_TOKEN=secrets.token_hex(32))
+    dashboard = _job_cli_missing() is None
     # Its own short temp dir (Unix socket paths are limited to ~107 bytes), so
     # the head does not leave /tmp/ray/ray_current_cluster behind for every
     # later ray.init() on this machine to trip over.
     temp_dir = tempfile.mkdtemp(prefix="mt-ray-", dir="/tmp")
+    cmd = [str(ray_bin), "start", "--head", "--block", "--port", str(port), "--num-cpus", "2",
+           "--node-ip-address", "127.0.0.1", "--disable-usage-stats", "--temp-dir", temp_dir]
+    # The job agent's HTTP port too: its default (52365) is taken by any other Ray on the
+    # machine (this session's private one, for instance), and then no job is accepted.
+    cmd += (["--include-dashboard=true", "--dashboard-host", "127.0.0.1", "--dashboard-port", str(dash_port),
+             "--dashboard-agent-listen-port", str(_free_port())]
+            if dashboard else ["--include-dashboard=false"])
     with open(log, "w") as fh:
-        head = subprocess.Popen(
-            [str(ray_bin), "start", "--head", "--block", "--port", str(port), "--num-cpus", "2",
-             "--include-dashboard=false", "--node-ip-address", "127.0.0.1", "--disable-usage-stats",
-             "--temp-dir", temp_dir],
-            stdout=fh, stderr=subprocess.STDOUT, start_new_session=True, env=env,
-        )
+        head = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, start_new_session=True, env=env)
     try:
         deadline = time.monotonic() + 120
         while "Ray runtime started" not in log.read_text() and head.poll() is None and time.monotonic() < deadline:
             time.sleep(0.2)
-        assert head.poll() is None, f"ray start failed:\n{log.read_text()[-2000:]}"
-        out = tmp_path / "cluster"
-        cmd = _mintet("run", "smoke", "--address", f"127.0.0.1:{port}", "--workers", "2", "--out", str(out))
-        # (Ctrl-C and resume are tested with the local executor and a private Ray above;
-        # a SIGINT landing inside a Ray client can end in Ray's own crash report.)
-        done = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
-        assert done.returncode == 0, done.stderr[-2000:]
-        assert "Traceback" not in done.stderr
-        assert f"{SMOKE_JOBS} of {SMOKE_JOBS} jobs stored" in done.stdout
-        # A rerun against the same cluster resumes: nothing left to do, nothing duplicated.
-        again = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
-        assert again.returncode == 0, again.stderr[-2000:]
-        assert f"{SMOKE_JOBS} kept from an earlier run" in again.stdout
-        assert _content(out) == _content(reference)
+        assert head.poll() is None and "Ray runtime started" in log.read_text(), f"ray start failed:\n{log.read_text()[-2000:]}"
+        yield f"127.0.0.1:{port}", (f"http://127.0.0.1:{dash_port}" if dashboard else None), env
     finally:
-        if head.poll() is None:
-            head.send_signal(signal.SIGTERM)
-            try:
-                head.wait(timeout=60)
-            except subprocess.TimeoutExpired:
-                os.killpg(head.pid, signal.SIGKILL)
-                head.wait()
+        _stop_group(head)
         shutil.rmtree(temp_dir, ignore_errors=True)
+
+
+@pytest.mark.ray
+def test_cli_joins_a_running_local_cluster(reference, ray_head, tmp_path):
+    """`mintet run --address` against a `ray start --head` cluster (loopback, token authentication)
+    stores the reference tables; a rerun resumes with nothing to do; a client
+    with the wrong token is refused in one line and stores nothing.
+    """
+    address, _, env = ray_head
+    out = tmp_path / "cluster"
+    cmd = _mintet("run", "smoke", "--address", address, "--workers", "2", "--out", str(out))
+    # (Ctrl-C and resume are tested with the local executor and a private Ray above;
+    # a SIGINT landing inside a Ray client can end in Ray's own crash report.)
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "Traceback" not in done.stderr
+    assert f"{SMOKE_JOBS} of {SMOKE_JOBS} jobs stored" in done.stdout
+    # A rerun against the same cluster resumes: nothing left to do, nothing duplicated.
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert f"{SMOKE_JOBS} kept from an earlier run" in again.stdout
+    assert _content(out) == _content(reference)
+    # The cluster's token is what lets a client in.
+    for bad in ({"RAY_AUTH_TOKEN": secrets.token_hex(32)}, {"RAY_AUTH_MODE": "disabled", "RAY_AUTH_TOKEN": ""}):
+        refused = subprocess.run(_mintet("run", "smoke", "--address", address, "--out", str(tmp_path / "refused")),
+                                 capture_output=True, text=True, timeout=120, env={**env, **bad})
+        assert refused.returncode == 2, refused.stderr[-2000:]
+        assert "Traceback" not in refused.stderr
+        assert refused.stderr.splitlines()[-1].startswith(f"mintet: error: the Ray cluster at '{address}' did not accept "
+                                                          "this client's authentication token")
+        assert _parts(tmp_path / "refused") == 0
+
+
+@pytest.mark.ray
+def test_ray_job_submit_runs_a_suite_on_the_cluster(reference, ray_head, tmp_path):
+    """README's `ray job submit ... -- mintet run SUITE --address auto` on the same cluster."""
+    _, dashboard, env = ray_head
+    if dashboard is None:
+        pytest.skip(_job_cli_missing())
+    out = tmp_path / "job"
+    work = tmp_path / "work"  # the job's --working-dir: the job needs nothing from it but a folder
+    work.mkdir()
+    cmd = [str(BIN / "ray"), "job", "submit", "--address", dashboard, "--working-dir", str(work), "--",
+           *_mintet("run", "smoke", "--address", "auto", "--out", str(out))]
+    deadline = time.monotonic() + 120
+    while True:
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
+        # A fresh head takes a while to register the agent that runs jobs; Ray says to try again.
+        if "No available agent to submit job" not in done.stdout + done.stderr or time.monotonic() > deadline:
+            break
+        time.sleep(2)
+    assert done.returncode == 0, (done.stdout + done.stderr)[-3000:]
+    assert f"{SMOKE_JOBS} of {SMOKE_JOBS} jobs stored" in done.stdout
+    assert _content(out) == _content(reference)
+
+
+@pytest.mark.ray
+def test_the_private_local_ray_refuses_clients_without_its_token(tmp_path):
+    """The Ray that `mintet run` starts for itself runs in token mode: Ray says so, and its GCS
+    lets in a client holding the token but refuses one with a wrong token or none."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith("RAY_AUTH")}  # Ray's defaults
+    owner = subprocess.Popen(
+        [sys.executable, "-c", textwrap.dedent("""
+            import sys, ray
+            from ray._raylet import AuthenticationMode, get_authentication_mode
+            from islands.runner import _RayPool
+            pool = _RayPool(None, 1)  # what `mintet run` does without --address
+            print(ray.get_runtime_context().gcs_address, get_authentication_mode() == AuthenticationMode.TOKEN, flush=True)
+            sys.stdin.readline()
+            pool.close()
+        """)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    client = textwrap.dedent("""
+        import logging, sys, ray
+        try:
+            ray.init(address=sys.argv[1], logging_level=logging.ERROR, log_to_driver=False)
+        except ray.exceptions.AuthenticationError:
+            sys.exit(3)
+        sys.exit(0 if ray.cluster_resources().get("CPU") == 1 else 1)
+    """)
+    try:
+        gcs, token_mode = owner.stdout.readline().split()
+        assert token_mode == "True"
+
+        def join(**extra) -> int:
+            return subprocess.run([sys.executable, "-c", client, gcs], capture_output=True, timeout=120,
+                                  env={**env, **extra}).returncode
+
+        assert join() == 0  # the token ray.init made (or found) lets this machine's user in
+        assert join(RAY_AUTH_TOKEN=secrets.token_hex(32)) == 3
+        assert join(RAY_AUTH_MODE="disabled") == 3  # no token sent at all
+    finally:
+        owner.communicate("\n", timeout=60)
