@@ -86,7 +86,7 @@ def verify(points: str, result: str) -> None:
     """
     from mintet.certificate import check
     from mintet.results import read_result_file
-    from mintet.tetra import verify as certify
+    from mintet.tetra import edge_count, verify as certify
 
     problem = _load(points)
     tets, data = read_result_file(result, problem)
@@ -95,7 +95,7 @@ def verify(points: str, result: str) -> None:
         click.echo(f"invalid: {verdict.reason}", err=True)
         sys.exit(EXIT_INVALID)
     t = len(tets)
-    e = len({(min(a, b), max(a, b)) for q in tets.tolist() for a in q for b in q if a != b}) - problem.hull_edges
+    e = edge_count(tets) - problem.hull_edges
     click.echo(f"valid: {t} tetrahedra, {e} internal edges (n={problem.n})")
     if "certificate" in data:
         c = check(problem.points, data["certificate"], t)

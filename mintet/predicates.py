@@ -23,6 +23,8 @@ __all__ = [
     "SignCache",
     "exact_coordinates",
     "det6_exact",
+    "int_array",
+    "det6_array",
 ]
 
 _EPS = 2.0**-53
@@ -158,17 +160,62 @@ def plane_signs(points: np.ndarray, tris: np.ndarray, idx: np.ndarray | None = N
     return out
 
 
+def _mantissas(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """(M, s, k) with point coordinate * 2**k = M * 2**s exactly: M int64 (|M| < 2**53), s >= 0.
+
+    k is the smallest shift that makes every coordinate an integer.  From
+    x = m * 2**e (frexp), M0 = m * 2**53 is an exact int64 and x * 2**k =
+    M0 * 2**(e - 53 + k); a negative exponent is absorbed by M0's trailing
+    zeros (k covers every fractional bit), so the right shift is exact.
+    """
+    P = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    m, e = np.frexp(P)
+    M = (m * 2.0**53).astype(np.int64)  # |m| in [0.5, 1) has at most 53 bits: exact
+    e = e.astype(np.int64)
+    nz = M != 0
+    low = np.where(nz, M & -M, 1)  # lowest set bit, a power of two <= 2**53
+    tz = np.frexp(low.astype(np.float64))[1].astype(np.int64) - 1
+    k = max(0, int(np.where(nz, 53 - e - tz, 0).max())) if P.size else 0
+    s = np.where(nz, e - 53 + k, 0)
+    M = np.where(s < 0, M >> np.maximum(-s, 0), M)
+    return M, np.maximum(s, 0), k
+
+
 def exact_coordinates(points: np.ndarray) -> tuple[list[tuple[int, int, int]], int]:
-    """Points as exact integer triples and the shift k with point = ints / 2**k."""
-    ratios = [[float(x).as_integer_ratio() for x in row] for row in np.asarray(points, dtype=float)]
-    k = max(den.bit_length() - 1 for row in ratios for _, den in row)
-    ints = [tuple(num << (k - (den.bit_length() - 1)) for num, den in row) for row in ratios]
-    return ints, k
+    """Points as exact integer triples and the shift k with point = ints / 2**k (vectorised)."""
+    M, s, k = _mantissas(points)
+    flat = [v << t for v, t in zip(M.ravel().tolist(), s.ravel().tolist())]
+    it = iter(flat)
+    return list(zip(it, it, it)), k
 
 
 def det6_exact(ints: list[tuple[int, int, int]], quads) -> list[int]:
     """Exact 6x-volume determinants (integers, scaled by 2**(3k)) of index quadruples."""
     return [_det_int(ints[a], ints[b], ints[c], ints[d]) for a, b, c, d in quads]
+
+
+def int_array(ints: list[tuple[int, int, int]]) -> np.ndarray:
+    """Exact integer coordinates as an (n, 3) numpy object array (for det6_array)."""
+    A = np.empty((len(ints), 3), dtype=object)
+    if len(ints):
+        A[:] = ints
+    return A
+
+
+def det6_array(I: np.ndarray, quads) -> np.ndarray:
+    """det[b-a, c-a, d-a] of many index quadruples, exactly: an object array of Python ints.
+
+    ``I`` is :func:`int_array` of the exact coordinates.  Object arrays run the
+    integer arithmetic elementwise in C loops, several times faster than
+    :func:`det6_exact`'s Python loop, with the same exact values.
+    """
+    q = np.asarray(quads, dtype=np.int64).reshape(-1, 4)
+    a = I[q[:, 0]]
+    b, c, d = I[q[:, 1]] - a, I[q[:, 2]] - a, I[q[:, 3]] - a
+    bx, by, bz = b[:, 0], b[:, 1], b[:, 2]
+    cx, cy, cz = c[:, 0], c[:, 1], c[:, 2]
+    dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
+    return bx * (cy * dz - cz * dy) - by * (cx * dz - cz * dx) + bz * (cx * dy - cy * dx)
 
 
 # Parity of the permutation that sorts a 4-tuple, by counting inversions.

@@ -18,10 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .predicates import det6_exact, orient3d_signs
+from .predicates import det6_array, orient3d_signs
 from .problem import Problem
 
-__all__ = ["Tetrahedralization", "IndexedSet", "verify", "Verdict", "as_tet_array"]
+__all__ = ["Tetrahedralization", "IndexedSet", "verify", "Verdict", "as_tet_array", "edge_count"]
 
 
 class IndexedSet:
@@ -237,7 +237,14 @@ def verify(problem: Problem, tets) -> Verdict:
     tets on opposite sides of it; and the exact sum of tet volumes equals the
     exact hull volume.  (The local conditions make the tets cover the hull a
     constant number of times; the volume makes that number one.)
+    Vectorised: O(t log t) for t tets.
     """
+    # Overflow in the float filters sends signs to exact arithmetic: not worth a warning.
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+        return _verify(problem, tets)
+
+
+def _verify(problem: Problem, tets) -> Verdict:
     n = problem.n
     P = problem.points
     hull = problem.hull
@@ -260,17 +267,19 @@ def verify(problem: Problem, tets) -> Verdict:
     # The four faces of every tet, with the apex opposite each.
     fidx = np.array([[0, 1, 2, 3], [0, 1, 3, 2], [0, 2, 3, 1], [1, 2, 3, 0]])
     F = T[:, fidx[:, :3]].reshape(-1, 3)
-    apex = T[:, fidx[:, 3]].reshape(-1)
     codes = (F[:, 0] * n + F[:, 1]) * n + F[:, 2]
     order = np.argsort(codes, kind="stable")
     codes_s = codes[order]
-    uniq, start, counts = np.unique(codes_s, return_index=True, return_counts=True)
+    start = np.flatnonzero(np.r_[True, codes_s[1:] != codes_s[:-1]])
+    counts = np.diff(np.r_[start, len(codes_s)])
+    uniq = codes_s[start]
     if (counts > 2).any():
         f = F[order[start[np.flatnonzero(counts > 2)[0]]]]
         return Verdict(False, f"face {f.tolist()} is shared by more than two tets")
-    hull_codes = np.array(sorted(hull.facet_codes), dtype=np.int64)
+    hull_codes = hull.facet_code_array
     single = uniq[counts == 1]
-    on_hull = np.isin(single, hull_codes)
+    at = np.minimum(np.searchsorted(hull_codes, single), max(len(hull_codes) - 1, 0))
+    on_hull = hull_codes[at] == single if len(hull_codes) else np.zeros(len(single), dtype=bool)
     if not on_hull.all():
         c = int(single[np.flatnonzero(~on_hull)[0]])
         return Verdict(False, f"face {[c // (n * n), (c // n) % n, c % n]} bounds one tet but is not a hull facet (a gap)")
@@ -279,15 +288,25 @@ def verify(problem: Problem, tets) -> Verdict:
         return Verdict(False, f"{len(single)} boundary triangles instead of {2 * n - 4}: the hull's facets are not tiled")
     pair = start[counts == 2]
     if len(pair):
+        # orient(face, apex) of sorted tet abcd is +s, -s, +s, -s for the faces abc, abd, acd, bcd
+        # (abd|c swaps two points, acd|b is a 3-cycle, bcd|a a 4-cycle): exact, no new signs.
+        side = (s.astype(np.int8)[:, None] * np.array([1, -1, 1, -1], dtype=np.int8)).reshape(-1)
         i1, i2 = order[pair], order[pair + 1]
-        f = F[i1]
-        s1 = orient3d_signs(P, np.column_stack([f, apex[i1]]))
-        s2 = orient3d_signs(P, np.column_stack([f, apex[i2]]))
-        bad = s1 == s2
+        bad = side[i1] == side[i2]
         if bad.any():
             k = int(np.flatnonzero(bad)[0])
-            return Verdict(False, f"the two tets on face {f[k].tolist()} lie on the same side of it (they overlap)")
-    vol = sum(abs(v) for v in det6_exact(hull.exact_ints, T.tolist()))
+            return Verdict(False, f"the two tets on face {F[i1[k]].tolist()} lie on the same side of it (they overlap)")
+    # Exact integers, elementwise in numpy object arrays; |det| is det times the sign known above.
+    vol = int((det6_array(hull.int_coords, T) * s.astype(np.int64).astype(object)).sum())
     if vol != hull.volume6:
         return Verdict(False, "the tets' total volume differs from the hull's (exact): they cover it more than once")
     return Verdict(True)
+
+
+def edge_count(tets) -> int:
+    """Number of distinct edges of the tets (rows of 4 distinct point indices), vectorised."""
+    T = np.sort(as_tet_array(tets), axis=1)
+    if len(T) == 0:
+        return 0
+    E = T[:, [0, 0, 0, 1, 1, 2]] * (int(T.max()) + 1) + T[:, [1, 2, 3, 2, 3, 3]]
+    return len(np.unique(E))
