@@ -1,14 +1,17 @@
-"""GA benchmark: wall time and generations/s at the paper's settings, stacked polytopes.
+"""GA benchmark: one run at the paper's settings, both engines side by side, and stacked polytopes.
 
-    python tests/bench_ga.py [--sizes 30 100] [--stacked 100 1000] [--seeds 3]
+    python tests/bench_ga.py [--sizes 30 100] [--seeds 3] [--stacked 1000] [--stacked-generations 2000]
+                             [--engines python cpp]
 
-Prints plain text; not collected by pytest (figures, not timed tests).
+Each row: the same point set and seed under each engine (their random streams
+differ, so their final counts may too): wall seconds of evolve() including the
+initial population, the ratio, and the best internal edges; the local search
+with the GA's flip budget alongside.  Plain text; not collected by pytest.
 """
 
 from __future__ import annotations
 
 import argparse
-import time
 
 from mintet.ga import GAConfig, evolve
 from mintet.localsearch import ga_flip_budget, local_search
@@ -16,32 +19,50 @@ from mintet.points import sphere, stacked
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="*", default=[30, 100])
-    ap.add_argument("--stacked", type=int, nargs="*", default=[100, 1000])
     ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--stacked", type=int, nargs="*", default=[1000])
     ap.add_argument("--stacked-generations", type=int, default=2000)
+    ap.add_argument("--engines", nargs="*", default=["python", "cpp"], choices=["python", "cpp"])
     args = ap.parse_args()
-    evolve(sphere(10, 0), GAConfig(generations=2), seed=0)  # imports and caches warm
-    print(f"{'points':>10} {'n':>5} {'init':>8} {'mutation':>8} {'gens':>6} {'wall s':>8} {'gen/s':>8} {'init e':>7} {'best e':>7}   local search e (s)")
+    engines = args.engines
+    for e in engines:  # imports and caches warm
+        evolve(sphere(10, 0), GAConfig(generations=2), seed=0, engine=e)
+
+    head = f"{'points':>8} {'n':>5} {'seed':>4} {'init':>8} {'mutation':>8} " + " ".join(
+        f"{e + ' s':>9} {e + ' e':>9}" for e in engines)
+    if len(engines) == 2:
+        head += f" {'speed-up':>9}"
+    print("GA at the paper's settings (20 n generations, population 50, crossover 0.05, mutation 0.7);"
+          " e = best internal edges")
+    print(head)
     for n in args.sizes:
         for seed in range(args.seeds):
             X = sphere(n, seed)
             for init, mut in (("rp", "random"), ("rp", "ranking"), ("op", "random"), ("pulling", "random")):
-                r = evolve(X, GAConfig(init=init, mutation=mut), seed=seed)
-                ls = ""
-                if (init, mut) == ("rp", "random"):
-                    t = local_search(X, ga_flip_budget(GAConfig(), n), seed=seed)
-                    ls = f"{t.internal_edges} ({t.seconds:.2f})"
-                print(f"{'sphere':>10} {n:>5} {init:>8} {mut:>8} {r.generations:>6} {r.seconds:>8.2f} "
-                      f"{r.generations / r.seconds:>8.1f} {r.initial_best:>7} {r.internal_edges:>7}   {ls}")
+                runs = [evolve(X, GAConfig(init=init, mutation=mut), seed=seed, engine=e) for e in engines]
+                line = f"{'sphere':>8} {n:>5} {seed:>4} {init:>8} {mut:>8} " + " ".join(
+                    f"{r.seconds:>9.3f} {r.internal_edges:>9}" for r in runs)
+                if len(runs) == 2:
+                    line += f" {runs[0].seconds / runs[1].seconds:>8.0f}x"
+                print(line, flush=True)
+            budget = ga_flip_budget(GAConfig(), n)
+            runs = [local_search(X, budget, seed=seed, engine=e) for e in engines]
+            line = f"{'sphere':>8} {n:>5} {seed:>4} {'LS':>8} {budget:>8} " + " ".join(
+                f"{r.seconds:>9.3f} {r.internal_edges:>9}" for r in runs)
+            if len(runs) == 2:
+                line += f" {runs[0].seconds / runs[1].seconds:>8.0f}x"
+            print(line, flush=True)
     for n in args.stacked:
-        t0 = time.perf_counter()
         X = stacked(n, 0)
-        r = evolve(X, GAConfig(generations=args.stacked_generations), seed=0)
-        print(f"{'stacked':>10} {n:>5} {'rp':>8} {'random':>8} {r.generations:>6} {r.seconds:>8.2f} "
-              f"{r.generations / max(r.seconds, 1e-9):>8.1f} {r.initial_best:>7} {r.internal_edges:>7}   "
-              f"(0 is optimal; first reached at generation {r.best_generation}; {time.perf_counter() - t0:.1f} s in all)")
+        runs = [evolve(X, GAConfig(generations=args.stacked_generations), seed=0, engine=e) for e in engines]
+        line = f"{'stacked':>8} {n:>5} {0:>4} {'rp':>8} {'random':>8} " + " ".join(
+            f"{r.seconds:>9.2f} {r.internal_edges:>9}" for r in runs)
+        if len(runs) == 2:
+            line += f" {runs[0].seconds / runs[1].seconds:>8.0f}x"
+        print(line + f"   ({args.stacked_generations} generations; optimum 0; generations run: "
+              + ", ".join(str(r.generations) for r in runs) + ")", flush=True)
 
 
 if __name__ == "__main__":

@@ -319,9 +319,10 @@ def ray_cluster():
 
 
 @pytest.mark.ray
-def test_ray_executor_matches_local(ray_cluster, sphere12):
-    local = run_archipelago(sphere12, SMALL, seed=21, executor="local")
-    remote = run_archipelago(sphere12, SMALL, seed=21, executor="ray")
+@pytest.mark.parametrize("engine", ["cpp", "python"])
+def test_ray_executor_matches_local(ray_cluster, sphere12, engine):
+    local = run_archipelago(sphere12, SMALL, seed=21, executor="local", engine=engine)
+    remote = run_archipelago(sphere12, SMALL, seed=21, executor="ray", engine=engine)
     assert ray_cluster.is_initialized()  # it used the running Ray and left it running
     assert _comparable(remote) == _comparable(local)
     assert sum(local.migrants_in) > 0  # migration happened, so the comparison covers it
