@@ -663,11 +663,15 @@ def _volume6(I: np.ndarray, facets: np.ndarray) -> int:
     = -det[a, b, c], and triangles through vertex 0 contribute 0.
     """
     J = I - I[0]
-    a, b, c = J[facets[:, 0]], J[facets[:, 1]], J[facets[:, 2]]
-    cross_x = b[:, 1] * c[:, 2] - b[:, 2] * c[:, 1]
-    cross_y = b[:, 2] * c[:, 0] - b[:, 0] * c[:, 2]
-    cross_z = b[:, 0] * c[:, 1] - b[:, 1] * c[:, 0]
-    return int((a[:, 0] * cross_x + a[:, 1] * cross_y + a[:, 2] * cross_z).sum())
+    total = 0
+    for lo in range(0, len(facets), 32768):  # blocks bound the object arrays' memory
+        f = facets[lo : lo + 32768]
+        a, b, c = J[f[:, 0]], J[f[:, 1]], J[f[:, 2]]
+        cross_x = b[:, 1] * c[:, 2] - b[:, 2] * c[:, 1]
+        cross_y = b[:, 2] * c[:, 0] - b[:, 0] * c[:, 2]
+        cross_z = b[:, 0] * c[:, 1] - b[:, 1] * c[:, 0]
+        total += int((a[:, 0] * cross_x + a[:, 1] * cross_y + a[:, 2] * cross_z).sum())
+    return total
 
 
 def convex_hull(points: np.ndarray) -> Hull:

@@ -229,6 +229,9 @@ def as_tet_array(tets) -> np.ndarray:
     return A.astype(np.int64)
 
 
+_VOLUME_CHUNK = 32768  # tets per exact-volume block: bounds the object arrays' memory
+
+
 def verify(problem: Problem, tets) -> Verdict:
     """The complete exact certificate that ``tets`` tetrahedralize the hull of ``problem``.
 
@@ -296,8 +299,12 @@ def _verify(problem: Problem, tets) -> Verdict:
         if bad.any():
             k = int(np.flatnonzero(bad)[0])
             return Verdict(False, f"the two tets on face {F[i1[k]].tolist()} lie on the same side of it (they overlap)")
-    # Exact integers, elementwise in numpy object arrays; |det| is det times the sign known above.
-    vol = int((det6_array(hull.int_coords, T) * s.astype(np.int64).astype(object)).sum())
+    # Exact integers, elementwise in numpy object arrays (in chunks: Python ints are big);
+    # |det| is det times the sign known above.
+    vol = 0
+    for lo in range(0, len(T), _VOLUME_CHUNK):
+        part = det6_array(hull.int_coords, T[lo : lo + _VOLUME_CHUNK])
+        vol += int((part * s[lo : lo + _VOLUME_CHUNK].astype(np.int64).astype(object)).sum())
     if vol != hull.volume6:
         return Verdict(False, "the tets' total volume differs from the hull's (exact): they cover it more than once")
     return Verdict(True)
