@@ -35,11 +35,12 @@ import numpy as np
 from mintet.engine import resolve_engine
 from mintet.errors import InputError
 from mintet.ga import GAConfig
+from mintet.memetic import MemeticConfig
 from mintet.problem import prepare
 from mintet.tetra import Tetrahedralization
 
 from .island import Island, remote_island
-from .topology import topology_edges, sources
+from .topology import random_edges, sources, topology_edges
 
 __all__ = [
     "IslandSpec",
@@ -49,6 +50,7 @@ __all__ = [
     "island_configs",
     "island_seed",
     "EXECUTORS",
+    "ALGORITHMS",
 ]
 
 EXECUTORS = ("local", "ray")
@@ -63,19 +65,32 @@ class IslandSpec:
     population: int | None = None
 
 
+ALGORITHMS = ("ga", "memetic")
+
+
 @dataclass(frozen=True)
 class ArchipelagoConfig:
-    """The island model's settings; ``ga`` supplies the rest (its init, mutation,
-    population, generations and target are overridden by the fields here)."""
+    """The island model's settings.
+
+    ``algorithm`` "ga" (the paper's GA): ``ga`` supplies the rest (its init,
+    mutation, population, generations and target are overridden by the fields
+    here) and ``population`` is the TOTAL, split over the islands.
+    ``algorithm`` "memetic" (:mod:`mintet.memetic`): every island is a full
+    population of ``memetic.population`` (or its spec's own), ``generations``
+    defaults to the memetic budget, and an island also stops once it has
+    converged (``memetic.patience``); the run ends when every island has stopped.
+    """
 
     islands: tuple[IslandSpec, ...] = (IslandSpec("rp"), IslandSpec("op"), IslandSpec("pulling"))
-    topology: str | tuple = "ring"  # "ring" | "complete" | "none" | explicit (src, dst) edges
+    topology: str | tuple = "ring"  # "ring" | "complete" | "random" | "none" | explicit (src, dst) edges
     interval: int = 10  # generations per epoch (see the module docstring)
     migrants: int = 1  # emigrants per island per epoch
-    generations: int | None = None  # per-island budget; None -> 20 n
-    population: int | None = None  # total, split over the islands; None -> 40 if n <= 15 else 50
+    generations: int | None = None  # per-island budget; None -> 20 n (ga) or the memetic default
+    population: int | None = None  # ga: total, split over the islands; None -> 40 if n <= 15 else 50
     ga: GAConfig = GAConfig()
     target: int | None = 0  # stop once any island's best has at most this many internal edges
+    algorithm: str = "ga"
+    memetic: MemeticConfig = MemeticConfig()
 
     def __post_init__(self):
         # Lists become tuples so the config stays hashable and comparable.
@@ -91,6 +106,8 @@ class ArchipelagoConfig:
             raise InputError(f"interval must be at least 1 generation, got {self.interval}")
         if self.migrants < 0:
             raise InputError(f"migrants must be >= 0, got {self.migrants}")
+        if self.algorithm not in ALGORITHMS:
+            raise InputError(f"unknown island algorithm {self.algorithm!r}; choose from: {', '.join(ALGORITHMS)}")
         topology_edges(self.topology, len(self.islands))  # validates
 
 
@@ -118,14 +135,30 @@ def island_seed(seed: int | np.random.SeedSequence, i: int) -> np.random.SeedSeq
     return np.random.SeedSequence(root.entropy, spawn_key=(*root.spawn_key, i), pool_size=root.pool_size)
 
 
-def island_configs(config: ArchipelagoConfig, n: int) -> tuple[list[GAConfig], list[int]]:
-    """Each island's resolved GAConfig for n points, and its op/pulling cycle offset.
+def island_configs(config: ArchipelagoConfig, n: int) -> tuple[list, list[int]]:
+    """Each island's resolved GAConfig (or MemeticConfig) for n points, and its op/pulling cycle offset.
 
-    The total population is split as evenly as possible (remainders to the first
-    islands); a spec's own population replaces its share.  Islands sharing an
-    initializer continue one another's cycle (offset = the sizes before them).
+    GA: the total population is split as evenly as possible (remainders to the
+    first islands); memetic: every island gets the full population.  A spec's
+    own population replaces its share.  Islands sharing an initializer
+    continue one another's cycle (offset = the sizes before them).
     """
     k = len(config.islands)
+    if config.algorithm == "memetic":
+        configs, offsets, used = [], [], {}
+        for spec in config.islands:
+            c = replace(
+                config.memetic,
+                init=spec.init,
+                mutation=spec.mutation,
+                population=spec.population if spec.population is not None else config.memetic.population,
+                generations=config.generations if config.generations is not None else config.memetic.generations,
+                target=config.target,
+            ).resolved(n)
+            configs.append(c)
+            offsets.append(used.get(spec.init, 0))
+            used[spec.init] = used.get(spec.init, 0) + c.population
+        return configs, offsets
     total = config.population if config.population is not None else (40 if n <= 15 else 50)
     base, extra = divmod(total, k)
     generations = 20 * n if config.generations is None else config.generations
@@ -203,6 +236,7 @@ def run_archipelago(
     executor: str = "local",
     on_generation: Callable[[dict], None] | None = None,
     engine: str | None = None,
+    deadline: float | None = None,
 ) -> ArchipelagoResult:
     """Run the island model on ``points`` and return the best tetrahedralization found (verified).
 
@@ -212,6 +246,8 @@ def run_archipelago(
     of each island, then per epoch island by island.  Everything but timings
     is the same under both executors for the same seed.  ``engine`` (see
     :mod:`mintet.engine`) is resolved here and passed to every island.
+    ``deadline`` (a time.monotonic() value) ends the run at the first epoch
+    boundary after it: an anytime budget, so the result then depends on speed.
     """
     if executor not in EXECUTORS:
         raise InputError(f"unknown executor {executor!r}; choose from: {', '.join(EXECUTORS)}")
@@ -221,8 +257,11 @@ def run_archipelago(
     n, k = problem.n, len(config.islands)
     configs, offsets = island_configs(config, n)
     generations = configs[0].generations
-    inbound = sources(topology_edges(config.topology, k), k)
+    random_topology = config.topology == "random"
+    inbound = None if random_topology else sources(topology_edges(config.topology, k), k)
     seeds = [island_seed(seed, i) for i in range(k)]
+    # The random topology's draws come from child k of the run's seed (islands use 0..k-1).
+    topology_rng = np.random.default_rng(island_seed(seed, k))
     target = config.target
     history: list[dict] = []
     best_seen = [None] * k
@@ -246,13 +285,19 @@ def run_archipelago(
         gen = 0
         out: list[list] = [[] for _ in range(k)]  # each island's emigrants from the last epoch
         while gen < generations and not reached():
+            if deadline is not None and time.monotonic() >= deadline:
+                break
             step = min(config.interval, generations - gen)
+            if random_topology:
+                inbound = sources(random_edges(topology_rng, k), k)
             incoming = [[t for s in inbound[i] for t in out[s]] for i in range(k)]
             results = pool.call("epoch", [(incoming[i], step, config.migrants) for i in range(k)])
             for rows, _ in results:
                 record(rows)
             out = [emigrants for _, emigrants in results]
             gen += step
+            if not any(rows for rows, _ in results):
+                break  # every island has stopped (target, budget or convergence)
         reports = pool.call("report", [()] * k)
     finally:
         pool.close()

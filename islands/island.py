@@ -18,6 +18,7 @@ import numpy as np
 
 from mintet.engine import chromosome, resolve_engine
 from mintet.ga import GAConfig, initial_population, make_population
+from mintet.memetic import MemeticConfig, MemeticPopulation
 from mintet.problem import prepare
 from mintet.rngs import Stream
 
@@ -47,9 +48,10 @@ TetList = list[list[int]]
 
 
 class Island:
-    """A population of one GA configuration on one point set, driven from outside.
+    """A population of one algorithm on one point set, driven from outside.
 
-    ``config`` is resolved for n points (init, mutation, population, generations
+    ``config`` is a GAConfig (the paper's GA) or a MemeticConfig (the memetic
+    algorithm); it is resolved for n points (init, mutation, population, generations
     and target are all taken from it); ``seed`` (int or SeedSequence) is the
     island's whole randomness; ``offset`` starts the op/pulling cycle elsewhere
     so that two islands with the same initializer do not start identical;
@@ -57,7 +59,8 @@ class Island:
     actors do not depend on their own environment.
     """
 
-    def __init__(self, points, config: GAConfig, seed, *, index: int = 0, offset: int = 0, engine: str | None = None):
+    def __init__(self, points, config: GAConfig | MemeticConfig, seed, *, index: int = 0, offset: int = 0,
+                 engine: str | None = None):
         t0 = time.perf_counter()
         self.index = index
         self.engine = resolve_engine(engine)
@@ -65,7 +68,10 @@ class Island:
         self.config = config.resolved(self.problem.n)
         stream = Stream(np.random.default_rng(seed))
         members = initial_population(self.problem, self.config.init, self.config.population, stream, offset, self.engine)
-        self.population = make_population(self.problem, self.config, stream, members, engine=self.engine)
+        if isinstance(self.config, MemeticConfig):
+            self.population = MemeticPopulation(self.problem, self.config, stream, members, engine=self.engine)
+        else:
+            self.population = make_population(self.problem, self.config, stream, members, engine=self.engine)
         self._arrived = 0  # migrants accepted since the last generation: reported in the next row
         zero = dict(flips_23=0, flips_32=0, crossovers=0)
         self._initial = self._row(self.population.stats(**zero), time.perf_counter() - t0)
@@ -90,7 +96,7 @@ class Island:
         rows = []
         pop = self.population
         for _ in range(k):
-            if self.done() or pop.generation >= self.config.generations:
+            if self.done() or pop.generation >= self.config.generations or self.converged():
                 break
             t0 = time.perf_counter()
             stats = pop.step()
@@ -138,6 +144,11 @@ class Island:
     def done(self) -> bool:
         """Has the island's best reached the target?"""
         return self.population.done()
+
+    def converged(self) -> bool:
+        """Has the island stopped improving (memetic islands only)?"""
+        conv = getattr(self.population, "converged", None)
+        return bool(conv and conv())
 
 
 def remote_island(**options) -> ActorClass:

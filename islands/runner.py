@@ -195,6 +195,25 @@ def _run_islands(job: Job, problem: Problem):
     return res.best, _search_fields(res, one), gens
 
 
+def _run_memetic(job: Job, problem: Problem):
+    from mintet.memetic import MemeticConfig
+
+    from .archipelago import ArchipelagoConfig, IslandSpec, run_archipelago
+
+    p = job.params
+    specs = tuple(IslandSpec(s["init"], s["mutation"], s["population"]) for s in p["islands"])
+    cfg = ArchipelagoConfig(
+        islands=specs, topology=p["topology"], interval=p["interval"], migrants=p["migrants"],
+        generations=p["generations"], target=p["target"], algorithm="memetic", memetic=MemeticConfig(**p["memetic"]),
+    )
+    # In-process inside this job: the suite's parallelism is across jobs.
+    res = run_archipelago(problem.points, cfg, seed=job.method_seed, executor="local")
+    gens = [_gen_row(job, r, int(r["island"]), r.get("init"), r.get("seconds")) for r in res.history]
+    inits = sorted({s["init"] for s in p["islands"]})
+    one = min(one_baseline(problem, init, job.method_seed).internal_edges for init in inits)
+    return res.best, _search_fields(res, one), gens
+
+
 def _run_local_search(job: Job, problem: Problem):
     from mintet.localsearch import local_search
 
@@ -238,6 +257,8 @@ def execute_job(job: Job) -> tuple[dict, list[dict]]:
             T, fields, gens = _run_ga(job, problem)
         elif job.method_kind == "islands":
             T, fields, gens = _run_islands(job, problem)
+        elif job.method_kind == "memetic":
+            T, fields, gens = _run_memetic(job, problem)
         elif job.method_kind == "local_search":
             T, fields, gens = _run_local_search(job, problem)
         elif job.method_kind == "exact":

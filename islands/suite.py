@@ -30,6 +30,12 @@ Kinds and their keys:
   population=...}, ...]``, ``topology``, ``interval``, ``migrants``,
   ``generations`` (default: the GA's, per island), ``population`` (TOTAL,
   default: one GA run's), ``ga = {...}`` (GAConfig fields), ``target``.
+- ``memetic``: memetic islands (:mod:`mintet.memetic`, each island a full
+  population): ``islands`` (default pulling, rp, op), ``topology`` (ring,
+  complete, random, none), ``interval`` (generations per epoch, default 2),
+  ``migrants``, ``generations`` (per island), ``target`` and ``memetic = {...}``
+  (population, improve, t_hot, t_cold, crossover_rate, restart, restart_hot,
+  patience; defaults sized by n).
 - ``baseline``: ``baseline = "rp" | "op" | "pulling" | "delaunay"``, ``report =
   "best" | "one"`` (which of the two figures ``best`` holds), ``population``
   (size of the initial population whose best chromosome is ``baseline_best``;
@@ -81,16 +87,21 @@ __all__ = [
     "resolve_params",
 ]
 
-METHOD_KINDS = ("ga", "islands", "baseline", "local_search", "exact")
+METHOD_KINDS = ("ga", "islands", "memetic", "baseline", "local_search", "exact")
 
 _GA_FIELDS = tuple(f.name for f in dataclasses.fields(GAConfig))
 # ArchipelagoConfig's fields, spelled out so a suite loads (and its typos are
 # caught) even where islands.archipelago cannot be imported.
 _ISLANDS_FIELDS = ("islands", "topology", "interval", "migrants", "generations", "population", "ga", "target")
 _ISLAND_SPEC_FIELDS = ("init", "mutation", "population")
+_MEMETIC_ISLANDS_FIELDS = ("islands", "topology", "interval", "migrants", "generations", "memetic", "target")
+# MemeticConfig's settings a suite may give (init, mutation and target come from the islands).
+_MEMETIC_FIELDS = ("population", "generations", "improve", "t_hot", "t_cold", "crossover_rate", "restart",
+                   "restart_hot", "patience")
 _ALLOWED = {
     "ga": set(_GA_FIELDS),
     "islands": set(_ISLANDS_FIELDS),
+    "memetic": set(_MEMETIC_ISLANDS_FIELDS),
     "baseline": {"baseline", "report", "population"},
     "local_search": {"init", "flips", "target", "kick", "restart", "block"},
     "exact": {"time_limit"},
@@ -276,7 +287,11 @@ def parse_suite(text: str, source: str = "<string>", default_name: str = "suite"
         allowed = _ALLOWED[kind]
         if allowed is not None:
             _unknown(f"{w} ({kind})", params, allowed)
-        if kind == "islands":
+        if kind == "memetic" and "memetic" in params:
+            if not isinstance(params["memetic"], dict):
+                raise InputError(f"{w}: memetic must be a table of memetic settings")
+            _unknown(f"{w}: memetic", params["memetic"], _MEMETIC_FIELDS)
+        if kind in ("islands", "memetic"):
             if "ga" in params:
                 if not isinstance(params["ga"], dict):
                     raise InputError(f"{w}: ga must be a table of GAConfig fields")
@@ -348,6 +363,30 @@ def resolve_params(suite: Suite, method: Method, n: int, optimum: int | None = N
             _int("islands: generations", out["generations"], 0)
             _int("islands: population", out["population"], 1)
             return out
+        if method.kind == "memetic":
+            from mintet.memetic import MemeticConfig
+
+            target = p.get("target", suite_ga.get("target", optimum if optimum is not None else 0))
+            specs = p.get("islands", MEMETIC_ISLANDS)
+            islands = [{"init": s.get("init"), "mutation": s.get("mutation", "random"), "population": s.get("population")}
+                       for s in specs]
+            mem = MemeticConfig(**p.get("memetic", {}))
+            for s in islands:
+                dataclasses.replace(mem, init=s["init"]).resolved(n)  # validates
+            resolved = mem.resolved(n)
+            out = {
+                "islands": islands,
+                "topology": p.get("topology", "ring"),
+                "interval": p.get("interval", 2),
+                "migrants": p.get("migrants", 1),
+                "generations": p.get("generations", resolved.generations),
+                "memetic": {k: getattr(resolved, k) for k in _MEMETIC_FIELDS},
+                "target": target,
+            }
+            _int("memetic: interval", out["interval"], 1)
+            _int("memetic: migrants", out["migrants"], 0)
+            _int("memetic: generations", out["generations"], 0)
+            return out
         if method.kind == "baseline":
             name = p.get("baseline")
             if name not in BASELINES:
@@ -384,6 +423,11 @@ def resolve_params(suite: Suite, method: Method, n: int, optimum: int | None = N
     except TypeError as exc:  # e.g. a string where GAConfig compares numbers
         raise InputError(f"bad parameter: {exc}") from None
     raise InputError(f"unknown method kind {method.kind!r}")
+
+
+# The default memetic islands: the max-degree pulling is in the first one's initial
+# population, so a memetic run never ends worse than that pulling.
+MEMETIC_ISLANDS = [{"init": "pulling"}, {"init": "rp"}, {"init": "op"}]
 
 
 def instance_id(kind: str, n: int, set_index: int) -> str:

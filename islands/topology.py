@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from mintet.errors import InputError
 
-__all__ = ["TOPOLOGIES", "Edges", "topology_edges", "sources"]
+__all__ = ["TOPOLOGIES", "Edges", "topology_edges", "random_edges", "sources"]
 
-TOPOLOGIES = ("ring", "complete", "none")
+TOPOLOGIES = ("ring", "complete", "random", "none")
 
 Edges = tuple[tuple[int, int], ...]
 
@@ -20,10 +20,14 @@ def topology_edges(topology: str | tuple | list, k: int) -> Edges:
     """The directed edges of ``topology`` on k islands, sorted.
 
     "ring": i -> i+1 (mod k); "complete": every ordered pair; "none": no edges;
-    or an explicit collection of (src, dst) pairs, validated (indices in 0..k-1,
-    no self-loops; duplicates collapse).
+    "random": drawn anew every epoch (:func:`random_edges`; here, for
+    validation, the complete graph it draws from); or an explicit collection
+    of (src, dst) pairs, validated (indices in 0..k-1, no self-loops;
+    duplicates collapse).
     """
     if isinstance(topology, str):
+        if topology == "random":
+            topology = "complete"
         if topology == "ring":
             pairs = {(i, (i + 1) % k) for i in range(k)} if k > 1 else set()
         elif topology == "complete":
@@ -53,3 +57,10 @@ def sources(edges: Edges, k: int) -> list[tuple[int, ...]]:
     for src, dst in edges:
         out[dst].append(src)
     return [tuple(sorted(s)) for s in out]
+
+
+def random_edges(rng, k: int) -> Edges:
+    """One epoch of the random topology: every island sends to one other island, uniformly."""
+    if k < 2:
+        return ()
+    return tuple(sorted((i, (i + 1 + int(rng.integers(0, k - 1))) % k) for i in range(k)))

@@ -347,6 +347,17 @@ def test_ray_executor_matches_local_with_complete_topology_and_stopping(ray_clus
     assert _untimed(rows_remote) == _untimed(rows_local)
 
 
+@pytest.mark.ray
+def test_memetic_islands_on_ray_match_local(ray_cluster):
+    from test_memetic import memetic_islands
+
+    points = sphere(18, 8)
+    cfg = memetic_islands(topology="random")
+    local = run_archipelago(points, cfg, seed=12, executor="local")
+    remote = run_archipelago(points, cfg, seed=12, executor="ray")
+    assert _comparable(remote) == _comparable(local)
+
+
 def test_importing_the_island_model_does_not_import_ray():
     import subprocess
     import sys

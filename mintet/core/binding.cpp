@@ -231,6 +231,26 @@ NB_MODULE(_core, m) {
            "members"_a, "elitism"_a, "crossover_rate"_a, "mutation_rate"_a, "flip_rate"_a, "ranking"_a,
            "region_limit"_a, "target"_a, "rng"_a)
       .def("step", [](Population& p) { return stats_dict(p.step()); })
+      .def("memetic_step",
+           [](Population& p, int64_t improve, double t_hot, double t_cold, double crossover_rate, int restart,
+              double restart_hot) {
+             if (!(t_hot > 0) || !(t_cold > 0) || !(restart_hot > 0))
+               throw std::invalid_argument("temperatures must be positive");
+             MemeticParams mp{improve, t_hot, t_cold, crossover_rate, restart, restart_hot};
+             return stats_dict(memetic_step(p, mp));
+           },
+           "improve"_a, "t_hot"_a, "t_cold"_a, "crossover_rate"_a, "restart"_a, "restart_hot"_a)
+      .def("improve_all",
+           [](Population& p, int64_t steps, double t0, double t1) {
+             // Anneal every member once (an initial population of local optima).
+             for (size_t i = 0; i < p.members.size(); ++i) {
+               AnnealResult r = anneal(p.clone(*p.members[i]), p.rng, steps, t0, t1, p.params.target);
+               p.set_member(i, r.best);
+             }
+             p.note_best_public();
+           },
+           "steps"_a, "t0"_a, "t1"_a)
+      .def_ro("restarts", &Population::restarts)
       .def("stats", [](const Population& p) { return stats_dict(p.stats()); })
       .def("ranking", &Population::ranking)
       .def("emigrants", &Population::emigrants)
@@ -242,6 +262,15 @@ NB_MODULE(_core, m) {
       .def_ro("best_ever", &Population::best_ever)
       .def_ro("best_generation", &Population::best_generation)
       .def_ro("migrants_in", &Population::migrants_in);
+
+  m.def("anneal",
+        [](const Tetra& start, Rng& rng, int64_t steps, double t0, double t1, int64_t target) {
+          if (!(t0 > 0) || !(t1 > 0)) throw std::invalid_argument("temperatures must be positive");
+          AnnealResult r = anneal(std::make_shared<Tetra>(start), rng, steps, t0, t1, target);
+          return nb::make_tuple(r.best, r.best_at, r.steps);
+        },
+        "start"_a, "rng"_a, "steps"_a, "t0"_a, "t1"_a, "target"_a = 0,
+        "Simulated annealing (rejection-free) from a copy of start: (best, step it was reached, steps made).");
 
   m.def("local_search",
         [](const Tetra& start, Rng& rng, int64_t flips, int kick, int restart, int block, int64_t target) {

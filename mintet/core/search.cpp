@@ -1,6 +1,7 @@
 #include "search.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 namespace mintet {
@@ -279,6 +280,128 @@ LocalSearchResult local_search(const Tetra& start, Rng& rng, int64_t flips, int 
   if (n23 || n32) row(rows + 1, n23, n32);
   res.flips = done;
   return res;
+}
+
+// -- simulated annealing -------------------------------------------------------
+
+AnnealResult anneal(TetraPtr cur, Rng& rng, int64_t steps, double t0, double t1, int64_t target, Cloner clone,
+                    void* ctx) {
+  AnnealResult res;
+  TetraPtr best;  // the best state once the chain has left it (else cur is the best)
+  int64_t best_e = cur->internal_edges();
+  bool cur_is_best = true;  // the best is copied lazily, just before leaving it uphill
+  const double ratio = steps > 0 ? std::log(t1 / t0) / double(steps) : 0.0;
+  int64_t s = 0;
+  for (; s < steps; ++s) {
+    if (target >= 0 && best_e <= target) break;
+    const double up = std::exp(-1.0 / (t0 * std::exp(ratio * double(s))));
+    const double k32 = double(cur->c32.size());
+    const double kn = double(cur->c22.size() + cur->c44.size());
+    const double total = k32 + kn + up * double(cur->c23.size());
+    if (total <= 0) break;
+    const double u = rng.random() * total;
+    if (u < k32) {
+      Cand32 c = cur->c32[size_t(rng.below(int64_t(cur->c32.size())))];
+      cur->flip32(c);
+      ++res.flips_32;
+    } else if (u < k32 + kn) {
+      size_t i = size_t(rng.below(int64_t(cur->c22.size() + cur->c44.size())));
+      if (i < cur->c22.size()) {
+        CandN c = cur->c22[i];
+        cur->flip22(c);
+      } else {
+        CandN c = cur->c44[i - cur->c22.size()];
+        cur->flip44(c);
+      }
+    } else {
+      if (cur_is_best) {
+        if (best)
+          *best = *cur;
+        else
+          best = clone(*cur, ctx);
+        cur_is_best = false;
+      }
+      Cand23 c = cur->c23[size_t(rng.below(int64_t(cur->c23.size())))];
+      cur->flip23(c);
+      ++res.flips_23;
+    }
+    const int64_t e = cur->internal_edges();
+    if (e < best_e) {
+      best_e = e;
+      res.best_at = s + 1;
+      cur_is_best = true;
+    }
+  }
+  res.best = cur_is_best ? cur : best;
+  res.steps = s;
+  return res;
+}
+
+// -- the memetic algorithm -----------------------------------------------------
+
+GenStats memetic_step(Population& pop, const MemeticParams& mp) {
+  const size_t size = pop.members.size();
+  Rng& rng = pop.rng;
+  auto cloner = [](const Tetra& t, void* self) { return static_cast<Population*>(self)->clone(t); };
+  auto tournament = [&]() {
+    size_t i = size_t(rng.below(int64_t(size))), j = size_t(rng.below(int64_t(size)));
+    return pop.fit[j] < pop.fit[i] ? j : i;
+  };
+  const int64_t target = pop.params.target;
+  int64_t n23 = 0, n32 = 0, attempts = 0, effective = 0;
+  const size_t a = tournament(), b = tournament();
+  std::vector<TetraPtr> kids;
+  if (size >= 2 && a != b && rng.random() < mp.crossover_rate) {
+    ++attempts;
+    Crossed x = crossover(pop.members[a], pop.members[b], rng, pop.params.region_limit, cloner, &pop);
+    effective += x.effective;
+    kids = {x.child1, x.child2};
+  } else {
+    kids = {pop.clone(*pop.members[a])};
+  }
+  const int64_t before = pop.best_ever->internal_edges();
+  for (TetraPtr& kid : kids) {
+    AnnealResult r = anneal(kid, rng, mp.improve, mp.t_hot, mp.t_cold, target, cloner, &pop);
+    n23 += r.flips_23;
+    n32 += r.flips_32;
+    kid = r.best;
+    // Replacement: distinct chromosomes only; the best member is never replaced.
+    bool present = false;
+    for (const auto& m : pop.members) present |= m->zkey == kid->zkey;
+    if (present) continue;
+    size_t keep = size_t(std::min_element(pop.fit.begin(), pop.fit.end()) - pop.fit.begin());
+    int64_t worst = -1;
+    size_t at = 0;
+    for (size_t i = 0; i < size; ++i)
+      if (i != keep && pop.fit[i] >= worst) {
+        worst = pop.fit[i];
+        at = i;
+      }
+    if (size == 1) {
+      if (kid->internal_edges() <= pop.fit[0]) pop.set_member(0, kid);
+    } else if (kid->internal_edges() <= worst) {
+      pop.set_member(at, kid);
+    }
+  }
+  ++pop.generation;
+  pop.note_best_public();
+  pop.stale = pop.best_ever->internal_edges() < before ? 0 : pop.stale + 1;
+  if (mp.restart > 0 && pop.stale >= mp.restart && size > 1) {
+    // Restart: every member but the best anneals again from the best, starting hot.
+    size_t keep = size_t(std::min_element(pop.fit.begin(), pop.fit.end()) - pop.fit.begin());
+    for (size_t i = 0; i < size; ++i) {
+      if (i == keep) continue;
+      AnnealResult r = anneal(pop.clone(*pop.members[keep]), rng, mp.improve, mp.restart_hot, mp.t_cold, target,
+                              cloner, &pop);
+      n23 += r.flips_23;
+      n32 += r.flips_32;
+      pop.set_member(i, r.best);
+    }
+    pop.note_best_public();
+    pop.stale = 0;
+    ++pop.restarts;
+  }
+  return pop.stats(n23, n32, effective, attempts);
 }
 
 }  // namespace mintet

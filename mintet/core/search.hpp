@@ -71,6 +71,10 @@ class Population {
   TetraPtr best_ever;
   int64_t best_generation = 0;
   int64_t migrants_in = 0;
+  int64_t stale = 0;     // memetic generations since the last new best
+  int64_t restarts = 0;
+
+  void note_best_public() { note_best(); }
 
  private:
   void note_best();
@@ -93,5 +97,36 @@ struct LocalSearchResult {
 // next descent; every `restart` kicks without improvement back to the best.
 LocalSearchResult local_search(const Tetra& start, Rng& rng, int64_t flips, int kick, int restart, int block,
                                int64_t target);
+
+struct AnnealResult {
+  TetraPtr best;
+  int64_t best_at = 0;  // step at which the best was first held
+  int64_t steps = 0;
+  int64_t flips_23 = 0, flips_32 = 0;
+};
+
+// Simulated annealing on the internal-edge count, as a rejection-free chain:
+// each step makes one flip, a 3-2 (or count-neutral 2-2 / 4-4) with weight 1
+// and a 2-3 with weight exp(-1 / temperature); the temperature falls
+// geometrically from t0 to t1 over `steps`.  Stops early at `target` (< 0: never).
+// `cur` is walked in place; the best state seen is returned (possibly `cur`).
+AnnealResult anneal(TetraPtr cur, Rng& rng, int64_t steps, double t0, double t1, int64_t target,
+                    Cloner clone = plain_clone, void* ctx = nullptr);
+
+// The memetic algorithm's settings (see memetic_step).
+struct MemeticParams {
+  int64_t improve = 20000;      // annealing steps per offspring
+  double t_hot = 0.6, t_cold = 0.08;
+  double crossover_rate = 0.5;  // SUB crossover of two tournament winners, else a copy of one
+  int restart = 0;              // generations without a new best before the others restart (0: never)
+  double restart_hot = 1.5;     // their annealing starts this hot, from the best
+};
+
+// One memetic generation on `pop`: two binary-tournament parents, SUB crossover
+// (or a copy), every child improved by annealing, each child replacing the worst
+// non-best member if it is no worse and not already present (distinct
+// chromosomes keep the population diverse); after `restart` generations without
+// a new best, every member but the best restarts from a hot anneal of the best.
+GenStats memetic_step(Population& pop, const MemeticParams& mp);
 
 }  // namespace mintet
