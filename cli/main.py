@@ -133,47 +133,64 @@ class _Progress:
 
 @cli.command()
 @click.argument("points", type=click.Path(dir_okay=False))
+@click.option("--method", type=click.Choice(["memetic", "islands", "ga", "local-search"]), default="memetic",
+              show_default=True, help="memetic islands (the strongest search), the paper's GA as islands, the "
+              "paper's GA, or descent with kicks")
+@click.option("--time", "seconds", type=click.FloatRange(min=0, min_open=True),
+              help="anytime budget in seconds (memetic, islands): search until then, printing each improvement")
+@click.option("--islands", "islands", type=click.IntRange(min=1), default=3, show_default=True,
+              help="number of islands (memetic, islands); initializers cycle pulling, rp, op")
+@click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
+              help="run the islands as Ray actors on a private local Ray with this many CPUs (1: in-process)")
+@click.option("--prove", type=click.Choice(["auto", "yes", "no"]), default="auto", show_default=True,
+              help="check optimality with the exact solver (auto: n <= 40)")
 @click.option("--init", type=click.Choice(["rp", "op", "pulling", "islands"]), default="rp", show_default=True,
-              help="initializer of the population, or the three-island archipelago")
+              help="ga / local-search: the initializer (islands: the same as --method islands)")
 @click.option("--mutation", type=click.Choice(["random", "ranking"]), default="random", show_default=True)
-@click.option("--population", type=click.IntRange(min=1), help="population size [40 if n <= 15, else 50]")
-@click.option("--generations", type=click.IntRange(min=0), help="generation budget [20 n]")
+@click.option("--population", type=click.IntRange(min=1), help="ga: population size [40 if n <= 15, else 50]")
+@click.option("--generations", type=click.IntRange(min=0), help="ga: generation budget [20 n]")
 @click.option("--crossover-rate", type=click.FloatRange(0, 1), default=0.05, show_default=True)
 @click.option("--elitism", type=click.IntRange(min=0), default=1, show_default=True)
 @click.option("--mutation-rate", type=click.FloatRange(0, 1), default=0.7, show_default=True)
 @click.option("--flip-rate", type=click.FloatRange(0, 1), default=0.5, show_default=True, help="P(3-2 flip) per mutation")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False), help="result JSON")
-def solve(points, init, mutation, population, generations, crossover_rate, elitism, mutation_rate, flip_rate, seed, out) -> None:
-    """Run the genetic algorithm on POINTS and report the best tetrahedralization."""
-    from mintet.ga import GAConfig, evolve
+def solve(points, method, seconds, islands, workers, prove, init, mutation, population, generations, crossover_rate,
+          elitism, mutation_rate, flip_rate, seed, out) -> None:
+    """Find a tetrahedralization of POINTS with few tetrahedra (never worse than the max-degree pulling by default)."""
+    from islands.solve import solve as run_solve
+    from mintet.ga import GAConfig
     from mintet.results import result_dict, write_json
 
+    if init == "islands":
+        method, init = "islands", "rp"
     problem = _load(points)
-    cfg = GAConfig(
-        generations=generations, population=population, crossover_rate=crossover_rate, elitism=elitism,
-        mutation_rate=mutation_rate, flip_rate=flip_rate, mutation=mutation, init="rp" if init == "islands" else init,
-    ).resolved(problem.n)
-    progress = _Progress(cfg.generations, "solve")
-    try:
-        if init == "islands":
-            from islands.archipelago import ArchipelagoConfig, run_archipelago
-
-            r = run_archipelago(problem, ArchipelagoConfig(generations=cfg.generations, population=population, ga=cfg),
-                                seed, executor="local", on_generation=progress)
-        else:
-            r = evolve(problem, cfg, seed, callback=progress)
-    finally:
-        progress.close()
+    ga = GAConfig(generations=generations, population=population, crossover_rate=crossover_rate, elitism=elitism,
+                  mutation_rate=mutation_rate, flip_rate=flip_rate, mutation=mutation, init=init)
+    ga.resolved(problem.n)  # validates before anything runs
     n = problem.n
-    click.echo(f"initial best: {r.initial_best} internal edges ({r.initial_best + n - 3} tetrahedra)")
-    click.echo(f"final best:   {r.internal_edges} internal edges ({r.tetrahedra} tetrahedra), "
-               f"first reached in generation {r.best_generation} of {r.generations}")
-    click.echo(f"time: {r.seconds:.2f} s  (n={n}, {init}, {mutation} mutation, seed {seed}; verified)")
+
+    def improved(t: float, e: int, island: int) -> None:
+        if seconds is not None:
+            click.echo(f"{t:8.2f} s  best {e} internal edges ({e + n - 3} tetrahedra)  [island {island}]")
+
+    r = run_solve(problem, method, seed, seconds, islands, workers, ga, prove, on_improvement=improved)
+    e, t = r.best.internal_edges, r.best.tetrahedra
+    click.echo(f"{method}: n={n}  tetrahedra={t}  internal_edges={e}  ({r.seconds:.2f} s, seed {seed}, verified)")
+    click.echo(f"initial best {r.initial_best + n - 3} tetrahedra; max-degree pulling {r.pulling + n - 3}")
+    if r.proven is True:
+        click.echo(f"proven optimal: every tetrahedralization has at least {r.lower_bound} tetrahedra (exact solver, "
+                   f"{r.details['prove_seconds']:.2f} s)")
+    elif r.proven is False:
+        click.echo(f"not proven: the exact solver's lower bound is {r.lower_bound} tetrahedra "
+                   f"(gap {t - r.lower_bound})")
+    else:
+        click.echo("not proven optimal (no proof attempted; --prove yes runs the exact solver)")
     if out:
-        write_json(out, result_dict(r.best, f"ga_{init}_{mutation}", seed, initial_best=r.initial_best,
-                                    best_generation=r.best_generation, generations=r.generations,
-                                    seconds=r.seconds, config=cfg.to_dict()))
+        write_json(out, result_dict(r.best, method, seed, seconds=r.seconds, initial_best=r.initial_best,
+                                    pulling=r.pulling, proven=r.proven, lower_bound=r.lower_bound,
+                                    generations=r.generations, **{k: v for k, v in r.details.items()
+                                                                   if k != "config"}, config=r.details.get("config")))
 
 
 from cli.run import run as _run  # noqa: E402

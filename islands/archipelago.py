@@ -199,14 +199,14 @@ class _Local:
 class _Ray:
     """The islands as one Ray actor each; a call runs on all of them in parallel."""
 
-    def __init__(self, points, configs, seeds, offsets, engine):
+    def __init__(self, points, configs, seeds, offsets, engine, workers=None):
         import ray
 
         self.ray = ray
         self.started = not ray.is_initialized()
         if self.started:
             # address="local": a bare ray.init() would join any other Ray running on this machine.
-            ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False)
+            ray.init(address="local", num_cpus=workers or 2, include_dashboard=False, log_to_driver=False)
         self.actors = []
         try:
             cls = remote_island()
@@ -237,6 +237,7 @@ def run_archipelago(
     on_generation: Callable[[dict], None] | None = None,
     engine: str | None = None,
     deadline: float | None = None,
+    workers: int | None = None,
 ) -> ArchipelagoResult:
     """Run the island model on ``points`` and return the best tetrahedralization found (verified).
 
@@ -248,6 +249,7 @@ def run_archipelago(
     :mod:`mintet.engine`) is resolved here and passed to every island.
     ``deadline`` (a time.monotonic() value) ends the run at the first epoch
     boundary after it: an anytime budget, so the result then depends on speed.
+    ``workers``: the CPUs of the local Ray started for executor "ray" (default 2).
     """
     if executor not in EXECUTORS:
         raise InputError(f"unknown executor {executor!r}; choose from: {', '.join(EXECUTORS)}")
@@ -279,7 +281,10 @@ def run_archipelago(
         # Islands stop themselves at the target; a row shows when any did.
         return target is not None and any(b <= target for b in best_seen)
 
-    pool = (_Ray if executor == "ray" else _Local)(problem.points, configs, seeds, offsets, engine)
+    if executor == "ray":
+        pool = _Ray(problem.points, configs, seeds, offsets, engine, workers)
+    else:
+        pool = _Local(problem.points, configs, seeds, offsets, engine)
     try:
         record(pool.call("initial", [()] * k))
         gen = 0

@@ -1,0 +1,141 @@
+"""``mintet solve``'s one function: the strongest search by default, any method by name, an anytime budget.
+
+:func:`solve` runs one method on one point set and says how good the result
+is: the max-degree pulling beside it, and, where the exact solver is cheap
+(``prove``), whether the count is proven optimal.
+
+- ``memetic`` (default): memetic islands (:mod:`mintet.memetic`); island 0
+  starts from the max-degree pulling, so the result is never worse than it.
+- ``islands``: the paper's GA as an island model (rp, op, pulling islands).
+- ``ga``: the paper's genetic algorithm (Chen, Hsieh and Wang), its settings.
+- ``local-search``: descent with tabu kicks, the GA's flip budget.
+
+``seconds`` makes the memetic and island searches anytime: they run until
+the deadline (checked between epochs) instead of stopping on convergence, so
+their result then depends on the machine's speed.  ``workers`` > 1 runs the
+islands as Ray actors on a private local Ray.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+from typing import Callable
+
+from mintet.errors import InputError
+from mintet.ga import GAConfig, evolve
+from mintet.initializers import pulling
+from mintet.localsearch import ga_flip_budget, local_search
+from mintet.memetic import MemeticConfig
+from mintet.problem import prepare
+from mintet.tetra import Tetrahedralization
+
+from .archipelago import ArchipelagoConfig, IslandSpec, run_archipelago
+
+__all__ = ["solve", "Solved", "METHODS", "PROVE_MAX_N"]
+
+METHODS = ("memetic", "islands", "ga", "local-search")
+# "auto" proves results up to this n: the exact solver certifies n = 30 in about
+# a second and n = 50 in tens of seconds on this project's 2-core machine.
+PROVE_MAX_N = 40
+_INITS = ("pulling", "rp", "op")  # the islands' initializers, cycled
+
+
+@dataclass
+class Solved:
+    """What :func:`solve` found, and what is known about it."""
+
+    best: Tetrahedralization
+    method: str
+    seconds: float
+    initial_best: int
+    pulling: int  # internal edges of the max-degree pulling
+    generations: int
+    proven: bool | None = None  # None: no proof attempted
+    lower_bound: int | None = None  # tetrahedra, when a proof was attempted
+    details: dict = field(default_factory=dict)
+
+
+def _specs(k: int, mutation: str) -> tuple[IslandSpec, ...]:
+    if k < 1:
+        raise InputError(f"islands must be at least 1, got {k}")
+    return tuple(IslandSpec(_INITS[i % 3], mutation) for i in range(k))
+
+
+def solve(
+    points,
+    method: str = "memetic",
+    seed: int = 0,
+    seconds: float | None = None,
+    islands: int = 3,
+    workers: int = 1,
+    ga: GAConfig = GAConfig(),
+    prove: str = "auto",
+    on_improvement: Callable[[float, int, int], None] | None = None,
+    memetic: MemeticConfig | None = None,
+) -> Solved:
+    """Run ``method`` on ``points``; the result is verified, compared with pulling and, if cheap, proven.
+
+    ``ga`` carries the paper GA's settings (init, mutation, population,
+    generations, rates) for "ga" and "islands", and the mutation style for
+    the islands' specs.  ``prove``: "auto" (n <= PROVE_MAX_N), "yes", "no".
+    ``on_improvement(seconds, internal_edges, island)`` sees each new best.
+    ``memetic`` overrides the memetic islands' settings (default: MemeticConfig()).
+    """
+    if method not in METHODS:
+        raise InputError(f"unknown method {method!r}; choose from: {', '.join(METHODS)}")
+    if prove not in ("auto", "yes", "no"):
+        raise InputError(f"prove must be auto, yes or no, got {prove!r}")
+    if workers < 1:
+        raise InputError(f"workers must be at least 1, got {workers}")
+    if seconds is not None and not seconds > 0:
+        raise InputError(f"the time budget must be positive seconds, got {seconds}")
+    problem = prepare(points)
+    n = problem.n
+    t0 = time.perf_counter()
+    deadline = None if seconds is None else time.monotonic() + seconds
+    best_seen = [None]
+
+    def watch(row: dict) -> None:
+        if best_seen[0] is None or row["best"] < best_seen[0]:
+            best_seen[0] = row["best"]
+            if on_improvement is not None:
+                on_improvement(time.perf_counter() - t0, row["best"], int(row.get("island", 0)))
+
+    executor = "ray" if workers > 1 else "local"
+    details: dict = {}
+    if method == "memetic":
+        mem = replace(memetic or MemeticConfig(), mutation=ga.mutation)
+        if seconds is not None:  # anytime: run to the deadline, restarting instead of stopping
+            mem = replace(mem, generations=10**9, patience=10**9)
+        cfg = ArchipelagoConfig(islands=_specs(islands, ga.mutation), topology="ring", interval=2, migrants=1,
+                                generations=mem.generations, target=0, algorithm="memetic", memetic=mem)
+        r = run_archipelago(problem, cfg, seed, executor=executor, on_generation=watch, deadline=deadline,
+                            workers=workers)
+        details.update(islands=islands, per_island_best=r.per_island_best, best_island=r.best_island)
+    elif method == "islands":
+        gens = ga.resolved(n).generations if seconds is None else 10**9
+        cfg = ArchipelagoConfig(islands=_specs(islands, ga.mutation), generations=gens,
+                                population=ga.population, ga=ga, target=ga.target)
+        r = run_archipelago(problem, cfg, seed, executor=executor, on_generation=watch, deadline=deadline,
+                            workers=workers)
+        details.update(islands=islands, per_island_best=r.per_island_best, best_island=r.best_island)
+    elif method == "ga":
+        r = evolve(problem, ga, seed, callback=watch)
+        details.update(config=r.config.to_dict())
+    else:
+        r = local_search(problem, ga_flip_budget(ga, n), init=ga.init, seed=seed, callback=watch)
+    best = r.best
+    out = Solved(best=best, method=method, seconds=time.perf_counter() - t0, initial_best=r.initial_best,
+                 pulling=pulling(problem).internal_edges, generations=r.generations, details=details)
+    if prove == "yes" or (prove == "auto" and n <= PROVE_MAX_N):
+        from mintet.exact import solve_exact
+
+        t1 = time.perf_counter()
+        ex = solve_exact(problem, time_limit=60, seed_tets=best.tet_array())
+        out.details["prove_seconds"] = time.perf_counter() - t1
+        out.lower_bound = int(ex.lower_bound)
+        if ex.tetrahedra < best.tetrahedra:  # the proof found better: report the better one
+            out.best = ex.tetrahedralization
+        out.proven = out.lower_bound >= out.best.tetrahedra
+    return out

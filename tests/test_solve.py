@@ -1,0 +1,104 @@
+"""``mintet solve``: the default search is never worse than the max-degree pulling; methods, proof, time budget."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from cli.main import main
+from islands.solve import solve
+from islands.suite import builtin_suites, load_suite
+from mintet.errors import InputError
+from mintet.initializers import pulling
+from mintet.memetic import MemeticConfig
+from mintet.points import generate, sphere, write_points
+from mintet.problem import prepare
+
+TINY = MemeticConfig(population=2, improve=50, generations=1, patience=1)
+
+
+def _suite_instances(max_n: int):
+    for name in builtin_suites():
+        for job in load_suite(name).jobs():
+            if job.n <= max_n:
+                yield job.instance_id, job.kind, job.n, job.points_seed()
+
+
+def test_default_solve_is_never_worse_than_the_max_degree_pulling_on_every_suite_instance():
+    """With the smallest budget there is (the guarantee is structural: island 0 starts from that pulling)."""
+    seen = set()
+    for iid, kind, n, pseed in _suite_instances(60):
+        if iid in seen:
+            continue
+        seen.add(iid)
+        pr = prepare(generate(kind, n, pseed))
+        r = solve(pr, prove="no", memetic=TINY)
+        assert r.best.verify().ok
+        assert r.best.internal_edges <= pulling(pr).internal_edges == r.pulling, iid
+    assert len(seen) > 50
+
+
+def test_paper_ga_is_reachable_and_can_end_worse_than_pulling():
+    pr = prepare(sphere(30, 101))
+    ga = solve(pr, method="ga", prove="no")
+    mem = solve(pr, prove="no")
+    assert mem.best.internal_edges <= mem.pulling
+    assert ga.method == "ga" and ga.details["config"]["generations"] == 600  # the paper's 20 n
+    assert mem.best.internal_edges <= ga.best.internal_edges
+
+
+def test_solve_proves_small_results():
+    r = solve(prepare(sphere(20, 3)))
+    assert r.proven is True and r.lower_bound == r.best.tetrahedra
+    assert solve(prepare(sphere(20, 3)), prove="no").proven is None
+
+
+def test_time_budget_reports_improvements_and_stops(monkeypatch):
+    seen = []
+    r = solve(prepare(sphere(60, 2)), seconds=1.0, prove="no", on_improvement=lambda t, e, i: seen.append((t, e)))
+    assert seen and [e for _, e in seen] == sorted((e for _, e in seen), reverse=True)
+    assert seen[-1][1] == r.best.internal_edges
+    assert r.seconds < 1.0 + 5.0  # the deadline is checked between epochs
+
+
+def test_bad_options_are_one_line_errors():
+    pr = prepare(sphere(10, 0))
+    for kw in (dict(method="sa"), dict(prove="maybe"), dict(workers=0), dict(seconds=-1.0), dict(islands=0)):
+        with pytest.raises(InputError):
+            solve(pr, **kw)
+
+
+def _run(argv) -> int:
+    try:
+        main(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    return 0
+
+
+def test_cli_solve_default_and_methods(tmp_path, capsys):
+    pts = tmp_path / "s.csv"
+    write_points(pts, sphere(24, 5))
+    out = tmp_path / "r.json"
+    assert _run(["solve", str(pts), "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "memetic: n=24" in text and "proven optimal" in text
+    data = json.loads(out.read_text())
+    assert data["method"] == "memetic" and data["proven"] is True and data["tetrahedra"] == data["lower_bound"]
+    assert _run(["verify", str(pts), str(out)]) == 0
+    assert "valid:" in capsys.readouterr().out
+    assert _run(["solve", str(pts), "--method", "local-search", "--prove", "no"]) == 0
+    assert "local-search: n=24" in capsys.readouterr().out
+    assert _run(["solve", str(pts), "--method", "annealing"]) == 2
+    assert "annealing" in capsys.readouterr().err
+
+
+@pytest.mark.ray
+def test_solve_on_ray_workers_matches_in_process():
+    pr = prepare(sphere(24, 9))
+    local = solve(pr, prove="no", memetic=MemeticConfig(population=2, improve=300, generations=4, patience=4))
+    remote = solve(pr, prove="no", workers=2, memetic=MemeticConfig(population=2, improve=300, generations=4,
+                                                                    patience=4))
+    assert sorted(local.best.tets) == sorted(remote.best.tets)
+    assert local.details["per_island_best"] == remote.details["per_island_best"]
