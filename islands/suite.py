@@ -47,6 +47,9 @@ Kinds and their keys:
 - ``exact``: reserved; its jobs are skipped with a note while ``mintet.exact``
   does not exist.
 
+Every method also takes ``max_n``: no jobs for larger instances (e.g. the
+exact method where it would not finish).
+
 Jobs are ordered instance group, size, set, method; ids are
 ``<kind>-n<n>-s<set>/<method>``.  Seeds come from :func:`mintet.seeds.derive`
 with the keys (instance id) for the points and (instance id, method) for the
@@ -286,7 +289,9 @@ def parse_suite(text: str, source: str = "<string>", default_name: str = "suite"
         params = {k: v for k, v in spec.items() if k != "kind"}
         allowed = _ALLOWED[kind]
         if allowed is not None:
-            _unknown(f"{w} ({kind})", params, allowed)
+            _unknown(f"{w} ({kind})", params, allowed | {"max_n"})
+        if "max_n" in params:
+            _int(f"{w}: max_n", params["max_n"], 4)
         if kind == "memetic" and "memetic" in params:
             if not isinstance(params["memetic"], dict):
                 raise InputError(f"{w}: memetic must be a table of memetic settings")
@@ -328,7 +333,7 @@ def resolve_params(suite: Suite, method: Method, n: int, optimum: int | None = N
 
     What is stored in the runs table and what the worker runs are the same dict.
     """
-    p = method.params
+    p = {k: v for k, v in method.params.items() if k != "max_n"}
     suite_ga = suite.ga
     try:
         if method.kind == "ga":
@@ -455,6 +460,8 @@ def expand(suite: Suite) -> tuple[list[Job], list[str]]:
                 seen.add(iid)
                 points_entropy = derive(inst.seed, "points", iid).entropy
                 for m in methods:
+                    if n > m.params.get("max_n", n):
+                        continue
                     ss = derive(inst.seed, iid, m.name)
                     error = None
                     try:
