@@ -91,7 +91,7 @@ def test_builtin_suites_expand_with_stable_ids_and_seeds():
     suite = load_suite("paper-table")
     jobs, notes = expand(suite)
     assert notes == []
-    assert len(jobs) == 4 * 10 * 10  # nine heuristic columns and exact
+    assert len(jobs) == 4 * 10 * 11  # nine heuristic columns, memetic islands and exact
     assert len({j.job_id for j in jobs}) == len(jobs)
     assert jobs[0].job_id == "sphere-n10-s0/rp"
     again = load_suite("paper-table").jobs()
@@ -108,6 +108,8 @@ def test_builtin_suites_expand_with_stable_ids_and_seeds():
         assert [s["init"] for s in isl["islands"]] == ["rp", "op", "pulling"]
         assert by[f"sphere-n{n}-s3/local_search"].params["flips"] == round(0.7 * (pop - 1) * 20 * n)
         assert by[f"sphere-n{n}-s3/rp"].params == {"baseline": "rp", "report": "best", "population": pop}
+        mem = by[f"sphere-n{n}-s3/memetic"].params
+        assert [s["init"] for s in mem["islands"]] == ["pulling", "rp", "op"] and mem["memetic"]["improve"] == max(1000, 100 * n)
     # A job's seeds depend on its own keys only, not on the rest of the suite.
     small = parse_suite(textwrap.dedent("""
         seed = 2002
