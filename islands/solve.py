@@ -4,8 +4,9 @@
 is: the max-degree pulling beside it, and, where the exact solver is cheap
 (``prove``), whether the count is proven optimal.
 
-- ``memetic`` (default): memetic islands (:mod:`mintet.memetic`); island 0
-  starts from the max-degree pulling, so the result is never worse than it.
+- ``memetic`` (default): memetic islands (:mod:`mintet.memetic`), sharing
+  TOTAL_POPULATION members, all started from pullings (island 0 from the
+  max-degree one, so the result is never worse than it).
 - ``islands``: the paper's GA as an island model (rp, op, pulling islands).
 - ``ga``: the paper's genetic algorithm (Chen, Hsieh and Wang), its settings.
 - ``local-search``: descent with tabu kicks, the GA's flip budget.
@@ -38,7 +39,11 @@ METHODS = ("memetic", "islands", "ga", "local-search")
 # "auto" proves results up to this n: the exact solver certifies n = 30 in about
 # a second and n = 50 in tens of seconds on this project's 2-core machine.
 PROVE_MAX_N = 40
-_INITS = ("pulling", "rp", "op")  # the islands' initializers, cycled
+_INITS = ("pulling",)  # the islands' initializer: pulling from different apexes (the cycle continues)
+# Memetic islands share this many members in all (at least one each): K islands
+# then do about the work of one island with K times the population, spread over
+# min(K, cores) cores, so more islands never cost more CPU per generation.
+TOTAL_POPULATION = 12
 
 
 @dataclass
@@ -59,7 +64,7 @@ class Solved:
 def _specs(k: int, mutation: str) -> tuple[IslandSpec, ...]:
     if k < 1:
         raise InputError(f"islands must be at least 1, got {k}")
-    return tuple(IslandSpec(_INITS[i % 3], mutation) for i in range(k))
+    return tuple(IslandSpec(_INITS[i % len(_INITS)], mutation) for i in range(k))
 
 
 def solve(
@@ -88,6 +93,8 @@ def solve(
         raise InputError(f"prove must be auto, yes or no, got {prove!r}")
     if workers < 1:
         raise InputError(f"workers must be at least 1, got {workers}")
+    if islands < 1:
+        raise InputError(f"islands must be at least 1, got {islands}")
     if seconds is not None and not seconds > 0:
         raise InputError(f"the time budget must be positive seconds, got {seconds}")
     problem = prepare(points)
@@ -105,7 +112,7 @@ def solve(
     executor = "ray" if workers > 1 else "local"
     details: dict = {}
     if method == "memetic":
-        mem = replace(memetic or MemeticConfig(), mutation=ga.mutation)
+        mem = replace(memetic or MemeticConfig(population=max(1, TOTAL_POPULATION // islands)), mutation=ga.mutation)
         if seconds is not None:  # anytime: run to the deadline, restarting instead of stopping
             mem = replace(mem, generations=10**9, patience=10**9)
         cfg = ArchipelagoConfig(islands=_specs(islands, ga.mutation), topology="ring", interval=2, migrants=1,
