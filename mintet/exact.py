@@ -61,20 +61,24 @@ exhaustive search over every triangulation of the facets (tests/test_exact.py).
 
 Algorithm
 ---------
-1. Incumbent: the best of all n pullings and a few random peelings (or a
-   given ``seed_tets``).  Euler's t >= n - 3 certifies it at once when it has
-   no internal edge (stacked polytopes).
+1. Incumbent: the best of all n pullings, a few random peelings and a few
+   local searches (or a given ``seed_tets``).  Euler's t >= n - 3 certifies
+   it at once when it has no internal edge (stacked polytopes).
 2. LP relaxation, over x in [0, 1].  The master is solved by HiGHS's
    first-order PDLP (reached through scipy's bundled HiGHS binding;
-   ``linprog``'s interior point is the fallback).  Up to FULL_COLUMNS columns
-   (n <= 100) one master holds every column; above, or with
-   ``columns="cg"``, column generation: a master over the seed's tets, the
-   pullings' and peelings' and every tet with three hull edges, grown by the
-   columns its duals price most negative.  Pricing runs over all C(n, 4)
-   columns in vectorised chunks.  (Measured: column generation's masters grow
-   to 40-60% of all columns on these very degenerate LPs, whatever the
-   stabilisation tried -- box steps, Wentges smoothing, IPM duals -- so up to
-   n = 100 the single master is faster: n = 50 in ~15 s, n = 80 in ~4 min.)
+   ``linprog``'s interior point is the fallback; HiGHS's IPX, HiPO and
+   simplex took over 120 s on a master PDLP solves in 3 s).  Up to
+   FULL_COLUMNS columns one master holds every column; above, or with
+   ``columns="cg"``, column generation: a master over the seeds' tets and
+   every tet with three hull edges, grown by the columns priced most
+   negative, with in-out stabilisation -- the dual with the best exact bound
+   so far is a stability centre, each round evaluates points between it and
+   the master's dual exactly (a pricing scan over all C(n, 4) columns costs
+   ~0.1 s at n = 100) and adds the columns most negative at both.  The loop
+   stops as soon as the bound certifies the incumbent.  (Measured on sphere
+   sets, load ~6 on 2 cores: n = 80 in 28 s with a master of 4% of the
+   columns, where the single master took 180 s and plain column generation
+   154 s; n = 100 in ~2 min.)
 3. Exact bound.  Every dual y (the volume row's dual folded into the triangle
    rows through the identity vol(s)/V = sum_t A[t, s] det(t, o)/(6V)) is
    rounded to dyadic rationals Y / 2**bits; every column's reduced cost
@@ -549,6 +553,8 @@ def _volumes(P: np.ndarray, Q: np.ndarray, V: float) -> np.ndarray:
 # Scalings of a master dual tried when bounding (cheap passes; a dual slightly
 # off dual-feasibility often bounds better scaled down a little).
 _THETAS = (1.0, 0.9999, 0.999, 0.99, 0.97, 0.9, 0.75, 0.5)
+# Points ybar + lam (y - ybar) between the stability centre and a master's dual tried each round.
+_LAMBDAS = (0.7, 0.5, 0.3, 0.15)
 # Largest MIP handed to HiGHS (columns); beyond it the result is not proven.
 _MIP_MAX = 300_000
 
@@ -557,12 +563,10 @@ _MIP_MAX = 300_000
 # the LP master: columns -> HiGHS
 # ---------------------------------------------------------------------------
 
-# Columns per master above which the LP runs as column generation instead of on
-# every column at once.  Measured (see the report in ExactResult's docs): with
-# HiGHS's PDLP solving the master, the full column set beats column generation
-# at every n tried (30..80) -- the generated masters grow to 40-60% of all
-# columns -- so the default keeps n <= 100 (3.9M columns) in one master.
-FULL_COLUMNS = 4_000_000
+# Columns above which "auto" runs column generation instead of one master with
+# every column: stabilised column generation wins from n ~ 30 on (n = 50: 6 s vs
+# 25 s; n = 80: 28 s vs 180 s), the single master is simpler for tiny sets.
+FULL_COLUMNS = 20_000
 PDLP_TOLERANCE = 1e-4
 
 
@@ -761,15 +765,24 @@ def _mip(S: _Space, P: np.ndarray, g: np.ndarray, U: int, deadline: float | None
     return status, tets, (float(dual) if dual is not None else float("nan"))
 
 
-def _best_seed(problem: Problem, rng_seed: int = 0, peelings: int = 8) -> tuple[Tetrahedralization, list]:
-    """The best of all n pullings and a few random peelings, and every tet they use.
+def _best_seed(problem: Problem, rng_seed: int = 0, peelings: int = 8, searches: int = 3,
+               flips_per_point: int = 200) -> tuple[Tetrahedralization, list]:
+    """The best of all n pullings, a few random peelings and a few local searches, and the tets they use.
 
-    (A short GA run does not beat the best pulling at n = 30..100 -- measured --
-    so it is not worth its seconds here; pass ``seed_tets`` to use one.)
+    The bound only certifies an incumbent it exceeds by less than one, so the
+    incumbent should be optimal: the local searches (descent with tabu kicks
+    from the best pulling, through :func:`mintet.localsearch.local_search`)
+    find 3 tets fewer than the best pulling at n = 100 (measured: 182 vs 185),
+    1-2 s each with the Python engine.
     """
+    from .localsearch import local_search
+
     cands = [pulling(problem, v) for v in range(problem.n)]
     rng = np.random.default_rng(rng_seed)
     cands += [random_peeling(problem, rng) for _ in range(peelings)]
+    if problem.n > 12:
+        flips = flips_per_point * problem.n
+        cands += [local_search(problem, flips, init="pulling", seed=k).best for k in range(searches)]
     best = min(cands, key=lambda T: (T.tetrahedra, sorted(T.tets)))
     # Columns: the best few (not all n pullings: a lean master LP solves faster).
     cands.sort(key=lambda T: T.tetrahedra)
@@ -870,29 +883,36 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     all_g = np.flatnonzero(S.signs != 0)
     mode = columns if columns != "auto" else ("full" if S.valid <= FULL_COLUMNS else "cg")
 
-    def price(dual: tuple[np.ndarray, np.ndarray], present=None, k: int = 0):
-        """Exact Lagrangian bound of a dual (y, z) (and of a few scalings of it); the k most negative columns."""
-        y, z = dual
-        best = None
-        for theta in _THETAS:
-            Y, Z, bits = _round_dual(theta * y, theta * z, S)
-            Ye = S.effective(Y, Z)
-            tol = max(1, int((1 << bits) * 1e-9))
-            neg, cand, _ = S.scan(Ye, bits, present, k if theta == 1.0 else 0, tol)
-            num = S.bound_numerator(Ye, bits, neg, Z)
-            b = Fraction(num, 1 << bits)
-            if theta == 1.0:
-                cands = cand
-            if best is None or b > best[0]:
-                best = (b, Y, Z, Ye, bits, num)
-        b, Y, Z, Ye, bits, num = best
+    def bound_of(y: np.ndarray, z: np.ndarray, present=None, k: int = 0):
+        """Exact Lagrangian bound of the float dual (y, z), its exact form, and its k most negative new columns."""
+        Y, Z, bits = _round_dual(y, z, S)
+        Ye = S.effective(Y, Z)
+        tol = max(1, int((1 << bits) * 1e-9))
+        neg, cand, _ = S.scan(Ye, bits, present, k, tol)
+        num = S.bound_numerator(Ye, bits, neg, Z)
+        return Fraction(num, 1 << bits), (Y, Z, Ye, bits, num), cand
+
+    def record(b: Fraction, exact_dual) -> None:
+        Y, Z, Ye, bits, num = exact_dual
         if state["lp"] is None or b > state["lp"]:
             state["lp"], state["fix"] = b, (Ye, bits, num)
             if b > state["bound"]:
                 state["bound"] = b
             if b > euler:
                 state["cert"] = DualCertificate(Y, bits, b, Z if S.n_cells else None)
-        return b, cands
+
+    def price(dual: tuple[np.ndarray, np.ndarray], present=None, k: int = 0):
+        """The best exact bound of a dual (y, z) and a few scalings of it; the k most negative columns at (y, z)."""
+        y, z = dual
+        best = None
+        for theta in _THETAS:
+            b, ex, cand = bound_of(theta * y, theta * z, present, k if theta == 1.0 else 0)
+            if theta == 1.0:
+                cands = cand
+            if best is None or b > best[0]:
+                best = (b, ex, theta)
+        record(best[0], best[1])
+        return best[0], cands, best[2]
 
     # -- the LP relaxation -------------------------------------------------------
     t_lp = time.perf_counter()
@@ -907,7 +927,7 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
         master_cols = len(g)
         if lp.y is not None:
             y = _dense_dual(S, lp, np.zeros(n**3))
-            b, _ = price(y)
+            b, _, _ = price(y)
             converged = lp.status == "optimal"
             log(f"lp ({lp.status}): {lp.objective:.6f} over {len(g)} columns; exact bound {float(b):.6f}")
         if lp.x is not None:
@@ -915,11 +935,18 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
             if np.all(np.abs(lp.x - np.rint(lp.x)) <= 1e-6):
                 lp_integral = accept(S.quads(g[lp.x > 0.5])) or True
     elif mode == "cg":
+        # Column generation with in-out stabilisation: ybar, the dual with the best
+        # exact bound so far, is the stability centre.  Each round prices the
+        # master's dual y and points on the segment from ybar to y (the exact bound
+        # is concave in the dual, and a scan costs ~0.1 s at n = 100, far less than a
+        # master), moves ybar to the best of them, and adds the columns most
+        # negative at y and at ybar.  Rows outside the master keep ybar's values.
         present = np.zeros(S.N, dtype=bool)
         g = np.unique(S.index(np.sort(np.array(pool, dtype=np.int64), axis=1)))
         g = np.union1d(g[S.signs[g] != 0], S.hull_rich(problem, 3))
         present[g] = True
-        center = np.zeros(n**3)
+        ybar: tuple[np.ndarray, np.ndarray] | None = None
+        bbar = None
         k_add = int(min(100_000, 3 * n * n))
         while not certified():
             rem = remaining()
@@ -930,12 +957,22 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
             master_cols = len(gk)
             if lp.y is None:
                 break
-            y = _dense_dual(S, lp, center)
-            b, cand = price(y, present, k_add)
-            if b >= state["lp"]:
-                center = y[0]  # rows outside later masters keep the best dual's values
-            log(f"round {rounds}: master {len(gk)}/{len(g)} columns, lp {lp.objective:.6f} ({lp.status}), "
-                f"bound {float(b):.6f}, best {float(state['lp']):.6f}, new {len(cand)}")
+            y = _dense_dual(S, lp, np.zeros(n**3) if ybar is None else ybar[0])
+            b, cand, theta = price(y, present, k_add)
+            pts = [(b, (theta * y[0], theta * y[1]))]
+            if ybar is not None:
+                for lam in _LAMBDAS:
+                    yl = (ybar[0] + lam * (y[0] - ybar[0]), ybar[1] + lam * (y[1] - ybar[1]))
+                    bl, ex, _ = bound_of(*yl)
+                    record(bl, ex)
+                    pts.append((bl, yl))
+            bt, yt = max(pts, key=lambda p: p[0])
+            if bbar is None or bt > bbar:
+                bbar, ybar = bt, yt
+            _, _, cand_bar = bound_of(*ybar, present, k_add // 2)
+            cand = np.union1d(cand, cand_bar)
+            log(f"round {rounds}: master {len(gk)} columns, lp {lp.objective:.6f} ({lp.status}), "
+                f"bound {float(b):.6f}, centre {float(bbar):.6f}, new {len(cand)}")
             if lp.x is not None:
                 x_support = gk[lp.x > 1e-6]
             if lp.status == "time limit":
