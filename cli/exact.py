@@ -13,7 +13,8 @@ import click
               help="seconds for the whole solve ('inf' for none)")
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False),
               help="result JSON (with the LP-dual certificate that `mintet verify` re-checks)")
-def exact(points: str, time_limit: float, out: str | None) -> None:
+@click.option("--verbose", is_flag=True, help="print each round's proven bound and the incumbent")
+def exact(points: str, time_limit: float, out: str | None, verbose: bool) -> None:
     """Solve POINTS exactly; the status says what is proven.
 
     certified: an exact LP-dual bound (or Euler) proves the count optimal;
@@ -26,11 +27,13 @@ def exact(points: str, time_limit: float, out: str | None) -> None:
     from mintet.results import result_dict, write_json
 
     problem = prepare(read_points(points))
-    r = solve_exact(problem, time_limit=None if math.isinf(time_limit) else time_limit)
+    r = solve_exact(problem, time_limit=None if math.isinf(time_limit) else time_limit, verbose=verbose)
     lp = "n/a" if math.isnan(r.lp_bound) else f"{r.lp_bound:.4f}"
     gap = r.tetrahedra - r.lower_bound
     click.echo(f"exact: {r.status}  tetrahedra={r.tetrahedra}  internal_edges={r.internal_edges}  (n={problem.n}, verified)")
-    click.echo(f"lp_bound={lp}  lower_bound={r.lower_bound} tetrahedra  gap={gap}  time={r.seconds:.2f} s")
+    how = "" if r.lower_bound == r.exact_lower_bound else f", exact part {r.exact_lower_bound} (the rest HiGHS's MIP bound)"
+    click.echo(f"lower_bound={r.lower_bound} tetrahedra{how}  gap={gap} (tetrahedra = internal edges)  "
+               f"lp_bound={lp}  time={r.seconds:.2f} s")
     if out:
         extra = dict(status=r.status, lower_bound=r.lower_bound, exact_lower_bound=r.exact_lower_bound, gap=gap,
                      lp_bound=None if math.isnan(r.lp_bound) else r.lp_bound, seconds=r.seconds)

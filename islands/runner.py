@@ -232,8 +232,11 @@ def _run_exact(job: Job, problem: Problem):
     res = solve_exact(problem, time_limit=job.params.get("time_limit", 60))
     # "optimal"/"certified": proven; "time limit": the best found, with res.lower_bound below it.
     proven = res.status in ("certified", "optimal")
+    # lower_bound: the best proven lower bound (internal edges; = best when proven), so a
+    # table can show the gap where the time ran out.
     fields = dict(best_from="optimal" if proven else "time limit", best_generation=None, generations=None,
-                  initial_best=None, baseline_one=None, baseline_best=None)
+                  initial_best=None, baseline_one=None, baseline_best=None,
+                  lower_bound=int(res.lower_bound) - (problem.n - 3))
     return res.tetrahedralization, fields, []
 
 

@@ -82,6 +82,7 @@ RUNS_SCHEMA = pa.schema(
         pa.field("baseline_one", _i32),
         pa.field("baseline_best", _i32),
         pa.field("seconds", _f64),
+        pa.field("lower_bound", _i32),  # exact jobs: the best proven lower bound (internal edges)
         pa.field("points", pa.list_(pa.list_(_f64))),
         pa.field("tets", pa.list_(pa.list_(_i32))),
     ]
@@ -232,6 +233,10 @@ def _read_parts(paths: list[Path], schema: pa.Schema) -> pa.Table:
             msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             raise InputError(f"corrupt part file {str(p)!r}: {msg}") from None
         if not t.schema.equals(schema, check_metadata=False):
+            # Parts written before a nullable column existed read with it null.
+            for f in schema:
+                if f.nullable and f.name not in t.schema.names:
+                    t = t.append_column(f.name, pa.nulls(len(t), f.type))
             try:
                 t = t.select(schema.names).cast(schema)
             except (pa.ArrowException, KeyError) as exc:

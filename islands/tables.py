@@ -92,6 +92,31 @@ ROW_PAPER = "paper"
 ROW_OPT = "= optimum"
 ROW_WTL = "W/T/L vs pulling"
 ROW_MEAN = "mean"
+ROW_GAP = "exact gap"
+
+
+def _gap_text(runs: pd.DataFrame, sets: list[str], optima: dict[str, int], method: str | None = None) -> str | None:
+    """Mean gap (best minus proven lower bound, in edges = in tets) of exact runs on the sets without a known optimum.
+
+    ``"g (k sets)"``; None when every set's optimum is known or no exact run
+    stored a lower bound.  ``method``: only that exact method's runs.
+    """
+    if "lower_bound" not in runs.columns:
+        return None
+    ex = ok_runs(runs)
+    ex = ex[(ex["method_kind"].astype(str) == "exact") & ex["instance_id"].astype(str).isin(sets)]
+    if method is not None:
+        ex = ex[ex["method"].astype(str) == method]
+    ex = ex[~ex["instance_id"].astype(str).isin(optima) & ex["lower_bound"].notna() & ex["best"].notna()]
+    if not len(ex):
+        return None
+    per_set = ex.groupby(ex["instance_id"].astype(str)).agg(best=("best", "min"), bound=("lower_bound", "max"))
+    gaps = (per_set["best"] - per_set["bound"]).astype(float)
+    return f"{cell_text(float(gaps.mean()))} ({len(gaps)} set{'s' if len(gaps) != 1 else ''})"
+
+
+_GAP_NOTE = ("exact gap: where no optimum is known, the mean over those sets of the exact run's best minus its proven "
+             "lower bound (internal edges, = tetrahedra), and how many sets.")
 
 
 def _values(runs: pd.DataFrame, baseline: str) -> pd.DataFrame:
@@ -203,6 +228,7 @@ def paper_table(runs: pd.DataFrame, unit: str = "edges", baseline: str = "suite"
     data: list[list] = []
     totals_opt: dict[str, list[int]] = {}
     totals_wtl: dict[str, list[int]] = {}
+    gaps_shown = False
     ns = sorted({int(n) for n in runs["n"].dropna()})
     for n in ns:
         sh = _shift(unit, n)
@@ -262,6 +288,11 @@ def paper_table(runs: pd.DataFrame, unit: str = "edges", baseline: str = "suite"
         if any(wtl_row[c] is not None for c in columns):
             index.append((n, ROW_WTL))
             data.append([wtl_row[c] for c in columns])
+        gap = _gap_text(runs, sets_at, optima)
+        if gap is not None:
+            gaps_shown = True
+            index.append((n, ROW_GAP))
+            data.append([gap if c == OPTIMUM else None for c in columns])
     if totals_opt:
         index.append(("all", ROW_OPT))
         data.append([f"{totals_opt[c][0]}/{totals_opt[c][1]}" if c in totals_opt else None for c in columns])
@@ -285,6 +316,8 @@ def paper_table(runs: pd.DataFrame, unit: str = "edges", baseline: str = "suite"
     if totals_opt:
         notes.append("= optimum: sets where the column reaches the known optimum (declared by the suite or proven by exact) "
                      "/ sets with a known optimum; in the optimum column, sets with a known optimum / sets.")
+    if gaps_shown:
+        notes.append(_GAP_NOTE)
     notes += _failed_note(runs)
     table.attrs.update(suite=suite, unit=unit, baseline=baseline, layout="paper", notes=notes)
     return table
@@ -307,6 +340,7 @@ def method_table(runs: pd.DataFrame, unit: str = "edges", baseline: str = "suite
     methods = list(dict.fromkeys(str(m) for m in order["method"]))
     columns = ["sets"] + methods + [OPTIMUM]
     kinds = list(dict.fromkeys(str(k) for k in order["kind"]))
+    gaps_shown = False
     index: list[tuple] = []
     data: list[list] = []
     for kind in kinds:
@@ -330,6 +364,11 @@ def method_table(runs: pd.DataFrame, unit: str = "edges", baseline: str = "suite
                 hits[OPTIMUM] = f"{len(known)}/{len(sets_at)}"
                 index.append((kind, n, ROW_OPT))
                 data.append([hits[c] for c in columns])
+            gap = {m: _gap_text(runs, sets_at, optima, m) for m in methods}
+            if any(v is not None for v in gap.values()):
+                gaps_shown = True
+                index.append((kind, n, ROW_GAP))
+                data.append([gap.get(c) for c in columns])
     table = pd.DataFrame(data, index=pd.MultiIndex.from_tuples(index, names=["kind", "n", "row"]), columns=columns, dtype=object)
     notes = []
     if (vals["method_kind"] == "baseline").any():
@@ -337,6 +376,8 @@ def method_table(runs: pd.DataFrame, unit: str = "edges", baseline: str = "suite
     if any(c is not None for c in table[OPTIMUM]) or optima:
         notes.append("= optimum: sets where the method reaches the known optimum (declared by the suite or proven by exact) "
                      "/ sets with a known optimum.")
+    if gaps_shown:
+        notes.append(_GAP_NOTE)
     notes += _failed_note(runs)
     table.attrs.update(suite=suite, unit=unit, baseline=baseline, layout="methods", notes=notes)
     return table

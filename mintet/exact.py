@@ -766,14 +766,14 @@ def _mip(S: _Space, P: np.ndarray, g: np.ndarray, U: int, deadline: float | None
 
 
 def _best_seed(problem: Problem, rng_seed: int = 0, peelings: int = 8, searches: int = 3,
-               flips_per_point: int = 200) -> tuple[Tetrahedralization, list]:
+               flips_per_point: int = 1000) -> tuple[Tetrahedralization, list]:
     """The best of all n pullings, a few random peelings and a few local searches, and the tets they use.
 
     The bound only certifies an incumbent it exceeds by less than one, so the
     incumbent should be optimal: the local searches (descent with tabu kicks
     from the best pulling, through :func:`mintet.localsearch.local_search`)
     find 3 tets fewer than the best pulling at n = 100 (measured: 182 vs 185),
-    1-2 s each with the Python engine.
+    0.4 s each at n = 100 (compiled engine, 1000 flips per point).
     """
     from .localsearch import local_search
 
