@@ -557,6 +557,11 @@ _THETAS = (1.0, 0.9999, 0.999, 0.99, 0.97, 0.9, 0.75, 0.5)
 _LAMBDAS = (0.7, 0.5, 0.3, 0.15)
 # Largest MIP handed to HiGHS (columns); beyond it the result is not proven.
 _MIP_MAX = 300_000
+# A master optimum below t - 1 + this (PDLP's objective is accurate to ~1e-3 here)
+# means the incumbent t cannot be certified: search the master for a better one,
+# for at most this many seconds, and again after five more rounds if it fails.
+_NOT_CERTIFIABLE = 0.02
+_INCUMBENT_MIP_SECONDS = 60.0
 
 
 # ---------------------------------------------------------------------------
@@ -947,6 +952,7 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
         present[g] = True
         ybar: tuple[np.ndarray, np.ndarray] | None = None
         bbar = None
+        mip_next = 0
         k_add = int(min(100_000, 3 * n * n))
         while not certified():
             rem = remaining()
@@ -977,6 +983,22 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                 x_support = gk[lp.x > 1e-6]
             if lp.status == "time limit":
                 break
+            # The master's optimum is at least the LP's: when it is within a hair of
+            # t - 1, no dual will ever certify the incumbent t, so look for a better
+            # one among the master's support and the nearly tight columns (a small MIP).
+            if (lp.x is not None and rounds >= mip_next and lp.objective < best_T.tetrahedra - 1 + _NOT_CERTIFIABLE
+                    and (remaining() is None or remaining() > 0)):
+                U = best_T.tetrahedra - 1
+                Ye, bits, num = state["fix"]
+                _, _, near = S.scan(Ye, bits, threshold=min(U * (1 << bits) - num, (1 << bits) // 100))
+                cols = np.union1d(near, x_support)
+                found = False
+                if len(cols) <= _MIP_MAX:
+                    cap = time.perf_counter() + _INCUMBENT_MIP_SECONDS
+                    st, tets, _ = _mip(S, P, cols, U, cap if deadline is None else min(deadline, cap))
+                    found = accept(tets)
+                    log(f"incumbent mip: {len(cols)} columns -> {st}, incumbent {best_T.tetrahedra}")
+                mip_next = rounds + (1 if found else 5)
             if len(cand) == 0:
                 converged = True
                 break
