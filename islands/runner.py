@@ -1,9 +1,10 @@
 """Run a suite's jobs in-process or on Ray, store each as it finishes, resume after interruption.
 
 ``run_suite(suite, out_dir)`` expands the suite (:mod:`islands.suite`), skips
-the jobs whose runs part already exists in ``out_dir`` (resume), runs the rest
-and writes every finished job's parts at once (:mod:`islands.store`), so an
-interruption loses at most the jobs in flight.  A job that raises becomes a
+the jobs already stored soundly in ``out_dir`` (resume; a part that does not
+read back whole is moved to ``out_dir/damaged/`` and its job rerun), runs the
+rest and writes every finished job's parts at once (:mod:`islands.store`), so
+an interruption loses at most the jobs in flight.  A job that raises becomes a
 ``failed`` row with its error; the suite goes on.  Ctrl-C cancels what is
 pending, keeps every finished part and raises :class:`RunInterrupted`.
 
@@ -346,6 +347,13 @@ class Progress:
             self.stream.write(f"\nFAILED {job_id}: {error}\n")
             self._width = 0
 
+    def note(self, text: str) -> None:
+        """A line of its own (before the bar starts on a terminal)."""
+        if self.enabled:
+            self.stream.write(("\n" if self.tty and self._width else "") + text + "\n")
+            self.stream.flush()
+            self._width = 0
+
     def close(self) -> None:
         if self.enabled and self.tty:
             self.stream.write("\n")
@@ -491,6 +499,8 @@ class Summary:
     notes: list[str] = field(default_factory=list)
     failures: list[tuple[str, str]] = field(default_factory=list)  # (job id, error) of this run
     interrupted: bool = False
+    damaged: list[str] = field(default_factory=list)  # part files found unsound and moved aside (their jobs rerun)
+    damaged_dir: str | None = None  # where they went
 
     @property
     def stored(self) -> int:
@@ -506,6 +516,9 @@ class Summary:
             parts.append(f"{self.resumed} kept from an earlier run")
         parts.append(f"{self.failed} failed" if self.failed else "none failed")
         text = "; ".join(parts) + "."
+        if self.damaged:
+            text += (f" {len(self.damaged)} damaged part file{'s' if len(self.damaged) != 1 else ''} moved to "
+                     f"{self.damaged_dir} and their jobs rerun (first: {self.damaged[0]}).")
         if self.failures:
             job, err = self.failures[0]
             more = f" (and {len(self.failures) - 1} more)" if len(self.failures) > 1 else ""
@@ -602,11 +615,20 @@ def run_suite(
     manifest["sessions"].append(session)
     store.write_manifest(manifest)
 
-    done = store.done(j.job_id for j in jobs) if resume else set()
+    # Resume trusts only parts that read back whole; the rest go aside and their jobs rerun.
+    scan = store.scan(j.job_id for j in jobs)
+    damaged_dir = None
+    if scan.damaged:
+        stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+        damaged_dir = str(store.move_aside(scan.damaged, stamp))
+        session["damaged"] = [d.text() for d in scan.damaged]
+    done = scan.status
     pending = [j for j in jobs if j.job_id not in done]
-    failed_before = _count_failed(store, [j for j in jobs if j.job_id in done])
+    failed_before = sum(1 for status in done.values() if status != "ok")
 
     bar = Progress(suite.name, len(jobs), len(done), enabled=progress)
+    for d in scan.damaged:
+        bar.note(f"damaged part moved to {damaged_dir}: {d.text()}" + ("" if d.job_id is None else "; rerunning its job"))
     failures: list[tuple[str, str]] = []
     ran = 0
     t0 = time.perf_counter()
@@ -637,7 +659,8 @@ def run_suite(
             # On Ctrl-C (or an unexpected error) a failing shutdown must not hide the cause.
             _quietly(pool.close)
     summary = Summary(suite.name, str(out_dir), executor, n_workers, len(jobs), len(done), ran,
-                      failed_before + len(failures), time.perf_counter() - t0, notes, failures, interrupted)
+                      failed_before + len(failures), time.perf_counter() - t0, notes, failures, interrupted,
+                      damaged=[d.text() for d in scan.damaged], damaged_dir=damaged_dir)
     session.update(interrupted=interrupted, ran=ran, failed=len(failures),
                    finished=datetime.now(timezone.utc).isoformat(timespec="seconds"))
     if interrupted:
@@ -653,20 +676,3 @@ def _quietly(fn, *args) -> None:
         fn(*args)
     except BaseException:
         pass
-
-
-def _count_failed(store: Store, jobs: list[Job]) -> int:
-    if not jobs:
-        return 0
-    import pyarrow.parquet as pq
-
-    from .store import part_name
-
-    failed = 0
-    for j in jobs:
-        try:
-            t = pq.read_table(store.runs / part_name(j.job_id), columns=["status"])
-            failed += t.column("status").to_pylist().count("failed")
-        except Exception:
-            pass  # a corrupt part is the reader's to report, not the runner's
-    return failed

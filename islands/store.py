@@ -9,9 +9,12 @@ One folder per suite run::
 ``<part>`` is the job id with ``/`` spelled ``__`` (``sphere-n30-s3__ga_rp_random``).
 Every part is written atomically (a dot-named temp file in the same folder,
 fsync, ``os.replace``), the generations part before the runs part: a runs part
-is the job's commit record, so a job counts as done exactly when its runs part
-exists, and readers ignore generations parts whose runs part is missing (a job
-interrupted between the two writes is simply rerun on resume).
+is the job's commit record, and readers ignore generations parts whose runs
+part is missing (a job interrupted between the two writes is simply rerun on
+resume).  Resume trusts nothing it has not read: :meth:`Store.scan` counts a
+job as stored only when both its parts read back as rows of their schema for
+that job id; the runner moves any other part file to ``DIR/damaged/STAMP/``
+(with the other part of its job) and reruns the job.
 
 Units: ``best``, ``initial_best``, ``baseline_one``, ``baseline_best`` (runs)
 and ``best``/``mean``/``worst`` (generations) are internal-edge counts;
@@ -27,6 +30,7 @@ from __future__ import annotations
 import json
 import os
 import secrets
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Iterable
 
@@ -43,6 +47,8 @@ __all__ = [
     "GENERATIONS_SCHEMA",
     "TIMING_COLUMNS",
     "Store",
+    "Scan",
+    "Damage",
     "part_name",
     "read_runs",
     "read_generations",
@@ -173,14 +179,55 @@ class Store:
                         p.unlink(missing_ok=True)
         self.manifest_path.unlink(missing_ok=True)
 
-    def has_run(self, job_id: str) -> bool:
-        """Whether the job's runs part (its commit record) exists."""
-        return (self.runs / part_name(job_id)).is_file()
+    def scan(self, job_ids: Iterable[str]) -> "Scan":
+        """Which of ``job_ids`` are stored soundly, and every part in the folder that is not sound.
 
-    def done(self, job_ids: Iterable[str]) -> set[str]:
-        """The subset of ``job_ids`` whose runs part exists."""
-        present = {p.name for p in self.runs.glob("*.parquet")} if self.runs.is_dir() else set()
-        return {j for j in job_ids if part_name(j) in present}
+        A job counts as stored when its runs part reads as one row of
+        RUNS_SCHEMA for that very job id and its generations part reads as rows
+        of GENERATIONS_SCHEMA of that job only.  A part that fails (a bad
+        footer or truncated file, other columns, another job's rows, a name
+        that is no job of ``job_ids``) is listed in ``damaged`` with the reason;
+        a job whose generations part is damaged or missing is not stored.
+        """
+        by_name = {part_name(j): j for j in job_ids}
+        scan = Scan()
+        gens_ok: set[str] = set()
+        for kind, folder, schema in (("runs", self.runs, RUNS_SCHEMA), ("generations", self.generations, GENERATIONS_SCHEMA)):
+            for path in _parts(folder) if folder.is_dir() else []:
+                job = by_name.get(path.name)
+                reason, table = _check_part(path, schema, job)
+                if reason is not None:
+                    scan.damaged.append(Damage(kind, path, job, reason))
+                elif kind == "runs":
+                    scan.status[job] = table.column("status")[0].as_py()
+                else:
+                    gens_ok.add(job)
+        bad = {d.job_id for d in scan.damaged}
+        for job in list(scan.status):
+            if job not in bad and job not in gens_ok:
+                # The runner writes the generations part first: this one was removed by hand.
+                scan.damaged.append(Damage("runs", self.runs / part_name(job), job, "its generations part is missing"))
+                bad.add(job)
+            if job in bad:
+                del scan.status[job]
+        return scan
+
+    def move_aside(self, damaged: list["Damage"], stamp: str) -> Path:
+        """Move the damaged parts, and the other part of each damaged job, to ``damaged/STAMP/``; that folder."""
+        dest = self.root / "damaged" / stamp
+        moved: set[Path] = set()
+        for d in damaged:
+            paths = [d.path]
+            if d.job_id is not None:  # the job is rerun: its other part goes too, so nothing stale is left
+                paths += [self.runs / part_name(d.job_id), self.generations / part_name(d.job_id)]
+            for p in paths:
+                if p in moved or not p.is_file():
+                    continue
+                target = dest / p.parent.name / p.name
+                target.parent.mkdir(parents=True, exist_ok=True)
+                os.replace(p, target)
+                moved.add(p)
+        return dest
 
     def write_job(self, run_row: dict, generation_rows: list[dict]) -> None:
         """Write the job's generations part, then its runs part (both atomic)."""
@@ -224,23 +271,89 @@ def _parts(folder: Path) -> list[Path]:
     return sorted(p for p in folder.glob("*.parquet") if not p.name.startswith("."))
 
 
+@dataclass(frozen=True)
+class Damage:
+    """A part file that cannot be trusted: which table, where, whose job (None: no job of the suite), why."""
+
+    kind: str  # "runs" | "generations"
+    path: Path
+    job_id: str | None
+    reason: str
+
+    def text(self) -> str:
+        """One line: the part and what is wrong with it."""
+        return f"{self.kind}/{self.path.name}: {self.reason}"
+
+
+@dataclass
+class Scan:
+    """What :meth:`Store.scan` found: the status of each soundly stored job, and the damaged parts."""
+
+    status: dict[str, str] = field(default_factory=dict)  # job id -> "ok" | "failed"
+    damaged: list[Damage] = field(default_factory=list)
+
+
+def _conformed(t: pa.Table, schema: pa.Schema) -> pa.Table:
+    """``t`` as ``schema``: its columns in order, cast; a nullable column it lacks reads as nulls.
+
+    (Parts written before a nullable column existed stay readable.)  Raises
+    ValueError naming what does not fit: a required column missing, a type
+    that does not cast.
+    """
+    if t.schema.equals(schema, check_metadata=False):
+        return t
+    missing = [f.name for f in schema if not f.nullable and f.name not in t.schema.names]
+    if missing:
+        raise ValueError(f"lacks {', '.join(missing)}")
+    for f in schema:
+        if f.name not in t.schema.names:
+            t = t.append_column(f.name, pa.nulls(len(t), f.type))
+    try:
+        return t.select(schema.names).cast(schema)
+    except (pa.ArrowException, KeyError) as exc:
+        raise ValueError(_first_line(exc)) from None
+
+
+def _check_part(path: Path, schema: pa.Schema, job_id: str | None) -> tuple[str | None, pa.Table | None]:
+    """(None, the table) for a sound part of ``job_id``, else (the reason, None).
+
+    Sound: readable, of ``schema`` as the readers take it (:func:`_conformed`),
+    rows of ``job_id`` only, and exactly one row in a runs part.
+    """
+    if job_id is None:
+        return "not a part of any job of this suite", None
+    try:
+        t = pq.read_table(path)
+    except (pa.ArrowException, OSError) as exc:
+        return f"unreadable ({_first_line(exc)})", None
+    try:
+        t = _conformed(t, schema)
+    except ValueError as exc:
+        return f"wrong schema ({exc})", None
+    if schema is RUNS_SCHEMA and t.num_rows != 1:
+        return f"{t.num_rows} rows, not one", None
+    others = sorted(str(j) for j in set(t.column("job_id").to_pylist()) - {job_id})
+    if others:
+        return f"holds rows of {', '.join(others)}, not of {job_id}", None
+    return None, t
+
+
+def _first_line(exc: BaseException) -> str:
+    msg = str(exc).strip().splitlines()
+    return msg[0] if msg else type(exc).__name__
+
+
 def _read_parts(paths: list[Path], schema: pa.Schema) -> pa.Table:
     tables = []
     for p in paths:
         try:
             t = pq.read_table(p)
         except (pa.ArrowException, OSError) as exc:
-            msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            raise InputError(f"corrupt part file {str(p)!r}: {msg}") from None
-        if not t.schema.equals(schema, check_metadata=False):
-            # Parts written before a nullable column existed read with it null.
-            for f in schema:
-                if f.nullable and f.name not in t.schema.names:
-                    t = t.append_column(f.name, pa.nulls(len(t), f.type))
-            try:
-                t = t.select(schema.names).cast(schema)
-            except (pa.ArrowException, KeyError) as exc:
-                raise InputError(f"part file {str(p)!r} does not have the expected columns: {str(exc).splitlines()[0]}") from None
+            raise InputError(f"corrupt part file {str(p)!r}: {_first_line(exc)}") from None
+        try:
+            t = _conformed(t, schema)
+        except ValueError as exc:
+            raise InputError(f"part file {str(p)!r} does not have the expected columns: {exc}") from None
         tables.append(t)
     if not tables:
         return schema.empty_table()

@@ -22,6 +22,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 
 from islands.runner import run_suite
@@ -247,6 +249,53 @@ def test_failing_jobs_are_recorded_and_the_rest_finish(tmp_path):
     # A different suite into the same folder is refused rather than mixed in.
     with pytest.raises(InputError, match="different suite"):
         run_suite("smoke", out, executor="local", progress=False)
+
+
+def test_resume_moves_damaged_parts_aside_and_reruns_their_jobs(reference, tmp_path, capsys):
+    out = tmp_path / "smoke"
+    shutil.copytree(reference, out)
+    runs, gens = out / "runs", out / "generations"
+    truncated = runs / "sphere-n10-s0__ga_rp_random.parquet"
+    truncated.write_bytes(truncated.read_bytes()[: truncated.stat().st_size // 2])  # a cut-off write: no footer
+    bad_footer = gens / "sphere-n10-s1__islands.parquet"
+    bad_footer.write_bytes(bad_footer.read_bytes()[:-8] + b"\0" * 8)
+    # A part under another job's name, a part of other columns, a part of no job at all.
+    shutil.copyfile(runs / "stacked-n10-s0__rp.parquet", runs / "stacked-n10-s0__op.parquet")
+    pq.write_table(pa.table({"job_id": ["bi-umbrella-n8-s0/pulling"], "best": [1]}), runs / "bi-umbrella-n8-s0__pulling.parquet")
+    shutil.copyfile(runs / "stacked-n10-s0__rp.parquet", runs / "stray.parquet")
+    # A part of an older layout, without a nullable column added since, is sound: kept, read with nulls.
+    older = runs / "sphere-n10-s0__rp.parquet"
+    pq.write_table(pq.read_table(older).drop_columns(["lower_bound"]), older)
+    with pytest.raises(InputError, match="corrupt part file|expected columns"):
+        read_runs(out)  # the readers refuse the folder as it is
+
+    summary = run_suite("smoke", out, executor="local")
+    reasons = dict(d.split(": ", 1) for d in summary.damaged)
+    assert reasons == {
+        "runs/sphere-n10-s0__ga_rp_random.parquet": reasons["runs/sphere-n10-s0__ga_rp_random.parquet"],
+        "generations/sphere-n10-s1__islands.parquet": reasons["generations/sphere-n10-s1__islands.parquet"],
+        "runs/stacked-n10-s0__op.parquet": "holds rows of stacked-n10-s0/rp, not of stacked-n10-s0/op",
+        "runs/bi-umbrella-n8-s0__pulling.parquet": reasons["runs/bi-umbrella-n8-s0__pulling.parquet"],
+        "runs/stray.parquet": "not a part of any job of this suite",
+    }
+    assert reasons["runs/sphere-n10-s0__ga_rp_random.parquet"].startswith("unreadable")
+    assert reasons["generations/sphere-n10-s1__islands.parquet"].startswith("unreadable")
+    assert reasons["runs/bi-umbrella-n8-s0__pulling.parquet"].startswith("wrong schema (lacks suite, job_index")
+    # The four jobs are rerun, the rest kept; the folder ends as the undisturbed run.
+    assert (summary.resumed, summary.ran, summary.failed) == (SMOKE_JOBS - 4, 4, 0)
+    assert _content(out) == _content(reference)
+    err = capsys.readouterr().err
+    assert err.count("damaged part moved to") == 5 and "rerunning its job" in err
+    assert "5 damaged part files moved to" in summary.text() and "their jobs rerun" in summary.text()
+    # Both parts of each rerun job went aside, for a look at what happened.
+    aside = Path(summary.damaged_dir)
+    assert aside.parent == out / "damaged"
+    assert sorted(p.relative_to(aside).as_posix() for p in aside.rglob("*.parquet")) == sorted(
+        [f"{k}/{j}.parquet" for j in ("sphere-n10-s0__ga_rp_random", "sphere-n10-s1__islands", "stacked-n10-s0__op",
+                                      "bi-umbrella-n8-s0__pulling") for k in ("runs", "generations")] + ["runs/stray.parquet"])
+    assert read_manifest(out)["sessions"][-1]["damaged"] == summary.damaged
+    again = run_suite("smoke", out, executor="local", progress=False)
+    assert (again.ran, again.damaged) == (0, [])
 
 
 def test_readers_report_empty_and_corrupt_folders(reference, tmp_path):
