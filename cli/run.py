@@ -20,11 +20,15 @@ import click
               help="jobs at once (Ray)  [default: the machine's or cluster's CPUs]")
 @click.option("--resume/--no-resume", default=True, show_default=True,
               help="skip jobs already stored in the folder / start the folder afresh")
-def run(suite: str, out: str | None, executor: str, address: str | None, workers: int | None, resume: bool) -> None:
+@click.option("--retry-failed", is_flag=True,
+              help="run again the jobs stored as failed (kept as results otherwise)")
+def run(suite: str, out: str | None, executor: str, address: str | None, workers: int | None, resume: bool,
+        retry_failed: bool) -> None:
     """Run SUITE (a built-in name such as paper-table, or a TOML path) and store its results.
 
     Each job's runs and generations parts are written as it finishes; rerunning
-    the same command resumes an interrupted run.
+    the same command resumes an interrupted run.  On Ray a job lost with its
+    worker or node is run again (3 runs at most) before it counts as failed.
     """
     from islands.runner import RunInterrupted, run_suite
     from islands.suite import load_suite
@@ -32,7 +36,8 @@ def run(suite: str, out: str | None, executor: str, address: str | None, workers
     s = load_suite(suite)
     out = out or os.path.join("runs", s.name)
     try:
-        summary = run_suite(s, out, executor=executor, address=address, workers=workers, resume=resume)
+        summary = run_suite(s, out, executor=executor, address=address, workers=workers, resume=resume,
+                            retry_failed=retry_failed)
     except RunInterrupted as exc:
         click.echo(exc.summary.text(), err=True)
         sys.exit(130)

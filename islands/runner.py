@@ -12,7 +12,9 @@ Executors: ``"local"`` runs the jobs in this process, in job order; ``"ray"``
 runs each as a Ray task (``num_cpus=1``) with at most ``workers`` in flight,
 on a local Ray started here (``num_cpus`` = workers or the machine's cores)
 or, with ``address`` (``"auto"``, ``"HOST:PORT"``, ``"ray://HOST:PORT"``), on
-an existing cluster.  A job is a pure function of its description (all seeds
+an existing cluster.  A task lost to the cluster (worker or node died, result
+object lost) is run again, :data:`ATTEMPTS` times at most; a job's own error
+is a failed row at once.  A job is a pure function of its description (all seeds
 derive from stable keys), so both executors and any worker count store the
 same rows apart from the timing columns.
 """
@@ -45,7 +47,7 @@ from mintet.tetra import verify
 from .store import Store
 from .suite import Job, Suite, expand, load_suite
 
-__all__ = ["run_suite", "execute_job", "Summary", "RunInterrupted", "EXECUTORS"]
+__all__ = ["run_suite", "execute_job", "Summary", "RunInterrupted", "EXECUTORS", "ATTEMPTS"]
 
 EXECUTORS = ("ray", "local")
 
@@ -452,22 +454,60 @@ class _RayPool:
             self.ray.shutdown()
 
 
-def _run_ray(jobs: list[Job], sink: Sink, pool: _RayPool) -> None:
+#: Attempts per job on Ray: a job lost to a system failure is run again, at most this often in all.
+ATTEMPTS = 3
+
+# Failures of the cluster, not of the job: the worker process, its node or the
+# object holding the result went away.  A job's own errors never get here
+# (execute_job turns them into a failed row); what remains is Ray telling us
+# the job did not get to finish, so running it again is safe (it is a pure
+# function of its description) and gives the same rows.
+_SYSTEM_FAILURES = ("WorkerCrashedError", "NodeDiedError", "ObjectLostError", "RayActorError", "LocalRayletDiedError",
+                    "OutOfMemoryError", "ObjectStoreFullError", "OutOfDiskError", "RaySystemError", "RpcError")
+
+
+def _system_failure(ray, exc: BaseException) -> bool:
+    kinds = tuple(k for k in (getattr(ray.exceptions, n, None) for n in _SYSTEM_FAILURES) if isinstance(k, type))
+    return isinstance(exc, kinds)
+
+
+Retry = Callable[[Job, int, str], None]
+
+
+def _run_ray(jobs: list[Job], sink: Sink, pool: _RayPool, on_retry: Retry | None = None) -> None:
+    """Run the jobs as Ray tasks, at most ``pool.slots`` in flight, in job order; sink each result.
+
+    A job lost to a system failure (:data:`_SYSTEM_FAILURES`) goes back to
+    the front of the queue, up to :data:`ATTEMPTS` runs in all (``on_retry``
+    hears of each: job, the attempt about to start, the error); after that,
+    or for any other Ray error, it is sunk as a failed row.
+    """
     ray = pool.ray
     queue = list(reversed(jobs))  # pop() from the end = job order
     inflight: dict = {}
+    attempts: dict[str, int] = {}
     try:
         while queue or inflight:
             while queue and len(inflight) < pool.slots:
                 job = queue.pop()
+                attempts[job.job_id] = attempts.get(job.job_id, 0) + 1
                 inflight[pool.remote.remote(job)] = job
             ready, _ = ray.wait(list(inflight), num_returns=1)
             for ref in ready:
                 job = inflight.pop(ref)
                 try:
                     row, gens = ray.get(ref)
-                except ray.exceptions.RayError as exc:  # the worker died, not the job's code
-                    row, gens = failed_row(job, _one_line(exc)), []
+                except ray.exceptions.RayError as exc:  # the job did not finish: Ray says why
+                    error = _one_line(exc)
+                    n = attempts[job.job_id]
+                    if _system_failure(ray, exc) and n < ATTEMPTS:
+                        if on_retry is not None:
+                            on_retry(job, n + 1, error)
+                        queue.append(job)  # next to run
+                        continue
+                    if _system_failure(ray, exc):
+                        error += f" (a system failure, {n} attempts)"
+                    row, gens = failed_row(job, error), []
                 sink(job, row, gens)
     finally:
         # Normal exit leaves nothing in flight; on Ctrl-C stop what is running.
@@ -501,6 +541,8 @@ class Summary:
     interrupted: bool = False
     damaged: list[str] = field(default_factory=list)  # part files found unsound and moved aside (their jobs rerun)
     damaged_dir: str | None = None  # where they went
+    retried: list[tuple[str, str]] = field(default_factory=list)  # (job id, error) of each rerun after a system failure
+    retried_failed: int = 0  # jobs stored as failed before this run, rerun now (retry_failed)
 
     @property
     def stored(self) -> int:
@@ -514,11 +556,18 @@ class Summary:
         parts.append(f"{self.ran} run now in {self.seconds:.1f} s ({where})")
         if self.resumed:
             parts.append(f"{self.resumed} kept from an earlier run")
+        if self.retried_failed:
+            parts.append(f"{self.retried_failed} that had failed run again")
         parts.append(f"{self.failed} failed" if self.failed else "none failed")
         text = "; ".join(parts) + "."
         if self.damaged:
             text += (f" {len(self.damaged)} damaged part file{'s' if len(self.damaged) != 1 else ''} moved to "
                      f"{self.damaged_dir} and their jobs rerun (first: {self.damaged[0]}).")
+        if self.retried:
+            jobs = len({j for j, _ in self.retried})
+            text += (f" {jobs} job{'s' if jobs != 1 else ''} lost to a system failure and run again "
+                     f"({len(self.retried)} retr{'ies' if len(self.retried) != 1 else 'y'}; first: {self.retried[0][0]}: "
+                     f"{self.retried[0][1]}).")
         if self.failures:
             job, err = self.failures[0]
             more = f" (and {len(self.failures) - 1} more)" if len(self.failures) > 1 else ""
@@ -527,6 +576,8 @@ class Summary:
             text += f" Note: {note}."
         if self.interrupted:
             text += " Rerun the same command to resume."
+        elif self.failed:
+            text += " Failed jobs are kept as results; add --retry-failed to run them again."
         return text
 
 
@@ -558,8 +609,15 @@ def run_suite(
     workers: int | None = None,
     resume: bool = True,
     progress: bool = True,
+    retry_failed: bool = False,
 ) -> Summary:
     """Run every job of ``suite`` not yet stored in ``out_dir``; return a Summary.
+
+    ``retry_failed``: also run again the jobs stored as failed (a failed row
+    is a result, kept by default: most failures are the job's own and
+    deterministic).  On Ray a job lost to a system failure (its worker or node
+    died, its result was lost) is rerun within this run, :data:`ATTEMPTS` runs
+    at most, and only then stored as failed.
 
     Raises InputError for a bad suite/executor/folder (one line) and
     RunInterrupted on Ctrl-C (after cancelling pending work; parts kept).
@@ -623,6 +681,8 @@ def run_suite(
         damaged_dir = str(store.move_aside(scan.damaged, stamp))
         session["damaged"] = [d.text() for d in scan.damaged]
     done = scan.status
+    again = {j for j, status in done.items() if status != "ok"} if retry_failed else set()
+    done = {j: status for j, status in done.items() if j not in again}
     pending = [j for j in jobs if j.job_id not in done]
     failed_before = sum(1 for status in done.values() if status != "ok")
 
@@ -630,6 +690,7 @@ def run_suite(
     for d in scan.damaged:
         bar.note(f"damaged part moved to {damaged_dir}: {d.text()}" + ("" if d.job_id is None else "; rerunning its job"))
     failures: list[tuple[str, str]] = []
+    retried: list[tuple[str, str]] = []
     ran = 0
     t0 = time.perf_counter()
 
@@ -641,6 +702,10 @@ def run_suite(
             failures.append((job.job_id, row["error"]))
         bar.update(job.job_id, row["status"], row["error"])
 
+    def on_retry(job: Job, attempt: int, error: str) -> None:
+        retried.append((job.job_id, error))
+        bar.note(f"RETRY {job.job_id} (attempt {attempt} of {ATTEMPTS}) after a system failure: {error}")
+
     pool = None
     n_workers = 1 if executor == "local" else (workers or 1)
     interrupted = False
@@ -650,7 +715,7 @@ def run_suite(
         elif pending:
             pool = _RayPool(address, workers)
             n_workers = pool.slots
-            _run_ray(pending, sink, pool)
+            _run_ray(pending, sink, pool, on_retry)
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -660,8 +725,9 @@ def run_suite(
             _quietly(pool.close)
     summary = Summary(suite.name, str(out_dir), executor, n_workers, len(jobs), len(done), ran,
                       failed_before + len(failures), time.perf_counter() - t0, notes, failures, interrupted,
-                      damaged=[d.text() for d in scan.damaged], damaged_dir=damaged_dir)
-    session.update(interrupted=interrupted, ran=ran, failed=len(failures),
+                      damaged=[d.text() for d in scan.damaged], damaged_dir=damaged_dir, retried=retried,
+                      retried_failed=len(again))
+    session.update(interrupted=interrupted, ran=ran, failed=len(failures), retried=len(retried),
                    finished=datetime.now(timezone.utc).isoformat(timespec="seconds"))
     if interrupted:
         _quietly(store.write_manifest, manifest)

@@ -244,8 +244,12 @@ def test_failing_jobs_are_recorded_and_the_rest_finish(tmp_path):
     assert runs.loc["sphere-n3-s0/pulling", "tets"].size == 0
     ok = runs[runs.status == "ok"]
     assert ok.best.notna().all() and ok.error.isna().all()
-    # Failed jobs are results too: a rerun keeps them.
-    assert run_suite(str(toml), out, executor="local", progress=False).ran == 0
+    # Failed jobs are results too: a rerun keeps them, and says how to run them again.
+    kept = run_suite(str(toml), out, executor="local", progress=False)
+    assert kept.ran == 0 and kept.failed == 4 and "--retry-failed" in kept.text()
+    again = run_suite(str(toml), out, executor="local", progress=False, retry_failed=True)
+    assert (again.resumed, again.ran, again.retried_failed, again.failed) == (2, 4, 4, 4)
+    assert list(read_runs(out).status) == list(runs.status)  # the same failures, stored once each
     # A different suite into the same folder is refused rather than mixed in.
     with pytest.raises(InputError, match="different suite"):
         run_suite("smoke", out, executor="local", progress=False)
@@ -296,6 +300,131 @@ def test_resume_moves_damaged_parts_aside_and_reruns_their_jobs(reference, tmp_p
     assert read_manifest(out)["sessions"][-1]["damaged"] == summary.damaged
     again = run_suite("smoke", out, executor="local", progress=False)
     assert (again.ran, again.damaged) == (0, [])
+
+
+@pytest.mark.ray
+def test_jobs_lost_with_their_worker_are_run_again_a_bounded_number_of_times(ray_session, tmp_path):
+    """_run_ray on the test's own Ray: a worker that dies under a job (os._exit, as a lost node
+    would) gets the job run again; one that dies every time ends as a failed row after ATTEMPTS."""
+    from types import SimpleNamespace
+
+    from islands.runner import ATTEMPTS, _run_ray, execute_job
+
+    jobs = load_suite("smoke").jobs()[7:10]  # sphere-n10-s1: rp, op, pulling
+    flaky, doomed = jobs[0].job_id, jobs[1].job_id
+    marker = str(tmp_path / "crashed-once")
+
+    def task(job):  # pickled by value into the workers
+        import os
+
+        from islands.runner import execute_job as run
+
+        if job.job_id == flaky and not os.path.exists(marker):
+            open(marker, "w").close()
+            os._exit(1)  # the worker process dies with the job in it
+        if job.job_id == doomed:
+            os._exit(1)
+        return run(job)
+
+    pool = SimpleNamespace(ray=ray_session, slots=2, remote=ray_session.remote(num_cpus=1, max_retries=0)(task))
+    rows: dict[str, dict] = {}
+    retries: list[tuple[str, int, str]] = []
+    _run_ray(jobs, lambda job, row, gens: rows.setdefault(job.job_id, row), pool,
+             lambda job, attempt, error: retries.append((job.job_id, attempt, error.split(":")[0])))
+    assert sorted(retries) == sorted([(flaky, 2, "WorkerCrashedError")] +
+                                     [(doomed, a, "WorkerCrashedError") for a in range(2, ATTEMPTS + 1)])
+    untimed = lambda row: {k: v for k, v in row.items() if k != "seconds"}  # noqa: E731
+    assert untimed(rows[flaky]) == untimed(execute_job(jobs[0])[0]) and rows[flaky]["status"] == "ok"
+    assert rows[doomed]["status"] == "failed"
+    assert rows[doomed]["error"].startswith("WorkerCrashedError")
+    assert rows[doomed]["error"].endswith(f"(a system failure, {ATTEMPTS} attempts)")
+    assert rows[jobs[2].job_id]["status"] == "ok" and len(rows) == 3
+
+
+_LOSSY_CLUSTER = textwrap.dedent("""
+    # A head without CPUs and two 1-CPU nodes on loopback; once OUT holds a part
+    # and the first node is busy, that node is removed (SIGKILL, as a lost machine).
+    import logging, sys, time
+    from pathlib import Path
+    import ray
+    from ray._private.state import available_resources_per_node
+    from ray.cluster_utils import Cluster
+
+    out = Path(sys.argv[1])
+    cluster = Cluster(initialize_head=True, head_node_args=dict(num_cpus=0, include_dashboard=False))
+    nodes = [cluster.add_node(num_cpus=1) for _ in range(2)]
+    cluster.wait_for_nodes()
+    ray.init(address=cluster.address, logging_level=logging.ERROR, log_to_driver=False)
+    print("ADDRESS", cluster.address, flush=True)
+    deadline = time.monotonic() + 240
+    while not list((out / "runs").glob("*.parquet")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    while available_resources_per_node().get(nodes[0].node_id, {}).get("CPU", 0) > 0 and time.monotonic() < deadline:
+        time.sleep(0.02)
+    cluster.remove_node(nodes[0], allow_graceful=False)
+    print("REMOVED", flush=True)
+    sys.stdin.readline()
+    ray.shutdown()
+    cluster.shutdown()
+""")
+
+
+@pytest.mark.ray
+@pytest.mark.cluster
+def test_a_suite_survives_a_lost_node(tmp_path):
+    """`mintet run --address` on a 3-node ray.cluster_utils.Cluster (loopback); a busy node is
+    removed mid-suite.  Its job is run again elsewhere, every job is stored once, and the
+    tables are those of an undisturbed in-process run."""
+    toml = tmp_path / "lossy.toml"
+    # Jobs of about a second (GA at n = 60), so the removed node is caught working.
+    toml.write_text(textwrap.dedent("""
+        seed = 11
+        [ga]
+        generations = 6000
+        population = 40
+        [[instances]]
+        kind = "sphere"
+        n = [60]
+        sets = 8
+        [methods.ga_rp_random]
+        kind = "ga"
+    """))
+    undisturbed = tmp_path / "undisturbed"
+    assert run_suite(str(toml), undisturbed, executor="local", progress=False).failed == 0
+    out = tmp_path / "lossy"
+    # RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0: every node, the driver included, on 127.0.0.1.
+    env = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0"}
+    cluster = subprocess.Popen([sys.executable, "-c", _LOSSY_CLUSTER, str(out)], stdin=subprocess.PIPE,
+                               stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env,
+                               start_new_session=True)
+
+    def said(word: str) -> str:
+        # The helper is a Ray driver too: Ray prints its notices (a raylet died ...) among our lines.
+        for line in cluster.stdout:
+            if line.startswith(word):
+                return line[len(word):].strip()
+        raise AssertionError(f"the cluster helper ended without saying {word}")
+
+    try:
+        address = said("ADDRESS")
+        assert address.startswith("127.0.0.1:"), address
+        done = subprocess.run(_mintet("run", str(toml), "--address", address, "--workers", "2", "--out", str(out)),
+                              capture_output=True, text=True, timeout=300, env=env)
+        said("REMOVED")
+    finally:
+        try:
+            cluster.communicate("\n", timeout=60)
+        except subprocess.TimeoutExpired:
+            os.killpg(cluster.pid, signal.SIGKILL)
+            cluster.wait()
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "Traceback" not in done.stderr
+    # What the user sees: a RETRY line for the lost job, and the summary says so.
+    retry = [line for line in done.stderr.splitlines() if line.startswith("RETRY ")]
+    assert retry and all("(attempt 2 of 3) after a system failure: NodeDiedError" in line for line in retry), done.stderr[-3000:]
+    assert "8 of 8 jobs stored" in done.stdout and "none failed" in done.stdout, done.stdout
+    assert f"{len(retry)} job{'s' if len(retry) > 1 else ''} lost to a system failure and run again" in done.stdout
+    assert _content(out) == _content(undisturbed)
 
 
 def test_readers_report_empty_and_corrupt_folders(reference, tmp_path):
