@@ -29,14 +29,30 @@ def _filled(pivot: pd.DataFrame, upto: int) -> pd.DataFrame:
     return pivot.reindex(columns=cols).ffill(axis=1)
 
 
-def plot_convergence(generations: pd.DataFrame, runs: pd.DataFrame, path) -> str:
-    """Best (solid) and mean (dashed) internal edges per generation, mean over sets.
+def _best_so_far(rows: pd.DataFrame, upto: int) -> pd.Series:
+    """Mean over the jobs of each job's best so far, per generation 0..upto.
 
-    One subplot per (kind,) n; one line pair per method, and per island for
-    island methods (plus the archipelago's best over its islands); the known
-    optimum, when known for every set of a subplot, as a dotted horizontal
-    line.  Only ok runs.  Writes a PNG (or any matplotlib format) to ``path``;
-    returns a one-line description.  InputError if there is nothing to plot.
+    A job's best is the min over its islands (one island for a GA or local
+    search), carried forward past the generation where the job stopped.
+    """
+    piv = _filled(rows.groupby(["job_id", "island", "generation"])["best"].min().unstack("generation"), upto)
+    return piv.groupby(level="job_id").min().cummin(axis=1).mean(axis=0)
+
+
+def plot_convergence(generations: pd.DataFrame, runs: pd.DataFrame, path) -> str:
+    """Best internal edges so far against the generation, mean over the point sets.
+
+    One panel per (kind,) n and one line per method: the best so far of a GA
+    or a local search, and of an island method its best over all islands
+    (the archipelago's best); each the mean over the panel's sets, a run that
+    stopped early (target reached) carried forward.  The known optimum, when
+    known for every set of a panel, is a dotted black line and the pulling
+    baseline (mean over the sets), when the suite has it, a dashed grey one:
+    the figure to beat; both under the method lines.  The generation axis is linear up to 1 and logarithmic
+    beyond (symlog), so the early descent, where most edges go, is not
+    squeezed against the axis.  Only ok runs.  Writes a PNG (or any
+    matplotlib format) to ``path``; returns a one-line description.
+    InputError if there is nothing to plot.
     """
     checked(generations, GENERATIONS_NEEDED, "generations")
     checked(runs, RUNS_NEEDED, "runs")
@@ -49,73 +65,64 @@ def plot_convergence(generations: pd.DataFrame, runs: pd.DataFrame, path) -> str
     g["island"] = g["island"].astype(int)
     g["generation"] = g["generation"].astype(int)
     g["best"] = g["best"].astype(float)
-    g["mean"] = g["mean"].astype(float)
-    g["init"] = g["init"].astype(object) if "init" in g.columns else None
-    multi = g.groupby("method")["island"].nunique()
     methods = list(dict.fromkeys(g["method"]))
-    series: list[tuple[str, int | None]] = []
-    for m in methods:
-        if multi[m] > 1:
-            series.append((m, None))  # the archipelago: best over its islands
-            series += [(m, i) for i in sorted(g.loc[g["method"] == m, "island"].unique())]
-        else:
-            series.append((m, 0))
-    init_of = {(m, int(i)): v for (m, i), v in g.groupby(["method", "island"])["init"].first().items()}
+    islands = g.groupby("method")["island"].nunique()
 
-    def label(m, i):
-        if i is None:
-            return f"{m} (best island)"
-        if multi[m] > 1:
-            return f"{m} island {i}" + (f" ({init_of.get((m, i))})" if init_of.get((m, i)) else "")
-        return m
+    def label(m: str) -> str:
+        return f"{m} (best of {islands[m]} islands)" if islands[m] > 1 else m
 
     from matplotlib import colormaps
-    from matplotlib.ticker import MaxNLocator
+    from matplotlib.lines import Line2D
+    from matplotlib.ticker import FuncFormatter, MaxNLocator
 
-    cmap = colormaps["tab20" if len(series) > 10 else "tab10"]
-    color = {s: cmap(k % cmap.N) for k, s in enumerate(series)}
+    cmap = colormaps["tab10"]
+    color = {m: cmap(k % cmap.N) for k, m in enumerate(methods)}
+    pulling = ok[(ok["method_kind"].astype(str) == "baseline") & (ok["method"].astype(str) == "pulling")]
     facets = sorted({(str(k), int(n)) for k, n in zip(g["kind"], g["n"])}, key=lambda t: (t[0], t[1]))
     show_kind = len({k for k, _ in facets}) > 1
     ncols = min(4, len(facets))
     nrows = math.ceil(len(facets) / ncols)
-    fig = figure(4.2 * ncols + 2.6, 3.4 * nrows)
+    fig = figure(4.2 * ncols + 2.8, 3.9 * nrows + 0.4)
     optima = known_optima(runs)
     handles: dict[str, object] = {}
     for k, (kind, n) in enumerate(facets):
         ax = fig.add_subplot(nrows, ncols, k + 1)
         at = g[(g["kind"] == kind) & (g["n"] == n)]
         upto = int(at["generation"].max())
-        for m, i in series:
+        for m in methods:
             rows = at[at["method"] == m]
-            if i is not None:
-                rows = rows[rows["island"] == i]
             if not len(rows):
                 continue
-            thick = i is None or multi[m] == 1
-            for col, style in (("best", "-"), ("mean", "--")):
-                if i is None and col == "mean":
-                    continue  # the islands' means are drawn per island
-                # Per (job, island), carried forward; the archipelago's best is
-                # the min over its islands of those (an island that stopped
-                # early keeps its last best, it does not drop out of the min).
-                piv = _filled(rows.groupby(["job_id", "island", "generation"])[col].min().unstack("generation"), upto)
-                per_job = piv.groupby(level="job_id").min() if i is None else piv
-                y = per_job.mean(axis=0)
-                (h,) = ax.plot(y.index, y.to_numpy(), style, color=color[(m, i)], lw=2.0 if thick and col == "best" else 1.0)
-                if col == "best":
-                    handles.setdefault(label(m, i), h)
-        sets_at = sorted(set(ok.loc[(ok["kind"].astype(str) == kind) & (ok["n"] == n), "instance_id"].astype(str)))
+            y = _best_so_far(rows, upto)
+            # Steps: a best changes between generations, it is not interpolated.
+            ax.plot(y.index, y.to_numpy(), drawstyle="steps-post", color=color[m], lw=1.8,
+                    marker="o" if len(y) == 1 else None)  # a dot: every run ended at generation 0
+            handles.setdefault(label(m), Line2D([], [], color=color[m], lw=1.8))
+        in_panel = (ok["kind"].astype(str) == kind) & (ok["n"] == n)
+        sets_at = sorted(set(ok.loc[in_panel, "instance_id"].astype(str)))
+        base = pulling[(pulling["kind"].astype(str) == kind) & (pulling["n"] == n)]["best"].astype(float)
+        if len(base):
+            h = ax.axhline(float(base.mean()), color="0.45", ls="--", lw=1.1, zorder=1)
+            handles.setdefault("pulling (baseline)", h)
         known = [optima[s] for s in sets_at if s in optima]
         if sets_at and len(known) == len(sets_at):
-            h = ax.axhline(float(np.mean(known)), color="black", ls=":", lw=1.2)
+            h = ax.axhline(float(np.mean(known)), color="black", ls=":", lw=1.3, zorder=1)
             handles.setdefault("optimum", h)
         ax.set_title(f"{kind} n = {n}" if show_kind else f"n = {n}  ({len(sets_at)} sets)")
+        ax.set_xscale("symlog", linthresh=1, linscale=0.5)
+        ax.set_xlim(0, max(upto, 1) * 1.05)
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
         ax.set_xlabel("generation")
         ax.set_ylabel("internal edges")
-        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-        ax.grid(alpha=0.3)
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True, min_n_ticks=1))
+        # Room above and below, so a line at the optimum or the start is not lost in the frame.
+        ys = np.concatenate([np.asarray(line.get_ydata(), dtype=float) for line in ax.lines])
+        lo, hi = float(np.nanmin(ys)), float(np.nanmax(ys))
+        pad = max(0.5, 0.04 * (hi - lo))
+        ax.set_ylim(lo - pad, hi + pad)
+        ax.grid(alpha=0.3, which="major")
     suite = suite_name(runs)
-    fig.suptitle(f"{suite}: convergence, mean over sets (solid = best, dashed = population mean)")
+    fig.suptitle(f"{suite}: best internal edges so far, mean over the sets of each panel")
     fig.legend(list(handles.values()), list(handles), loc="outside right center", fontsize="small")
     save_figure(fig, path)
     return f"convergence of {len(methods)} method(s) in {len(facets)} panel(s) -> {path}"

@@ -24,3 +24,29 @@ def test_plot_writes_convergence_and_fig2(tmp_path, capsys):
     png2 = tmp_path / "fig2.png"
     assert run_main(["plot", str(f2), "-o", str(png2)]) == 0
     assert png2.stat().st_size > 5000 and "vs population" in capsys.readouterr().out
+
+
+def test_convergence_draws_one_line_per_method_islands_as_their_best(tmp_path, monkeypatch):
+    from islands import plots
+    from islands.frames import load_generations, load_runs
+
+    # sphere n = 10: GA on two sets; islands (two islands) on set 0; pulling and an exact optimum on both.
+    rows = [row(10, 0, "ga_rp_random", 2), row(10, 1, "ga_rp_random", 1), row(10, 0, "islands", 2),
+            row(10, 0, "pulling", 4, 4, 4), row(10, 1, "pulling", 3, 3, 3), row(10, 0, "exact", 2), row(10, 1, "exact", 1)]
+    for i, r in enumerate(rows):
+        r["job_index"] = i
+    gens = {rows[0]["job_id"]: gen_rows(rows[0], [5, 4, 2]), rows[1]["job_id"]: gen_rows(rows[1], [4, 1]),
+            rows[2]["job_id"]: gen_rows(rows[2], [6, 3, 2]) + gen_rows(rows[2], [5, 5], island=1)}
+    folder = store(tmp_path / "conv", rows, gens)
+    saved = []
+    monkeypatch.setattr(plots, "save_figure", lambda fig, path: saved.append(fig))
+    plots.plot_convergence(load_generations(folder), load_runs(folder), tmp_path / "x.png")
+    (ax,) = saved[0].axes[:1]
+    lines = {tuple(line.get_ydata()) for line in ax.lines}
+    # GA: each set's best so far (set 1 stopped at generation 1, carried on), mean over the two sets;
+    # islands: the best over both islands per generation (island 1 carried past its end);
+    # pulling (3.5) and the proven optimum (1.5) as horizontal lines.  Nothing else.
+    assert lines == {(4.5, 2.5, 1.5), (5.0, 3.0, 2.0), (3.5, 3.5), (1.5, 1.5)}
+    assert ax.get_xscale() == "symlog"
+    legend = [t.get_text() for t in saved[0].legends[0].get_texts()]
+    assert legend == ["ga_rp_random", "islands (best of 2 islands)", "pulling (baseline)", "optimum"]
