@@ -2,7 +2,7 @@
 
 ``run_suite(suite, out_dir)`` expands the suite (:mod:`islands.suite`), skips
 the jobs already stored soundly in ``out_dir`` (resume; a part that does not
-read back whole is moved to ``out_dir/damaged/`` and its job rerun), runs the
+read back sound is moved to ``out_dir/damaged/`` and its job rerun), runs the
 rest and writes every finished job's parts at once (:mod:`islands.store`), so
 an interruption loses at most the jobs in flight.  A job that raises becomes a
 ``failed`` row with its error; the suite goes on.  Ctrl-C cancels what is
@@ -673,7 +673,7 @@ def run_suite(
     manifest["sessions"].append(session)
     store.write_manifest(manifest)
 
-    # Resume trusts only parts that read back whole; the rest go aside and their jobs rerun.
+    # Resume trusts only parts that read back sound; the rest go aside and their jobs rerun.
     scan = store.scan(j.job_id for j in jobs)
     damaged_dir = None
     if scan.damaged:

@@ -315,21 +315,25 @@ def _conformed(t: pa.Table, schema: pa.Schema) -> pa.Table:
 
 
 def _check_part(path: Path, schema: pa.Schema, job_id: str | None) -> tuple[str | None, pa.Table | None]:
-    """(None, the table) for a sound part of ``job_id``, else (the reason, None).
+    """(None, its job_id and status columns) for a sound part of ``job_id``, else (the reason, None).
 
-    Sound: readable, of ``schema`` as the readers take it (:func:`_conformed`),
-    rows of ``job_id`` only, and exactly one row in a runs part.
+    Sound: the footer reads, the columns are ``schema`` as the readers take
+    them (:func:`_conformed`), the rows are of ``job_id`` only, and a runs part
+    has exactly one.  Only the footer and the key columns are read (an eighth
+    of a full read: a resume of paper-table scans 800 parts).
     """
     if job_id is None:
         return "not a part of any job of this suite", None
+    keys = ["job_id", "status"] if schema is RUNS_SCHEMA else ["job_id"]
     try:
-        t = pq.read_table(path)
+        with pq.ParquetFile(path) as f:
+            try:
+                _conformed(f.schema_arrow.empty_table(), schema)
+            except ValueError as exc:
+                return f"wrong schema ({exc})", None
+            t = f.read(columns=keys)
     except (pa.ArrowException, OSError) as exc:
         return f"unreadable ({_first_line(exc)})", None
-    try:
-        t = _conformed(t, schema)
-    except ValueError as exc:
-        return f"wrong schema ({exc})", None
     if schema is RUNS_SCHEMA and t.num_rows != 1:
         return f"{t.num_rows} rows, not one", None
     others = sorted(str(j) for j in set(t.column("job_id").to_pylist()) - {job_id})
