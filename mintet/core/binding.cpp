@@ -150,12 +150,11 @@ NB_MODULE(_core, m) {
            [](const Tetra& t) {
              std::vector<uint64_t> k;
              std::vector<int32_t> a0, a1;
-             for (const auto& s : t.faces.slots())
-               if (s.key() != kEmpty) {
-                 k.push_back(s.key());
-                 a0.push_back(s.val.a0);
-                 a1.push_back(s.val.a1);
-               }
+             t.faces.each([&](uint64_t key, const FaceRec& f) {
+               k.push_back(key);
+               a0.push_back(f.a0);
+               a1.push_back(f.a1);
+             });
              size_t m = k.size();
              return nb::make_tuple(to_numpy(std::move(k), {m}), to_numpy(std::move(a0), {m}), to_numpy(std::move(a1), {m}));
            },
@@ -164,11 +163,10 @@ NB_MODULE(_core, m) {
            [](const Tetra& t) {
              std::vector<uint64_t> k;
              std::vector<int32_t> cnt;
-             for (const auto& s : t.edges.slots())
-               if (s.key() != kEmpty) {
-                 k.push_back(s.key());
-                 cnt.push_back(s.val.count);
-               }
+             t.edges.each([&](uint64_t key, const EdgeRec& e) {
+               k.push_back(key);
+               cnt.push_back(e.count);
+             });
              size_t m = k.size();
              return nb::make_tuple(to_numpy(std::move(k), {m}), to_numpy(std::move(cnt), {m}));
            },
@@ -193,10 +191,9 @@ NB_MODULE(_core, m) {
              return kind == 23 ? t.c23[i].code : t.c32[i].code;
            })
       .def("memory", [](const Tetra& t) {
-             return t.faces.capacity() * sizeof(FlatMap<FaceRec>::Slot) + t.edges.capacity() * sizeof(FlatMap<EdgeRec>::Slot) +
-                    t.degree.capacity() * sizeof(int32_t) + t.c23.capacity() * sizeof(Cand23) +
+             return t.faces.bytes() + t.edges.bytes() + t.degree.capacity() * sizeof(int32_t) + t.c23.capacity() * sizeof(Cand23) +
                     t.c32.capacity() * sizeof(Cand32) + (t.c22.capacity() + t.c44.capacity()) * sizeof(CandN);
-           }, "Bytes held by the tables of this chromosome.");
+           }, "Bytes of this chromosome's tables (chunks shared with copies counted in full).");
 
   m.def("placing",
         [](const Problem& p, nb::ndarray<const int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu> order) {

@@ -17,7 +17,7 @@ class TetSet {
   }
   void insert(const Tet& t) {
     uint64_t code = P.face_code(t[0], t[1], t[2]);
-    if (auto* r = map_.find(code))
+    if (auto* r = map_.find_mut(code))
       (*r)[1] = t[3];
     else
       map_.insert(code, {t[3], -1});
@@ -137,8 +137,9 @@ std::shared_ptr<Tetra> swapped(const Tetra& t, const std::vector<Tet>& out, cons
 // Internal edges of a absent from b, sorted.
 std::vector<uint64_t> edges_missing(const Tetra& a, const Tetra& b) {
   std::vector<uint64_t> out;
-  for (const auto& s : a.edges.slots())
-    if (s.key() != kEmpty && !b.edges.contains(s.key()) && !a.P->is_hull_edge(s.key())) out.push_back(s.key());
+  a.edges.each([&](uint64_t key, const EdgeRec&) {
+    if (!b.edges.contains(key) && !a.P->is_hull_edge(key)) out.push_back(key);
+  });
   std::sort(out.begin(), out.end());
   return out;
 }

@@ -1,16 +1,27 @@
-// Flat hash maps from 64-bit codes to small values: one array of slots, so a
-// copy is one memcpy-like vector copy and a lookup touches one cache line.
+// Flat hash maps from 64-bit codes to small values, copy-on-write by chunks.
 //
 // Open addressing with linear probing and backward-shift deletion (no
-// tombstones), Fibonacci hashing, load factor at most 3/4 (copies are the GA's
-// main cost, so tables are kept small; probe runs stay short at this load).  The slot layout is
-// a deterministic function of the sequence of inserts and erases, so anything
-// that iterates a map in slot order stays reproducible; orders that reach a
-// random choice are sorted anyway.
+// tombstones), Fibonacci hashing, load factor at most 3/4.  The slots live in
+// chunks of kChunk; a copy of a map shares every chunk (one pointer and one
+// count per chunk) and a write clones only the chunk it touches.  A GA child
+// is its parent plus one flip, which touches a few dozen slots: at n = 1000 a
+// copy shares ~400 chunks instead of copying ~500 KB.  Freed chunks go to a
+// per-thread free list, so a clone costs a pop and a memcpy, not a malloc.
+// Counts are not atomic: a map and its copies stay in one thread.
+//
+// find() reads; find_mut() and every insert / erase make the touched chunks
+// this map's own.  A pointer from find() must not be used after a write to the
+// same map (the write may clone the chunk it points into); one from
+// find_mut() stays valid until the next insert or erase.
+//
+// The slot layout is a deterministic function of the sequence of inserts and
+// erases, so iteration order is reproducible; orders that reach a random
+// choice are sorted anyway.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 namespace mintet {
@@ -21,7 +32,7 @@ template <class V>
 class FlatMap {
  public:
   // The key in two 32-bit halves keeps the slot 4-byte aligned: a 12-byte value
-  // makes a 20-byte slot, not 24, and copies shrink by a sixth.
+  // makes a 20-byte slot, not 24.
   struct Slot {
     uint32_t key_lo, key_hi;
     V val;
@@ -31,69 +42,122 @@ class FlatMap {
       key_hi = uint32_t(k >> 32);
     }
   };
+  static constexpr size_t kShift = 6, kChunk = size_t(1) << kShift;
 
   explicit FlatMap(size_t expected = 8) { reset(expected); }
+  FlatMap(const FlatMap& o) : chunks_(o.chunks_), mask_(o.mask_), shift_(o.shift_), size_(o.size_) { share(); }
+  FlatMap& operator=(const FlatMap& o) {
+    if (this != &o) {
+      for (Chunk* c : o.chunks_) ++c->refs;  // before releasing: o may share our chunks
+      release();
+      chunks_ = o.chunks_;
+      mask_ = o.mask_;
+      shift_ = o.shift_;
+      size_ = o.size_;
+    }
+    return *this;
+  }
+  ~FlatMap() { release(); }
 
   void reset(size_t expected) {
-    size_t cap = 16;
+    release();
+    size_t cap = kChunk;
     while (3 * cap < 4 * expected) cap <<= 1;
-    slots_.assign(cap, empty_slot());
-    mask_ = cap - 1;
-    shift_ = 64 - log2(cap);
-    size_ = 0;
+    allocate(cap);
   }
 
   size_t size() const { return size_; }
-  size_t capacity() const { return slots_.size(); }
-  const std::vector<Slot>& slots() const { return slots_; }
+  size_t capacity() const { return mask_ + 1; }
+  // Bytes this map's chunks hold (shared chunks counted in full) and its pointer array.
+  size_t bytes() const { return chunks_.size() * (sizeof(Chunk) + sizeof(Chunk*)); }
 
-  V* find(uint64_t key) {
+  // Visits every (key, value) in slot order.
+  template <class F>
+  void each(F f) const {
+    for (const Chunk* c : chunks_)
+      for (const Slot& s : c->slots)
+        if (s.key() != kEmpty) f(s.key(), s.val);
+  }
+
+  const V* find(uint64_t key) const {
     for (size_t i = home(key);; i = (i + 1) & mask_) {
-      Slot& s = slots_[i];
+      const Slot& s = at(i);
       const uint64_t k = s.key();
       if (k == key) return &s.val;
       if (k == kEmpty) return nullptr;
     }
   }
-  const V* find(uint64_t key) const { return const_cast<FlatMap*>(this)->find(key); }
+  V* find_mut(uint64_t key) {
+    for (size_t i = home(key);; i = (i + 1) & mask_) {
+      const Slot& s = at(i);
+      const uint64_t k = s.key();
+      if (k == key) return &mut(i).val;
+      if (k == kEmpty) return nullptr;
+    }
+  }
   bool contains(uint64_t key) const { return find(key) != nullptr; }
 
   // Inserts `key` (which must be absent); the returned reference is valid until the next insert or erase.
   V& insert(uint64_t key, const V& val) {
-    if (4 * (size_ + 1) > 3 * slots_.size()) grow();
+    if (4 * (size_ + 1) > 3 * capacity()) grow();
     size_t i = home(key);
-    while (slots_[i].key() != kEmpty) i = (i + 1) & mask_;
-    slots_[i].set_key(key);
-    slots_[i].val = val;
+    while (at(i).key() != kEmpty) i = (i + 1) & mask_;
+    Slot& s = mut(i);
+    s.set_key(key);
+    s.val = val;
     ++size_;
-    return slots_[i].val;
+    return s.val;
   }
 
   bool erase(uint64_t key) {
     size_t i = home(key);
     for (;; i = (i + 1) & mask_) {
-      if (slots_[i].key() == key) break;
-      if (slots_[i].key() == kEmpty) return false;
+      if (at(i).key() == key) break;
+      if (at(i).key() == kEmpty) return false;
     }
     // Backward shift: move later members of the probe run into the hole when
     // their home position does not lie cyclically in (hole, their slot].
     size_t j = i;
     for (;;) {
       j = (j + 1) & mask_;
-      if (slots_[j].key() == kEmpty) break;
-      size_t h = home(slots_[j].key());
+      if (at(j).key() == kEmpty) break;
+      size_t h = home(at(j).key());
       bool stays = (i <= j) ? (i < h && h <= j) : (i < h || h <= j);
       if (!stays) {
-        slots_[i] = slots_[j];
+        mut(i) = at(j);
         i = j;
       }
     }
-    slots_[i].set_key(kEmpty);
+    mut(i).set_key(kEmpty);
     --size_;
     return true;
   }
 
  private:
+  struct Chunk {
+    uint32_t refs;
+    Slot slots[kChunk];
+  };
+  // Retired chunks, reused before new ones are allocated (bounded: ~20 MB).
+  static std::vector<Chunk*>& spare() {
+    static thread_local std::vector<Chunk*> pool;
+    return pool;
+  }
+  static Chunk* new_chunk() {
+    std::vector<Chunk*>& pool = spare();
+    if (pool.empty()) return new Chunk;
+    Chunk* c = pool.back();
+    pool.pop_back();
+    return c;
+  }
+  static void free_chunk(Chunk* c) {
+    std::vector<Chunk*>& pool = spare();
+    if (pool.size() < 16384)
+      pool.push_back(c);
+    else
+      delete c;
+  }
+
   static Slot empty_slot() {
     Slot s{};
     s.set_key(kEmpty);
@@ -105,20 +169,51 @@ class FlatMap {
     return k;
   }
   size_t home(uint64_t key) const { return size_t((key * 0x9E3779B97F4A7C15ull) >> shift_); }
-
-  void grow() {
-    std::vector<Slot> old;
-    old.swap(slots_);
-    size_t cap = old.size() * 2;
-    slots_.assign(cap, empty_slot());
+  const Slot& at(size_t i) const { return chunks_[i >> kShift]->slots[i & (kChunk - 1)]; }
+  Slot& mut(size_t i) {
+    Chunk*& c = chunks_[i >> kShift];
+    if (c->refs > 1) {  // shared: this map gets its own copy of the chunk
+      Chunk* own = new_chunk();
+      std::memcpy(static_cast<void*>(own), static_cast<const void*>(c), sizeof(Chunk));
+      own->refs = 1;
+      --c->refs;
+      c = own;
+    }
+    return c->slots[i & (kChunk - 1)];
+  }
+  void share() {
+    for (Chunk* c : chunks_) ++c->refs;
+  }
+  void release() {
+    for (Chunk* c : chunks_)
+      if (--c->refs == 0) free_chunk(c);
+    chunks_.clear();
+  }
+  void allocate(size_t cap) {
+    chunks_.resize(cap >> kShift);
+    const Slot e = empty_slot();
+    for (Chunk*& c : chunks_) {
+      c = new_chunk();
+      c->refs = 1;
+      for (Slot& s : c->slots) s = e;
+    }
     mask_ = cap - 1;
     shift_ = 64 - log2(cap);
     size_ = 0;
-    for (const Slot& s : old)
-      if (s.key() != kEmpty) insert(s.key(), s.val);
+  }
+  void grow() {
+    std::vector<Chunk*> old;
+    old.swap(chunks_);
+    allocate(2 * ((mask_ + 1)));
+    for (Chunk* c : old) {
+      for (const Slot& s : c->slots)
+        if (s.key() != kEmpty) insert(s.key(), s.val);
+    }
+    for (Chunk* c : old)
+      if (--c->refs == 0) free_chunk(c);
   }
 
-  std::vector<Slot> slots_;
+  std::vector<Chunk*> chunks_;
   size_t mask_ = 0;
   int shift_ = 60;
   size_t size_ = 0;

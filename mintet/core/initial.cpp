@@ -82,7 +82,7 @@ std::vector<Tet> placing(const Problem& P, const std::vector<int>& order) {
     const int v[3] = {x, y, z};
     for (int k = 0; k < 3; ++k) {
       uint64_t key = uint64_t(v[k]) * uint64_t(n) + uint64_t(v[(k + 1) % 3]);
-      if (int* r = edge.find(key))
+      if (int* r = edge.find_mut(key))
         *r = id;
       else
         edge.insert(key, id);

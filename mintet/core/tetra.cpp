@@ -84,12 +84,11 @@ std::vector<Tet> Tetra::tets() const {
   std::vector<Tet> out;
   out.reserve(size_t(ntets));
   const uint64_t n = uint64_t(P->n);
-  for (const auto& s : faces.slots()) {
-    if (s.key() == kEmpty) continue;
-    int a = int(s.key() / (n * n)), b = int((s.key() / n) % n), c = int(s.key() % n);
-    if (s.val.a0 > c) out.push_back({a, b, c, s.val.a0});
-    if (s.val.a1 > c) out.push_back({a, b, c, s.val.a1});
-  }
+  faces.each([&](uint64_t key, const FaceRec& f) {
+    int a = int(key / (n * n)), b = int((key / n) % n), c = int(key % n);
+    if (f.a0 > c) out.push_back({a, b, c, f.a0});
+    if (f.a1 > c) out.push_back({a, b, c, f.a1});
+  });
   std::sort(out.begin(), out.end());
   return out;
 }
@@ -103,7 +102,7 @@ bool Tetra::has_tet(const Tet& t) const {
 
 void Tetra::edge_inc(int u, int w) {
   uint64_t ec = P->edge_code(u, w);
-  if (EdgeRec* e = edges.find(ec)) {
+  if (EdgeRec* e = edges.find_mut(ec)) {
     ++e->count;
     return;
   }
@@ -114,18 +113,18 @@ void Tetra::edge_inc(int u, int w) {
 
 void Tetra::edge_dec(int u, int w) {
   uint64_t ec = P->edge_code(u, w);
-  EdgeRec* e = edges.find(ec);
+  EdgeRec* e = edges.find_mut(ec);
   if (--e->count > 0) return;
-  if (e->pos32 >= 0) c32_drop(*e);
-  if (e->posn >= 0) cn_drop(*e, P->diagonals.contains(ec));
+  const bool in32 = e->pos32 >= 0, inn = e->posn >= 0;
+  if (in32) c32_drop(ec);
+  if (inn) cn_drop(ec, P->diagonals.contains(ec));
   edges.erase(ec);
   --degree[u];
   --degree[w];
 }
 
 void Tetra::face_erase(uint64_t code) {
-  FaceRec* f = faces.find(code);
-  if (f->pos >= 0) c23_drop(*f);
+  if (faces.find(code)->pos >= 0) c23_drop(code);
   faces.erase(code);
 }
 
@@ -136,7 +135,7 @@ void Tetra::add_tet(const Tet& t) {
   faces_of(t, fs);
   for (const FaceOf& f : fs) {
     uint64_t code = P->face_code(f.x, f.y, f.z);
-    if (FaceRec* r = faces.find(code)) {
+    if (FaceRec* r = faces.find_mut(code)) {
       r->a1 = f.apex;
     } else {
       faces.insert(code, FaceRec{f.apex, -1, -1});
@@ -154,7 +153,7 @@ void Tetra::remove_tet(const Tet& t) {
   faces_of(t, fs);
   for (const FaceOf& f : fs) {
     uint64_t code = P->face_code(f.x, f.y, f.z);
-    FaceRec* r = faces.find(code);
+    FaceRec* r = faces.find_mut(code);
     if (r->a1 < 0) {
       face_erase(code);
       edge_dec(f.x, f.y);
@@ -169,7 +168,7 @@ void Tetra::remove_tet(const Tet& t) {
 
 void Tetra::swap_apex(int x, int y, int z, int old_apex, int new_apex) {
   sort3(x, y, z);
-  FaceRec* f = faces.find(P->face_code(x, y, z));
+  FaceRec* f = faces.find_mut(P->face_code(x, y, z));
   if (f->a0 == old_apex)
     f->a0 = new_apex;
   else
@@ -178,61 +177,69 @@ void Tetra::swap_apex(int x, int y, int z, int old_apex, int new_apex) {
 
 // -- candidate sets ----------------------------------------------------------
 
-void Tetra::c23_put(FaceRec& f, const Cand23& c) {
-  if (f.pos >= 0) {
-    c23[size_t(f.pos)] = c;
+// Each helper looks its record up itself: a write may clone the chunk a
+// pointer from an earlier read points into.
+void Tetra::c23_put(uint64_t code, const Cand23& c) {
+  const int32_t pos = faces.find(code)->pos;
+  if (pos >= 0) {
+    c23[size_t(pos)] = c;
     return;
   }
-  f.pos = int32_t(c23.size());
+  faces.find_mut(code)->pos = int32_t(c23.size());
   c23.push_back(c);
 }
 
-void Tetra::c23_drop(FaceRec& f) {
-  size_t p = size_t(f.pos);
-  f.pos = -1;
+void Tetra::c23_drop(uint64_t code) {
+  FaceRec* f = faces.find_mut(code);
+  size_t p = size_t(f->pos);
+  f->pos = -1;
   if (p + 1 != c23.size()) {
     c23[p] = c23.back();
-    faces.find(c23[p].code)->pos = int32_t(p);
+    faces.find_mut(c23[p].code)->pos = int32_t(p);
   }
   c23.pop_back();
 }
 
-void Tetra::c32_put(EdgeRec& e, const Cand32& c) {
-  if (e.pos32 >= 0) {
-    c32[size_t(e.pos32)] = c;
+void Tetra::c32_put(uint64_t code, const Cand32& c) {
+  const int32_t pos = edges.find(code)->pos32;
+  if (pos >= 0) {
+    c32[size_t(pos)] = c;
     return;
   }
-  e.pos32 = int32_t(c32.size());
+  edges.find_mut(code)->pos32 = int32_t(c32.size());
   c32.push_back(c);
 }
 
-void Tetra::c32_drop(EdgeRec& e) {
-  size_t p = size_t(e.pos32);
-  e.pos32 = -1;
+void Tetra::c32_drop(uint64_t code) {
+  EdgeRec* e = edges.find_mut(code);
+  size_t p = size_t(e->pos32);
+  e->pos32 = -1;
   if (p + 1 != c32.size()) {
     c32[p] = c32.back();
-    edges.find(c32[p].code)->pos32 = int32_t(p);
+    edges.find_mut(c32[p].code)->pos32 = int32_t(p);
   }
   c32.pop_back();
 }
 
-void Tetra::cn_put(EdgeRec& e, bool diagonal, const CandN& c) {
+void Tetra::cn_put(uint64_t code, bool diagonal, const CandN& c) {
   std::vector<CandN>& set = diagonal ? c22 : c44;
-  if (e.posn >= 0) {
-    set[size_t(e.posn)] = c;
+  const int32_t pos = edges.find(code)->posn;
+  if (pos >= 0) {
+    set[size_t(pos)] = c;
     return;
   }
-  e.posn = int32_t(set.size());
+  edges.find_mut(code)->posn = int32_t(set.size());
   set.push_back(c);
 }
 
-void Tetra::cn_drop(EdgeRec& e, bool diagonal) {
+void Tetra::cn_drop(uint64_t code, bool diagonal) {
   std::vector<CandN>& set = diagonal ? c22 : c44;
-  size_t p = size_t(e.posn);
-  e.posn = -1;
+  EdgeRec* e = edges.find_mut(code);
+  size_t p = size_t(e->posn);
+  e->posn = -1;
   if (p + 1 != set.size()) {
     set[p] = set.back();
-    edges.find(set[p].code)->posn = int32_t(p);
+    edges.find_mut(set[p].code)->posn = int32_t(p);
   }
   set.pop_back();
 }
@@ -364,48 +371,57 @@ bool Tetra::split44(int u, int w, int x0, CandN* out) const {
 }
 
 void Tetra::check_face(int a, int b, int c) {
-  FaceRec* f = faces.find(P->face_code(a, b, c));
+  const uint64_t fc = P->face_code(a, b, c);
+  const FaceRec* f = faces.find(fc);
   if (!f) return;  // an erased face has left c23 already
+  const bool was = f->pos >= 0;
   Cand23 cand;
   if (legal23(a, b, c, &cand))
-    c23_put(*f, cand);
-  else if (f->pos >= 0)
-    c23_drop(*f);
+    c23_put(fc, cand);
+  else if (was)
+    c23_drop(fc);
 }
 
 void Tetra::check_edge(int u, int w, int x0) {
   if (u > w) std::swap(u, w);
-  EdgeRec* e = edges.find(P->edge_code(u, w));
+  const uint64_t ec = P->edge_code(u, w);
+  const EdgeRec* e = edges.find(ec);
   if (!e) return;  // an erased edge has left its sets already
+  const bool was = e->pos32 >= 0;
   Cand32 cand;
   if (legal32(u, w, x0, &cand))
-    c32_put(*e, cand);
-  else if (e->pos32 >= 0)
-    c32_drop(*e);
-  if (P->degenerate) check_neutral(u, w, x0, e);
+    c32_put(ec, cand);
+  else if (was)
+    c32_drop(ec);
+  if (P->degenerate) check_neutral(u, w, x0);
 }
 
-void Tetra::check_neutral(int u, int w, int x0, EdgeRec* e) {
+void Tetra::check_neutral(int u, int w, int x0) {
   if (u > w) std::swap(u, w);
-  bool diagonal = P->diagonals.contains(P->edge_code(u, w));
+  const uint64_t ec = P->edge_code(u, w);
+  const EdgeRec* e = edges.find(ec);
+  if (!e) return;
+  const bool was = e->posn >= 0;
+  const bool diagonal = P->diagonals.contains(ec);
   CandN cand;
   bool ok = diagonal ? split22(u, w, x0, &cand) : split44(u, w, x0, &cand);
   if (ok)
-    cn_put(*e, diagonal, cand);
-  else if (e->posn >= 0)
-    cn_drop(*e, diagonal);
+    cn_put(ec, diagonal, cand);
+  else if (was)
+    cn_drop(ec, diagonal);
 }
 
 int Tetra::link_vertex(uint64_t ec) const {
   const uint64_t n = uint64_t(P->n);
   int u = int(ec / n), w = int(ec % n);
-  for (const auto& s : faces.slots()) {
-    if (s.key() == kEmpty) continue;
-    int a = int(s.key() / (n * n)), b = int((s.key() / n) % n), c = int(s.key() % n);
+  int found = -1;
+  faces.each([&](uint64_t key, const FaceRec&) {
+    if (found >= 0) return;
+    int a = int(key / (n * n)), b = int((key / n) % n), c = int(key % n);
     int hits = (a == u || a == w) + (b == u || b == w) + (c == u || c == w);
-    if (hits == 2) return (a != u && a != w) ? a : (b != u && b != w) ? b : c;
-  }
-  return -1;
+    if (hits == 2) found = (a != u && a != w) ? a : (b != u && b != w) ? b : c;
+  });
+  return found;
 }
 
 namespace {
@@ -477,7 +493,7 @@ Tetra::Codes Tetra::recompute() const {
 
 EdgeRec* Tetra::edge_inc_ref(int u, int w) {
   uint64_t ec = P->edge_code(u, w);
-  if (EdgeRec* e = edges.find(ec)) {
+  if (EdgeRec* e = edges.find_mut(ec)) {
     ++e->count;
     return e;
   }
@@ -507,10 +523,8 @@ void Tetra::flip23(const Cand23& cand) {
     int x = t[0], y = d, z = e;
     sort3(x, y, z);
     faces.insert(P->face_code(x, y, z), FaceRec{t[1], t[2], -1});
-    EdgeRec* r = edge_inc_ref(t[0], d);
-    if (r->pos32 >= 0) c32_drop(*r);
-    r = edge_inc_ref(t[0], e);
-    if (r->pos32 >= 0) c32_drop(*r);
+    if (edge_inc_ref(t[0], d)->pos32 >= 0) c32_drop(P->edge_code(t[0], d));
+    if (edge_inc_ref(t[0], e)->pos32 >= 0) c32_drop(P->edge_code(t[0], e));
     edge_inc_ref(d, e);
   }
   ntets += 1;
@@ -533,17 +547,17 @@ void Tetra::flip23(const Cand23& cand) {
         check_face(p, q, r);
       }
   const uint64_t de = P->edge_code(d, e);
-  c32_put(*edges.find(de), Cand32{de, d, e, a, b, c});
+  c32_put(de, Cand32{de, d, e, a, b, c});
   check_edge(a, b, d);
   check_edge(b, c, d);
   check_edge(a, c, d);
   if (P->degenerate) {
     for (int x : abc) {
       int other = x == a ? b : a;  // in tet abde or acde with x, d and e
-      check_neutral(x, d, other, edges.find(P->edge_code(x, d)));
-      check_neutral(x, e, other, edges.find(P->edge_code(x, e)));
+      check_neutral(x, d, other);
+      check_neutral(x, e, other);
     }
-    check_neutral(d, e, a, edges.find(de));
+    check_neutral(d, e, a);
   }
 }
 
@@ -570,15 +584,14 @@ void Tetra::flip32(const Cand32& cand) {
   // ab, bc, ca gained a link vertex (four or more now): they leave c32.
   for (int i = 0; i < 3; ++i)
     for (int j = i + 1; j < 3; ++j) {
-      EdgeRec* r = edge_inc_ref(abc[i], abc[j]);
-      if (r->pos32 >= 0) c32_drop(*r);
+      if (edge_inc_ref(abc[i], abc[j])->pos32 >= 0) c32_drop(P->edge_code(abc[i], abc[j]));
     }
   ntets -= 1;
   zkey ^= tet_hash(n, sort4(a, b, c, d)) ^ tet_hash(n, sort4(a, b, c, e)) ^ tet_hash(n, sort4(a, b, d, e)) ^
           tet_hash(n, sort4(b, c, d, e)) ^ tet_hash(n, sort4(a, c, d, e));
   // The mirror image of flip23: ade, bde, cde and de are gone; abc is new and its
   // 2-3 is the reverse flip; the six edges from a, b, c to d, e lost a link vertex.
-  c23_put(*faces.find(fc), Cand23{fc, a, b, c, d, e});
+  c23_put(fc, Cand23{fc, a, b, c, d, e});
   for (int i = 0; i < 3; ++i)
     for (int j = i + 1; j < 3; ++j)
       for (int z : {d, e}) {
@@ -592,9 +605,9 @@ void Tetra::flip32(const Cand32& cand) {
     check_edge(x, e, other);
   }
   if (P->degenerate) {
-    check_neutral(a, b, c, edges.find(P->edge_code(a, b)));
-    check_neutral(b, c, a, edges.find(P->edge_code(b, c)));
-    check_neutral(a, c, b, edges.find(P->edge_code(a, c)));
+    check_neutral(a, b, c);
+    check_neutral(b, c, a);
+    check_neutral(a, c, b);
   }
 }
 

@@ -111,14 +111,14 @@ class Tetra {
   void build_candidates();
   void check_face(int a, int b, int c);             // sorted
   void check_edge(int u, int w, int x0);           // u < w; x0: a link vertex of uw
-  void check_neutral(int u, int w, int x0, EdgeRec* e);
+  void check_neutral(int u, int w, int x0);
   EdgeRec* edge_inc_ref(int u, int w);
-  void c23_put(FaceRec& f, const Cand23& c);
-  void c23_drop(FaceRec& f);
-  void c32_put(EdgeRec& e, const Cand32& c);
-  void c32_drop(EdgeRec& e);
-  void cn_put(EdgeRec& e, bool diagonal, const CandN& c);
-  void cn_drop(EdgeRec& e, bool diagonal);
+  void c23_put(uint64_t code, const Cand23& c);
+  void c23_drop(uint64_t code);
+  void c32_put(uint64_t code, const Cand32& c);
+  void c32_drop(uint64_t code);
+  void cn_put(uint64_t code, bool diagonal, const CandN& c);
+  void cn_drop(uint64_t code, bool diagonal);
 
  public:
   // Legality from the current incidence (the definitions; also used by tests).
