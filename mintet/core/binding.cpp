@@ -68,18 +68,18 @@ nb::dict stats_dict(const GenStats& s) {
 }
 
 template <class C>
-nb::ndarray<nb::numpy, uint64_t> codes(const std::vector<C>& set) {
+nb::ndarray<nb::numpy, uint64_t> codes(const CowVec<C>& set) {
   std::vector<uint64_t> out;
   out.reserve(set.size());
-  for (const C& c : set) out.push_back(c.code);
+  for (size_t i = 0; i < set.size(); ++i) out.push_back(set[i].code);
   return to_numpy(std::move(out), {set.size()});
 }
 
 template <class C, class F>
-void flip_by_code(Tetra& t, const std::vector<C>& set, uint64_t code, F flip, const char* what) {
-  for (const C& c : set)
-    if (c.code == code) {
-      C copy = c;
+void flip_by_code(Tetra& t, const CowVec<C>& set, uint64_t code, F flip, const char* what) {
+  for (size_t i = 0; i < set.size(); ++i)
+    if (set[i].code == code) {
+      C copy = set[i];
       flip(copy);
       return;
     }
@@ -191,8 +191,8 @@ NB_MODULE(_core, m) {
              return kind == 23 ? t.c23[i].code : t.c32[i].code;
            })
       .def("memory", [](const Tetra& t) {
-             return t.faces.bytes() + t.edges.bytes() + t.degree.capacity() * sizeof(int32_t) + t.c23.capacity() * sizeof(Cand23) +
-                    t.c32.capacity() * sizeof(Cand32) + (t.c22.capacity() + t.c44.capacity()) * sizeof(CandN);
+             return t.faces.bytes() + t.edges.bytes() + t.degree.capacity() * sizeof(int32_t) + t.c23.bytes() + t.c32.bytes() +
+                    t.c22.bytes() + t.c44.bytes();
            }, "Bytes of this chromosome's tables (chunks shared with copies counted in full).");
 
   m.def("placing",

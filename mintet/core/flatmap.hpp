@@ -222,4 +222,99 @@ class FlatMap {
 struct Empty {};
 using FlatSet = FlatMap<Empty>;
 
+// A vector, copy-on-write by chunks of 64 items like FlatMap: the candidate
+// sets (a swap-remove writes two items) are the other big part of a chromosome.
+template <class T>
+class CowVec {
+ public:
+  static constexpr size_t kShift = 6, kChunk = size_t(1) << kShift;
+
+  CowVec() = default;
+  CowVec(const CowVec& o) : chunks_(o.chunks_), size_(o.size_) {
+    for (Chunk* c : chunks_) ++c->refs;
+  }
+  CowVec& operator=(const CowVec& o) {
+    if (this != &o) {
+      for (Chunk* c : o.chunks_) ++c->refs;
+      release();
+      chunks_ = o.chunks_;
+      size_ = o.size_;
+    }
+    return *this;
+  }
+  ~CowVec() { release(); }
+
+  size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  size_t bytes() const { return chunks_.size() * (sizeof(Chunk) + sizeof(Chunk*)); }
+  const T& operator[](size_t i) const { return chunks_[i >> kShift]->items[i & (kChunk - 1)]; }
+  const T& back() const { return (*this)[size_ - 1]; }
+  void set(size_t i, const T& v) { mut(i) = v; }
+  void push_back(const T& v) {
+    if (size_ == chunks_.size() * kChunk) {
+      Chunk* c = new_chunk();
+      c->refs = 1;
+      chunks_.push_back(c);
+    }
+    mut(size_) = v;
+    ++size_;
+  }
+  void pop_back() {
+    --size_;
+    // A chunk left empty goes, so copies do not share dead storage.
+    if ((size_ & (kChunk - 1)) == 0 && chunks_.size() > (size_ >> kShift)) {
+      Chunk* c = chunks_.back();
+      chunks_.pop_back();
+      if (--c->refs == 0) free_chunk(c);
+    }
+  }
+  void clear() {
+    release();
+    size_ = 0;
+  }
+
+ private:
+  struct Chunk {
+    uint32_t refs;
+    T items[kChunk];
+  };
+  static std::vector<Chunk*>& spare() {
+    static thread_local std::vector<Chunk*> pool;
+    return pool;
+  }
+  static Chunk* new_chunk() {
+    std::vector<Chunk*>& pool = spare();
+    if (pool.empty()) return new Chunk;
+    Chunk* c = pool.back();
+    pool.pop_back();
+    return c;
+  }
+  static void free_chunk(Chunk* c) {
+    std::vector<Chunk*>& pool = spare();
+    if (pool.size() < 16384)
+      pool.push_back(c);
+    else
+      delete c;
+  }
+  T& mut(size_t i) {
+    Chunk*& c = chunks_[i >> kShift];
+    if (c->refs > 1) {
+      Chunk* own = new_chunk();
+      std::memcpy(static_cast<void*>(own), static_cast<const void*>(c), sizeof(Chunk));
+      own->refs = 1;
+      --c->refs;
+      c = own;
+    }
+    return c->items[i & (kChunk - 1)];
+  }
+  void release() {
+    for (Chunk* c : chunks_)
+      if (--c->refs == 0) free_chunk(c);
+    chunks_.clear();
+  }
+
+  std::vector<Chunk*> chunks_;
+  size_t size_ = 0;
+};
+
 }  // namespace mintet

@@ -182,7 +182,7 @@ void Tetra::swap_apex(int x, int y, int z, int old_apex, int new_apex) {
 void Tetra::c23_put(uint64_t code, const Cand23& c) {
   const int32_t pos = faces.find(code)->pos;
   if (pos >= 0) {
-    c23[size_t(pos)] = c;
+    c23.set(size_t(pos), c);
     return;
   }
   faces.find_mut(code)->pos = int32_t(c23.size());
@@ -194,7 +194,7 @@ void Tetra::c23_drop(uint64_t code) {
   size_t p = size_t(f->pos);
   f->pos = -1;
   if (p + 1 != c23.size()) {
-    c23[p] = c23.back();
+    c23.set(p, c23.back());
     faces.find_mut(c23[p].code)->pos = int32_t(p);
   }
   c23.pop_back();
@@ -203,7 +203,7 @@ void Tetra::c23_drop(uint64_t code) {
 void Tetra::c32_put(uint64_t code, const Cand32& c) {
   const int32_t pos = edges.find(code)->pos32;
   if (pos >= 0) {
-    c32[size_t(pos)] = c;
+    c32.set(size_t(pos), c);
     return;
   }
   edges.find_mut(code)->pos32 = int32_t(c32.size());
@@ -215,17 +215,17 @@ void Tetra::c32_drop(uint64_t code) {
   size_t p = size_t(e->pos32);
   e->pos32 = -1;
   if (p + 1 != c32.size()) {
-    c32[p] = c32.back();
+    c32.set(p, c32.back());
     edges.find_mut(c32[p].code)->pos32 = int32_t(p);
   }
   c32.pop_back();
 }
 
 void Tetra::cn_put(uint64_t code, bool diagonal, const CandN& c) {
-  std::vector<CandN>& set = diagonal ? c22 : c44;
+  CowVec<CandN>& set = diagonal ? c22 : c44;
   const int32_t pos = edges.find(code)->posn;
   if (pos >= 0) {
-    set[size_t(pos)] = c;
+    set.set(size_t(pos), c);
     return;
   }
   edges.find_mut(code)->posn = int32_t(set.size());
@@ -233,12 +233,12 @@ void Tetra::cn_put(uint64_t code, bool diagonal, const CandN& c) {
 }
 
 void Tetra::cn_drop(uint64_t code, bool diagonal) {
-  std::vector<CandN>& set = diagonal ? c22 : c44;
+  CowVec<CandN>& set = diagonal ? c22 : c44;
   EdgeRec* e = edges.find_mut(code);
   size_t p = size_t(e->posn);
   e->posn = -1;
   if (p + 1 != set.size()) {
-    set[p] = set.back();
+    set.set(p, set.back());
     edges.find_mut(set[p].code)->posn = int32_t(p);
   }
   set.pop_back();

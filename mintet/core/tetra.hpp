@@ -70,9 +70,9 @@ class Tetra {
   std::vector<int32_t> degree;
   int64_t ntets = 0;
   uint64_t zkey = 0;
-  std::vector<Cand23> c23;
-  std::vector<Cand32> c32;
-  std::vector<CandN> c22, c44;  // degenerate problems only
+  CowVec<Cand23> c23;
+  CowVec<Cand32> c32;
+  CowVec<CandN> c22, c44;  // degenerate problems only
 
   int n() const { return P->n; }
   int64_t internal_edges() const { return int64_t(edges.size()) - (3 * int64_t(P->n) - 6); }
