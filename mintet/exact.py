@@ -811,8 +811,13 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     otherwise "time limit"; always ``lower_bound`` <= optimum <= ``tetrahedra``.
     ``time_limit`` (seconds, None = none) bounds the whole call, but the
     C(n, 4) signs and the seed are always computed (about 3 s at n = 100),
-    and HiGHS checks its limit only now and then (a 60 s limit ends after
-    ~66 s at n = 80, ~80 s at n = 100).
+    and HiGHS checks its limit only now and then.  Under a limit the best
+    exact bound found so far is returned (``exact_lower_bound``, its dual in
+    ``certificate``).
+    Column generation needs a good incumbent (it stops when the bound exceeds
+    t - 1); the default one comes from pullings, peelings and local searches,
+    and a small MIP over the master looks for a better one when the master's
+    optimum shows the incumbent cannot be certified.
     ``seed_tets`` (e.g. a GA's best) joins the default incumbents (the best
     pulling / peeling).  ``columns``: "full" (one master with every column),
     "cg" (column generation) or "auto" (full up to FULL_COLUMNS columns).

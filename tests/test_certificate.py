@@ -194,3 +194,21 @@ def test_verify_checks_the_certificate_in_the_file(tmp_path, sphere_cert):
     out.write_text(json.dumps(data))
     res = run.invoke(cli, ["verify", str(pts), str(out)])
     assert res.exit_code == 1 and "certificate does not check" in res.output
+
+
+def test_verify_reports_a_bound_below_the_result_as_a_gap(tmp_path, sphere_cert):
+    """A genuine certificate beside a worse tetrahedralization: valid, with its gap, not optimal."""
+    from cli.main import cli
+    from mintet.initializers import pulling
+    from mintet.results import result_dict, write_json
+
+    pb, r, obj = sphere_cert
+    worse = max((pulling(pb, v) for v in range(pb.n)), key=lambda T: T.tetrahedra)
+    assert worse.tetrahedra > r.tetrahedra
+    pts, out = tmp_path / "p.csv", tmp_path / "r.json"
+    write_points(pts, pb.points)
+    write_json(out, result_dict(worse, "pulling", None, certificate=obj), compact=True)
+    res = CliRunner().invoke(cli, ["verify", str(pts), str(out)])
+    assert res.exit_code == 0, res.output
+    assert f"lower bound {r.tetrahedra} tetrahedra (certificate checks" in res.output
+    assert f"gap {worse.tetrahedra - r.tetrahedra}" in res.output and "not proven optimal" in res.output
