@@ -47,7 +47,7 @@ class MemeticConfig:
 
     population: int = 4
     generations: int = 200  # budget per island (patience usually ends a run long before)
-    improve: int | None = None  # annealing steps per child; None -> max(1000, 100 n)
+    improve: int | None = None  # annealing steps per child; None -> 4 n^2 within [1000, 300 n]
     t_hot: float = 0.6
     t_cold: float = 0.08
     crossover_rate: float = 0.5
@@ -60,9 +60,12 @@ class MemeticConfig:
     check: str = "sample"  # as GAConfig.check: "all" verifies every member every generation
 
     def resolved(self, n: int) -> "MemeticConfig":
-        # 100 n steps per child: on sphere sets of 100 and 200 points, 400 n and a
-        # single 4M-step anneal ended at the same counts in 3-8 times the time.
-        c = replace(self, improve=max(1000, 100 * n) if self.improve is None else self.improve)
+        # Steps per child, measured: 100 n reached the proven optimum on 40/40 sets
+        # of n <= 30 and 10/10 of n = 50, but on 8/10 of n = 80, where 300 n
+        # reached 10/10 (in 2.5 s a run; the exact solver takes 21-56 s there).
+        # 4 n^2 joins the two: small sets stay cheap, larger ones get 300 n.
+        default = min(300 * n, max(1000, 4 * n * n))
+        c = replace(self, improve=default if self.improve is None else self.improve)
         c.validate()
         return c
 

@@ -99,7 +99,7 @@ def test_memetic_config_is_validated():
     for bad in (dict(population=0), dict(t_hot=0.0), dict(crossover_rate=2.0), dict(init="x"), dict(improve=-1)):
         with pytest.raises(InputError):
             MemeticConfig(**bad).resolved(10)
-    assert MemeticConfig().resolved(30).improve == 3000 and MemeticConfig().resolved(5).improve == 1000
+    assert [MemeticConfig().resolved(n).improve for n in (5, 30, 80, 1000)] == [1000, 3600, 24000, 300000]
 
 
 def test_random_topology_edges():

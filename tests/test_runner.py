@@ -111,7 +111,7 @@ def test_builtin_suites_expand_with_stable_ids_and_seeds():
         assert by[f"sphere-n{n}-s3/local_search"].params["flips"] == round(0.7 * (pop - 1) * 20 * n)
         assert by[f"sphere-n{n}-s3/rp"].params == {"baseline": "rp", "report": "best", "population": pop}
         mem = by[f"sphere-n{n}-s3/memetic"].params
-        assert [s["init"] for s in mem["islands"]] == ["pulling", "rp", "op"] and mem["memetic"]["improve"] == max(1000, 100 * n)
+        assert [s["init"] for s in mem["islands"]] == ["pulling", "rp", "op"] and mem["memetic"]["improve"] == min(300 * n, max(1000, 4 * n * n))
     # A job's seeds depend on its own keys only, not on the rest of the suite.
     small = parse_suite(textwrap.dedent("""
         seed = 2002
