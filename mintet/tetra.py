@@ -252,11 +252,14 @@ def _verify(problem: Problem, tets) -> Verdict:
     P = problem.points
     hull = problem.hull
     try:
-        if np.size(tets) == 0:
+        # Not np.size(tets): on a ragged list it raises numpy's own message, not as_tet_array's.
+        if isinstance(tets, (list, tuple)) and len(tets) == 0:
             return Verdict(False, "no tetrahedra")
         T = as_tet_array(tets)
     except ValueError as exc:
         return Verdict(False, str(exc))
+    if T.size == 0:
+        return Verdict(False, "no tetrahedra")
     if T.min() < 0 or T.max() >= n:
         return Verdict(False, f"a tet refers to a point index outside 0..{n - 1}")
     T = np.sort(T, axis=1)

@@ -1,0 +1,232 @@
+"""verify() pinned check by check: for each rejection path an input that reaches it first, and its exact reason.
+
+verify returns at the first failing check, in this order: empty, shape / dtype,
+index range, repeated vertex, degenerate tet, a face in more than two tets, a
+one-tet face off the hull (a gap), the boundary count, two tets on one side of
+their face, the volume.  Each test below builds an input that passes every
+earlier check and fails the one named, and asserts the whole reason text, so
+that a mutant which drops or loosens a check changes the verdict or the reason.
+
+The volume check is the only one no real input reaches first: once every face
+is shared by two tets on opposite sides or is a hull triangle used once, the
+tets cover the hull's interior a constant number m of times (crossing a face
+keeps the count); each hull facet is then covered m times by its one-tet
+triangles, which takes m (k - 2) of them on a k-gon when m = 1 and more than
+k - 2 when m >= 2 (every polygon edge lies in m of them, a triangle holds at
+most two polygon edges of a k-gon, k >= 4; a triangular facet would be used m
+times), so the boundary count 2n - 4 forces m = 1.  The volume check is kept as
+an independent second proof of m = 1, and is pinned here with a hull whose
+recorded volume is off by one unit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+
+import numpy as np
+import pytest
+
+from mintet import initializers as I
+from mintet.points import generate, sphere
+from mintet.predicates import orient3d_signs
+from mintet.problem import Problem, prepare
+from mintet.tetra import Verdict, as_tet_array, verify
+
+CUBE_EVEN = [(0, 3, 5, 6), (0, 1, 3, 5), (0, 2, 3, 6), (0, 4, 5, 6), (3, 5, 6, 7)]  # central tet on the even corners
+CUBE_ODD = [(1, 2, 4, 7), (0, 1, 2, 4), (1, 2, 3, 7), (1, 4, 5, 7), (2, 4, 6, 7)]  # central tet on the odd corners
+
+
+@pytest.fixture(scope="module")
+def s12():
+    pr = prepare(sphere(12, 0))
+    return pr, sorted(I.pulling(pr, 0).tets)
+
+
+def reason(pr, tets) -> str:
+    v = verify(pr, tets)
+    assert v.ok is False and not v
+    return v.reason
+
+
+def test_valid_inputs_are_accepted_in_any_form(s12):
+    pr, tets = s12
+    for form in (tets, np.array(tets), np.array(tets, dtype=np.int32), np.array(tets, dtype=np.uint16),
+                 [list(t)[::-1] for t in reversed(tets)], np.array(tets, dtype=float)):
+        v = verify(pr, form)
+        assert v.ok is True and bool(v) and v.reason == ""
+    # Degenerate hulls: both 5-tet and a 6-tet tetrahedralization of the cube.
+    cube = prepare(generate("cube"))
+    for tets in (CUBE_EVEN, CUBE_ODD, sorted(I.pulling(cube, 0).tets)):
+        assert verify(cube, tets).ok
+
+
+def test_verdict_is_a_frozen_pair():
+    v = Verdict(False, "x")
+    assert (v.ok, v.reason, bool(v)) == (False, "x", False)
+    assert Verdict(True).reason == "" and bool(Verdict(True))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        v.ok = True
+
+
+def test_empty_and_shape_reasons(s12):
+    pr, tets = s12
+    assert reason(pr, []) == "no tetrahedra"
+    assert reason(pr, np.zeros((0, 4), dtype=np.int64)) == "no tetrahedra"
+    assert reason(pr, [list(t[:3]) for t in tets]) == f"tets must be a list of 4 indices each, got shape ({len(tets)}, 3)"
+    assert reason(pr, [list(t) + [0] for t in tets]) == f"tets must be a list of 4 indices each, got shape ({len(tets)}, 5)"
+    assert reason(pr, list(tets[0])) == "tets must be a list of 4 indices each, got shape (4,)"
+    assert reason(pr, [[list(t)] for t in tets]) == f"tets must be a list of 4 indices each, got shape ({len(tets)}, 1, 4)"
+    assert reason(pr, 5) == "tets must be a list of 4 indices each, got shape ()"
+    assert reason(pr, [list(t) for t in tets[:-1]] + [list(tets[-1][:3])]) == \
+        "tets must be a list of 4 indices each (the list is ragged)"
+    assert reason(pr, None) == "tets must be a list of 4 integer indices each"
+    assert reason(pr, [list(t[:3]) + [None] for t in tets]) == "tets must be a list of 4 integer indices each"
+
+
+def test_non_integer_reasons(s12):
+    pr, tets = s12
+    A = np.array(tets, dtype=float)
+    for bad in (A + 0.25, np.where(A == A[0, 0], np.nan, A), np.where(A == A[0, 0], np.inf, A),
+                [[str(v) for v in t] for t in tets], np.ones((len(tets), 4), dtype=bool), 2.5):
+        assert reason(pr, bad) == "tet indices must be integers"
+    # Integral floats are integers: accepted as such, and a fraction is never truncated into a valid list.
+    assert as_tet_array(A).dtype == np.int64 and (as_tet_array(A) == np.array(tets)).all()
+    assert as_tet_array(np.zeros((0, 4))).shape == (0, 4)
+
+
+def test_index_range_reason_each_end(s12):
+    pr, tets = s12
+    n = pr.n
+    for bad in (n, n + 7, -1, -n):
+        broken = [list(t) for t in tets]
+        broken[3][2] = bad
+        assert reason(pr, broken) == f"a tet refers to a point index outside 0..{n - 1}"
+    # 0 and n - 1 are in range: a valid list uses both.
+    assert min(map(min, tets)) == 0 and max(map(max, tets)) == n - 1
+
+
+def test_repeated_vertex_reason_names_the_first(s12):
+    pr, tets = s12
+    broken = [list(t) for t in tets]
+    broken[2] = [5, 1, 5, 8]
+    broken[4] = [9, 9, 9, 2]
+    assert reason(pr, broken) == "tet [1, 5, 5, 8] repeats a vertex"
+    # A repeat anywhere in the row: first, middle and last pair of the sorted row.
+    for row, text in (([3, 3, 1, 2], "[1, 2, 3, 3]"), ([0, 4, 4, 7], "[0, 4, 4, 7]"), ([6, 6, 8, 9], "[6, 6, 8, 9]")):
+        b = [list(t) for t in tets] + [row]
+        assert reason(pr, b) == f"tet {text} repeats a vertex"
+
+
+def _octahedron():
+    return prepare(np.array([[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float))
+
+
+def test_degenerate_tet_reason_names_the_first():
+    pr = _octahedron()  # 0..3: a square inside (z = 0), not a facet
+    good = [(0, 1, 2, 4), (0, 2, 3, 4), (0, 1, 2, 5), (0, 2, 3, 5)]
+    assert verify(pr, good).ok
+    assert reason(pr, good + [(3, 2, 1, 0)]) == "tet [0, 1, 2, 3] is degenerate (its four points are coplanar)"
+    assert reason(pr, [(0, 1, 2, 4), (1, 3, 2, 0), (0, 1, 2, 3)] + good[1:]) == \
+        "tet [0, 1, 2, 3] is degenerate (its four points are coplanar)"
+
+
+def test_degenerate_tet_reason_on_the_cube_names_the_first_in_input_order():
+    cube = prepare(generate("cube"))
+    for flats, first in (([(4, 5, 6, 7), (0, 1, 2, 3)], "[4, 5, 6, 7]"), ([(3, 2, 1, 0), (4, 5, 6, 7)], "[0, 1, 2, 3]")):
+        assert reason(cube, CUBE_EVEN + flats) == f"tet {first} is degenerate (its four points are coplanar)"
+
+
+def test_face_in_three_tets_reason(s12):
+    pr, tets = s12
+    # The pulling from 0: every tet holds vertex 0; duplicating one puts its three faces through 0 in three tets.
+    dup = tets[4]
+    r = reason(pr, tets + [dup])
+    faces = sorted(f for f in itertools.combinations(dup, 3) if 0 in f)
+    assert r == f"face {list(faces[0])} is shared by more than two tets"
+    # Exactly three is already too many (a face in two tets is fine: every valid list has them).
+    assert reason(pr, tets + [tets[7][::-1]]).endswith("is shared by more than two tets")
+
+
+def test_gap_reason_names_the_smallest_face(s12):
+    pr, tets = s12
+    n = pr.n
+    t = tets[5]
+    r = reason(pr, tets[:5] + tets[6:])
+    inner = sorted(f for f in itertools.combinations(t, 3) if (f[0] * n + f[1]) * n + f[2] not in pr.hull.facet_codes)
+    assert r == f"face {list(inner[0])} bounds one tet but is not a hull facet (a gap)"
+
+
+def test_boundary_count_reason_on_the_cube_union():
+    """The two 5-tet tetrahedralizations of the cube together: every face is fine, each square is covered twice."""
+    cube = prepare(generate("cube"))
+    assert reason(cube, CUBE_EVEN + CUBE_ODD) == "24 boundary triangles instead of 12: the hull's facets are not tiled"
+
+
+def test_boundary_count_reason_on_a_simplicial_hull():
+    """Both tetrahedralizations of a 5-point bipyramid together: no one-tet face at all."""
+    pr = prepare(np.array([[1, 0, 0], [-0.5, 0.8, 0], [-0.5, -0.8, 0.1], [0, 0, 1], [0.1, 0, -1]], float))
+    assert pr.signs.crosses(0, 1, 2, 3, 4)
+    two = [(0, 1, 2, 3), (0, 1, 2, 4)]
+    three = [(0, 1, 3, 4), (1, 2, 3, 4), (0, 2, 3, 4)]
+    assert verify(pr, two).ok and verify(pr, three).ok
+    assert reason(pr, two + three) == "0 boundary triangles instead of 6: the hull's facets are not tiled"
+
+
+def _folded_faces(pr, pocket) -> list[tuple[tuple, int]]:
+    """The pocket's triangles that lie in two of its tets on one side, sorted, with that side's sign."""
+    out = []
+    for f in sorted({f for t in pocket for f in itertools.combinations(t, 3)}):
+        apexes = [next(v for v in t if v not in f) for t in pocket if set(f) <= set(t)]
+        if len(apexes) == 2:
+            s = orient3d_signs(pr.points, np.array([[*f, w] for w in apexes]))
+            if s[0] == s[1]:
+                out.append((f, int(s[0])))
+    return out
+
+
+def _pocket(pr, T, sign: int):
+    """Five points a..e (de crossing abc) whose ten triangles are neither faces of T nor hull facets.
+
+    T plus both tetrahedralizations of abcde is closed: each of the six outer
+    triangles of abcde is in two tets on the same side, all else is as in T.
+    (On this point set all 4368 such pockets split their six signs 3 : 3, so no
+    pocket has one sign only.)  Chosen so that the first folded face,
+    the one verify names, has both apexes on the ``sign`` side.
+    """
+    n = pr.n
+    used = set(T.faces) | set(pr.hull.facet_codes)
+    for a, b, c, d, e in itertools.permutations(range(n), 5):
+        if not (a < b < c and d < e) or not pr.signs.crosses(a, b, c, d, e):
+            continue
+        if any((x * n + y) * n + z in used for x, y, z in itertools.combinations(sorted((a, b, c, d, e)), 3)):
+            continue
+        pocket = sorted(tuple(sorted(t)) for t in ((a, b, c, d), (a, b, c, e), (a, b, d, e), (b, c, d, e), (a, c, d, e)))
+        folded = _folded_faces(pr, pocket)
+        if len(folded) == 6 and folded[0][1] == sign:
+            return pocket, folded
+    raise AssertionError("no pocket found")
+
+
+@pytest.mark.parametrize("sign", [1, -1])
+def test_same_side_reason_for_each_sign(sign):
+    """A folded pocket that the same-side check rejects first (the volume check would next), for each sign.
+
+    The first folded face (the one named) has both apexes on the positive side
+    of the sorted triangle in one case, on the negative side in the other, so a
+    check that tested one sign only names another face in one of them.
+    """
+    pr = prepare(sphere(16, 3))
+    T = I.pulling(pr, 0)
+    pocket, folded = _pocket(pr, T, sign)
+    assert folded[0][1] == sign
+    r = reason(pr, sorted(T.tets) + pocket)
+    assert r == f"the two tets on face {list(folded[0][0])} lie on the same side of it (they overlap)"
+
+
+def test_volume_reason_with_a_hull_volume_off_by_one(s12):
+    pr, tets = s12
+    hull = dataclasses.replace(pr.hull, volume6=pr.hull.volume6 + 1)
+    assert reason(Problem(pr.points, hull), tets) == \
+        "the tets' total volume differs from the hull's (exact): they cover it more than once"
+    assert verify(Problem(pr.points, dataclasses.replace(pr.hull)), tets).ok
