@@ -1,0 +1,215 @@
+"""Crossover pinned: the region cap at exactly 400 / 401 tets, the whole-difference and role-swap paths, exact children.
+
+The two capped cases are pairs of random peelings whose differences split
+into two components, the larger of exactly 400 and 401 tets (found by a
+search over seeds; the sizes are asserted, so a change in the initializers
+shows up here as a changed size, not as a silent loss of the case).  A stub
+stream makes crossover pick an edge of the component wanted.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections import Counter
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from mintet import flips as F
+from mintet import initializers as I
+from mintet.crossover import REGION_LIMIT, RegionTooLarge, component, crossover
+from mintet.points import generate, sphere
+from mintet.problem import prepare
+from mintet.rngs import Stream
+from mintet.tetra import Tetrahedralization, verify
+
+
+class Stub:
+    def __init__(self, *values):
+        self.values = list(values)
+
+    def random(self) -> float:
+        return self.values.pop(0) if self.values else 0.0
+
+
+def peelings(n: int, seed: int):
+    pr = prepare(sphere(n, n))
+    rng = np.random.default_rng(seed)
+    return I.random_peeling(pr, rng), I.random_peeling(pr, rng)
+
+
+def components(A, B) -> list[tuple[set, set]]:
+    """All components of A \\ B, B \\ A, largest first."""
+    left, out = set(A.tets - B.tets), []
+    while left:
+        C1, C2 = component(A, B, [min(left)])
+        left -= C1
+        out.append((C1, C2))
+    return sorted(out, key=lambda c: (-len(c[0]) - len(c[1]), min(c[0])))
+
+
+def draw_for(A, B, C1) -> float | None:
+    """A uniform that makes crossover(A, B) pick an internal edge of A \\ B inside C1 (None: C1 has none)."""
+    n, hull = A.problem.n, A.problem.hull.edge_codes
+    edges = sorted(e for e in A.links if e not in B.links and e not in hull)
+    for i, e in enumerate(edges):
+        d, f = divmod(e, n)
+        if any(d in t and f in t for t in C1):
+            return (i + 0.5) / len(edges)
+    return None
+
+
+def swapped(T, out, into) -> set:
+    return (T.tets - out) | into
+
+
+def assert_children(x, A, B, C1, C2):
+    assert x.effective
+    assert x.child1.tets == swapped(A, C1, C2) and x.child2.tets == swapped(B, C2, C1)
+    for c in (x.child1, x.child2):
+        assert verify(c.problem, sorted(c.tets)).ok
+    assert Counter(x.child1.tets) + Counter(x.child2.tets) == Counter(A.tets) + Counter(B.tets)
+
+
+def assert_copies(x, A, B):
+    assert not x.effective
+    assert x.child1.tets == A.tets and x.child2.tets == B.tets
+    assert x.child1 is not A and x.child2 is not B and x.child1.tets is not A.tets
+
+
+def test_the_cap_is_400():
+    assert REGION_LIMIT == 400
+
+
+def test_a_region_of_exactly_400_tets_is_swapped():
+    A, B = peelings(68, 14)
+    comps = components(A, B)
+    assert [len(a) + len(b) for a, b in comps] == [400, 5]
+    (big1, big2), (small1, small2) = comps
+    assert_children(crossover(A, B, Stub(draw_for(A, B, big1))), A, B, big1, big2)
+    # The small one is a 2-3 region whose A side has no edge of its own: B's side has it.
+    assert draw_for(A, B, small1) is None
+    assert_children(crossover(B, A, Stub(draw_for(B, A, small2))), B, A, small2, small1)
+
+
+def test_a_region_of_401_tets_is_not_swapped():
+    A, B = peelings(66, 18)
+    comps = components(A, B)
+    assert [len(a) + len(b) for a, b in comps] == [401, 8]
+    (big1, big2), (small1, small2) = comps
+    assert_copies(crossover(A, B, Stub(draw_for(A, B, big1))), A, B)
+    # Without the cap the same draw swaps it; the small region swaps under the cap.
+    assert_children(crossover(A, B, Stub(draw_for(A, B, big1)), limit=None), A, B, big1, big2)
+    assert_children(crossover(A, B, Stub(draw_for(A, B, small1))), A, B, small1, small2)
+    # The limit counts both sides: 401 is over 400, within 401.
+    with pytest.raises(RegionTooLarge):
+        component(A, B, [min(big1)], limit=400)
+    assert component(A, B, [min(big1)], limit=401) == (big1, big2)
+    assert_children(crossover(A, B, Stub(draw_for(A, B, big1)), limit=401), A, B, big1, big2)
+
+
+def test_the_whole_difference_gives_copies():
+    A, B = peelings(30, 3)
+    comps = components(A, B)
+    assert len(comps) >= 2
+    C1, C2 = comps[-1]
+    child = Tetrahedralization(A.problem, swapped(A, C1, C2))
+    assert verify(child.problem, sorted(child.tets)).ok
+    # A and its child differ in one region only: the swap would just exchange them.
+    assert components(A, child) == [(C1, C2)]
+    for u in (0.0, 0.5, 0.99):
+        assert_copies(crossover(A, child, Stub(u)), A, child)
+        assert_copies(crossover(child, A, Stub(u)), child, A)
+    # Identical parents: nothing to pick.
+    assert_copies(crossover(A, A.copy(), Stub(0.5)), A, A)
+
+
+def test_roles_swap_when_the_first_parent_has_no_edge_of_its_own():
+    """T1 = T2 after two separate 3-2 flips: the edge is taken from T2; child1 still descends from T1."""
+    pr = prepare(sphere(24, 5))
+    n = pr.n
+    T2 = I.random_peeling(pr, np.random.default_rng(1))
+    F.ensure_candidates(T2)
+    T1 = T2.copy()
+    used: set = set()
+    removed = []
+    for ec in sorted(T2.c32.items):
+        verts = set(divmod(ec, n)) | set(T2.links[ec])
+        if used & verts or not F.legal32(T1, ec):
+            continue
+        F.flip32(T1, ec)
+        used |= verts
+        removed.append(ec)
+        if len(removed) == 2:
+            break
+    assert len(removed) == 2 and set(T1.links) < set(T2.links)
+    for i, ec in enumerate(sorted(removed)):
+        d, e = divmod(ec, n)
+        C2, C1 = component(T2, T1, [t for t in T2.tets - T1.tets if d in t and e in t])
+        x = crossover(T1, T2, Stub((i + 0.5) / 2))
+        assert_children(x, T1, T2, C1, C2)
+        assert x.child1.internal_edges == T1.internal_edges + 1
+        assert x.child2.internal_edges == T2.internal_edges - 1
+
+
+@settings(max_examples=25, deadline=None)
+@given(n=st.integers(8, 22), seed=st.integers(0, 10_000), walk=st.integers(0, 25))
+def test_children_are_the_parents_with_one_component_exchanged(n, seed, walk):
+    pr = prepare(sphere(n, seed))
+    rng = np.random.default_rng(seed)
+    s = Stream(rng)
+    A = I.random_peeling(pr, rng)
+    B = I.pulling(pr, seed % n) if seed % 2 else I.random_peeling(pr, rng)
+    for T in (A, B):
+        F.ensure_candidates(T)
+        for _ in range(walk):
+            F.mutate(T, s)
+    comps = components(A, B)
+    x = crossover(A, B, s)
+    if not x.effective:
+        assert_copies(x, A, B)
+        return
+    assert len(comps) >= 2
+    hits = [(C1, C2) for C1, C2 in comps if x.child1.tets == swapped(A, C1, C2)]
+    assert len(hits) == 1
+    assert_children(x, A, B, *hits[0])
+    for c in (x.child1, x.child2):
+        c23, c32 = F.recompute_candidates(c)
+        assert set(c.c23.items) == c23 and set(c.c32.items) == c32
+
+
+def _partition_checks(A, B):
+    comps = components(A, B)
+    D1, D2 = A.tets - B.tets, B.tets - A.tets
+    assert set().union(*[c[0] for c in comps]) == D1 and set().union(*[c[1] for c in comps]) == D2
+    for (a1, a2), (b1, b2) in itertools.combinations(comps, 2):
+        assert not (a1 & b1) and not (a2 & b2)
+    for C1, C2 in comps:
+        assert C1 and C2
+        assert component(B, A, [min(C2)]) == (C2, C1)  # the same region from the other side
+        for kid in (swapped(A, C1, C2), swapped(B, C2, C1)):
+            v = verify(A.problem, sorted(kid))
+            assert v.ok, v.reason
+    return comps
+
+
+@pytest.mark.parametrize("kind,k", [("cube", None), ("prism", 6), ("cuboctahedron", None), ("rhombic-dodecahedron", None)])
+def test_every_component_on_degenerate_input_swaps_into_valid_children(kind, k):
+    pr = prepare(generate(kind, k))
+    s = Stream(np.random.default_rng(0))
+    pool = [I.pulling(pr, v, s) for v in range(0, pr.n, 3)] + [I.random_peeling(pr, np.random.default_rng(j)) for j in range(3)]
+    for T in pool:
+        F.ensure_candidates(T)
+        for _ in range(15):
+            F.mutate(T, s)
+    multi = 0
+    for A, B in itertools.combinations(pool, 2):
+        multi += len(_partition_checks(A, B)) > 1
+    assert multi > 0 or pr.n < 8  # a prism on 6 points has too few tets for two regions
+
+
+def test_every_component_in_general_position_swaps_into_valid_children():
+    for seed in range(4):
+        A, B = peelings(18, seed)
+        _partition_checks(A, B)
