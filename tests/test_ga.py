@@ -163,10 +163,35 @@ def test_initial_population_cycles_and_counts_distinct():
     assert pop.stats()["distinct"] == len({frozenset(T.tets) for T in pop.members})
 
 
-def test_ranking_mutation_runs_and_verifies():
-    r = evolve(sphere(15, 3), GAConfig(mutation="ranking", generations=60), seed=2)
-    assert r.best.verify()
-    assert r.internal_edges <= r.initial_best
+def test_ranking_mutation_is_observably_different_from_random(monkeypatch):
+    """Same seed and settings, mutation random vs ranking: the ranked choice is made, and the runs part.
+
+    Both runs draw the same initial population (generation-0 statistics equal);
+    only the ranking run consults choose_ranked, and from its first mutation on
+    the two runs differ.
+    """
+    calls = Counter()
+    real = flips.choose_ranked
+
+    def counting(T, kind, stream):
+        calls[kind] += 1
+        return real(T, kind, stream)
+
+    monkeypatch.setattr(flips, "choose_ranked", counting)
+    X = sphere(15, 3)
+    runs = {}
+    for m in ("random", "ranking"):
+        calls.clear()
+        runs[m] = evolve(X, GAConfig(mutation=m, generations=60, target=None), seed=2)
+        runs[m + "_calls"] = dict(calls)
+    assert runs["random_calls"] == {}
+    assert runs["ranking_calls"].get("23", 0) > 0 and runs["ranking_calls"].get("32", 0) > 0
+    a, b = runs["random"], runs["ranking"]
+    assert a.history[0] == b.history[0]
+    assert a.history[1:] != b.history[1:] and a.best.tets != b.best.tets
+    for r in (a, b):
+        assert r.best.verify()
+        assert r.internal_edges < r.initial_best  # 60 generations improve on the best initial peeling
 
 
 def test_config_rejects_bad_values():
@@ -186,8 +211,13 @@ def test_local_search_verifies_and_respects_budget():
     budget = 500
     r = local_search(X, budget, seed=3)
     assert r.best.verify()
-    assert sum(h["flips_23"] + h["flips_32"] for h in r.history) <= budget + 2
-    assert r.internal_edges <= r.initial_best
+    # The budget is spent (no early stop on a sphere) and overrun by at most one kick flip (kick = 2).
+    assert budget <= sum(h["flips_23"] + h["flips_32"] for h in r.history) <= budget + 1
+    # The start is the seed's random peeling, and descent improves on it.
+    start = initial_population(prepare(X), "rp", 1, Stream(np.random.default_rng(3)))[0]
+    assert r.initial_best == start.internal_edges == r.history[0]["best"]
+    assert r.internal_edges < r.initial_best
+    assert r.internal_edges == r.best.internal_edges == min(h["best"] for h in r.history)
     assert ga_flip_budget(GAConfig(), 30) == round(0.7 * 49 * 600)
     assert local_search(stacked(20, 1), 5000, seed=0).internal_edges == 0
 
@@ -220,3 +250,44 @@ def test_overlap_shortcuts_agree_with_the_radon_test_on_all_pairs():
     # every shortcut pattern occurs both overlapping and not, so each branch is exercised
     for k in (1, 2, 3):
         assert kinds[(k, True)] > 0 and kinds[(k, False)] > 0
+
+
+class _Stub:
+    def __init__(self, *values):
+        self.values = list(values)
+
+    def random(self) -> float:
+        return self.values.pop(0)
+
+
+def test_roulette_weights_are_worst_minus_fitness_plus_one():
+    pb = prepare(sphere(10, 0))
+    pop = Population(pb, GAConfig(population=3), Stream(np.random.default_rng(0)))
+    # Fitness 3, 5, 4 -> weights 3, 1, 2 -> cumulative 3, 4, 6 of 6.
+    pop.stream = _Stub(0.0, 0.49, 0.5, 0.6, 0.66, 0.67, 0.999)
+    pick = pop._roulette([3, 5, 4])
+    assert [pick() for _ in range(7)] == [0, 0, 1, 1, 1, 2, 2]
+    pop.stream = _Stub(0.0, 0.33, 0.34, 0.66, 0.67, 0.999)
+    pick = pop._roulette([2, 2, 2])  # all equal: weight 1 each
+    assert [pick() for _ in range(6)] == [0, 0, 1, 1, 2, 2]
+    # With real draws the frequencies follow the weights (40 000 draws, fixed seed).
+    pop.stream = Stream(np.random.default_rng(1))
+    pick = pop._roulette([0, 3, 1, 3])  # weights 4, 1, 3, 1
+    freq = Counter(pick() for _ in range(40_000))
+    for i, w in enumerate((4, 1, 3, 1)):
+        assert abs(freq[i] / 40_000 - w / 9) < 0.01
+
+
+@pytest.mark.parametrize("elitism", [0, 1, 3])
+def test_elitism_keeps_exactly_the_k_best_objects(elitism):
+    """The K best (ties by index) pass unchanged, as the same objects; every other member is new."""
+    pb = prepare(sphere(14, 4))
+    cfg = GAConfig(population=8, elitism=elitism, mutation_rate=1.0, crossover_rate=0.0, target=None)
+    pop = Population(pb, cfg, Stream(np.random.default_rng(5)))
+    for _ in range(3):
+        old = list(pop.members)
+        elite = [old[i] for i in sorted(range(len(old)), key=lambda i: (old[i].internal_edges, i))[:elitism]]
+        pop.step()
+        assert pop.members[:elitism] == elite and all(a is b for a, b in zip(pop.members, elite))
+        assert not any(any(T is o for o in old) for T in pop.members[elitism:])
+        assert len(pop.members) == 8
