@@ -390,3 +390,64 @@ def test_each_flip_works_on_a_fresh_tetrahedralization(name):
             assert kept(T) == oracle(T)
             done += 1
     assert done > 0
+
+
+@pytest.mark.parametrize("name", ["sphere8", "cube"])
+def test_sets_stay_exact_when_the_crossing_memo_holds_every_quintuple(name):
+    """The flip upkeep reads the shared crossing memo by key; with every key present a wrong key reads a wrong answer."""
+    pr = prepare(sphere(8, 1)) if name == "sphere8" else prepare(generate("cube"))
+    n = pr.n
+    for a, b, c in itertools.combinations(range(n), 3):
+        for d, e in itertools.combinations([v for v in range(n) if v not in (a, b, c)], 2):
+            pr.signs.crosses(a, b, c, d, e)
+    assert len(pr.signs.cross_memo) == 56 * 10
+    s = Stream(np.random.default_rng(2))
+    for start in range(3):
+        T = I.random_peeling(pr, np.random.default_rng(start))
+        F.ensure_candidates(T)
+        for k in range(12):
+            if F.mutate(T, s, p32=0.5, ranking=k % 3 == 0) is None:
+                break
+            assert kept(T) == oracle(T)
+
+
+@pytest.mark.parametrize("name", ["sphere11", "cube", "cuboctahedron"])
+def test_refresh_tets_after_replacing_a_whole_difference(name):
+    """Turn A into B tet by tet, then refresh_tets on the changed tets: the sets are B's (a crossover swap does this)."""
+    pr = problem(name)
+    for seed in range(4):
+        rng = np.random.default_rng(seed)
+        A = I.random_peeling(pr, rng)
+        B = I.pulling(pr, seed % pr.n, Stream(rng))
+        F.ensure_candidates(A)
+        out, into = sorted(A.tets - B.tets), sorted(B.tets - A.tets)
+        for t in into:
+            A.add_tet(t)
+        for t in out:
+            A.remove_tet(t)
+        F.refresh_tets(A, out + into)
+        assert A.tets == B.tets
+        assert kept(A) == oracle(A)
+
+
+def test_refresh_tets_after_swapping_each_component():
+    """Crossover's use: one component swapped.  (Seed 16 on these 8 points has a component in which an edge
+    whose 3-2 candidacy changes sits between the 2nd and 3rd vertex of every changed tet.)"""
+    from mintet.crossover import component
+
+    pr = prepare(sphere(8, 8))
+    for seed in (16, 17, 18):
+        rng = np.random.default_rng(seed)
+        A, B = I.random_peeling(pr, rng), I.random_peeling(pr, rng)
+        F.ensure_candidates(A)
+        left = set(A.tets - B.tets)
+        while left:
+            C1, C2 = component(A, B, [min(left)])
+            left -= C1
+            U = A.copy()
+            for t in sorted(C2):
+                U.add_tet(t)
+            for t in sorted(C1):
+                U.remove_tet(t)
+            F.refresh_tets(U, sorted(C1 | C2))
+            assert kept(U) == oracle(U)
