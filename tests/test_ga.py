@@ -167,8 +167,8 @@ def test_ranking_mutation_is_observably_different_from_random(monkeypatch):
     """Same seed and settings, mutation random vs ranking: the ranked choice is made, and the runs part.
 
     Both runs draw the same initial population (generation-0 statistics equal);
-    only the ranking run consults choose_ranked, and from its first mutation on
-    the two runs differ.
+    in the Python engine only the ranking run consults choose_ranked; in both
+    engines the two runs differ from the first generation on.
     """
     calls = Counter()
     real = flips.choose_ranked
@@ -179,19 +179,23 @@ def test_ranking_mutation_is_observably_different_from_random(monkeypatch):
 
     monkeypatch.setattr(flips, "choose_ranked", counting)
     X = sphere(15, 3)
-    runs = {}
-    for m in ("random", "ranking"):
-        calls.clear()
-        runs[m] = evolve(X, GAConfig(mutation=m, generations=60, target=None), seed=2)
-        runs[m + "_calls"] = dict(calls)
-    assert runs["random_calls"] == {}
-    assert runs["ranking_calls"].get("23", 0) > 0 and runs["ranking_calls"].get("32", 0) > 0
-    a, b = runs["random"], runs["ranking"]
-    assert a.history[0] == b.history[0]
-    assert a.history[1:] != b.history[1:] and a.best.tets != b.best.tets
-    for r in (a, b):
-        assert r.best.verify()
-        assert r.internal_edges < r.initial_best  # 60 generations improve on the best initial peeling
+    for engine in ("python", "cpp"):
+        runs, used = {}, {}
+        for m in ("random", "ranking"):
+            calls.clear()
+            runs[m] = evolve(X, GAConfig(mutation=m, generations=60, target=None), seed=2, engine=engine)
+            used[m] = dict(calls)
+        if engine == "python":
+            assert used["random"] == {}
+            assert used["ranking"].get("23", 0) > 0 and used["ranking"].get("32", 0) > 0
+        else:
+            assert used == {"random": {}, "ranking": {}}  # the compiled loop ranks in C++
+        a, b = runs["random"], runs["ranking"]
+        assert a.history[0] == b.history[0]
+        assert a.history[1] != b.history[1] and a.best.tets != b.best.tets
+        for r in (a, b):
+            assert r.best.verify()
+            assert r.internal_edges < r.initial_best  # 60 generations improve on the best initial peeling
 
 
 def test_config_rejects_bad_values():
