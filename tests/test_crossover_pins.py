@@ -213,3 +213,17 @@ def test_every_component_in_general_position_swaps_into_valid_children():
     for seed in range(4):
         A, B = peelings(18, seed)
         _partition_checks(A, B)
+
+
+def test_the_overlap_memo_answers_every_pair_as_computed_afresh():
+    """overlap() caches by a pair key; over every pair of tets on 7 points no two pairs may share a key."""
+    from mintet.crossover import _overlap, overlap
+
+    pr = prepare(sphere(7, 2))
+    tets = list(itertools.combinations(range(7), 4))
+    pairs = list(itertools.combinations(tets, 2))
+    got = [overlap(pr.signs, s, t) for s, t in pairs]  # fills the memo, one entry per unordered pair
+    assert len(pr.signs.overlap_memo) == len(pairs)
+    for (s, t), g in zip(pairs, got):
+        assert g == _overlap(pr.signs, s, t) == overlap(pr.signs, t, s)
+    assert any(got) and not all(got)

@@ -173,26 +173,33 @@ def test_boundary_count_reason_on_a_simplicial_hull():
     assert reason(pr, two + three) == "0 boundary triangles instead of 6: the hull's facets are not tiled"
 
 
-def _folded_faces(pr, pocket) -> list[tuple[tuple, int]]:
-    """The pocket's triangles that lie in two of its tets on one side, sorted, with that side's sign."""
+def _folded_faces(pr, pocket) -> list[tuple[tuple, int, tuple]]:
+    """The pocket's triangles in two of its tets on one side, sorted: (triangle, that side's sign, places).
+
+    places: the triangle's place in each of its two sorted tets abcd, as 0..3
+    for abc, abd, acd, bcd.  The orientation of (sorted triangle, apex) is the
+    tet's own sign times +1, -1, +1, -1 by place, so a check that compares tet
+    signs must get every place right.
+    """
     out = []
     for f in sorted({f for t in pocket for f in itertools.combinations(t, 3)}):
-        apexes = [next(v for v in t if v not in f) for t in pocket if set(f) <= set(t)]
-        if len(apexes) == 2:
+        two = [t for t in pocket if set(f) <= set(t)]
+        if len(two) == 2:
+            apexes = [next(v for v in t if v not in f) for t in two]
             s = orient3d_signs(pr.points, np.array([[*f, w] for w in apexes]))
             if s[0] == s[1]:
-                out.append((f, int(s[0])))
+                out.append((f, int(s[0]), tuple(sorted(3 - t.index(w) for t, w in zip(two, apexes)))))
     return out
 
 
-def _pocket(pr, T, sign: int):
+def _pocket(pr, T, sign: int, places: tuple):
     """Five points a..e (de crossing abc) whose ten triangles are neither faces of T nor hull facets.
 
     T plus both tetrahedralizations of abcde is closed: each of the six outer
     triangles of abcde is in two tets on the same side, all else is as in T.
     (On this point set all 4368 such pockets split their six signs 3 : 3, so no
-    pocket has one sign only.)  Chosen so that the first folded face,
-    the one verify names, has both apexes on the ``sign`` side.
+    pocket has one sign only.)  Chosen so that the first folded face, the one
+    verify names, has both apexes on the ``sign`` side, at the given places.
     """
     n = pr.n
     used = set(T.faces) | set(pr.hull.facet_codes)
@@ -203,25 +210,66 @@ def _pocket(pr, T, sign: int):
             continue
         pocket = sorted(tuple(sorted(t)) for t in ((a, b, c, d), (a, b, c, e), (a, b, d, e), (b, c, d, e), (a, c, d, e)))
         folded = _folded_faces(pr, pocket)
-        if len(folded) == 6 and folded[0][1] == sign:
+        if len(folded) == 6 and folded[0][1:] == (sign, places):
             return pocket, folded
     raise AssertionError("no pocket found")
 
 
-@pytest.mark.parametrize("sign", [1, -1])
-def test_same_side_reason_for_each_sign(sign):
-    """A folded pocket that the same-side check rejects first (the volume check would next), for each sign.
+# Both signs, at places of different and of equal parity.  (The first folded face always holds
+# the pocket's smallest vertex, so it is never bcd, place 3, in either tet.)
+FOLDS = [(1, (0, 1)), (-1, (0, 1)), (1, (0, 2)), (-1, (0, 2)), (1, (0, 0)), (-1, (0, 0))]
 
-    The first folded face (the one named) has both apexes on the positive side
-    of the sorted triangle in one case, on the negative side in the other, so a
-    check that tested one sign only names another face in one of them.
+
+@pytest.mark.parametrize("sign,places", FOLDS)
+def test_same_side_reason_for_each_sign_and_place(sign, places):
+    """A folded pocket that the same-side check rejects first (the volume check would next).
+
+    The first folded face (the one named) has both apexes on the positive or
+    the negative side of the sorted triangle, at the given places in its two
+    tets, so a check that tested one sign only, or got one place's sign wrong,
+    names another face (or none) in one of these cases.
     """
     pr = prepare(sphere(16, 3))
     T = I.pulling(pr, 0)
-    pocket, folded = _pocket(pr, T, sign)
-    assert folded[0][1] == sign
+    pocket, folded = _pocket(pr, T, sign, places)
     r = reason(pr, sorted(T.tets) + pocket)
     assert r == f"the two tets on face {list(folded[0][0])} lie on the same side of it (they overlap)"
+
+
+def _same_side_faces(pr, tets) -> list[tuple[tuple, tuple]]:
+    """Every triangle in exactly two of the tets with both apexes on one side, sorted, with its two places."""
+    by_face: dict = {}
+    for t in tets:
+        for k, f in enumerate(((t[0], t[1], t[2]), (t[0], t[1], t[3]), (t[0], t[2], t[3]), (t[1], t[2], t[3]))):
+            by_face.setdefault(f, []).append((t[3 - k], k))
+    out = []
+    for f, ap in sorted(by_face.items()):
+        if len(ap) == 2:
+            s = orient3d_signs(pr.points, np.array([[*f, w] for w, _ in ap]))
+            if s[0] == s[1]:
+                out.append((f, tuple(sorted(k for _, k in ap))))
+    return out
+
+
+# A tet u+abc of a random peeling replaced by the star of an outside point w over its boundary:
+# (n, seed, a, b, c, u, w, places of the first same-side face).  Found by a search; the places are asserted.
+STARS = [(12, 1, 4, 5, 7, 0, 6, (0, 3)), (14, 2, 2, 6, 12, 11, 8, (1, 1))]
+
+
+@pytest.mark.parametrize("mirror", [1.0, -1.0])
+@pytest.mark.parametrize("case", STARS)
+def test_same_side_reason_at_the_last_place(case, mirror):
+    """A fold whose first same-side face is bcd (place 3) or abd twice in its tets: pockets never give these."""
+    n, seed, a, b, c, u, w, places = case
+    X = sphere(n, seed)
+    tets = I.random_peeling(prepare(X), np.random.default_rng(seed)).tets
+    star = {tuple(sorted(t)) for t in ((w, a, b, c), (u, w, a, b), (u, w, a, c), (u, w, b, c))}
+    assert tuple(sorted((u, a, b, c))) in tets and not star & tets
+    bad = sorted((tets - {tuple(sorted((u, a, b, c)))}) | star)
+    pr = prepare(X * np.array([mirror, 1.0, 1.0]))  # mirrored: every sign flips, the faces stay
+    folds = _same_side_faces(pr, bad)
+    assert folds and folds[0][1] == places
+    assert reason(pr, bad) == f"the two tets on face {list(folds[0][0])} lie on the same side of it (they overlap)"
 
 
 def test_volume_reason_with_a_hull_volume_off_by_one(s12):
