@@ -227,3 +227,21 @@ def test_the_overlap_memo_answers_every_pair_as_computed_afresh():
     for (s, t), g in zip(pairs, got):
         assert g == _overlap(pr.signs, s, t) == overlap(pr.signs, t, s)
     assert any(got) and not all(got)
+
+
+def test_facet_triangles_join_the_region_on_the_cube():
+    """Two cube tetrahedralizations that share no interior face: only the facet move (c) joins them.
+
+    Without it the region grown from one tet stops short, and swapping it
+    would leave squares covered by mismatched triangle pairs.
+    """
+    cube = prepare(generate("cube"))
+    A = Tetrahedralization(cube, [(0, 1, 2, 4), (1, 2, 3, 7), (1, 2, 4, 7), (1, 4, 5, 7), (2, 4, 6, 7)])
+    B = Tetrahedralization(cube, [(0, 1, 3, 6), (0, 1, 5, 6), (0, 2, 3, 6), (0, 4, 5, 6), (1, 3, 5, 6), (3, 5, 6, 7)])
+    assert verify(cube, sorted(A.tets)).ok and verify(cube, sorted(B.tets)).ok
+    for seed in sorted(A.tets):
+        assert component(A, B, [seed]) == (A.tets, B.tets)
+    for seed in sorted(B.tets):
+        assert component(B, A, [seed]) == (B.tets, A.tets)
+    for u in (0.0, 0.5, 0.99):
+        assert_copies(crossover(A, B, Stub(u)), A, B)
