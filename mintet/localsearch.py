@@ -101,21 +101,7 @@ def local_search(
         history.append(_row(rows + 1, best, T, n23, n32))
         if callback:
             callback(history[-1])
-    v = best.verify()
-    if not v:
-        raise AssertionError(f"local search produced an invalid tetrahedralization: {v.reason}")
-    return Result(
-        best=best,
-        internal_edges=best.internal_edges,
-        tetrahedra=best.tetrahedra,
-        best_generation=-(-best_at // block),
-        generations=len(history) - 1,
-        initial_best=initial,
-        initial_distinct=1,
-        seconds=time.perf_counter() - t0,
-        config=GAConfig(init=init, population=1, elitism=0),
-        history=history,
-    )
+    return _result(problem, best, best_at, block, history, initial, init, t0)
 
 
 def _compiled(problem, stream, flips, init, kick, restart, block, target, callback, t0) -> Result:
@@ -127,6 +113,11 @@ def _compiled(problem, stream, flips, init, kick, restart, block, target, callba
     if callback:
         for row in history:
             callback(row)
+    return _result(problem, best, best_at, block, history, start.internal_edges, init, t0)
+
+
+def _result(problem, best, best_at: int, block: int, history: list, initial: int, init: str, t0: float) -> Result:
+    """The verified Result of a local search (either engine's best)."""
     v = verify(problem, best.tet_array())
     if not v:
         raise AssertionError(f"local search produced an invalid tetrahedralization: {v.reason}")
@@ -137,7 +128,7 @@ def _compiled(problem, stream, flips, init, kick, restart, block, target, callba
         tetrahedra=best.tetrahedra,
         best_generation=-(-best_at // block),
         generations=len(history) - 1,
-        initial_best=start.internal_edges,
+        initial_best=initial,
         initial_distinct=1,
         seconds=time.perf_counter() - t0,
         config=GAConfig(init=init, population=1, elitism=0),

@@ -28,6 +28,38 @@ namespace mintet {
 
 constexpr uint64_t kEmpty = ~uint64_t(0);
 
+// Retired chunks of one type, reused before new ones are allocated (per thread,
+// at most 16,384 kept: about 20 MB of table chunks).
+template <class Chunk>
+struct ChunkPool {
+  static std::vector<Chunk*>& spare() {
+    static thread_local std::vector<Chunk*> pool;
+    return pool;
+  }
+  static Chunk* take() {
+    std::vector<Chunk*>& pool = spare();
+    if (pool.empty()) return new Chunk;
+    Chunk* c = pool.back();
+    pool.pop_back();
+    return c;
+  }
+  static void give(Chunk* c) {
+    std::vector<Chunk*>& pool = spare();
+    if (pool.size() < 16384)
+      pool.push_back(c);
+    else
+      delete c;
+  }
+  // A private copy of a shared chunk (its count drops by one).
+  static Chunk* unshare(Chunk* c) {
+    Chunk* own = take();
+    std::memcpy(static_cast<void*>(own), static_cast<const void*>(c), sizeof(Chunk));
+    own->refs = 1;
+    --c->refs;
+    return own;
+  }
+};
+
 template <class V>
 class FlatMap {
  public:
@@ -138,25 +170,7 @@ class FlatMap {
     uint32_t refs;
     Slot slots[kChunk];
   };
-  // Retired chunks, reused before new ones are allocated (bounded: ~20 MB).
-  static std::vector<Chunk*>& spare() {
-    static thread_local std::vector<Chunk*> pool;
-    return pool;
-  }
-  static Chunk* new_chunk() {
-    std::vector<Chunk*>& pool = spare();
-    if (pool.empty()) return new Chunk;
-    Chunk* c = pool.back();
-    pool.pop_back();
-    return c;
-  }
-  static void free_chunk(Chunk* c) {
-    std::vector<Chunk*>& pool = spare();
-    if (pool.size() < 16384)
-      pool.push_back(c);
-    else
-      delete c;
-  }
+  using Pool = ChunkPool<Chunk>;
 
   static Slot empty_slot() {
     Slot s{};
@@ -172,13 +186,7 @@ class FlatMap {
   const Slot& at(size_t i) const { return chunks_[i >> kShift]->slots[i & (kChunk - 1)]; }
   Slot& mut(size_t i) {
     Chunk*& c = chunks_[i >> kShift];
-    if (c->refs > 1) {  // shared: this map gets its own copy of the chunk
-      Chunk* own = new_chunk();
-      std::memcpy(static_cast<void*>(own), static_cast<const void*>(c), sizeof(Chunk));
-      own->refs = 1;
-      --c->refs;
-      c = own;
-    }
+    if (c->refs > 1) c = Pool::unshare(c);  // shared: this map gets its own copy
     return c->slots[i & (kChunk - 1)];
   }
   void share() {
@@ -186,14 +194,14 @@ class FlatMap {
   }
   void release() {
     for (Chunk* c : chunks_)
-      if (--c->refs == 0) free_chunk(c);
+      if (--c->refs == 0) Pool::give(c);
     chunks_.clear();
   }
   void allocate(size_t cap) {
     chunks_.resize(cap >> kShift);
     const Slot e = empty_slot();
     for (Chunk*& c : chunks_) {
-      c = new_chunk();
+      c = Pool::take();
       c->refs = 1;
       for (Slot& s : c->slots) s = e;
     }
@@ -210,7 +218,7 @@ class FlatMap {
         if (s.key() != kEmpty) insert(s.key(), s.val);
     }
     for (Chunk* c : old)
-      if (--c->refs == 0) free_chunk(c);
+      if (--c->refs == 0) Pool::give(c);
   }
 
   std::vector<Chunk*> chunks_;
@@ -252,7 +260,7 @@ class CowVec {
   void set(size_t i, const T& v) { mut(i) = v; }
   void push_back(const T& v) {
     if (size_ == chunks_.size() * kChunk) {
-      Chunk* c = new_chunk();
+      Chunk* c = Pool::take();
       c->refs = 1;
       chunks_.push_back(c);
     }
@@ -265,7 +273,7 @@ class CowVec {
     if ((size_ & (kChunk - 1)) == 0 && chunks_.size() > (size_ >> kShift)) {
       Chunk* c = chunks_.back();
       chunks_.pop_back();
-      if (--c->refs == 0) free_chunk(c);
+      if (--c->refs == 0) Pool::give(c);
     }
   }
   void clear() {
@@ -278,38 +286,15 @@ class CowVec {
     uint32_t refs;
     T items[kChunk];
   };
-  static std::vector<Chunk*>& spare() {
-    static thread_local std::vector<Chunk*> pool;
-    return pool;
-  }
-  static Chunk* new_chunk() {
-    std::vector<Chunk*>& pool = spare();
-    if (pool.empty()) return new Chunk;
-    Chunk* c = pool.back();
-    pool.pop_back();
-    return c;
-  }
-  static void free_chunk(Chunk* c) {
-    std::vector<Chunk*>& pool = spare();
-    if (pool.size() < 16384)
-      pool.push_back(c);
-    else
-      delete c;
-  }
+  using Pool = ChunkPool<Chunk>;
   T& mut(size_t i) {
     Chunk*& c = chunks_[i >> kShift];
-    if (c->refs > 1) {
-      Chunk* own = new_chunk();
-      std::memcpy(static_cast<void*>(own), static_cast<const void*>(c), sizeof(Chunk));
-      own->refs = 1;
-      --c->refs;
-      c = own;
-    }
+    if (c->refs > 1) c = Pool::unshare(c);
     return c->items[i & (kChunk - 1)];
   }
   void release() {
     for (Chunk* c : chunks_)
-      if (--c->refs == 0) free_chunk(c);
+      if (--c->refs == 0) Pool::give(c);
     chunks_.clear();
   }
 

@@ -177,72 +177,44 @@ void Tetra::swap_apex(int x, int y, int z, int old_apex, int new_apex) {
 
 // -- candidate sets ----------------------------------------------------------
 
-// Each helper looks its record up itself: a write may clone the chunk a
-// pointer from an earlier read points into.
-void Tetra::c23_put(uint64_t code, const Cand23& c) {
-  const int32_t pos = faces.find(code)->pos;
-  if (pos >= 0) {
-    c23.set(size_t(pos), c);
+namespace {
+
+// Candidate-set upkeep: `pos` names the record field that says where the
+// candidate of that code sits in `set` (-1: absent).  Records are looked up
+// afresh each time: a write may clone the chunk an earlier read pointed into.
+template <class C, class Rec>
+void set_put(CowVec<C>& set, FlatMap<Rec>& map, int32_t Rec::*pos, uint64_t code, const C& c) {
+  const int32_t at = map.find(code)->*pos;
+  if (at >= 0) {
+    set.set(size_t(at), c);
     return;
   }
-  faces.find_mut(code)->pos = int32_t(c23.size());
-  c23.push_back(c);
-}
-
-void Tetra::c23_drop(uint64_t code) {
-  FaceRec* f = faces.find_mut(code);
-  size_t p = size_t(f->pos);
-  f->pos = -1;
-  if (p + 1 != c23.size()) {
-    c23.set(p, c23.back());
-    faces.find_mut(c23[p].code)->pos = int32_t(p);
-  }
-  c23.pop_back();
-}
-
-void Tetra::c32_put(uint64_t code, const Cand32& c) {
-  const int32_t pos = edges.find(code)->pos32;
-  if (pos >= 0) {
-    c32.set(size_t(pos), c);
-    return;
-  }
-  edges.find_mut(code)->pos32 = int32_t(c32.size());
-  c32.push_back(c);
-}
-
-void Tetra::c32_drop(uint64_t code) {
-  EdgeRec* e = edges.find_mut(code);
-  size_t p = size_t(e->pos32);
-  e->pos32 = -1;
-  if (p + 1 != c32.size()) {
-    c32.set(p, c32.back());
-    edges.find_mut(c32[p].code)->pos32 = int32_t(p);
-  }
-  c32.pop_back();
-}
-
-void Tetra::cn_put(uint64_t code, bool diagonal, const CandN& c) {
-  CowVec<CandN>& set = diagonal ? c22 : c44;
-  const int32_t pos = edges.find(code)->posn;
-  if (pos >= 0) {
-    set.set(size_t(pos), c);
-    return;
-  }
-  edges.find_mut(code)->posn = int32_t(set.size());
+  map.find_mut(code)->*pos = int32_t(set.size());
   set.push_back(c);
 }
 
-void Tetra::cn_drop(uint64_t code, bool diagonal) {
-  CowVec<CandN>& set = diagonal ? c22 : c44;
-  EdgeRec* e = edges.find_mut(code);
-  size_t p = size_t(e->posn);
-  e->posn = -1;
-  if (p + 1 != set.size()) {
+template <class C, class Rec>
+void set_drop(CowVec<C>& set, FlatMap<Rec>& map, int32_t Rec::*pos, uint64_t code) {
+  Rec* r = map.find_mut(code);
+  const size_t p = size_t(r->*pos);
+  r->*pos = -1;
+  if (p + 1 != set.size()) {  // the last candidate fills the hole
     set.set(p, set.back());
-    edges.find_mut(set[p].code)->posn = int32_t(p);
+    map.find_mut(set[p].code)->*pos = int32_t(p);
   }
   set.pop_back();
 }
+
+}  // namespace
+
+void Tetra::c23_put(uint64_t code, const Cand23& c) { set_put(c23, faces, &FaceRec::pos, code, c); }
+void Tetra::c23_drop(uint64_t code) { set_drop(c23, faces, &FaceRec::pos, code); }
+void Tetra::c32_put(uint64_t code, const Cand32& c) { set_put(c32, edges, &EdgeRec::pos32, code, c); }
+void Tetra::c32_drop(uint64_t code) { set_drop(c32, edges, &EdgeRec::pos32, code); }
+void Tetra::cn_put(uint64_t code, bool diagonal, const CandN& c) {
+  set_put(diagonal ? c22 : c44, edges, &EdgeRec::posn, code, c);
+}
+void Tetra::cn_drop(uint64_t code, bool diagonal) { set_drop(diagonal ? c22 : c44, edges, &EdgeRec::posn, code); }
 
 bool Tetra::legal23(int a, int b, int c, Cand23* out) const {
   const FaceRec* f = faces.find(P->face_code(a, b, c));
