@@ -128,6 +128,11 @@ class FlatMap {
     }
   }
   bool contains(uint64_t key) const { return find(key) != nullptr; }
+  // Starts loading the slot where a lookup of `key` begins (large tables miss the caches).
+  void prefetch(uint64_t key) const {
+    const size_t i = home(key);
+    __builtin_prefetch(&chunks_[i >> kShift]->slots[i & (kChunk - 1)]);
+  }
 
   // Inserts `key` (which must be absent); the returned reference is valid until the next insert or erase.
   V& insert(uint64_t key, const V& val) {

@@ -7,6 +7,9 @@ namespace mintet {
 
 namespace {
 
+// Tables smaller than this (slots) stay in the caches; prefetching them only costs.
+constexpr size_t kPrefetchFrom = 1 << 14;
+
 uint64_t splitmix(uint64_t x) {
   x += 0x9E3779B97F4A7C15ull;
   x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -474,9 +477,31 @@ EdgeRec* Tetra::edge_inc_ref(int u, int w) {
   return &edges.insert(ec, EdgeRec{1, -1, -1});
 }
 
+namespace {
+
+// The ten faces and ten edges on five vertices: what a 2-3 or 3-2 flip touches.
+// Loading them all at once lets the cache misses of a large tetrahedralization
+// overlap instead of coming one lookup at a time.
+void prefetch_five(const Problem& P, const FlatMap<FaceRec>& faces, const FlatMap<EdgeRec>& edges, const int v[5]) {
+  int s[5] = {v[0], v[1], v[2], v[3], v[4]};
+  std::sort(s, s + 5);
+  for (int i = 0; i < 5; ++i)
+    for (int j = i + 1; j < 5; ++j) {
+      edges.prefetch(P.edge_code(s[i], s[j]));
+      P.hull_edges.prefetch(P.edge_code(s[i], s[j]));
+      for (int k = j + 1; k < 5; ++k) faces.prefetch(P.face_code(s[i], s[j], s[k]));
+    }
+}
+
+}  // namespace
+
 void Tetra::flip23(const Cand23& cand) {
   const int a = cand.a, b = cand.b, c = cand.c, d = cand.d, e = cand.e;
   const int n = P->n;
+  {
+    const int v[5] = {a, b, c, d, e};
+    if (faces.capacity() > kPrefetchFrom) prefetch_five(*P, faces, edges, v);
+  }
   // The six outer faces keep their tet across and change the apex on this side.
   swap_apex(a, b, d, c, e);
   swap_apex(b, c, d, a, e);
@@ -536,6 +561,10 @@ void Tetra::flip23(const Cand23& cand) {
 void Tetra::flip32(const Cand32& cand) {
   const int d = cand.d, e = cand.e, a = cand.a, b = cand.b, c = cand.c;
   const int n = P->n;
+  {
+    const int v[5] = {a, b, c, d, e};
+    if (faces.capacity() > kPrefetchFrom) prefetch_five(*P, faces, edges, v);
+  }
   swap_apex(a, b, d, e, c);
   swap_apex(b, c, d, e, a);
   swap_apex(a, c, d, e, b);
