@@ -379,17 +379,16 @@ def test_refresh_tets_and_refresh_after_a_hand_made_flip():
 def test_each_flip_works_on_a_fresh_tetrahedralization(name):
     """A flip applied before any candidate set exists builds the sets first and leaves them exact."""
     pr = problem(name)
-    T0 = I.pulling(pr, 0, Stream(np.random.default_rng(1)))
-    legal = oracle(T0)
-    done = 0
-    for kind, xs in legal.items():
-        for x in sorted(xs)[:2]:
-            T = Tetrahedralization(pr, T0.tets)
-            assert T.c23 is None
-            getattr(F, "flip" + kind)(T, x)
-            assert kept(T) == oracle(T)
-            done += 1
-    assert done > 0
+    done = set()
+    for T0 in (I.pulling(pr, 0, Stream(np.random.default_rng(1))), I.random_peeling(pr, np.random.default_rng(1))):
+        for kind, xs in oracle(T0).items():
+            for x in sorted(xs)[:2]:
+                T = Tetrahedralization(pr, T0.tets)
+                assert T.c23 is None
+                getattr(F, "flip" + kind)(T, x)
+                assert kept(T) == oracle(T)
+                done.add(kind)
+    assert done >= ({"23", "32"} if name == "sphere11" else {"22"} if name == "pyramid" else set()) and done
 
 
 @pytest.mark.parametrize("name", ["sphere8", "cube"])
