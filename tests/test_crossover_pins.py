@@ -245,3 +245,15 @@ def test_facet_triangles_join_the_region_on_the_cube():
         assert component(B, A, [seed]) == (B.tets, A.tets)
     for u in (0.0, 0.5, 0.99):
         assert_copies(crossover(A, B, Stub(u)), A, B)
+
+
+def test_the_reference_component_honours_the_same_limit():
+    from mintet.crossover import overlap_component
+
+    A, B = peelings(30, 3)
+    C1, C2 = component(A, B, [min(A.tets - B.tets)])
+    size = len(C1) + len(C2)
+    assert size > 2
+    assert overlap_component(A, B, [min(C1)], limit=size) == (C1, C2)
+    with pytest.raises(RegionTooLarge):
+        overlap_component(A, B, [min(C1)], limit=size - 1)
