@@ -162,15 +162,22 @@ Crossed crossover(const std::shared_ptr<const Tetra>& t1, const std::shared_ptr<
   const uint64_t n = uint64_t(first->n());
   const uint64_t ec = cand[size_t(rng.below(int64_t(cand.size())))];
   const int d = int(ec / n), e = int(ec % n);
+  // The tets of first absent from second (counted) and the seeds among them, by
+  // one pass over first's faces (a tet is apex d > c of its face abc; no sort).
   std::vector<Tet> seeds;
   size_t diff = 0;
-  for (const Tet& t : first->tets()) {
-    if (second->has_tet(t)) continue;
-    ++diff;
-    bool hd = t[0] == d || t[1] == d || t[2] == d || t[3] == d;
-    bool he = t[0] == e || t[1] == e || t[2] == e || t[3] == e;
-    if (hd && he) seeds.push_back(t);
-  }
+  first->faces.each([&](uint64_t key, const FaceRec& f) {
+    const int a = int(key / (n * n)), b = int((key / n) % n), c = int(key % n);
+    for (int w : {f.a0, f.a1}) {
+      if (w <= c) continue;
+      const Tet t{a, b, c, w};
+      if (second->has_tet(t)) continue;
+      ++diff;
+      const bool hd = a == d || b == d || c == d || w == d;
+      const bool he = a == e || b == e || c == e || w == e;
+      if (hd && he) seeds.push_back(t);
+    }
+  });
   Region r = component(*first, *second, seeds, limit);
   // The whole difference would just exchange the parents.
   if (r.too_large || r.c1.size() == diff) return copies();

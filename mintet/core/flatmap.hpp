@@ -2,7 +2,7 @@
 //
 // Open addressing with linear probing and backward-shift deletion (no
 // tombstones), Fibonacci hashing, load factor at most 3/4.  The slots live in
-// chunks of kChunk; a copy of a map shares every chunk (one pointer and one
+// chunks of 32 (one chunk up to 512 slots); a copy of a map shares every chunk (one pointer and one
 // count per chunk) and a write clones only the chunk it touches.  A GA child
 // is its parent plus one flip, which touches a few dozen slots: at n = 1000 a
 // copy shares ~400 chunks instead of copying ~500 KB.  Freed chunks go to a
@@ -74,10 +74,15 @@ class FlatMap {
       key_hi = uint32_t(k >> 32);
     }
   };
-  static constexpr size_t kShift = 6, kChunk = size_t(1) << kShift;
+  // Chunks of 32 slots; a table of at most kWhole slots is one chunk, so that a
+  // small chromosome (whose flips touch most of it anyway) copies in one piece.
+  static constexpr int kShift = 5, kWhole = 9;
 
   explicit FlatMap(size_t expected = 8) { reset(expected); }
-  FlatMap(const FlatMap& o) : chunks_(o.chunks_), mask_(o.mask_), shift_(o.shift_), size_(o.size_) { share(); }
+  FlatMap(const FlatMap& o)
+      : chunks_(o.chunks_), mask_(o.mask_), shift_(o.shift_), cshift_(o.cshift_), size_(o.size_) {
+    share();
+  }
   FlatMap& operator=(const FlatMap& o) {
     if (this != &o) {
       for (Chunk* c : o.chunks_) ++c->refs;  // before releasing: o may share our chunks
@@ -85,6 +90,7 @@ class FlatMap {
       chunks_ = o.chunks_;
       mask_ = o.mask_;
       shift_ = o.shift_;
+      cshift_ = o.cshift_;
       size_ = o.size_;
     }
     return *this;
@@ -93,7 +99,7 @@ class FlatMap {
 
   void reset(size_t expected) {
     release();
-    size_t cap = kChunk;
+    size_t cap = size_t(1) << kShift;
     while (3 * cap < 4 * expected) cap <<= 1;
     allocate(cap);
   }
@@ -101,14 +107,17 @@ class FlatMap {
   size_t size() const { return size_; }
   size_t capacity() const { return mask_ + 1; }
   // Bytes this map's chunks hold (shared chunks counted in full) and its pointer array.
-  size_t bytes() const { return chunks_.size() * (sizeof(Chunk) + sizeof(Chunk*)); }
+  size_t bytes() const {
+    return chunks_.size() * (sizeof(Chunk) + (size_t(1) << cshift_) * sizeof(Slot) + sizeof(Chunk*));
+  }
 
   // Visits every (key, value) in slot order.
   template <class F>
   void each(F f) const {
+    const size_t per = size_t(1) << cshift_;
     for (const Chunk* c : chunks_)
-      for (const Slot& s : c->slots)
-        if (s.key() != kEmpty) f(s.key(), s.val);
+      for (size_t i = 0; i < per; ++i)
+        if (c->slots[i].key() != kEmpty) f(c->slots[i].key(), c->slots[i].val);
   }
 
   const V* find(uint64_t key) const {
@@ -131,7 +140,7 @@ class FlatMap {
   // Starts loading the slot where a lookup of `key` begins (large tables miss the caches).
   void prefetch(uint64_t key) const {
     const size_t i = home(key);
-    __builtin_prefetch(&chunks_[i >> kShift]->slots[i & (kChunk - 1)]);
+    __builtin_prefetch(&at(i));
   }
 
   // Inserts `key` (which must be absent); the returned reference is valid until the next insert or erase.
@@ -173,9 +182,29 @@ class FlatMap {
  private:
   struct Chunk {
     uint32_t refs;
-    Slot slots[kChunk];
+    Slot slots[];  // 2^cshift_ of them
   };
-  using Pool = ChunkPool<Chunk>;
+  // Retired chunks by size (per thread; at most ~20 MB of the 32-slot ones).
+  static std::vector<Chunk*>& spare(int cshift) {
+    static thread_local std::vector<Chunk*> pools[kWhole + 1];
+    return pools[cshift];
+  }
+  static Chunk* take(int cshift) {
+    std::vector<Chunk*>& pool = spare(cshift);
+    if (!pool.empty()) {
+      Chunk* c = pool.back();
+      pool.pop_back();
+      return c;
+    }
+    return static_cast<Chunk*>(::operator new(sizeof(Chunk) + (size_t(1) << cshift) * sizeof(Slot)));
+  }
+  static void give(Chunk* c, int cshift) {
+    std::vector<Chunk*>& pool = spare(cshift);
+    if (pool.size() < (size_t(16384) >> (cshift - kShift)))
+      pool.push_back(c);
+    else
+      ::operator delete(c);
+  }
 
   static Slot empty_slot() {
     Slot s{};
@@ -188,59 +217,71 @@ class FlatMap {
     return k;
   }
   size_t home(uint64_t key) const { return size_t((key * 0x9E3779B97F4A7C15ull) >> shift_); }
-  const Slot& at(size_t i) const { return chunks_[i >> kShift]->slots[i & (kChunk - 1)]; }
+  const Slot& at(size_t i) const { return chunks_[i >> cshift_]->slots[i & ((size_t(1) << cshift_) - 1)]; }
   Slot& mut(size_t i) {
-    Chunk*& c = chunks_[i >> kShift];
-    if (c->refs > 1) c = Pool::unshare(c);  // shared: this map gets its own copy
-    return c->slots[i & (kChunk - 1)];
+    Chunk*& c = chunks_[i >> cshift_];
+    if (c->refs > 1) {  // shared: this map gets its own copy of the chunk
+      Chunk* own = take(cshift_);
+      std::memcpy(static_cast<void*>(own), static_cast<const void*>(c),
+                  sizeof(Chunk) + (size_t(1) << cshift_) * sizeof(Slot));
+      own->refs = 1;
+      --c->refs;
+      c = own;
+    }
+    return c->slots[i & ((size_t(1) << cshift_) - 1)];
   }
   void share() {
     for (Chunk* c : chunks_) ++c->refs;
   }
   void release() {
     for (Chunk* c : chunks_)
-      if (--c->refs == 0) Pool::give(c);
+      if (--c->refs == 0) give(c, cshift_);
     chunks_.clear();
   }
   void allocate(size_t cap) {
-    chunks_.resize(cap >> kShift);
+    const int lg = log2(cap);
+    cshift_ = lg <= kWhole ? lg : kShift;
+    chunks_.resize(cap >> cshift_);
     const Slot e = empty_slot();
+    const size_t per = size_t(1) << cshift_;
     for (Chunk*& c : chunks_) {
-      c = Pool::take();
+      c = take(cshift_);
       c->refs = 1;
-      for (Slot& s : c->slots) s = e;
+      for (size_t i = 0; i < per; ++i) c->slots[i] = e;
     }
     mask_ = cap - 1;
-    shift_ = 64 - log2(cap);
+    shift_ = 64 - lg;
     size_ = 0;
   }
   void grow() {
     std::vector<Chunk*> old;
     old.swap(chunks_);
+    const int old_cshift = cshift_;
     allocate(2 * ((mask_ + 1)));
-    for (Chunk* c : old) {
-      for (const Slot& s : c->slots)
-        if (s.key() != kEmpty) insert(s.key(), s.val);
-    }
+    const size_t per = size_t(1) << old_cshift;
     for (Chunk* c : old)
-      if (--c->refs == 0) Pool::give(c);
+      for (size_t i = 0; i < per; ++i)
+        if (c->slots[i].key() != kEmpty) insert(c->slots[i].key(), c->slots[i].val);
+    for (Chunk* c : old)
+      if (--c->refs == 0) give(c, old_cshift);
   }
 
   std::vector<Chunk*> chunks_;
   size_t mask_ = 0;
   int shift_ = 60;
+  int cshift_ = kShift;  // log2 of the slots per chunk
   size_t size_ = 0;
 };
 
 struct Empty {};
 using FlatSet = FlatMap<Empty>;
 
-// A vector, copy-on-write by chunks of 64 items like FlatMap: the candidate
+// A vector, copy-on-write by chunks of 32 items like FlatMap's: the candidate
 // sets (a swap-remove writes two items) are the other big part of a chromosome.
 template <class T>
 class CowVec {
  public:
-  static constexpr size_t kShift = 6, kChunk = size_t(1) << kShift;
+  static constexpr size_t kShift = 5, kChunk = size_t(1) << kShift;
 
   CowVec() = default;
   CowVec(const CowVec& o) : chunks_(o.chunks_), size_(o.size_) {
