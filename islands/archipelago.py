@@ -37,7 +37,7 @@ from mintet.errors import InputError
 from mintet.ga import GAConfig
 from mintet.memetic import MemeticConfig
 from mintet.problem import prepare
-from mintet.tetra import Tetrahedralization
+from mintet.tetra import Tetrahedralization, verify
 
 from .island import Island, remote_island
 from .topology import random_edges, sources, topology_edges
@@ -308,7 +308,7 @@ def run_archipelago(
         pool.close()
 
     for r in reports:
-        v = Tetrahedralization(problem, r["tets"]).verify()
+        v = verify(problem, np.asarray(r["tets"], dtype=np.int64))
         if not v:
             raise AssertionError(f"island {r['island']} returned an invalid tetrahedralization: {v.reason}")
     top = min(reports, key=lambda r: (r["best"], r["best_generation"], r["island"]))

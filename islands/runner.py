@@ -38,7 +38,7 @@ import numpy as np
 
 from mintet.errors import InputError
 from mintet.ga import GAConfig, evolve, initial_population
-from mintet.initializers import baseline as one_baseline
+from mintet.initializers import baseline
 from mintet.points import generate
 from mintet.problem import Problem, prepare
 from mintet.rngs import Stream
@@ -130,10 +130,15 @@ class _Clock:
         return self.durations[i] if i < len(self.durations) else None
 
 
+def one_baseline(problem: Problem, method: str, seed: int):
+    # Compiled chromosomes: the same tets as the Python engine's, built faster.
+    return baseline(problem, method, seed, engine="cpp")
+
+
 def _population_best(problem: Problem, init: str, size: int, seed: int):
     # The stream is the one the GA with this seed starts from, so member 0 is
     # the one-draw baseline and the best can only be better.
-    members = initial_population(problem, init, size, Stream(np.random.default_rng(seed)))
+    members = initial_population(problem, init, size, Stream(np.random.default_rng(seed)), engine="cpp")
     return min(members, key=lambda T: T.internal_edges)
 
 

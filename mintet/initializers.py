@@ -152,8 +152,19 @@ def delaunay(problem: Problem) -> Tetrahedralization:
 BASELINES = ("rp", "op", "pulling", "delaunay")
 
 
-def baseline(problem: Problem, method: str, seed=0) -> Tetrahedralization:
-    """One baseline tetrahedralization by name: rp (seeded), op (x order), pulling, delaunay."""
+def baseline(problem: Problem, method: str, seed=0, engine: str = "python"):
+    """One baseline tetrahedralization by name: rp (seeded), op (x order), pulling, delaunay.
+
+    ``engine`` "cpp" builds rp / op / pulling as compiled chromosomes (the same
+    tets; the suites' runner only needs their counts); Delaunay is always Python's.
+    """
+    if engine == "cpp" and method in ("rp", "op", "pulling"):
+        from .engine import chromosome, placing_tets
+
+        if method == "pulling":
+            return chromosome(problem, pulling_tets(problem), "cpp")
+        order = random_order(problem, np.random.default_rng(seed)) if method == "rp" else axis_order(problem.points, "x")
+        return chromosome(problem, placing_tets(problem, order, "cpp"), "cpp")
     if method == "rp":
         return random_peeling(problem, np.random.default_rng(seed))
     if method == "op":
