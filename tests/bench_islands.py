@@ -1,14 +1,14 @@
 """Islands at a fixed wall-clock budget: best internal edges against the number of islands.
 
-    python tests/bench_islands.py [--islands 1 2 4 8] [--seconds 10] [--seeds 3] [--workers 2]
+    python tests/bench_islands.py [--islands 1 2 4 8] [--seconds 40] [--seeds 2] [--workers 2]
                                   [--out results/islands-vs-workers]
 
 Memetic islands (mintet solve's default search) on Ray actors with --workers
 CPUs, anytime (``solve --time``): each run records every improvement with its
 wall time, so one run of --seconds gives the quality at every smaller budget
 (before the first report: the max-degree pulling, where every run starts).
-Instances: sphere n = 200 (seed 1): best internal edges at 1/4, 1/2 and all of
-the budget; stacked n = 1000 (seed 0), whose optimum 0 every run reaches: the
+Instances: sphere n = 500 (seed 1): best internal edges at 1/4, 1/2 and all of
+the budget; stacked n = 5000 (seed 0), whose optimum 0 every run reaches: the
 wall time to reach it.  Means over seeds, against the number of islands.
 Writes ``islands.png`` and ``islands.md`` (the numbers) to --out and prints
 the table.  Timings, so figures, not tests; the machine's load changes them.
@@ -27,7 +27,7 @@ from islands.solve import solve
 from mintet.points import sphere, stacked
 from mintet.problem import prepare
 
-INSTANCES = (("sphere n = 200", lambda: sphere(200, 1)), ("stacked n = 1000", lambda: stacked(1000, 0)))
+INSTANCES = (("sphere n = 500", lambda: sphere(500, 1)), ("stacked n = 5000", lambda: stacked(5000, 0)))
 
 
 def best_at(trace: list[tuple[float, int]], t: float, start: int) -> int:
@@ -39,8 +39,8 @@ def best_at(trace: list[tuple[float, int]], t: float, start: int) -> int:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--islands", type=int, nargs="*", default=[1, 2, 4, 8])
-    ap.add_argument("--seconds", type=float, default=10.0)
-    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--seconds", type=float, default=40.0)
+    ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="results/islands-vs-workers")
     args = ap.parse_args()
