@@ -323,7 +323,9 @@ def lagrangian_bound(points, cert: Certificate, geometry: _Geometry | None = Non
     fast = big <= _INT64_LIMIT and n <= _INT64_MAX_N
     W = np.zeros(n**3, dtype=np.int64 if fast else object)
     for (a, b, c), y in zip(cert.triangles, cert.triangle_duals):
-        if c >= n:
+        # a < 0 too: numpy would wrap a negative code onto another triangle's entry
+        # (e.g. [a - n, b, c] onto the facet abc, leaving its right-hand side out).
+        if a < 0 or c >= n:
             raise CertificateError(f"triangle {[a, b, c]} refers to a point outside 0..{n - 1}")
         code = (a * n + b) * n + c
         if code in G.poly_side:

@@ -1,0 +1,541 @@
+"""Every check of the certificate, pinned by its reason: for each rejection path one input that only it refuses.
+
+The certificates here are made by hand, not by the solver, so that each is
+small and its bound is known exactly:
+
+- on a simplicial hull, dual +-1 (the facet's side) on k hull facets no two
+  of which share an edge gives the bound exactly k: the rows' right-hand
+  sides sum to k, every tet on one chosen facet has reduced cost 0 and no tet
+  holds two of them.  The octahedron's facets split into two such classes of
+  four (its dual graph is the cube's, bipartite), so four alternate facets
+  prove its minimum, 4, and three give exactly t - 1 = 3;
+- a cell row of a square facet of the cube, dual 1, gives the bound 1.
+
+Each broken certificate below differs from a valid one in one field, and the
+test asserts the reason text of the one check that refuses it -- so a check
+that is dropped, loosened (`>` for `>=`) or fires on the wrong input fails
+here, not only somewhere downstream.  mintet.exact's side of the certificate
+(check_certificate, lagrangian_bound's limits, certificate_json, the pricing
+scan) is pinned at the end.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from mintet import certificate as C
+from mintet import exact as X
+from mintet.exact import DualCertificate, certificate_json, check_certificate, lagrangian_bound
+from mintet.initializers import pulling
+from mintet.points import sphere
+from mintet.predicates import orient3d_signs
+from mintet.problem import prepare
+from mintet.solids import solid
+
+
+def _side(pb, tri) -> int:
+    """The side of the hull facet tri that the other points lie on (its h_t)."""
+    a, b, c = tri
+    o = next(v for v in range(pb.n) if v not in tri)
+    return int(orient3d_signs(pb.points, np.array([[a, b, c, o]]))[0])
+
+
+def _independent_facets(pb) -> list[tuple[int, int, int]]:
+    """Greedily, hull facets no two of which share an edge (no 4-subset holds two of them)."""
+    out: list[tuple[int, int, int]] = []
+    for p in pb.hull.polygons:
+        f = tuple(sorted(int(v) for v in p))
+        if all(len(set(f) & set(g)) < 2 for g in out):
+            out.append(f)
+    return out
+
+
+@pytest.fixture(scope="module")
+def octa():
+    """(problem, the 4-facet certificate's JSON with denominator 1, the facets)."""
+    pb = prepare(solid("octahedron"))
+    facets = _independent_facets(pb)
+    assert len(facets) == 4
+    cert = C.Certificate(1, facets, [_side(pb, f) for f in facets], [], Fraction(4), 4)
+    return pb, C.to_json(cert), facets
+
+
+@pytest.fixture(scope="module")
+def cube():
+    """(problem, a one-cell-row certificate's JSON, bound 1)."""
+    pb = prepare(solid("cube"))
+    G = C._Geometry(pb.points)
+    F = min(G.facets)
+    u, w = min(G.facets[F])
+    cert = C.Certificate(1, [], [], [(F, (u, w), 1)], Fraction(0), 0)
+    bound = C.lagrangian_bound(pb.points, cert, G)
+    assert bound == 1
+    return pb, C.to_json(C.Certificate(1, [], [], [(F, (u, w), 1)], bound, 1))
+
+
+def _reason(points, obj, tetrahedra=None) -> str:
+    c = C.check(points, obj, tetrahedra)
+    assert not c.ok, "accepted"
+    return c.reason
+
+
+# ---------------------------------------------------------------------------
+# the hand-made certificates are valid, and their bounds are what they say
+# ---------------------------------------------------------------------------
+
+
+def test_independent_facets_bound_exactly_their_number(octa):
+    pb, obj, facets = octa
+    c = C.check(pb.points, obj, 4)
+    assert c.ok and c.reason == "" and c.bound == 4 and c.lower_bound == 4
+    for k in range(5):
+        part = C.Certificate(1, facets[:k], [_side(pb, f) for f in facets[:k]], [], Fraction(0), 0)
+        assert C.lagrangian_bound(pb.points, part) == k
+    # The same duals over another denominator: the same exact bound.
+    scaled = dict(obj, denominator=8, triangle_duals=[8 * y for y in obj["triangle_duals"]])
+    assert C.check(pb.points, scaled, 4).bound == 4
+    # Two facets sharing an edge: the tet on both has reduced cost -1.
+    f, g = next((f, g) for f, g in itertools.combinations([tuple(sorted(map(int, p))) for p in pb.hull.polygons], 2)
+                if len(set(f) & set(g)) == 2)
+    both = C.Certificate(1, sorted([f, g]), [_side(pb, t) for t in sorted([f, g])], [], Fraction(0), 0)
+    assert C.lagrangian_bound(pb.points, both) < 2
+
+
+def test_numerators_beyond_int64_are_scanned_exactly(octa, cube):
+    """Duals of 2**80 take the Python-integer scan; 2**40 is the last the int64 scan takes."""
+    for (pb, obj), want in (((octa[0], octa[1]), 4), (cube, 1)):
+        for k in (1 << 40, 1 << 80):
+            big = dict(obj, denominator=k, triangle_duals=[k * y for y in obj["triangle_duals"]],
+                       cell_rows=[dict(r, dual=k * r["dual"]) for r in obj["cell_rows"]])
+            c = C.check(pb.points, big)
+            assert c.ok and c.bound == want, c.reason
+
+
+def test_a_bound_below_the_result_checks_as_a_bound(octa):
+    pb, obj, facets = octa
+    three = C.to_json(C.Certificate(1, facets[:3], [_side(pb, f) for f in facets[:3]], [], Fraction(3), 3))
+    c = C.check(pb.points, three, 4)
+    assert c.ok and c.lower_bound == 3
+
+
+# ---------------------------------------------------------------------------
+# parse: one malformed field at a time
+# ---------------------------------------------------------------------------
+
+
+def test_the_certificate_must_be_an_object_of_this_format(octa):
+    pb, obj, _ = octa
+    assert _reason(pb.points, [obj]) == "the certificate is not a JSON object"
+    assert _reason(pb.points, dict(obj, format="mintet-lp-dual/2")) == (
+        "unknown certificate format 'mintet-lp-dual/2' (expected 'mintet-lp-dual/1')")
+    no_format = {k: v for k, v in obj.items() if k != "format"}
+    assert _reason(pb.points, no_format) == "unknown certificate format None (expected 'mintet-lp-dual/1')"
+
+
+@pytest.mark.parametrize("key", ["denominator", "triangles", "triangle_duals", "cell_rows", "volume_dual", "bound",
+                                 "lower_bound"])
+def test_every_field_is_required(octa, key):
+    pb, obj, _ = octa
+    assert _reason(pb.points, {k: v for k, v in obj.items() if k != key}) == f"the certificate has no {key!r}"
+
+
+def test_the_denominator_is_a_positive_integer(octa):
+    pb, obj, _ = octa
+    for bad, text in ((1.0, "1.0"), (True, "True"), ("1", "'1'")):
+        assert _reason(pb.points, dict(obj, denominator=bad)) == f"denominator must be an integer, got {text}"
+    for bad in (0, -1):
+        assert _reason(pb.points, dict(obj, denominator=bad)) == f"denominator must be positive, got {bad}"
+    assert C.check(pb.points, obj).ok  # denominator 1: the smallest there is
+
+
+def test_triangles_and_their_duals_are_lists_of_one_length(octa):
+    pb, obj, _ = octa
+    text = "triangles and triangle_duals must be lists of one length"
+    assert _reason(pb.points, dict(obj, triangles=tuple(obj["triangles"]))) == text
+    assert _reason(pb.points, dict(obj, triangle_duals={i: y for i, y in enumerate(obj["triangle_duals"])})) == text
+    assert _reason(pb.points, dict(obj, triangle_duals=obj["triangle_duals"] + [0])) == text
+
+
+def test_a_triangle_is_three_increasing_integers_listed_once(octa):
+    pb, obj, _ = octa
+    tris = obj["triangles"]
+
+    def first(t):
+        return dict(obj, triangles=[t] + tris[1:])
+
+    for bad in ((0, 1, 2), [0, 1], [0, 1, 2, 3], 7):
+        assert _reason(pb.points, first(bad)) == f"a triangle must be [a, b, c], got {bad!r}"
+    assert _reason(pb.points, first([0, 1.0, 2])) == "a triangle's vertex must be an integer, got 1.0"
+    assert _reason(pb.points, first([0, 1, False])) == "a triangle's vertex must be an integer, got False"
+    for bad in ([1, 1, 2], [0, 2, 2], [0, 2, 1], [2, 1, 3]):
+        assert _reason(pb.points, first(bad)) == f"a triangle's vertices must be increasing, got {bad!r}"
+    twice = dict(obj, triangles=tris + [tris[0]], triangle_duals=obj["triangle_duals"] + [0])
+    assert _reason(pb.points, twice) == "a triangle row is listed twice"
+
+
+def test_cell_rows_are_facet_edge_dual_objects_listed_once(cube):
+    pb, obj = cube
+    row = obj["cell_rows"][0]
+
+    def only(r):
+        return dict(obj, cell_rows=[r])
+
+    assert _reason(pb.points, dict(obj, cell_rows={"0": row})) == "cell_rows must be a list"
+    for r in ([row["facet"], row["edge"], row["dual"]], {k: v for k, v in row.items() if k != "facet"},
+              {k: v for k, v in row.items() if k != "edge"}, {k: v for k, v in row.items() if k != "dual"}):
+        assert _reason(pb.points, only(r)) == f"a cell row must be {{facet, edge, dual}}, got {r!r}"
+    for r in (dict(row, facet=tuple(row["facet"])), dict(row, edge=tuple(row["edge"])), dict(row, edge=row["edge"][:1]),
+              dict(row, edge=row["edge"] + [row["facet"][0]])):
+        assert _reason(pb.points, only(r)) == (
+            f"a cell row's facet is a list of corners and its edge [u, w], got {r!r}")
+    assert _reason(pb.points, only(dict(row, facet=row["facet"][:3] + [1.5]))) == (
+        "a facet corner must be an integer, got 1.5")
+    assert _reason(pb.points, only(dict(row, edge=[row["edge"][0], "3"]))) == "an edge end must be an integer, got '3'"
+    assert _reason(pb.points, only(dict(row, dual=0.5))) == "a cell dual must be an integer, got 0.5"
+    # The same row again, with its edge and corners in another order, is the same row.
+    again = dict(row, edge=row["edge"][::-1], facet=row["facet"][::-1], dual=0)
+    assert _reason(pb.points, dict(obj, cell_rows=[row, again])) == "a cell row is listed twice"
+
+
+def test_the_scalar_fields(octa):
+    pb, obj, _ = octa
+    assert _reason(pb.points, dict(obj, volume_dual=1)).startswith("a nonzero volume_dual is not supported: fold it")
+    assert _reason(pb.points, dict(obj, volume_dual=0.0)) == "volume_dual must be an integer, got 0.0"
+    for bad in ("x/y", "1/0", "4.0.0"):
+        assert _reason(pb.points, dict(obj, bound=bad)) == f"bound must be an exact rational 'p/q', got {bad!r}"
+    assert _reason(pb.points, dict(obj, triangle_duals=[0.5] + obj["triangle_duals"][1:])) == (
+        "a triangle dual must be an integer, got 0.5")
+    assert _reason(pb.points, dict(obj, lower_bound=4.0)) == "lower_bound must be an integer, got 4.0"
+    assert C.check(pb.points, dict(obj, bound="4")).ok and C.check(pb.points, dict(obj, bound="8/2")).ok
+
+
+# ---------------------------------------------------------------------------
+# rows that do not exist for these points
+# ---------------------------------------------------------------------------
+
+
+def test_a_triangle_row_must_name_points_of_the_set(octa):
+    pb, obj, facets = octa
+    n = pb.n
+    extra = dict(obj, triangle_duals=obj["triangle_duals"] + [0])
+    assert C.check(pb.points, dict(extra, triangles=obj["triangles"] + [[1, 2, n - 1]])).ok
+    for bad in ([1, 2, n], [-1, 0, 1]):
+        assert _reason(pb.points, dict(extra, triangles=obj["triangles"] + [bad])) == (
+            f"triangle {bad} refers to a point outside 0..{n - 1}")
+
+
+def test_a_negative_index_cannot_alias_a_facet_and_forge_a_bound():
+    """[a - n, b, c] once wrapped onto the facet abc's scan entry without its right-hand side,
+    which let a certificate 'prove' a non-optimal tetrahedralization optimal (found by these pins)."""
+    pb = prepare(sphere(10, 3))
+    n = pb.n
+    worse = max((pulling(pb, v) for v in range(n)), key=lambda T: T.tetrahedra)
+    assert worse.tetrahedra == 12  # the minimum is 9 (tests/test_exact.py's brute force agrees)
+    a, b, c = next(tuple(sorted(map(int, p))) for p in pb.hull.polygons)
+    h = _side(pb, (a, b, c))
+    forged = C.to_json(C.Certificate(1, [(a, b, c), (a - n, b, c)], [h * 12, 0], [], Fraction(12), 12))
+    assert _reason(pb.points, forged, worse.tetrahedra) == (
+        f"triangle {[a - n, b, c]} refers to a point outside 0..{n - 1}")
+
+
+def test_rows_of_facets_and_edges_the_hull_does_not_have(cube, octa):
+    pb, obj = cube
+    row = obj["cell_rows"][0]
+    F = row["facet"]
+    # A triangle of a square facet has no row of its own: its tets are counted by the edge rows.
+    tri = dict(obj, triangles=[F[:3]], triangle_duals=[0])
+    assert _reason(pb.points, tri) == (f"triangle {F[:3]} lies in a polygonal hull facet, whose tets are "
+                                       "counted by its edge rows, not by triangle rows")
+    # Three corners of a square are no facet; nor is an interior quadrilateral.
+    for bad in (F[:3], [0, 1, 6, 7]):
+        assert _reason(pb.points, dict(obj, cell_rows=[dict(row, facet=bad)])) == (
+            f"{sorted(bad)} is not a polygonal hull facet of these points")
+    # The square's diagonals are no edges of it, nor is an edge of the cube off this facet.
+    diagonal = next(list(e) for e in itertools.combinations(F, 2)
+                    if sorted(e) not in [sorted(r["edge"]) for r in _all_cell_rows(pb) if r["facet"] == F])
+    off = next(v for v in range(pb.n) if v not in F)
+    for bad in (diagonal, [F[0], off]):
+        assert _reason(pb.points, dict(obj, cell_rows=[dict(row, edge=bad)])) == (
+            f"{sorted(bad)} is not an edge of the facet {F}")
+    # Cell rows on a simplicial hull: no polygonal facet at all.
+    pbo, objo, _ = octa
+    assert _reason(pbo.points, dict(objo, cell_rows=[{"facet": [0, 1, 2, 3], "edge": [0, 1], "dual": 0}])) == (
+        "[0, 1, 2, 3] is not a polygonal hull facet of these points")
+
+
+def _all_cell_rows(pb) -> list[dict]:
+    G = C._Geometry(pb.points)
+    return [{"facet": list(F), "edge": list(e), "dual": 0} for F, es in sorted(G.facets.items()) for e in sorted(es)]
+
+
+def test_every_edge_of_every_square_is_a_row(cube):
+    pb, obj = cube
+    rows = _all_cell_rows(pb)
+    assert len(rows) == 6 * 4
+    c = C.check(pb.points, dict(obj, cell_rows=rows, bound="0", lower_bound=0))
+    assert c.ok and c.bound == 0
+
+
+# ---------------------------------------------------------------------------
+# the claims: bound, lower_bound, and the result they are compared with
+# ---------------------------------------------------------------------------
+
+
+def test_the_claimed_bound_must_be_the_duals_bound(octa, cube):
+    pb, obj, _ = octa
+    for claim in ("41/10", "399999/100000", "3"):
+        b = Fraction(claim)
+        assert _reason(pb.points, dict(obj, bound=claim)) == (
+            f"its duals give the bound 4 (4.000000), not the {b} ({float(b):.6f}) it claims")
+    # A wrong denominator, a dropped row: the duals no longer give the claimed bound.
+    c = C.check(pb.points, dict(obj, denominator=2))
+    assert not c.ok and c.reason.startswith("its duals give the bound 2 ") and c.bound == 2 and c.lower_bound == 2
+    dropped = dict(obj, triangles=obj["triangles"][1:], triangle_duals=obj["triangle_duals"][1:])
+    assert _reason(pb.points, dropped).startswith("its duals give the bound 3 (3.000000), not the 4 ")
+    pbc, objc = cube
+    assert _reason(pbc.points, dict(objc, cell_rows=[])).startswith("its duals give the bound 0 (0.000000), not the 1 ")
+
+
+def test_lower_bound_must_be_the_ceiling_of_the_bound(octa):
+    pb, obj, facets = octa
+    for claim in (3, 5):
+        c = C.check(pb.points, dict(obj, lower_bound=claim))
+        assert not c.ok and c.reason == f"it claims lower_bound {claim}, but ceil(4) = 4"
+        assert (c.bound, c.lower_bound) == (4, 4)
+    # A fractional bound: the ceiling, not the floor or the bound rounded.
+    half = C.to_json(C.Certificate(2, facets[:3], [_side(pb, f) for f in facets[:3]], [], Fraction(3, 2), 2))
+    assert C.check(pb.points, half).ok
+    assert _reason(pb.points, dict(half, lower_bound=1)) == "it claims lower_bound 1, but ceil(3/2) = 2"
+
+
+def test_a_bound_cannot_exceed_the_result(octa):
+    pb, obj, _ = octa
+    assert C.check(pb.points, obj, 4).ok  # bound 4 = 4 tetrahedra: a proof of optimality
+    c = C.check(pb.points, obj, 3)
+    assert not c.ok and c.reason == "its bound 4 exceeds the 3 tetrahedra of the result (impossible)"
+    assert C.check(pb.points, obj, None).ok
+
+
+# ---------------------------------------------------------------------------
+# the points: what the checker's own geometry refuses
+# ---------------------------------------------------------------------------
+
+
+def test_points_the_checker_refuses(octa):
+    _, obj, _ = octa
+    text = "the points must be n >= 4 finite 3-vectors"
+    P = solid("octahedron")
+    for bad in (P[:, :2], P.ravel(), P[:3], np.where(np.arange(18).reshape(6, 3) == 4, np.nan, P),
+                np.where(np.arange(18).reshape(6, 3) == 4, np.inf, P)):
+        assert _reason(bad, obj) == text
+    collinear = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
+    assert _reason(collinear, obj) == "three of the points are collinear (not in convex position)"
+    assert _reason(np.vstack([P, [[0.1, 0.1, 0.1]]]), obj) == "point 6 is not on the hull (not in convex position)"
+    cube = solid("cube")
+    a, b, c = (int(v) for v in prepare(cube).hull.polygons[0][:3])
+    inside = 0.5 * cube[a] + 0.3 * cube[b] + 0.2 * cube[c]
+    assert _reason(np.vstack([cube, inside]), obj).startswith("point 8 lies on the facet [")
+
+
+def test_four_points_have_no_polygonal_facet_and_bound_zero():
+    P = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
+    empty = C.to_json(C.Certificate(1, [], [], [], Fraction(0), 0))
+    c = C.check(P, empty, 1)
+    assert c.ok and c.bound == 0
+
+
+# ---------------------------------------------------------------------------
+# mintet.exact: check_certificate, lagrangian_bound's limits, certificate_json, the scan
+# ---------------------------------------------------------------------------
+
+
+def _dense(pb, tris, duals) -> np.ndarray:
+    n = pb.n
+    Y = np.zeros(n**3, dtype=np.int64)
+    for (a, b, c), y in zip(tris, duals):
+        Y[(a * n + b) * n + c] = y
+    return Y
+
+
+def test_check_certificate_takes_a_bound_of_t_as_proof_and_t_minus_1_not(octa):
+    pb, _, facets = octa
+    tets = pulling(pb, 0).tet_array()
+    assert len(tets) == 4
+    sides = [_side(pb, f) for f in facets]
+    for bits in (0, 5, 44):
+        four = DualCertificate(_dense(pb, facets, [s << bits for s in sides]), bits, Fraction(4))
+        assert check_certificate(pb, four, tets)
+    three = DualCertificate(_dense(pb, facets[:3], sides[:3]), 0, Fraction(3))
+    assert lagrangian_bound(pb, three.numerators, 0) == 3
+    assert not check_certificate(pb, three, tets)  # 3 = t - 1: every tetrahedralization has > 2, not > 3
+    # The smallest case: one tetrahedron, the zero dual, bound 0 = t - 1.
+    P = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
+    one = prepare(P)
+    zero = DualCertificate(np.zeros(64, dtype=np.int64), 0, Fraction(0))
+    assert lagrangian_bound(one, zero.numerators, 0) == 0
+    assert not check_certificate(one, zero, [[0, 1, 2, 3]])
+
+
+def test_check_certificate_refuses_without_raising(octa):
+    pb, _, facets = octa
+    tets = pulling(pb, 0).tet_array()
+    sides = [_side(pb, f) for f in facets]
+    # Bits beyond the exact int64 scan: the same (valid) dual is refused, not evaluated.
+    assert not check_certificate(pb, DualCertificate(_dense(pb, facets, [s << 45 for s in sides]), 45, Fraction(4)), tets)
+    assert not check_certificate(pb, DualCertificate(_dense(pb, facets, sides)[:-1], 0, Fraction(4)), tets)
+    assert not check_certificate(pb, DualCertificate(_dense(pb, facets, sides), 0, Fraction(4)), tets[1:])
+    assert not check_certificate(pb, DualCertificate(_dense(pb, facets, sides), 0, Fraction(9, 2)), tets)
+
+
+def test_lagrangian_bound_limits_are_exactly_the_documented_ones(octa):
+    pb, _, facets = octa
+    n = pb.n
+    f = facets[0]
+    code = (f[0] * n + f[1]) * n + f[2]
+    for y in (1 << 44, -(1 << 44)):
+        Y = np.zeros(n**3, dtype=np.int64)
+        Y[code] = y
+        # The value is the independent checker's (its own scan: Python integers above 2**40).
+        assert lagrangian_bound(pb, Y, 44) == C.lagrangian_bound(pb.points, C.Certificate(1 << 44, [f], [y], [], 0, 0))
+        Y[code] = y + (1 if y > 0 else -1)
+        with pytest.raises(ValueError, match=r"dual too large for exact evaluation \(need \|Y\| <= 2\*\*44, "
+                                             r"\|Z\| <= 2\*\*42, 0 <= bits <= 44\)"):
+            lagrangian_bound(pb, Y, 44)
+    # An entry at a code that is no sorted triangle is ignored, however large.
+    Y = np.zeros(n**3, dtype=np.int64)
+    Y[(5 * n + 1) * n + 0] = 1 << 60
+    assert lagrangian_bound(pb, Y, 0) == 0
+    for bits in (-1, 45):
+        with pytest.raises(ValueError, match="dual too large"):
+            lagrangian_bound(pb, np.zeros(n**3, dtype=np.int64), bits)
+    assert lagrangian_bound(pb, np.zeros(n**3, dtype=np.int64), 0) == 0
+    with pytest.raises(ValueError, match=f"numerators must be an integer vector of length n\\*\\*3 = {n**3}"):
+        lagrangian_bound(pb, np.zeros(n**3 - 1, dtype=np.int64), 0)
+    with pytest.raises(ValueError, match="numerators must be an integer vector"):
+        lagrangian_bound(pb, np.zeros(n**3), 0)
+    assert lagrangian_bound(pb, np.zeros(n**3, dtype=np.uint8), 0) == 0
+    # No cell rows on a simplicial hull: an empty list of them (a float array, as np.asarray([]) is) is fine.
+    assert lagrangian_bound(pb, np.zeros(n**3, dtype=np.int64), 0, np.asarray([])) == 0
+    with pytest.raises(ValueError, match=r"cells must be an integer vector of length 0 \(one per polygon edge\)"):
+        lagrangian_bound(pb, np.zeros(n**3, dtype=np.int64), 0, np.zeros(1, dtype=np.int64))
+
+
+def test_cell_duals_beyond_2_to_42_are_refused():
+    pb = prepare(solid("cube"))
+    edges = X.cell_edges(pb)
+    m = len(edges)
+    F = next(tuple(sorted(int(v) for v in p)) for p in pb.hull.polygons if len(p) > 3)
+    assert set(edges[0]) <= set(F)  # the first cell row is an edge of the first square
+    row = (F, tuple(sorted(edges[0])))
+    Y = np.zeros(pb.n**3, dtype=np.int64)
+    for z in (1 << 42, -(1 << 42)):
+        Z = np.zeros(m, dtype=np.int64)
+        Z[0] = z
+        assert lagrangian_bound(pb, Y, 42, Z) == C.lagrangian_bound(pb.points, C.Certificate(1 << 42, [], [], [(*row, z)], 0, 0))
+        Z[0] = z + (1 if z > 0 else -1)
+        with pytest.raises(ValueError, match="dual too large"):
+            lagrangian_bound(pb, Y, 42, Z)
+    with pytest.raises(ValueError, match=f"cells must be an integer vector of length {m}"):
+        lagrangian_bound(pb, Y, 0, np.zeros(m))
+    with pytest.raises(ValueError, match=f"cells must be an integer vector of length {m}"):
+        lagrangian_bound(pb, Y, 0, np.zeros(m + 1, dtype=np.int64))
+    assert lagrangian_bound(pb, Y, 0) == lagrangian_bound(pb, Y, 0, np.zeros(m, dtype=np.int64)) == 0
+
+
+def test_cell_edges_are_the_polygons_edges_in_order():
+    pb = prepare(solid("cube"))
+    want = [(int(p[i]), int(p[(i + 1) % len(p)])) for p in pb.hull.polygons if len(p) > 3 for i in range(len(p))]
+    assert X.cell_edges(pb) == want and len(want) == 24
+    assert X.cell_edges(prepare(solid("octahedron"))) == []
+    mixed = prepare(solid("antiprism", 8))  # two squares and eight triangles
+    assert sorted(len(p) for p in mixed.hull.polygons) == [3] * 8 + [4, 4]
+    want = [(int(p[i]), int(p[(i + 1) % len(p)])) for p in mixed.hull.polygons if len(p) > 3 for i in range(len(p))]
+    assert X.cell_edges(mixed) == want
+
+
+def test_certificate_json_lists_exactly_the_nonzero_rows():
+    pb = prepare(solid("cube"))
+    n = pb.n
+    edges = X.cell_edges(pb)
+    facet_of = [tuple(sorted(int(v) for v in p)) for p in pb.hull.polygons if len(p) > 3 for _ in range(len(p))]
+    Y = np.zeros(n**3, dtype=np.int64)
+    Y[(0 * n + 1) * n + 7] = 3  # an interior triangle
+    Y[(1 * n + 2) * n + 4] = -5  # another
+    sq = facet_of[0]
+    Y[(sq[0] * n + sq[1]) * n + sq[2]] = 99  # a triangle of a square facet: ignored, so not listed
+    Z = np.zeros(len(edges), dtype=np.int64)
+    Z[[1, 6, 23]] = (7, -2, 4)
+    bits = 3
+    bound = lagrangian_bound(pb, Y, bits, Z)
+    obj = certificate_json(pb, DualCertificate(Y, bits, bound, Z))
+    assert obj["denominator"] == 8 and obj["volume_dual"] == 0 and obj["format"] == C.FORMAT
+    assert obj["triangles"] == [[0, 1, 7], [1, 2, 4]] and obj["triangle_duals"] == [3, -5]
+    assert obj["cell_rows"] == [{"facet": list(facet_of[i]), "edge": sorted(edges[i]), "dual": int(Z[i])}
+                                for i in (1, 6, 23)]
+    assert Fraction(obj["bound"]) == bound and obj["lower_bound"] == math.ceil(bound)
+    c = C.check(pb.points, obj)
+    assert c.ok and c.bound == bound, c.reason
+    # Without cell duals (None) no cell row is listed.
+    assert certificate_json(pb, DualCertificate(Y, bits, lagrangian_bound(pb, Y, bits), None))["cell_rows"] == []
+
+
+def test_certificate_json_of_a_simplicial_hull(octa):
+    pb, obj, facets = octa
+    sides = [_side(pb, f) for f in facets]
+    got = certificate_json(pb, DualCertificate(_dense(pb, facets, [s << 6 for s in sides]), 6, Fraction(4)))
+    order = sorted(range(4), key=lambda i: facets[i])
+    assert got == dict(obj, denominator=64, triangles=[list(facets[i]) for i in order],
+                       triangle_duals=[sides[i] << 6 for i in order])
+
+
+def _reduced_costs(pb, Y, bits) -> np.ndarray:
+    """D = 2**bits * d_s of every 4-subset in lexicographic order (int64 max for coplanar ones), by brute force."""
+    n = pb.n
+    out = []
+    for s in itertools.combinations(range(n), 4):
+        if orient3d_signs(pb.points, np.array([s]))[0] == 0:
+            out.append(np.iinfo(np.int64).max)
+            continue
+        D = 1 << bits
+        for t in itertools.combinations(s, 3):
+            (apex,) = set(s) - set(t)
+            D -= int(orient3d_signs(pb.points, np.array([[*t, apex]]))[0]) * int(Y[(t[0] * n + t[1]) * n + t[2]])
+        out.append(D)
+    return np.array(out, dtype=np.int64)
+
+
+@pytest.mark.parametrize("points", [sphere(9, 2), solid("octahedron")], ids=["sphere", "octahedron"])
+def test_the_pricing_scan_against_brute_force_reduced_costs(points):
+    pb = prepare(points)
+    S = X._space(pb)
+    rng = np.random.default_rng(4)
+    bits = 10
+    Y = rng.integers(-3 << bits, 3 << bits, size=pb.n**3, dtype=np.int64)
+    D = _reduced_costs(pb, Y, bits)
+    valid = D != np.iinfo(np.int64).max
+    assert valid.sum() == S.valid and S.N == len(D)
+    neg, cand, sel = S.scan(Y, bits)
+    assert neg == int(D[valid & (D < 0)].sum()) and neg < 0 and len(cand) == 0 and len(sel) == 0
+    present = rng.random(len(D)) < 0.3
+    tol = 1 << (bits - 2)
+    for k in (1, 7, 40):
+        neg2, cand, sel = S.scan(Y, bits, present=present, k_best=k, tol=tol, threshold=-tol)
+        assert neg2 == neg
+        eligible = np.flatnonzero(valid & ~present & (D < -tol))
+        assert len(cand) == min(k, len(eligible)) and np.all(np.diff(cand) > 0)
+        assert set(cand.tolist()) <= set(eligible.tolist())
+        assert sorted(D[cand].tolist()) == sorted(D[eligible].tolist())[:len(cand)]
+        assert sel.tolist() == np.flatnonzero(valid & (D <= -tol)).tolist()
+    # Every column below a huge threshold: all non-degenerate ones, never a coplanar 4-subset.
+    _, _, sel = S.scan(Y, bits, threshold=np.iinfo(np.int64).max - 1)
+    assert sel.tolist() == np.flatnonzero(valid).tolist()
+    # The bound from the scan is the brute-force one.
+    hull = [tuple(sorted(map(int, p))) for p in pb.hull.polygons]
+    rhs = sum(_side(pb, f) * int(Y[(f[0] * pb.n + f[1]) * pb.n + f[2]]) for f in hull)
+    assert lagrangian_bound(pb, Y, bits) == Fraction(rhs + int(D[valid & (D < 0)].sum()), 1 << bits)
