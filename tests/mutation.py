@@ -1,21 +1,29 @@
-"""Mutation testing of the reference engine: does the suite notice a one-node change?
+"""Mutation testing: does the suite notice a one-node change?
 
-    python tests/mutation.py                    # tetra (verify), flips, crossover
+    python tests/mutation.py                    # every Python module below
     python tests/mutation.py flips -j 2         # one module, two mutants at a time
     python tests/mutation.py tetra --list       # the mutants only, no test runs
     python tests/mutation.py crossover --only 17,42 -v
+    python tests/mutation.py core --sample 60   # the compiled core: 60 sampled C++ mutants
 
-Run it before changing mintet/tetra.py, mintet/flips.py or mintet/crossover.py
-(or the compiled core that mirrors them) and after adding tests; it is not part
-of CI (a full run takes tens of minutes).  It prints each surviving mutant
-(line, operator, the mutated line) and the kill rate per module.
+Run it before changing a module below (or the compiled core that mirrors the
+reference engine) and after adding tests; it is not part of CI (a full run
+takes tens of minutes).  It prints each surviving mutant (line, operator, the
+mutated line) and the kill rate per module.
 
-Each mutant changes one AST node of the module -- a comparison operator, and/or,
-a dropped ``not``, an ``if`` test forced to True or False, an integer constant
-+-1, an arithmetic operator, a dropped call statement or ``continue`` / ``break``,
-min/max, any/all, True/False -- and runs the module's test selection (TESTS
-below) against it in a forked child, stopping at the first failure.  A mutant
-is killed when a test fails, errors or the run exceeds the timeout.
+Python modules: the reference engine (mintet/tetra.py's verify, flips,
+crossover), the certificate check (mintet/certificate.py, the certificate
+parts of mintet/exact.py) and the batch runner (islands/runner.py,
+islands/store.py).  Each mutant changes one AST node of the module -- a
+comparison operator, and/or, a dropped ``not``, an ``if`` test forced to True
+or False, an integer constant +-1, an arithmetic operator, a dropped call
+statement or ``continue`` / ``break``, min/max, any/all, True/False -- and
+runs the module's test selection (MODULES below) against it in a forked
+child, stopping at the first failure.  A mutant is killed when a test fails,
+errors or the run exceeds the timeout.  Annotations (of arguments, returns
+and assignments) are no mutation sites: under ``from __future__ import
+annotations`` they are never evaluated, so ``int | None`` -> ``int & None``
+is no change of behaviour.
 
 A self-written mutator rather than mutmut or cosmic-ray: the modules' tests sit
 in a suite that also starts Ray and runs GA suites for minutes, so each mutant
@@ -23,6 +31,17 @@ must run a chosen, fast test selection; the child is forked from a parent that
 has numpy, scipy, pytest and hypothesis imported already (about 1 s per mutant
 saved), and the mutated module replaces the real one through an import hook,
 so the working tree is never modified.
+
+The compiled core (``core``): single-line operator mutants of mintet/core/*.cpp
+(a comparison, ``&&``/``||``, ``+``/``-``, ``+=``/``-=``, a dropped ``!``, an
+integer literal +-1, true/false, a dropped ``break``/``continue``), a seeded
+sample of them, each applied to a COPY of the sources in a scratch folder,
+built there by CMake (incrementally: one object and the link), and loaded as
+``mintet._core`` (``sys.modules``, before mintet imports it) by a forked child
+that runs CORE_TESTS.  The real sources and the installed module are never
+touched.  A mutant that does not compile is reported and not counted.  It needs
+CMake, a C++17 compiler and nanobind (``pip install nanobind``; a build
+requirement, not installed by ``pip install -e .``).
 """
 
 from __future__ import annotations
@@ -34,7 +53,11 @@ import difflib
 import importlib.abc
 import importlib.util
 import os
+import random
+import re
+import shutil
 import signal
+import subprocess
 import sys
 import tempfile
 import time
@@ -43,14 +66,17 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 
-# Per module: the functions (or classes) mutated, and the test selection that must kill the mutants.
+# Per module: its file, the functions (or classes, or "Class.method"; None: the whole module)
+# mutated, the pin file that kills most mutants quickly, and the test selection that must kill them.
 MODULES = {
     "tetra": dict(
+        path="mintet/tetra.py",
         targets=("verify", "_verify", "as_tet_array", "Verdict"),
         quick=["tests/test_verify_reasons.py"],
         tests=["tests/test_verify_reasons.py", "tests/test_engine.py", "-k", "verify or flat_tet"],
     ),
     "flips": dict(
+        path="mintet/flips.py",
         targets=None,  # every function
         quick=["tests/test_flip_pins.py"],
         tests=[
@@ -60,12 +86,48 @@ MODULES = {
         ],
     ),
     "crossover": dict(
+        path="mintet/crossover.py",
         targets=None,
         quick=["tests/test_crossover_pins.py"],
         tests=[
             "tests/test_crossover_pins.py", "tests/test_ga.py", "tests/test_degenerate.py",
             "-k", "crossover or component or overlap",
         ],
+    ),
+    "certificate": dict(
+        path="mintet/certificate.py",
+        targets=None,
+        quick=["tests/test_certificate_pins.py"],
+        tests=["tests/test_certificate_pins.py", "tests/test_certificate.py"],
+    ),
+    "exact": dict(
+        # The certificate parts: the exact bound, its check, its file form, the pricing scan
+        # (the LP/MIP solver itself is not here: its answers are checked by the certificate).
+        path="mintet/exact.py",
+        targets=("_MAX_BITS", "DualCertificate", "lagrangian_bound", "check_certificate", "certificate_json",
+                 "cell_edges", "_Space.effective", "_Space.scan", "_Space.bound_numerator"),
+        quick=["tests/test_certificate_pins.py"],
+        tests=["tests/test_certificate_pins.py", "tests/test_certificate.py", "tests/test_exact.py",
+               "-k", "not brute_force and not time_limit and not linprog"],
+    ),
+    "runner": dict(
+        # Not _RayPool / _check_reachable's cluster paths: they need a Ray cluster per mutant
+        # (tests/test_runner.py's ray tests cover them); _run_ray runs against a stand-in Ray.
+        path="islands/runner.py",
+        targets=("_one_line", "_base_row", "failed_row", "_gen_row", "_Clock", "_population_best", "_run_baseline",
+                 "_search_fields", "_run_ga", "_run_islands", "_run_memetic", "_run_local_search", "_run_exact",
+                 "execute_job", "_clock_text", "Progress", "_run_local", "ATTEMPTS", "_SYSTEM_FAILURES",
+                 "_system_failure", "_run_ray", "Summary", "_normal", "run_suite", "_quietly"),
+        quick=["tests/test_runner_pins.py"],
+        # (test_runner's interrupted-run test runs `mintet run` in a subprocess: the real module, not the mutant.)
+        tests=["tests/test_runner_pins.py", "tests/test_runner.py", "-m", "not ray", "-k", "not interrupted"],
+    ),
+    "store": dict(
+        path="islands/store.py",
+        targets=None,
+        quick=["tests/test_runner_pins.py"],
+        tests=["tests/test_runner_pins.py", "tests/test_runner.py", "tests/test_tables.py", "-m", "not ray",
+               "-k", "not interrupted"],
     ),
 }
 
@@ -93,13 +155,36 @@ class Mutant:
 
 
 def _targets(tree: ast.Module, names) -> list[ast.AST]:
+    """The top-level functions, classes and constants named (or "Class.method"); all of them for None."""
     out = []
     for node in tree.body:
-        if isinstance(node, (ast.FunctionDef, ast.ClassDef)) and (names is None or node.name in names):
-            out.append(node)
-        elif names is None and isinstance(node, ast.Assign):
-            out.append(node)  # module constants (REGION_LIMIT, P_NEUTRAL, ...)
+        if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+            if names is None or node.name in names:
+                out.append(node)
+            elif isinstance(node, ast.ClassDef):
+                out += [m for m in node.body if isinstance(m, ast.FunctionDef) and f"{node.name}.{m.name}" in names]
+        elif isinstance(node, ast.Assign):
+            ids = [t.id for t in node.targets if isinstance(t, ast.Name)]
+            if "__all__" in ids:
+                continue
+            if names is None or any(i in names for i in ids):
+                out.append(node)  # module constants (REGION_LIMIT, P_NEUTRAL, ...)
     return out
+
+
+def _annotation_nodes(tree: ast.AST) -> set[int]:
+    """id() of every node inside an annotation (arguments, returns, annotated assignments)."""
+    roots = []
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            a = node.args
+            roots += [x.annotation for x in (*a.posonlyargs, *a.args, *a.kwonlyargs, a.vararg, a.kwarg)
+                      if x is not None and x.annotation is not None]
+            if node.returns is not None:
+                roots.append(node.returns)
+        elif isinstance(node, ast.AnnAssign):
+            roots.append(node.annotation)
+    return {id(n) for r in roots for n in ast.walk(r)}
 
 
 def _is_docstring(node, parent) -> bool:
@@ -173,9 +258,16 @@ class _Apply(ast.NodeTransformer):
         return node
 
 
+def _path(module: str) -> Path:
+    return ROOT / MODULES[module]["path"]
+
+
+def _import_name(module: str) -> str:
+    return MODULES[module]["path"][: -len(".py")].replace("/", ".")
+
+
 def mutants(module: str) -> list[Mutant]:
-    path = ROOT / "mintet" / f"{module}.py"
-    src = path.read_text()
+    src = _path(module).read_text()
     lines = src.splitlines()
     tree = ast.parse(src)
     parents = {}
@@ -189,14 +281,15 @@ def mutants(module: str) -> list[Mutant]:
     out: list[Mutant] = []
     seen = set()
     plain = ast.unparse(tree).splitlines()
+    annotations = _annotation_nodes(tree)
     for root in _targets(tree, MODULES[module]["targets"]):
         for node, kind, alt in _sites(root):
             if _is_docstring(node, parents.get(node)):
                 continue
             if kind == "drop-call" and _is_docstring(node.value, node):
                 continue
-            # Annotations and the module's __all__ are not behaviour.
-            if isinstance(parents.get(node), ast.AnnAssign) and parents[node].annotation is node:
+            # Annotations are not behaviour (never evaluated under `from __future__ import annotations`).
+            if id(node) in annotations:
                 continue
             t2 = copy.deepcopy(tree)
             t2 = _Apply(node._mpos, kind, alt).visit(t2)
@@ -227,7 +320,10 @@ class _Hook(importlib.abc.MetaPathFinder):
 
 
 def _child(module: str, mpath: str, tests: list[str], verbose: bool) -> None:
-    sys.meta_path.insert(0, _Hook(f"mintet.{module}", mpath))
+    if module == "core":
+        _load_core(mpath)
+    else:
+        sys.meta_path.insert(0, _Hook(_import_name(module), mpath))
     if not verbose:
         fd = os.open(os.devnull, os.O_WRONLY)
         os.dup2(fd, 1)
@@ -296,9 +392,221 @@ def _batch(module: str, todo: list, tests: list[str], tmp: str, timeout: float, 
     return results
 
 
+# ---------------------------------------------------------------------------
+# the compiled core
+# ---------------------------------------------------------------------------
+
+CORE_FILES = ("tetra.cpp", "crossover.cpp", "search.cpp", "predicates.cpp")
+CORE_TESTS = ["tests/test_core.py", "tests/test_memetic.py"]
+
+# One operator between spaces (the sources' style: templates and includes have none), longest first.
+_CPP_BINARY = re.compile(r"(?<= )(<=|>=|==|!=|&&|\|\||\+=|-=|<|>|\+|-)(?= )")
+_CPP_SWAP = {"<": "<=", "<=": "<", ">": ">=", ">=": ">", "==": "!=", "!=": "==", "&&": "||", "||": "&&",
+             "+": "-", "-": "+", "+=": "-=", "-=": "+="}
+_CPP_NOT = re.compile(r"(?<![\w)\]!=<>])!(?!=)")
+_CPP_INT = re.compile(r"(?<![\w.])(\d+)(?=[uUlL]*(?![\w.]))")
+_CPP_WORD = re.compile(r"\b(true|false|break;|continue;)")
+
+
+def _cpp_code(lines: list[str]) -> list[str]:
+    """Each line with comments and string/char literals blanked (same length), preprocessor lines blank."""
+    out, in_block = [], False
+    for line in lines:
+        chars = list(line)
+        i, quote = 0, None
+        while i < len(chars):
+            two = line[i:i + 2]
+            if in_block:
+                if two == "*/":
+                    chars[i] = chars[i + 1] = " "
+                    in_block = False
+                    i += 2
+                    continue
+                chars[i] = " "
+            elif quote:
+                if line[i] == "\\":
+                    chars[i] = " "
+                    if i + 1 < len(chars):
+                        chars[i + 1] = " "
+                    i += 2
+                    continue
+                if line[i] == quote:
+                    quote = None
+                else:
+                    chars[i] = " "
+            elif two == "//":
+                chars[i:] = " " * (len(chars) - i)
+                break
+            elif two == "/*":
+                chars[i] = chars[i + 1] = " "
+                in_block = True
+                i += 2
+                continue
+            elif line[i] in "\"'":
+                quote = line[i]
+            i += 1
+        code = "".join(chars)
+        out.append("" if code.lstrip().startswith(("#", "static_assert")) else code)
+    return out
+
+
+@dataclass
+class CoreMutant:
+    index: int
+    file: str
+    line: int
+    op: str
+    text: str  # the original line
+    after: str  # the mutated line
+
+
+def core_mutants(files=CORE_FILES) -> list[CoreMutant]:
+    """Every single-line mutant of the core sources, in file and line order."""
+    out: list[CoreMutant] = []
+    for name in files:
+        lines = (ROOT / "mintet" / "core" / name).read_text().splitlines()
+        for no, (line, code) in enumerate(zip(lines, _cpp_code(lines)), start=1):
+            edits = []
+            for m in _CPP_BINARY.finditer(code):
+                edits.append((m.start(), m.end(), _CPP_SWAP[m.group(1)], f"{m.group(1)} -> {_CPP_SWAP[m.group(1)]}"))
+            for m in _CPP_NOT.finditer(code):
+                edits.append((m.start(), m.end(), "", "drop !"))
+            for m in _CPP_INT.finditer(code):
+                v = int(m.group(1))
+                for w in ([v + 1, v - 1] if v else [1]):
+                    edits.append((m.start(1), m.end(1), str(w), f"int {v} -> {w}"))
+            for m in _CPP_WORD.finditer(code):
+                w = m.group(1)
+                alt = {"true": "false", "false": "true"}.get(w, ";")
+                edits.append((m.start(1), m.end(1), alt, f"{w} -> {alt}"))
+            for a, b, rep, op in sorted(edits):
+                after = line[:a] + rep + line[b:]
+                out.append(CoreMutant(len(out), name, no, op, line.strip(), after.strip()))
+    return out
+
+
+def _load_core(path: str) -> None:
+    """Make the module built at ``path`` mintet._core, before anything imports the installed one."""
+    spec = importlib.util.spec_from_file_location("mintet._core", path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["mintet._core"] = mod
+    spec.loader.exec_module(mod)
+
+
+def _cmake(args: list[str], log: Path) -> bool:
+    with open(log, "a") as fh:
+        return subprocess.run(["cmake", *args], stdout=fh, stderr=subprocess.STDOUT).returncode == 0
+
+
+def _core_module(build: Path) -> str:
+    found = sorted(build.glob("_core*.so"))
+    if not found:
+        raise SystemExit(f"core: no _core*.so in {build} after the build")
+    return str(found[0])
+
+
+def core_main(args) -> int:
+    """Mutation testing of the compiled core: sampled C++ mutants, each built in a scratch copy and tested."""
+    try:
+        nb = subprocess.run([sys.executable, "-m", "nanobind", "--cmake_dir"], capture_output=True, text=True)
+    except OSError:
+        nb = None
+    if nb is None or nb.returncode != 0 or shutil.which("cmake") is None:
+        print("core: needs cmake and nanobind in this interpreter (pip install nanobind)")
+        return 2
+    files = tuple(args.files.split(",")) if args.files else CORE_FILES
+    ms = core_mutants(files)
+    if args.only:
+        keep = {int(x) for x in args.only.split(",")}
+        ms = [m for m in ms if m.index in keep]
+    elif args.sample and args.sample < len(ms):
+        # The same share of each file, drawn by a seeded generator: the same sample on every machine.
+        rng = random.Random(args.seed)
+        by_file = {f: [m for m in ms if m.file == f] for f in files}
+        per = max(1, args.sample // len(files))
+        ms = sorted((m for f in files for m in rng.sample(by_file[f], min(per, len(by_file[f])))),
+                    key=lambda m: m.index)
+    if args.list:
+        for m in ms:
+            print(f"core #{m.index:<5} {m.file}:{m.line:<4} {m.op:<14} {m.after}")
+        return 0
+    scratch = Path(args.scratch) if args.scratch else Path(tempfile.mkdtemp(prefix="mintet-core-mutation-"))
+    src, build, log = scratch / "src", scratch / "build", scratch / "build.log"
+    shutil.copytree(ROOT / "mintet" / "core", src, dirs_exist_ok=True)
+    for f in files:  # a reused scratch folder may hold a mutant left by an interrupted run
+        if (src / f).read_text() != (ROOT / "mintet" / "core" / f).read_text():
+            shutil.copyfile(ROOT / "mintet" / "core" / f, src / f)
+    t0 = time.perf_counter()
+    configure = ["-S", str(src), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release", f"-DPython_EXECUTABLE={sys.executable}"]
+    if shutil.which("ninja"):
+        configure += ["-G", "Ninja"] if not (build / "CMakeCache.txt").exists() else []
+    if not _cmake(configure, log) or not _cmake(["--build", str(build), "-j", "1"], log):
+        print(f"core: the clean sources do not build in {scratch} (see {log})")
+        return 2
+    module = _core_module(build)
+    print(f"core: clean build in {scratch} took {time.perf_counter() - t0:.0f} s", flush=True)
+    status, secs = _run("core", module, CORE_TESTS, 3600, args.verbose)
+    if status != "survived":
+        print(f"core: the clean core fails {' '.join(CORE_TESTS)}; fix that first")
+        return 2
+    timeout = args.timeout or 4 * secs + 30
+    print(f"core: {len(ms)} mutants of {', '.join(files)} against {' '.join(CORE_TESTS)}; clean run {secs:.1f} s; "
+          f"timeout {timeout:.0f} s", flush=True)
+    results: dict[int, tuple[str, float, float]] = {}  # index -> (outcome, build s, test s)
+    originals = {f: (src / f).read_text() for f in files}
+    try:
+        for k, m in enumerate(ms):
+            lines = originals[m.file].splitlines(keepends=True)
+            old = lines[m.line - 1]
+            lines[m.line - 1] = old[: len(old) - len(old.lstrip())] + m.after + ("\n" if old.endswith("\n") else "")
+            for f in files:  # only this mutant's file differs from the sources
+                text = "".join(lines) if f == m.file else originals[f]
+                if (src / f).read_text() != text:
+                    (src / f).write_text(text)
+            tb = time.perf_counter()
+            built = _cmake(["--build", str(build), "-j", "1"], log)
+            tb = time.perf_counter() - tb
+            if not built:
+                results[m.index] = ("no build", tb, 0.0)
+            else:
+                outcome, ts = _run("core", module, CORE_TESTS, timeout, args.verbose)
+                if outcome == "timeout":
+                    outcome, ts = _run("core", module, CORE_TESTS, 3 * timeout, args.verbose)
+                results[m.index] = (outcome, tb, ts)
+            if (k + 1) % 10 == 0:
+                print(f"  ... {k + 1}/{len(ms)} run, {time.perf_counter() - t0:.0f} s", flush=True)
+    finally:
+        for f in files:
+            (src / f).write_text(originals[f])
+    built = [m for m in ms if results[m.index][0] != "no build"]
+    for m in built:
+        if results[m.index][0] == "survived":
+            print(f"  SURVIVED core #{m.index} {m.file}:{m.line}: {m.op}: {m.text}  ==>  {m.after}")
+    killed = sum(results[m.index][0] != "survived" for m in built)
+    wall = time.perf_counter() - t0
+    print(f"core: killed {killed}/{len(built)} = {100.0 * killed / max(1, len(built)):.1f} % "
+          f"({sum(results[m.index][0] == 'timeout' for m in built)} by timeout; "
+          f"{len(ms) - len(built)} did not compile and are not counted) in {wall:.0f} s", flush=True)
+    for f in files:
+        fb = [m for m in built if m.file == f]
+        if fb:
+            print(f"  {f:<16} {sum(results[m.index][0] != 'survived' for m in fb):>3}/{len(fb):<3} killed")
+    if args.json:
+        import json
+
+        Path(args.json).write_text(json.dumps([dict(index=m.index, file=m.file, line=m.line, op=m.op, before=m.text,
+                                                    after=m.after, outcome=results[m.index][0],
+                                                    build_seconds=round(results[m.index][1], 1),
+                                                    test_seconds=round(results[m.index][2], 1)) for m in ms], indent=1))
+    if not args.scratch:
+        shutil.rmtree(scratch, ignore_errors=True)
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("modules", nargs="*", default=list(MODULES), choices=list(MODULES))
+    ap.add_argument("modules", nargs="*", default=list(MODULES), choices=[*MODULES, "core"],
+                    help="Python modules (default: all of them), or core (the C++ sources, alone)")
     ap.add_argument("-j", "--jobs", type=int, default=1, help="mutants run at once")
     ap.add_argument("--only", help="comma-separated mutant indices")
     ap.add_argument("--list", action="store_true", help="list the mutants, run nothing")
@@ -306,8 +614,14 @@ def main(argv=None) -> int:
     ap.add_argument("-v", "--verbose", action="store_true", help="show pytest output of each mutant")
     ap.add_argument("--json", help="write every mutant's outcome to this file")
     ap.add_argument("--full", action="store_true", help="every mutant against the whole selection (no pin-file stage)")
+    ap.add_argument("--sample", type=int, default=60, help="core: mutants drawn (the same share of each file)")
+    ap.add_argument("--seed", type=int, default=1, help="core: seed of the sample")
+    ap.add_argument("--files", help=f"core: comma-separated sources (default {','.join(CORE_FILES)})")
+    ap.add_argument("--scratch", help="core: the scratch folder (kept, so a rerun builds incrementally; default: a temp one)")
     args = ap.parse_args(argv)
     os.chdir(ROOT)
+    if "core" in args.modules and args.modules != ["core"]:
+        ap.error("core runs alone (its mutants are built one by one): python tests/mutation.py core")
     # Imported once here so that each forked child starts with them loaded (never mintet itself).
     import numpy  # noqa: F401
     import pytest  # noqa: F401
@@ -315,6 +629,8 @@ def main(argv=None) -> int:
     import scipy.spatial  # noqa: F401
 
     assert "mintet" not in sys.modules
+    if args.modules == ["core"]:
+        return core_main(args)
     summary = []
     record: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -328,7 +644,7 @@ def main(argv=None) -> int:
                     print(f"{module} #{m.index:<4} line {m.line:<4} {m.op:<24} {m.after}")
                 continue
             tests = MODULES[module]["tests"]
-            clean = str(ROOT / "mintet" / f"{module}.py")
+            clean = str(_path(module))
             t0 = time.perf_counter()
             for m in ms:
                 Path(os.path.join(tmp, f"{module}_{m.index}.py")).write_text(m.source)
