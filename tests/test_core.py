@@ -385,7 +385,9 @@ def test_core_searches_are_deterministic_and_verified(kind, n):
     d = local_search(pr, 3000, init="rp", seed=11, engine="cpp")
     assert sorted(c.best.tets) == sorted(d.best.tets) and c.history == d.history
     assert c.best.verify().ok
-    assert c.internal_edges <= c.initial_best  # a descent never reports worse than its start
+    # The descent reports its best state, better than its start (a random peeling is far from optimal here).
+    bests = [h["best"] for h in c.history]
+    assert bests[0] == c.initial_best and c.internal_edges == c.best.internal_edges == min(bests) < c.initial_best
 
 
 def test_ranking_and_random_mutation_differ():

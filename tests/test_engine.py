@@ -494,7 +494,6 @@ def test_initializers_verify(pr, seed):
         assert verify(pr, sorted(T.tets)).ok
         assert T.tetrahedra == T.internal_edges + n - 3, name  # Euler
         assert T.internal_edges == internal_edges_from_tets(pr, T.tets), name
-        assert T.internal_edges >= 0
         assert_incidence_consistent(T)
     # placing with the same order twice is deterministic
     assert I.random_peeling(pr, np.random.default_rng(seed)).tets == results[f"rp{seed}"].tets

@@ -220,12 +220,17 @@ def test_the_public_linprog_fallback_gives_the_same_answer(monkeypatch, points):
     assert r.tetrahedra == want
 
 
-def test_a_seed_is_used_and_a_bad_seed_is_refused():
+def test_a_seed_is_used_and_a_bad_seed_is_refused(monkeypatch):
     pb = prepare(sphere(12, 1))
-    T = pulling(pb, 0)
+    pulls = sorted((pulling(pb, v) for v in range(pb.n)), key=lambda T: T.tetrahedra)
+    T, worst = pulls[0], pulls[-1]
+    assert T.tetrahedra < worst.tetrahedra
+    # The seed joins the default incumbents: better than them, it is the incumbent.
+    monkeypatch.setattr(X, "_best_seed", lambda problem, *a, **k: (worst, sorted(worst.tets)))
     r = solve_exact(pb, seed_tets=T.tet_array())
     _check(pb, r)
-    assert r.seed_tetrahedra <= T.tetrahedra
+    assert r.seed_tetrahedra == T.tetrahedra
+    monkeypatch.undo()
     with pytest.raises(InputError, match="seed_tets"):
         solve_exact(pb, seed_tets=T.tet_array()[1:])
 

@@ -114,7 +114,7 @@ def test_every_chromosome_verifies_in_check_mode_and_elitism_holds():
         # At most one flip per non-elite child; crossovers are only counted when attempted.
         assert s["flips_23"] + s["flips_32"] <= len(pop.members) - cfg.elitism
         assert s["crossovers"] <= s["crossover_attempts"]
-        assert 1 <= s["distinct"] <= len(pop.members)
+        assert s["distinct"] == len({frozenset(T.tets) for T in pop.members})
 
 
 def test_evolve_is_reproducible_and_seed_dependent():
@@ -154,7 +154,8 @@ def test_initial_population_cycles_and_counts_distinct():
     pb = prepare(sphere(20, 1))
     s = Stream(np.random.default_rng(0))
     op = initial_population(pb, "op", 12, s)
-    assert len({T.zkey for T in op}) <= 6
+    # Six orderings (x, y, z, each both ways), repeated: six distinct members, member i + 6 = member i.
+    assert len({T.zkey for T in op}) == 6 and all(op[i].tets == op[i + 6].tets for i in range(6))
     pu = initial_population(pb, "pulling", 5, s)
     deg = pb.hull.degree
     assert [T.tetrahedra for T in pu] == sorted(T.tetrahedra for T in pu)  # highest degree first

@@ -301,7 +301,6 @@ def test_history_callback_and_every_island_best_verifies(sphere12):
     assert r.best.verify() and r.internal_edges == min(r.per_island_best)
     assert r.best.tet_array().tolist() == r.per_island_tets[r.best_island]
     assert r.initial_best == min(h["best"] for h in r.history[:3])
-    assert r.initial_best >= r.internal_edges
 
 
 # ---------------------------------------------------------------------------

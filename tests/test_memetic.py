@@ -36,7 +36,8 @@ def test_anneal_never_ends_worse_and_stays_valid(engine, kind, n):
         assert T.internal_edges == e0  # the compiled anneal walks a copy
     else:
         best, n23, n32 = anneal(T, _stream(3), 3000, 0.8, 0.1, None)
-        assert n23 + n32 <= 3000 and n32 - n23 == e0 - T.internal_edges or pr.degenerate
+        # (2-2 and 4-4 flips, on the polygonal solids, change no internal-edge count.)
+        assert n23 + n32 <= 3000 and n32 - n23 == e0 - T.internal_edges
     assert best.internal_edges <= e0
     v = verify(pr, best.tet_array())
     assert v.ok, v.reason
@@ -62,8 +63,8 @@ def test_memetic_is_deterministic_valid_and_never_worse_than_its_start(engine):
     b = memetic(P, cfg, seed=9, engine=engine)
     assert sorted(a.best.tets) == sorted(b.best.tets) and a.history == b.history
     assert a.best.verify().ok
-    assert a.internal_edges <= a.initial_best
     bests = [h["best"] for h in a.history]
+    assert bests[0] == a.initial_best  # so the next two lines say: never worse than its start
     assert bests == sorted(bests, reverse=True)  # the best member is never replaced
     assert bests[-1] == a.internal_edges
 
