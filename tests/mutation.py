@@ -125,9 +125,9 @@ MODULES = {
     "store": dict(
         path="islands/store.py",
         targets=None,
-        quick=["tests/test_runner_pins.py"],
-        tests=["tests/test_runner_pins.py", "tests/test_runner.py", "tests/test_tables.py", "-m", "not ray",
-               "-k", "not interrupted"],
+        quick=["tests/test_store_pins.py", "tests/test_runner_pins.py"],
+        tests=["tests/test_store_pins.py", "tests/test_runner_pins.py", "tests/test_runner.py", "tests/test_tables.py",
+               "-m", "not ray", "-k", "not interrupted"],
     ),
 }
 

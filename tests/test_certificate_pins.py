@@ -350,6 +350,100 @@ def test_four_points_have_no_polygonal_facet_and_bound_zero():
     assert c.ok and c.bound == 0
 
 
+def test_the_first_point_off_the_hull_is_named():
+    P = solid("octahedron")
+    c = C.check(np.vstack([P, [[0.1, 0.1, 0.1], [-0.1, 0.0, 0.2]]]), C.to_json(C.Certificate(1, [], [], [], 0, 0)))
+    assert c.reason == "point 6 is not on the hull (not in convex position)"
+
+
+def test_a_facet_row_on_four_points():
+    """n = 4: each facet has one point on its side (p = 1), and its dual counts the one tet."""
+    P = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
+    pb = prepare(P)
+    for f in itertools.combinations(range(4), 3):
+        cert = C.to_json(C.Certificate(1, [f], [_side(pb, f)], [], Fraction(1), 1))
+        c = C.check(P, cert, 1)
+        assert c.ok and c.bound == 1, (f, c.reason)
+        assert _reason(P, dict(cert, triangle_duals=[-_side(pb, f)], bound="1")).startswith("its duals give the bound -1 ")
+
+
+def test_certificates_and_checks_are_values():
+    import dataclasses
+
+    cert = C.parse(C.to_json(C.Certificate(1, [], [], [], Fraction(0), 0)))
+    c = C.check(solid("octahedron"), C.to_json(cert))
+    for obj, name in ((cert, "bound"), (c, "ok")):
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            setattr(obj, name, None)
+
+
+def _brute_bound(pb, duals: dict, D: int) -> Fraction:
+    """The Lagrangian bound of triangle duals {(a, b, c): Y} / D by enumeration, in Python integers."""
+    hull = {tuple(sorted(map(int, p))) for p in pb.hull.polygons}
+    total = sum(_side(pb, t) * y for t, y in duals.items() if t in hull)
+    for s in itertools.combinations(range(pb.n), 4):
+        if orient3d_signs(pb.points, np.array([s]))[0] == 0:
+            continue
+        d = D
+        for t in itertools.combinations(s, 3):
+            (apex,) = set(s) - set(t)
+            d -= int(orient3d_signs(pb.points, np.array([[*t, apex]]))[0]) * duals.get(t, 0)
+        total += min(0, d)
+    return Fraction(total, D)
+
+
+def test_the_largest_number_picks_the_scan(octa):
+    """One huge dual beside small ones (denominator 1, duals +-1): the Python-integer scan, exactly."""
+    pb, obj, facets = octa
+    k = 1 << 80
+    inner = [0, 1, 5]  # no hull facet: an interior triangle
+    assert tuple(inner) not in {tuple(sorted(map(int, p))) for p in pb.hull.polygons}
+    big = dict(obj, triangles=obj["triangles"] + [inner], triangle_duals=obj["triangle_duals"] + [k])
+    c = C.check(pb.points, big)
+    want = _brute_bound(pb, {**{f: _side(pb, f) for f in facets}, tuple(inner): k}, 1)
+    assert want < -k // 2 and c.bound == want and c.reason.startswith("its duals give the bound")
+
+
+def _exact_sign(P, row) -> int:
+    A, B, Cc, D = ([Fraction(float(x)) for x in P[i]] for i in row)
+    u, v, w = ([B[j] - A[j] for j in range(3)], [Cc[j] - A[j] for j in range(3)], [D[j] - A[j] for j in range(3)])
+    e = u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) + u[2] * (v[0] * w[1] - v[1] * w[0])
+    return (e > 0) - (e < 0)
+
+
+@pytest.mark.parametrize("scale", [(1.0, 1.0, 1.0), (1e3, 1e3, 1e3), (1e-3, 1e-3, 1e-3), (1e3, 1.0, 1e-3)],
+                         ids=["unit", "large", "small", "anisotropic"])
+def test_the_checkers_signs_where_the_float_determinant_is_wrong(scale):
+    """Quads with a fourth point rounded onto the others' plane: the naive float determinant
+    has the wrong sign on about a third of them; the filter must send every one of those to
+    the exact fallback (a loosened error bound or a smaller permanent accepts some)."""
+    rng = np.random.default_rng(7)
+    m = 1500
+    p, q, r = (rng.uniform(-1, 1, (m, 3)) * scale for _ in range(3))
+    u, v = rng.uniform(-1, 2, (2, m, 1))
+    P = np.stack([p, q, r, p + u * (q - p) + v * (r - p)], axis=1).reshape(-1, 3)
+    quads = np.arange(4 * m).reshape(m, 4)
+    quads[1::2] = quads[1::2][:, [1, 0, 2, 3]]  # both orientations
+    want = np.array([_exact_sign(P, row) for row in quads])
+    a, b, c, d = (P[quads[:, i]] for i in range(4))
+    x1, y1, z1 = (a - d).T
+    x2, y2, z2 = (b - d).T
+    x3, y3, z3 = (c - d).T
+    naive = -np.sign(x1 * (y2 * z3 - z2 * y3) + x2 * (y3 * z1 - z3 * y1) + x3 * (y1 * z2 - z1 * y2))
+    assert (naive != want).sum() > m // 5 and set(want.tolist()) == {-1, 1}
+    assert np.array_equal(C._signs(P, C._exact_ints(P), quads), want)
+
+
+def test_the_exact_fallback_on_determinants_of_one():
+    """A unimodular matrix with entries near 2**41: the float determinant is 0, the exact one +-1."""
+    N = 1 << 20
+    L = [[1, 0, 0], [N, 1, 0], [N, N, 1]]
+    U = [[1, N, N], [0, 1, N], [0, 0, 1]]
+    M = [[sum(L[i][k] * U[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+    P = np.array([[0, 0, 0]] + M, dtype=float)
+    assert np.array_equal(C._signs(P, C._exact_ints(P), np.array([[0, 1, 2, 3], [0, 2, 1, 3], [1, 0, 2, 3]])), [1, -1, -1])
+
+
 # ---------------------------------------------------------------------------
 # mintet.exact: check_certificate, lagrangian_bound's limits, certificate_json, the scan
 # ---------------------------------------------------------------------------
@@ -539,3 +633,66 @@ def test_the_pricing_scan_against_brute_force_reduced_costs(points):
     hull = [tuple(sorted(map(int, p))) for p in pb.hull.polygons]
     rhs = sum(_side(pb, f) * int(Y[(f[0] * pb.n + f[1]) * pb.n + f[2]]) for f in hull)
     assert lagrangian_bound(pb, Y, bits) == Fraction(rhs + int(D[valid & (D < 0)].sum()), 1 << bits)
+
+
+def test_the_scan_on_a_small_integer_dual():
+    """Denominator 1 and duals in {-1, 0, 1}: reduced costs of exactly 0 and -1 abound, so every
+    strict / non-strict cut of the scan (negative total, candidates, threshold) is tested at its edge."""
+    pb = prepare(sphere(9, 2))
+    S = X._space(pb)
+    Y = np.random.default_rng(8).integers(-1, 2, size=pb.n**3, dtype=np.int64)
+    D = _reduced_costs(pb, Y, 0)
+    valid = D != np.iinfo(np.int64).max
+    assert {0, -1} <= set(D[valid].tolist())
+    neg, cand, sel = S.scan(Y, 0, k_best=S.N)  # default tol 0, nothing present: every column with D < 0
+    assert neg == int(D[valid & (D < 0)].sum())
+    assert cand.tolist() == np.flatnonzero(valid & (D < 0)).tolist() and len(sel) == 0
+    present = np.zeros(S.N, dtype=bool)
+    present[::3] = True
+    eligible = np.flatnonzero(valid & ~present & (D < -1))
+    _, cand, _ = S.scan(Y, 0, present=present, k_best=len(eligible), tol=1)  # exactly as many as there are
+    assert cand.tolist() == eligible.tolist()
+    for threshold in (-1, 0):
+        _, _, sel = S.scan(Y, 0, threshold=threshold)
+        assert sel.tolist() == np.flatnonzero(valid & (D <= threshold)).tolist()
+
+
+def test_bound_numerator_without_cell_duals():
+    pb = prepare(solid("cube"))
+    S = X._space(pb)
+    Y = np.random.default_rng(2).integers(-4, 5, size=pb.n**3, dtype=np.int64)
+    Ye = S.effective(Y, np.zeros(S.n_cells, dtype=np.int64))
+    neg, _, _ = S.scan(Ye, 2)
+    assert S.bound_numerator(Ye, 2, neg, None) == S.bound_numerator(Ye, 2, neg, np.zeros(S.n_cells, dtype=np.int64))
+    assert S.bound_numerator(Ye, 2, neg, np.ones(S.n_cells, dtype=np.int64)) == S.bound_numerator(Ye, 2, neg) + S.n_cells
+
+
+def test_dual_certificates_are_values_compared_by_identity(octa):
+    import dataclasses
+
+    pb, _, facets = octa
+    cert = DualCertificate(_dense(pb, facets, [1] * 4), 0, Fraction(0))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cert.bits = 1
+    assert cert == cert and cert != dataclasses.replace(cert)  # (eq=False: arrays have no truth value)
+
+
+def test_more_points_than_the_solver_supports_are_refused(monkeypatch):
+    from mintet.errors import InputError
+
+    pb = prepare(sphere(12, 1))
+    monkeypatch.setattr(X, "MAX_POINTS", 11)
+    for call in (lambda: X.cell_edges(pb), lambda: lagrangian_bound(pb, np.zeros(12**3, dtype=np.int64), 0)):
+        with pytest.raises(InputError, match="^exact: at most 11 points are supported \\(C\\(n, 4\\) columns\\), got 12$"):
+            call()
+
+
+def test_facet_duals_on_72_points_where_the_side_counts_are_flushed_in_parts():
+    """n = 72: 4 C(72, 4) > 4,000,000 side-count entries, so the checker adds them up in two flushes
+    (last here: it is the slowest test, about a second)."""
+    pb = prepare(sphere(72, 1))
+    facets = _independent_facets(pb)
+    assert len(facets) > 40
+    cert = C.Certificate(1, facets, [_side(pb, f) for f in facets], [], Fraction(len(facets)), len(facets))
+    c = C.check(pb.points, C.to_json(cert))
+    assert c.ok and c.bound == len(facets), c.reason
