@@ -696,3 +696,26 @@ def test_facet_duals_on_72_points_where_the_side_counts_are_flushed_in_parts():
     cert = C.Certificate(1, facets, [_side(pb, f) for f in facets], [], Fraction(len(facets)), len(facets))
     c = C.check(pb.points, C.to_json(cert))
     assert c.ok and c.bound == len(facets), c.reason
+
+
+def test_the_filters_underflow_guard_at_tiny_coordinates():
+    """At coordinates near 1e-105 the products of three differences are subnormal and the stage-A
+    bound no longer holds: a filter without its underflow guard (perm > 1e-280) gets about one sign
+    in seven wrong here.  The checker, the Python engine and the compiled filter must all decide
+    these exactly (the compiled filter by declining: 0)."""
+    from mintet import _core
+    from mintet.predicates import orient3d_signs
+
+    rng = np.random.default_rng(7)
+    m = 600
+    p, q, r = (rng.uniform(-1, 1, (m, 3)) * 1e-105 for _ in range(3))
+    u, v = rng.uniform(-1, 2, (2, m, 1))
+    P = np.stack([p, q, r, p + u * (q - p) + v * (r - p)], axis=1).reshape(-1, 3)
+    quads = np.arange(4 * m).reshape(m, 4)
+    want = np.array([_exact_sign(P, row) for row in quads])
+    assert set(want.tolist()) == {-1, 1}
+    assert np.array_equal(C._signs(P, C._exact_ints(P), quads), want)
+    assert np.array_equal(orient3d_signs(P, quads), want)
+    fast = np.array([_core.orient_filtered(*P[row]) for row in quads])
+    assert np.all((fast == 0) | (fast == want))
+    assert np.array_equal([_core.orient_exact(*P[row]) for row in quads], want)

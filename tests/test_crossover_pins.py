@@ -257,3 +257,54 @@ def test_the_reference_component_honours_the_same_limit():
     assert overlap_component(A, B, [min(C1)], limit=size) == (C1, C2)
     with pytest.raises(RegionTooLarge):
         overlap_component(A, B, [min(C1)], limit=size - 1)
+
+
+def _separated(P, s, t) -> bool:
+    """Exact separating-axis test: the closed tets s, t have disjoint interiors iff some plane weakly
+    separates their vertices, and a face plane of either or a plane through an edge of each is one
+    (SAT for convex polyhedra).  P: exact integer coordinates."""
+
+    def sub(p, q):
+        return (p[0] - q[0], p[1] - q[1], p[2] - q[2])
+
+    def cross(u, v):
+        return (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
+
+    def dot(u, v):
+        return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+
+    S, T = [P[v] for v in s], [P[v] for v in t]
+    normals = []
+    for X in (S, T):
+        for a, b, c in itertools.combinations(X, 3):
+            normals.append(cross(sub(b, a), sub(c, a)))
+    for p, q in itertools.combinations(S, 2):
+        for u, w in itertools.combinations(T, 2):
+            normals.append(cross(sub(q, p), sub(w, u)))
+    for nv in normals:
+        if nv == (0, 0, 0):
+            continue
+        hs, ht = [dot(nv, x) for x in S], [dot(nv, x) for x in T]
+        if max(hs) <= min(ht) or max(ht) <= min(hs):
+            return True
+    return False
+
+
+@pytest.mark.parametrize("n, seed", [(7, 3), (8, 5), (8, 11)])
+def test_overlap_agrees_with_an_exact_separating_axis_test_on_every_pair(n, seed):
+    """_overlap's three cases (a shared face, a shared edge, no shared vertex: the bounding boxes, then
+    edge-triangle crossings) against an independent exact oracle, on every pair of 4-subsets."""
+    from mintet.certificate import _exact_ints
+    from mintet.crossover import _overlap, overlap
+
+    pr = prepare(sphere(n, seed))
+    P = _exact_ints(np.asarray(pr.points, dtype=np.float64))
+    tets = list(itertools.combinations(range(n), 4))
+    seen = Counter()
+    for s, t in itertools.combinations(tets, 2):
+        want = not _separated(P, s, t)
+        assert _overlap(pr.signs, s, t) == want == overlap(pr.signs, t, s), (s, t)
+        seen[len(set(s) & set(t)), want] += 1
+    # every case of the predicate met both ways (a shared vertex and no shared vertex included)
+    for k in (0, 1, 2, 3) if n >= 8 else (1, 2, 3):  # two disjoint 4-subsets need 8 points
+        assert seen[k, True] and seen[k, False], seen

@@ -12,8 +12,12 @@ store directly, on the parts of one tiny suite run.
 
 from __future__ import annotations
 
+import dataclasses
+import errno
+import os
 import shutil
 import textwrap
+from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -344,3 +348,111 @@ def test_readers_refuse_what_they_cannot_read(folder, tmp_path):
     bad.write_bytes(b"PAR1 not really")
     with pytest.raises(InputError, match="corrupt part file .*zzz.parquet"):
         S.read_runs(folder)
+
+
+# ---------------------------------------------------------------------------
+# second mutation run: required columns, durability, error texts
+# ---------------------------------------------------------------------------
+
+RUNS_REQUIRED = ["suite", "job_index", "job_id", "instance_id", "kind", "n", "set", "method", "method_kind",
+                 "params", "seed", "method_seed"]
+
+
+@pytest.mark.parametrize("column", RUNS_REQUIRED)
+def test_a_runs_part_without_a_key_column_is_not_trusted(tiny, folder, column):
+    """Only columns added after the first release may be missing (they read as nulls); a part that lacks
+    one of the columns every runs row has is damaged, and its job is rerun."""
+    store = Store(folder)
+    p = store.runs / part_name(GA0)
+    t = pq.read_table(p)
+    pq.write_table(t.drop_columns([column]), p)
+    scan = store.scan(_jobs(tiny))
+    assert GA0 not in scan.status
+    assert [d.text() for d in scan.damaged] == [f"runs/{p.name}: wrong schema (lacks {column})"]
+
+
+@pytest.mark.parametrize("column", ["suite", "job_id", "instance_id", "n", "method", "island", "generation"])
+def test_a_generations_part_without_a_key_column_is_not_trusted(tiny, folder, column):
+    store = Store(folder)
+    p = store.generations / part_name(GA0)
+    pq.write_table(pq.read_table(p).drop_columns([column]), p)
+    scan = store.scan(_jobs(tiny))
+    assert GA0 not in scan.status
+    assert [d.text() for d in scan.damaged][0] == f"generations/{p.name}: wrong schema (lacks {column})"
+
+
+def test_a_part_is_on_disk_before_it_gets_its_name(folder, monkeypatch):
+    """flush, then fsync, then rename: after a power cut a part under its final name is whole."""
+    target = Store(folder).runs / "x.parquet"
+    synced = []
+    real = S.os.fsync
+
+    def spy(fd):
+        synced.append(os.fstat(fd).st_size)
+        real(fd)
+
+    monkeypatch.setattr(S.os, "fsync", spy)
+    S._write_atomic(pa.table({"a": list(range(100))}), target)
+    assert synced == [target.stat().st_size] and synced[0] > 0
+
+
+def test_a_write_that_cannot_open_its_temp_file_raises_that_error(folder, monkeypatch):
+    """The clean-up after a failed write must not replace the error: the temp file was never made."""
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(S, "open", full, raising=False)  # the module's open, not the builtin
+    store = Store(folder)
+    with pytest.raises(OSError, match="No space left") as e:
+        S._write_atomic(pa.table({"a": [1]}), store.runs / "x.parquet")
+    assert e.value.errno == errno.ENOSPC
+    with pytest.raises(OSError, match="No space left") as e:
+        store.write_manifest({"suite": "x"})
+    assert e.value.errno == errno.ENOSPC
+
+
+def test_a_manifest_write_that_fails_leaves_the_old_manifest_and_no_temp_file(folder, monkeypatch):
+    store = Store(folder)
+    before = store.manifest_path.read_text()
+
+    def broken(obj, fh, **kwargs):
+        fh.write('{"half": ')
+        raise OSError("disk full")
+
+    monkeypatch.setattr(S.json, "dump", broken)
+    with pytest.raises(OSError, match="disk full"):
+        store.write_manifest({"suite": "x"})
+    assert store.manifest_path.read_text() == before
+    assert [p.name for p in folder.iterdir() if p.name.startswith(".")] == []
+
+
+def test_the_error_lines_name_the_cause_only(folder, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(InputError) as e:
+        Store(blocker / "sub").prepare()
+    assert str(e.value) == f"cannot create output folder {str(blocker / 'sub')!r}: Not a directory"
+    Store(folder).manifest_path.write_text("{not json")
+    with pytest.raises(InputError) as e:
+        S.read_manifest(folder)
+    assert str(e.value) == f"cannot read {str(folder / 'manifest.json')!r}: Expecting property name enclosed in double quotes"
+
+
+def test_first_line_of_an_error():
+    assert S._first_line(ValueError("first\nsecond\n")) == "first"
+    assert S._first_line(ValueError("  \n")) == "ValueError"
+    assert S._first_line(KeyError()) == "KeyError"
+
+
+def test_a_damage_record_is_a_value():
+    d = Damage("runs", Path("runs/x.parquet"), None, "stray")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        d.reason = "fine"  # type: ignore[misc]
+
+
+def test_readers_of_a_folder_whose_generations_were_deleted(tiny, folder):
+    shutil.rmtree(folder / "generations")
+    gens = S.read_generations_table(folder)
+    assert gens.num_rows == 0 and gens.schema.equals(GENERATIONS_SCHEMA)
+    assert len(_runs(folder)) == 6
