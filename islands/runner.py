@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import os
 import platform
 import socket
@@ -318,7 +319,7 @@ class Progress:
         self.stream = stream or sys.stderr
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.t0 = time.perf_counter()
-        self._last = 0.0
+        self._last = -math.inf  # the first finished job is always shown
         self._width = 0
         if self.enabled and not self.tty and already:
             self._line(f"{already} of {total} already stored")
@@ -352,6 +353,7 @@ class Progress:
             self._last = now
         if self.tty and status != "ok":
             self.stream.write(f"\nFAILED {job_id}: {error}\n")
+            self.stream.flush()
             self._width = 0
 
     def note(self, text: str) -> None:

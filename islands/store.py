@@ -215,18 +215,16 @@ class Store:
     def move_aside(self, damaged: list["Damage"], stamp: str) -> Path:
         """Move the damaged parts, and the other part of each damaged job, to ``damaged/STAMP/``; that folder."""
         dest = self.root / "damaged" / stamp
-        moved: set[Path] = set()
         for d in damaged:
             paths = [d.path]
             if d.job_id is not None:  # the job is rerun: its other part goes too, so nothing stale is left
                 paths += [self.runs / part_name(d.job_id), self.generations / part_name(d.job_id)]
             for p in paths:
-                if p in moved or not p.is_file():
+                if not p.is_file():  # moved already (a job's two parts may both be damaged), or absent
                     continue
                 target = dest / p.parent.name / p.name
                 target.parent.mkdir(parents=True, exist_ok=True)
                 os.replace(p, target)
-                moved.add(p)
         return dest
 
     def write_job(self, run_row: dict, generation_rows: list[dict]) -> None:

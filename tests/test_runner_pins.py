@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import io
 import json
+import shutil
 import textwrap
 from types import SimpleNamespace
 
@@ -622,3 +623,231 @@ def test_progress_off_is_silent():
         bar.note("x")
         bar.close()
         assert bar.stream.getvalue() == "" and bar.failed == 1
+
+
+# ---------------------------------------------------------------------------
+# second mutation run: what each job stores, what the user reads
+# ---------------------------------------------------------------------------
+
+
+def test_params_are_stored_as_canonical_json(kinds):
+    """Sorted keys: the same parameters give the same bytes, whatever order the suite listed them in."""
+    toml, runs, _ = kinds
+    for r in runs.values():
+        assert r["params"] == json.dumps(json.loads(r["params"]), sort_keys=True)
+    ga = next(j for j in load_suite(toml).jobs() if j.method == "ga")
+    assert list(ga.params) != sorted(ga.params)  # so the order is the store's doing
+
+
+def test_a_baselines_best_is_the_best_of_the_gas_first_population(kinds):
+    import numpy as np
+
+    from mintet.problem import prepare
+
+    toml, runs, _ = kinds
+    rp = runs["rp"]
+    problem = prepare(np.array(rp["points"]))
+    p = json.loads(rp["params"])
+    members = R.initial_population(problem, "rp", p["population"], R.Stream(np.random.default_rng(rp["method_seed"])),
+                                   engine="cpp")
+    sizes = [T.internal_edges for T in members]
+    assert min(sizes) < max(sizes)  # so the best is a choice
+    assert (rp["baseline_one"], rp["baseline_best"], rp["best"]) == (sizes[0], min(sizes), min(sizes))
+    pulling = runs["pulling"]
+    assert pulling["baseline_best"] <= pulling["baseline_one"] == pulling["best"]
+
+
+def test_an_island_jobs_baseline_is_the_best_one_draw_of_its_initializers(kinds):
+    import numpy as np
+
+    from mintet.problem import prepare
+
+    _, runs, _ = kinds
+    r = runs["islands"]
+    problem = prepare(np.array(r["points"]))
+    one = {init: R.one_baseline(problem, init, r["method_seed"]).internal_edges for init in ("rp", "pulling")}
+    assert one["rp"] != one["pulling"] and r["baseline_one"] == min(one.values())
+    m = runs["memetic"]
+    inits = sorted({s["init"] for s in json.loads(m["params"])["islands"]})
+    assert m["baseline_one"] == min(R.one_baseline(problem, i, m["method_seed"]).internal_edges for i in inits)
+
+
+def test_a_local_search_logs_one_island(kinds):
+    _, _, gens = kinds
+    ls = [g for g in gens if g["method"] == "ls"]
+    assert ls and {g["island"] for g in ls} == {0} and {g["init"] for g in ls} == {"rp"}
+
+
+def test_a_rows_seconds_are_the_jobs_own(kinds):
+    toml, _, _ = kinds
+    job = load_suite(toml).jobs()[2]
+    for j in (job, dataclasses.replace(job, method_kind="annealing")):
+        t0 = R.time.perf_counter()
+        row, _ = execute_job(j)
+        assert 0 <= row["seconds"] <= R.time.perf_counter() - t0
+
+
+def test_exact_jobs_default_to_a_minute(kinds, monkeypatch):
+    import mintet.exact
+
+    toml, _, _ = kinds
+    job = next(j for j in load_suite(toml).jobs() if j.method == "exact")
+    seen = []
+
+    def fake(problem, time_limit):
+        seen.append(time_limit)
+        raise ValueError("stop here")
+
+    monkeypatch.setattr(mintet.exact, "solve_exact", fake)
+    params = {k: v for k, v in job.params.items() if k != "time_limit"}
+    row, _ = execute_job(dataclasses.replace(job, params=params))
+    assert seen == [60] and row["error"] == "ValueError: stop here"
+
+
+def test_run_suite_takes_a_suite_object(reference, tmp_path):
+    toml, ref = reference
+    out = tmp_path / "out"
+    s = run_suite(load_suite(toml), out, executor="local", progress=False)
+    assert (s.ran, s.failed) == (6, 2) and _content(out) == _content(ref)
+
+
+def test_the_manifest_is_on_disk_before_the_first_job_runs(reference, tmp_path, monkeypatch):
+    toml, _ = reference
+    out = tmp_path / "out"
+    seen = []
+    real = R.execute_job
+
+    def spy(job):
+        seen.append(read_manifest(out)["sessions"])
+        return real(job)
+
+    monkeypatch.setattr(R, "execute_job", spy)
+    _run(toml, out)
+    first = seen[0]
+    assert len(seen) == 6 and len(first) == 1
+    assert set(first[0]) == {"started", "executor", "address", "workers"}  # no "damaged": nothing was
+    assert set(read_manifest(out)["sessions"][0]) == {"started", "executor", "address", "workers", "interrupted",
+                                                       "ran", "failed", "retried", "finished"}
+
+
+def test_summary_times_and_workers(reference, tmp_path):
+    toml, ref = reference
+    out = tmp_path / "out"
+    shutil.copytree(ref, out)
+    t0 = R.time.perf_counter()
+    s = _run(toml, out)
+    assert 0 <= s.seconds <= R.time.perf_counter() - t0
+    # Nothing pending: no Ray is started, and the summary names the workers asked for (one by default).
+    assert run_suite(toml, out, executor="ray", workers=3, progress=False).workers == 3
+    assert run_suite(toml, out, executor="ray", progress=False).workers == 1
+    assert run_suite(toml, out, executor="local", workers=3, progress=False).workers == 1
+
+
+def test_the_progress_a_suite_prints(reference, tmp_path, monkeypatch):
+    """Off a terminal: a line per failure, the first and the last job; on a terminal one redrawn line,
+    closed by a newline; a damaged part is named, with what happens to its job."""
+    toml, ref = reference
+    out = tmp_path / "out"
+    err = io.StringIO()
+    monkeypatch.setattr(R.sys, "stderr", err)
+    run_suite(toml, out, executor="local")
+    lines = err.getvalue().splitlines()
+    assert lines[0].endswith(f"1/6  0:00  {JOBS[0]}") or lines[0].split("  ")[-1] == JOBS[0]
+    assert sum("FAILED sphere-n8-s" in x for x in lines) == 2 and lines[-1].split()[2] == "6/6"
+    # a cut-off part and a stray: both named, only the first reruns a job
+    store = Store(out)
+    p = store.runs / part_name(JOBS[1])
+    p.write_bytes(p.read_bytes()[:40])
+    (store.runs / "zzz.parquet").write_bytes(b"x")
+    tty = _Tty()
+    monkeypatch.setattr(R.sys, "stderr", tty)
+    run_suite(toml, out, executor="local")
+    text = tty.getvalue()
+    notes = [x for x in text.splitlines() if x.startswith("damaged part moved to ")]
+    assert len(notes) == 2 and text.endswith("\n") and "\r" in text
+    assert notes[0].endswith("; rerunning its job") and f"runs/{part_name(JOBS[1])}: " in notes[0]
+    assert "runs/zzz.parquet: not a part of any job of this suite" in notes[1] and not notes[1].endswith("job")
+
+
+def test_retries_are_announced(reference, tmp_path, monkeypatch):
+    toml, _ = reference
+    fake = _FakeRay({JOBS[1]: ["WorkerCrashedError"]})
+
+    class Pool:
+        def __init__(self, address, workers):
+            self.ray, self.slots, self.remote = fake, 2, SimpleNamespace(remote=fake.submit)
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(R, "_RayPool", Pool)
+    err = io.StringIO()
+    monkeypatch.setattr(R.sys, "stderr", err)
+    run_suite(toml, tmp_path / "out", executor="ray")
+    retry = [x for x in err.getvalue().splitlines() if x.startswith("RETRY")]
+    assert len(retry) == 1 and retry[0].startswith(
+        f"RETRY {JOBS[1]} (attempt 2 of {ATTEMPTS}) after a system failure: WorkerCrashedError")
+
+
+def test_clock_text_minutes_and_hours():
+    assert [R._clock_text(s) for s in (120, 3540, 7199, 7200, 90061)] == ["2:00", "59:00", "1:59:59", "2:00:00", "25:01:01"]
+
+
+class _Recorder:
+    """A stream that remembers what was written but not yet flushed; no isatty at all."""
+
+    def __init__(self):
+        self.text, self.pending = "", ""
+
+    def write(self, s):
+        self.text += s
+        self.pending += s
+
+    def flush(self):
+        self.pending = ""
+
+
+class _TtyRecorder(_Recorder):
+    def isatty(self):
+        return True
+
+
+def test_progress_flushes_everything_it_writes(monkeypatch):
+    _ticking(monkeypatch)
+    for stream in (_Recorder(), _TtyRecorder()):
+        bar = Progress("tiny", 3, 1, stream=stream)
+        for call in (lambda: bar.update("a", "ok"), lambda: bar.update("b", "failed", "E"), lambda: bar.note("x"),
+                     bar.close):
+            call()
+            assert stream.pending == ""
+        assert stream.text
+
+
+def test_progress_on_a_stream_without_isatty_and_of_one_job(monkeypatch):
+    _ticking(monkeypatch)
+    s = _Recorder()
+    bar = Progress("one", 1, 0, stream=s)
+    bar.update("a", "ok")
+    assert s.text == "one [########################] 1/1  0:00  a\n"
+
+
+def test_progress_notes_on_a_terminal_start_their_own_line(monkeypatch):
+    _ticking(monkeypatch)
+    out = _Tty()
+    bar = Progress("tiny", 3, 0, stream=out)
+    bar.note("first")  # before any bar: no blank line
+    bar.update("a", "ok")
+    bar.note("second")  # after the bar: a newline first
+    bar.note("third")
+    assert out.getvalue() == "first\n\rtiny [########----------------] 1/3  0:00  a\nsecond\nthird\n"
+
+
+def test_progress_off_a_terminal_prints_every_five_seconds(monkeypatch):
+    now = _ticking(monkeypatch, start=3.0)
+    out = io.StringIO()
+    bar = Progress("tiny", 9, 0, stream=out)
+    for t, job in ((3.0, "a"), (7.9, "b"), (8.0, "c"), (12.9, "d"), (13.0, "e")):
+        now[0] = t
+        bar.update(job, "ok")
+    # the first job even 3 s after the clock's zero; then one line per 5 s, 5.0 s included
+    assert [x.split()[-1] for x in out.getvalue().splitlines()] == ["a", "c", "e"]

@@ -456,3 +456,10 @@ def test_readers_of_a_folder_whose_generations_were_deleted(tiny, folder):
     gens = S.read_generations_table(folder)
     assert gens.num_rows == 0 and gens.schema.equals(GENERATIONS_SCHEMA)
     assert len(_runs(folder)) == 6
+
+
+def test_the_manifest_is_written_for_reading(folder):
+    """One key per line in the order the runner gives them (suite first), a newline at the end."""
+    store = Store(folder)
+    store.write_manifest({"suite": "x", "jobs": 2, "a": [1]})
+    assert store.manifest_path.read_text() == '{\n "suite": "x",\n "jobs": 2,\n "a": [\n  1\n ]\n}\n'
