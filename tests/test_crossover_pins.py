@@ -217,7 +217,7 @@ def test_every_component_in_general_position_swaps_into_valid_children():
 
 def test_the_overlap_memo_answers_every_pair_as_computed_afresh():
     """overlap() caches by a pair key; over every pair of tets on 7 points no two pairs may share a key."""
-    from mintet.crossover import _overlap, overlap
+    from overlap_oracle import _overlap, overlap
 
     pr = prepare(sphere(7, 2))
     tets = list(itertools.combinations(range(7), 4))
@@ -248,7 +248,7 @@ def test_facet_triangles_join_the_region_on_the_cube():
 
 
 def test_the_reference_component_honours_the_same_limit():
-    from mintet.crossover import overlap_component
+    from overlap_oracle import overlap_component
 
     A, B = peelings(30, 3)
     C1, C2 = component(A, B, [min(A.tets - B.tets)])
@@ -295,7 +295,7 @@ def test_overlap_agrees_with_an_exact_separating_axis_test_on_every_pair(n, seed
     """_overlap's three cases (a shared face, a shared edge, no shared vertex: the bounding boxes, then
     edge-triangle crossings) against an independent exact oracle, on every pair of 4-subsets."""
     from mintet.certificate import _exact_ints
-    from mintet.crossover import _overlap, overlap
+    from overlap_oracle import _overlap, overlap
 
     pr = prepare(sphere(n, seed))
     P = _exact_ints(np.asarray(pr.points, dtype=np.float64))

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from mintet import flips
-from mintet.crossover import component, crossover, overlap, overlap_component
+from mintet.crossover import component, crossover
 from mintet.errors import InputError
 from mintet.ga import GAConfig, Population, evolve, initial_population
 from mintet.initializers import ordered_peeling, pulling, random_peeling
@@ -16,6 +16,7 @@ from mintet.points import bi_umbrella, sphere, stacked
 from mintet.problem import prepare
 from mintet.rngs import Stream
 from mintet.tetra import verify
+from overlap_oracle import overlap, overlap_component
 
 
 def _walk(T, stream, k):
@@ -231,7 +232,7 @@ def test_overlap_shortcuts_agree_with_the_radon_test_on_all_pairs():
     """Shared-face and shared-edge shortcuts give the same answer as the (2,3) crossing test."""
     import itertools
 
-    from mintet.crossover import _EDGES, _TRIS, _overlap
+    from overlap_oracle import _EDGES, _TRIS, _overlap
 
     pb = prepare(sphere(9, 3))
     sg = pb.signs

@@ -851,3 +851,13 @@ def test_progress_off_a_terminal_prints_every_five_seconds(monkeypatch):
         bar.update(job, "ok")
     # the first job even 3 s after the clock's zero; then one line per 5 s, 5.0 s included
     assert [x.split()[-1] for x in out.getvalue().splitlines()] == ["a", "c", "e"]
+
+
+def test_a_generation_row_of_a_history_without_population_statistics(kinds):
+    """A row with only a generation and a best (a search without a population) stores nulls, not zeros."""
+    toml, _, _ = kinds
+    job = load_suite(toml).jobs()[2]
+    row = R._gen_row(job, {"generation": 4, "best": 7}, 0, "rp", 0.5)
+    assert (row["generation"], row["best"], row["island"], row["init"], row["seconds"]) == (4, 7, 0, "rp", 0.5)
+    assert row["mean"] is row["worst"] is row["distinct"] is row["flips_23"] is None and row["migrants_in"] == 0
+    assert R._gen_row(job, {"generation": 0, "best": 7, "mean": 8}, 1, None, None)["mean"] == 8.0
