@@ -1,15 +1,15 @@
 """Islands at a fixed wall-clock budget: best internal edges against the number of islands.
 
     python tests/bench_islands.py [--islands 1 2 4 8] [--seconds 40] [--seeds 2] [--workers 2]
-                                  [--out results/islands-vs-workers]
+                                  [--sphere 500] [--stacked 5000] [--out results/islands-vs-workers]
 
 Memetic islands (mintet solve's default search) on Ray actors with --workers
 CPUs, anytime (``solve --time``): each run records every improvement with its
 wall time, so one run of --seconds gives the quality at every smaller budget
 (before the first report: the max-degree pulling, where every run starts).
-Instances: sphere n = 500 (seed 1): best internal edges at 1/4, 1/2 and all of
-the budget; stacked n = 5000 (seed 0), whose optimum 0 every run reaches: the
-wall time to reach it.  Means over seeds, against the number of islands.
+Instances: sphere n = --sphere (seed 1): best internal edges at 1/4, 1/2 and
+all of the budget; stacked n = --stacked (seed 0), whose optimum 0 every run
+reaches: the wall time to reach it.  Means over seeds, against the number of islands.
 Writes ``islands.png`` and ``islands.md`` (the numbers) to --out and prints
 the table.  Timings, so figures, not tests; the machine's load changes them.
 """
@@ -27,7 +27,6 @@ from islands.solve import solve
 from mintet.points import sphere, stacked
 from mintet.problem import prepare
 
-INSTANCES = (("sphere n = 500", lambda: sphere(500, 1)), ("stacked n = 5000", lambda: stacked(5000, 0)))
 
 
 def best_at(trace: list[tuple[float, int]], t: float, start: int) -> int:
@@ -42,8 +41,12 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=40.0)
     ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--sphere", type=int, default=500)
+    ap.add_argument("--stacked", type=int, default=5000)
     ap.add_argument("--out", default="results/islands-vs-workers")
     args = ap.parse_args()
+    INSTANCES = ((f"sphere n = {args.sphere}", lambda: sphere(args.sphere, 1)),
+                 (f"stacked n = {args.stacked}", lambda: stacked(args.stacked, 0)))
     import ray
 
     ray.init(address="local", num_cpus=args.workers, include_dashboard=False, log_to_driver=False)
