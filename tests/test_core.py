@@ -450,3 +450,54 @@ def test_core_coplanar_scan_equals_numpy(kind, n):
     pr = problem_of(kind, n, 1)
     quads = np.array(list(combinations(range(pr.n), 4)))
     assert _has_coplanar_quadruple(pr.points) == bool((orient3d_signs(pr.points, quads) == 0).any())
+
+
+def _compiled_population(pr, seed, **kw):
+    cfg = GAConfig(**{"population": 8, "target": None, **kw})
+    return make_population(pr, cfg, Stream(np.random.default_rng(seed)), engine="cpp")
+
+
+@pytest.mark.parametrize("elitism", [0, 1, 3])
+def test_core_ga_step_keeps_exactly_the_k_best(elitism):
+    """The K best (ties by index) lead the next generation unchanged; with mutation rate 1 and no
+    crossover every other child is a flipped copy, so none equals a member it came from."""
+    pr = problem_of("sphere", 14, 4)
+    pop = _compiled_population(pr, 5, elitism=elitism, mutation_rate=1.0, crossover_rate=0.0, init="rp")
+    for _ in range(3):
+        keys, fit = [T.zkey for T in pop.members], list(pop.fit)
+        elite = [keys[i] for i in sorted(range(len(fit)), key=lambda i: (fit[i], i))[:elitism]]
+        pop.step()
+        now = [T.zkey for T in pop.members]
+        assert now[:elitism] == elite and not set(now[elitism:]) & set(keys) and len(now) == 8
+
+
+def test_core_ga_roulette_weights_are_worst_minus_fitness_plus_one():
+    """No crossover, no mutation, no elitism: the next generation is a roulette draw of copies, so the
+    frequencies of the members' keys show the weights worst - e + 1."""
+    pr = problem_of("sphere", 14, 2)
+    members = _compiled_population(pr, 0, init="rp").members
+    fit = [T.internal_edges for T in members]
+    assert len(set(fit)) > 2
+    weights = [max(fit) - e + 1 for e in fit]
+    key_weight = Counter()
+    for T, w in zip(members, weights):
+        key_weight[T.zkey] += w
+    seen = Counter()
+    draws = 0
+    for seed in range(600):
+        cfg = GAConfig(population=8, elitism=0, mutation_rate=0.0, crossover_rate=0.0, target=None)
+        pop = make_population(pr, cfg, Stream(np.random.default_rng(seed)), members=[T.copy() for T in members],
+                              engine="cpp")
+        pop.step()
+        seen.update(T.zkey for T in pop.members)
+        draws += 8
+    total = sum(weights)
+    for key, w in key_weight.items():
+        assert abs(seen[key] / draws - w / total) < 0.02, (w, total, seen[key] / draws)
+
+
+def test_core_ga_crossover_gives_two_children():
+    pr = problem_of("sphere", 14, 3)
+    for elitism, attempts in ((0, 4), (1, 4), (2, 3)):
+        pop = _compiled_population(pr, 7, elitism=elitism, mutation_rate=0.0, crossover_rate=1.0, init="rp")
+        assert pop.step()["crossover_attempts"] == attempts
