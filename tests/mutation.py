@@ -532,10 +532,15 @@ def core_main(args) -> int:
         return 0
     scratch = Path(args.scratch) if args.scratch else Path(tempfile.mkdtemp(prefix="mintet-core-mutation-"))
     src, build, log = scratch / "src", scratch / "build", scratch / "build.log"
-    shutil.copytree(ROOT / "mintet" / "core", src, dirs_exist_ok=True)
-    for f in files:  # a reused scratch folder may hold a mutant left by an interrupted run
-        if (src / f).read_text() != (ROOT / "mintet" / "core" / f).read_text():
-            shutil.copyfile(ROOT / "mintet" / "core" / f, src / f)
+    # Copy only what differs, with a fresh mtime: copying every file with its original (older) mtime
+    # would make a reused build folder keep the object of the last mutant it compiled.
+    for p in (ROOT / "mintet" / "core").rglob("*"):
+        dest = src / p.relative_to(ROOT / "mintet" / "core")
+        if p.is_dir():
+            dest.mkdir(parents=True, exist_ok=True)
+        elif not dest.exists() or dest.read_bytes() != p.read_bytes():
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(p, dest)
     t0 = time.perf_counter()
     configure = ["-S", str(src), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release", f"-DPython_EXECUTABLE={sys.executable}"]
     if shutil.which("ninja"):

@@ -501,3 +501,44 @@ def test_core_ga_crossover_gives_two_children():
     for elitism, attempts in ((0, 4), (1, 4), (2, 3)):
         pop = _compiled_population(pr, 7, elitism=elitism, mutation_rate=0.0, crossover_rate=1.0, init="rp")
         assert pop.step()["crossover_attempts"] == attempts
+
+
+def test_core_component_on_the_cube_needs_the_facet_move():
+    """Two cube tetrahedralizations that share no interior face are joined only through the facet move
+    (tests/test_crossover_pins.py pins it in the reference): the compiled region is the whole of both."""
+    from mintet.points import generate
+    from mintet.problem import prepare
+
+    cube = prepare(generate("cube"))
+    A = [(0, 1, 2, 4), (1, 2, 3, 7), (1, 2, 4, 7), (1, 4, 5, 7), (2, 4, 6, 7)]
+    B = [(0, 1, 3, 6), (0, 1, 5, 6), (0, 2, 3, 6), (0, 4, 5, 6), (1, 3, 5, 6), (3, 5, 6, 7)]
+    cA, cB = chromosome(cube, A, "cpp"), chromosome(cube, B, "cpp")
+    for first, second, X1, X2 in ((cA, cB, A, B), (cB, cA, B, A)):
+        for seed in X1:
+            got = _core.component(first, second, np.array([seed], dtype=np.int64), -1)
+            assert set(map(tuple, got[0].tolist())) == set(X1) and set(map(tuple, got[1].tolist())) == set(X2)
+
+
+@pytest.mark.parametrize("kind,n", [("prism", 10), ("prism", 12), ("truncated-octahedron", None), ("antiprism", 12)])
+def test_core_components_on_polygons_of_five_and_more_corners(kind, n):
+    """On pentagons and hexagons the facet move's arc test has all three of its arcs to decide (on a
+    square one of them only meets triangles the other parent cannot have): every component of pairs of
+    random tetrahedralizations, compiled against the reference."""
+    from mintet.points import generate
+    from mintet.problem import prepare
+
+    pr = prepare(generate(kind, n) if n else generate(kind))
+    assert max(len(p) for p in pr.hull.polygons) >= 5
+    compared = 0
+    for seed in range(6):
+        A, B = _parents(pr, seed)
+        TA, TB = py(pr, A.tet_array()), py(pr, B.tet_array())
+        left = set(TA.tets - TB.tets)
+        while left:
+            s = min(left)
+            ref = X.component(TA, TB, [s])
+            got = _core.component(A, B, np.array([s], dtype=np.int64), -1)
+            assert (set(map(tuple, got[0].tolist())), set(map(tuple, got[1].tolist()))) == ref
+            left -= ref[0]
+            compared += 1
+    assert compared >= 6
