@@ -354,6 +354,15 @@ def _run(module: str, mpath: str, tests: list[str], timeout: float, verbose: boo
         time.sleep(0.05)
 
 
+def _clean_run(module: str, mpath: str, tests: list[str], args) -> tuple[float | None, float]:
+    """(seconds of the unmutated run, the per-mutant timeout); (None, 0) after saying that the clean code fails."""
+    status, secs = _run(module, mpath, tests, 3600, args.verbose)
+    if status != "survived":
+        print(f"{module}: the clean code fails {' '.join(tests)}; fix that first")
+        return None, 0.0
+    return secs, args.timeout or 4 * secs + 30
+
+
 def _batch(module: str, todo: list, tests: list[str], tmp: str, timeout: float, args) -> dict:
     """Run the mutants of ``todo`` against ``tests``, args.jobs at a time: index -> (outcome, seconds)."""
     results: dict[int, tuple[str, float]] = {}
@@ -550,11 +559,9 @@ def core_main(args) -> int:
         return 2
     module = _core_module(build)
     print(f"core: clean build in {scratch} took {time.perf_counter() - t0:.0f} s", flush=True)
-    status, secs = _run("core", module, CORE_TESTS, 3600, args.verbose)
-    if status != "survived":
-        print(f"core: the clean core fails {' '.join(CORE_TESTS)}; fix that first")
+    secs, timeout = _clean_run("core", module, CORE_TESTS, args)
+    if secs is None:
         return 2
-    timeout = args.timeout or 4 * secs + 30
     print(f"core: {len(ms)} mutants of {', '.join(files)} against {' '.join(CORE_TESTS)}; clean run {secs:.1f} s; "
           f"timeout {timeout:.0f} s", flush=True)
     results: dict[int, tuple[str, float, float]] = {}  # index -> (outcome, build s, test s)
@@ -660,11 +667,9 @@ def main(argv=None) -> int:
             for sel, todo in stages:
                 if todo is None:
                     todo = [m for m in ms if results[m.index][0] == "survived"]
-                status, secs = _run(module, clean, sel, 3600, args.verbose)
-                if status != "survived":
-                    print(f"{module}: the clean module fails {' '.join(sel)}; fix that first")
+                secs, timeout = _clean_run(module, clean, sel, args)
+                if secs is None:
                     return 2
-                timeout = args.timeout or 4 * secs + 30
                 print(f"{module}: {len(todo)} of {len(ms)} mutants against {' '.join(sel)}; "
                       f"clean run {secs:.1f} s; timeout {timeout:.0f} s", flush=True)
                 results.update(_batch(module, todo, sel, tmp, timeout, args))

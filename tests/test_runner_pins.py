@@ -752,7 +752,7 @@ def test_the_progress_a_suite_prints(reference, tmp_path, monkeypatch):
     monkeypatch.setattr(R.sys, "stderr", err)
     run_suite(toml, out, executor="local")
     lines = err.getvalue().splitlines()
-    assert lines[0].endswith(f"1/6  0:00  {JOBS[0]}") or lines[0].split("  ")[-1] == JOBS[0]
+    assert lines[0].split()[2] == "1/6" and lines[0].split("  ")[-1] == JOBS[0]  # the first job, whenever it ends
     assert sum("FAILED sphere-n8-s" in x for x in lines) == 2 and lines[-1].split()[2] == "6/6"
     # a cut-off part and a stray: both named, only the first reruns a job
     store = Store(out)
