@@ -1,5 +1,5 @@
-"""``mintet table``, ``mintet plot``, ``mintet show``: thin wrappers over :mod:`islands.tables`,
-:mod:`islands.verification`, :mod:`islands.plots` and :mod:`mintet.render`.
+"""``mintet table``, ``mintet plot``, ``mintet show``: thin wrappers over :mod:`mintet.islands.tables`,
+:mod:`mintet.islands.verification`, :mod:`mintet.islands.plots` and :mod:`mintet.render`.
 
 Bad input (a folder without runs, a corrupt part file, runs of another
 layout, an unreadable result) raises :class:`mintet.errors.InputError`, which
@@ -26,9 +26,9 @@ EXIT_INVALID = 1
 @click.option("--verify", "check", is_flag=True, help="re-verify every stored tetrahedralization first (exit 1 if any fails)")
 def table(folder: str, fmt: str, unit: str, baseline: str, check: bool) -> None:
     """The result table of a suite run folder DIR (the paper's layout for paper-table)."""
-    from islands.frames import load_runs
-    from islands.tables import render, table as make_table
-    from islands.verification import verify_runs
+    from mintet.islands.frames import load_runs
+    from mintet.islands.tables import render, table as make_table
+    from mintet.islands.verification import verify_runs
 
     runs = load_runs(folder)
     if check:
@@ -47,7 +47,7 @@ def table(folder: str, fmt: str, unit: str, baseline: str, check: bool) -> None:
 @click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), help="figure file (.png, .pdf, .svg)")
 def plot(folder: str, out: str) -> None:
     """The figure of a suite run folder DIR: Figure 2 for paper-fig2, convergence otherwise."""
-    from islands.plots import plot as make_plot
+    from mintet.islands.plots import plot as make_plot
 
     click.echo(make_plot(folder, out))
 

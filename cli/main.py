@@ -158,7 +158,7 @@ class _Progress:
 def solve(points, method, seconds, islands, workers, prove, init, mutation, population, generations, crossover_rate,
           elitism, mutation_rate, flip_rate, seed, out) -> None:
     """Find a tetrahedralization of POINTS with few tetrahedra (never worse than the max-degree pulling by default)."""
-    from islands.solve import solve as run_solve
+    from mintet.islands.solve import solve as run_solve
     from mintet.ga import GAConfig
     from mintet.results import result_dict, write_json
 
@@ -193,13 +193,13 @@ def solve(points, method, seconds, islands, workers, prove, init, mutation, popu
                                                                    if k != "config"}, config=r.details.get("config")))
 
 
-from cli.run import run as _run  # noqa: E402
+from mintet.cli.run import run as _run  # noqa: E402
 cli.add_command(_run)
 
-from cli.analysis import table as _table, plot as _plot, show as _show  # noqa: E402
+from mintet.cli.analysis import table as _table, plot as _plot, show as _show  # noqa: E402
 for _c in (_table, _plot, _show): cli.add_command(_c)
 
-from cli.exact import exact as _exact  # noqa: E402
+from mintet.cli.exact import exact as _exact  # noqa: E402
 cli.add_command(_exact)
 
 

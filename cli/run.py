@@ -30,8 +30,8 @@ def run(suite: str, out: str | None, executor: str, address: str | None, workers
     the same command resumes an interrupted run.  On Ray a job lost with its
     worker or node is run again (3 runs at most) before it counts as failed.
     """
-    from islands.runner import RunInterrupted, run_suite
-    from islands.suite import load_suite
+    from mintet.islands.runner import RunInterrupted, run_suite
+    from mintet.islands.suite import load_suite
 
     s = load_suite(suite)
     out = out or os.path.join("runs", s.name)

@@ -1,10 +1,10 @@
 """A suite run's frames as every report reads them, and the facts the reports share.
 
 :func:`load_runs` / :func:`load_generations` read a folder through
-:mod:`islands.store` and check that the columns a report needs are there
+:mod:`mintet.islands.store` and check that the columns a report needs are there
 (one-line :class:`~mintet.errors.InputError` otherwise).  The small helpers
-below are what the tables (:mod:`islands.tables`), the re-verification
-(:mod:`islands.verification`) and the figures (:mod:`islands.plots`) all ask
+below are what the tables (:mod:`mintet.islands.tables`), the re-verification
+(:mod:`mintet.islands.verification`) and the figures (:mod:`mintet.islands.plots`) all ask
 of a runs frame: which rows are ok, which suite it is, a nullable cell as a
 number or as text, and the known optima.
 
@@ -136,7 +136,7 @@ def proven_exact(runs: pd.DataFrame) -> pd.DataFrame:
 def known_optima(runs: pd.DataFrame) -> dict[str, int]:
     """instance_id -> optimum (internal edges), where the suite declares it or an exact run proved it.
 
-    A declared optimum wins over a proven one; :func:`islands.verification.verify_runs` reports a
+    A declared optimum wins over a proven one; :func:`mintet.islands.verification.verify_runs` reports a
     disagreement between the two.
     """
     out: dict[str, int] = {}

@@ -1,9 +1,9 @@
 """Run a suite's jobs in-process or on Ray, store each as it finishes, resume after interruption.
 
-``run_suite(suite, out_dir)`` expands the suite (:mod:`islands.suite`), skips
+``run_suite(suite, out_dir)`` expands the suite (:mod:`mintet.islands.suite`), skips
 the jobs already stored soundly in ``out_dir`` (resume; a part that does not
 read back sound is moved to ``out_dir/damaged/`` and its job rerun), runs the
-rest and writes every finished job's parts at once (:mod:`islands.store`), so
+rest and writes every finished job's parts at once (:mod:`mintet.islands.store`), so
 an interruption loses at most the jobs in flight.  A job that raises becomes a
 ``failed`` row with its error; the suite goes on.  Ctrl-C cancels what is
 pending, keeps every finished part and raises :class:`RunInterrupted`.

@@ -184,7 +184,7 @@ class Job:
 
 def builtin_suites() -> list[str]:
     """Names of the built-in suites (the TOML files in islands/suites/)."""
-    folder = resources.files("islands") / "suites"
+    folder = resources.files("mintet.islands") / "suites"
     return sorted(p.name[: -len(".toml")] for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
@@ -203,7 +203,7 @@ def load_suite(name_or_path: str | Path) -> Suite:
     names = builtin_suites()
     if text_name not in names:
         raise InputError(f"unknown suite {text_name!r}: not a file; built-in suites: {', '.join(names)}")
-    text = (resources.files("islands") / "suites" / f"{text_name}.toml").read_text(encoding="utf-8")
+    text = (resources.files("mintet.islands") / "suites" / f"{text_name}.toml").read_text(encoding="utf-8")
     return parse_suite(text, source=f"builtin:{text_name}", default_name=text_name)
 
 

@@ -1,7 +1,7 @@
 """The result tables of a suite run: the paper's table beside ours, or one column per method.
 
-Functions over the runs DataFrame of :mod:`islands.store` (read with
-:func:`islands.frames.load_runs`); :func:`render` turns a table into markdown
+Functions over the runs DataFrame of :mod:`mintet.islands.store` (read with
+:func:`mintet.islands.frames.load_runs`); :func:`render` turns a table into markdown
 or CSV.  No click: ``cli/analysis.py`` parses, calls one function, prints.
 
 Units.  The stored ``best`` is always internal edges e.  A table can be shown
@@ -20,7 +20,7 @@ population everywhere, ``"one"`` one draw everywhere.
 The other figure is always shown on its own row, and the title names the
 convention.
 
-Optima are those of :func:`islands.frames.known_optima` (declared by the suite
+Optima are those of :func:`mintet.islands.frames.known_optima` (declared by the suite
 or proven by an exact run).
 """
 

@@ -3,7 +3,7 @@
 :func:`show` draws a tetrahedralization like the paper's Figure 4 (hull grey,
 internal edges red) and can export it for ParaView; :func:`show_result` does
 the same for a result JSON.  :func:`figure` and :func:`save_figure` are the
-Agg canvas and the checked save that the suite figures (:mod:`islands.plots`)
+Agg canvas and the checked save that the suite figures (:mod:`mintet.islands.plots`)
 use too.  Nothing here needs Ray or the island model.
 """
 

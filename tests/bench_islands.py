@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from islands.solve import solve
+from mintet.islands.solve import solve
 from mintet.points import sphere, stacked
 from mintet.problem import prepare
 

@@ -263,7 +263,9 @@ def _path(module: str) -> Path:
 
 
 def _import_name(module: str) -> str:
-    return MODULES[module]["path"][: -len(".py")].replace("/", ".")
+    # islands/ and cli/ are installed as mintet.islands and mintet.cli (pyproject.toml).
+    name = MODULES[module]["path"][: -len(".py")].replace("/", ".")
+    return name if name.startswith("mintet.") else f"mintet.{name}"
 
 
 def mutants(module: str) -> list[Mutant]:

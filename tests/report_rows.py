@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from cli.main import main
-from islands.store import Store
+from mintet.cli.main import main
+from mintet.islands.store import Store
 from mintet.initializers import pulling
 from mintet.points import sphere
 from mintet.problem import prepare

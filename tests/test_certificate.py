@@ -176,7 +176,7 @@ def test_the_checkers_signs_are_exact_on_near_degenerate_points():
 
 
 def test_verify_checks_the_certificate_in_the_file(tmp_path, sphere_cert):
-    from cli.main import cli
+    from mintet.cli.main import cli
 
     pts, out = tmp_path / "p.csv", tmp_path / "r.json"
     write_points(pts, sphere(13, 4))
@@ -198,7 +198,7 @@ def test_verify_checks_the_certificate_in_the_file(tmp_path, sphere_cert):
 
 def test_verify_reports_a_bound_below_the_result_as_a_gap(tmp_path, sphere_cert):
     """A genuine certificate beside a worse tetrahedralization: valid, with its gap, not optimal."""
-    from cli.main import cli
+    from mintet.cli.main import cli
     from mintet.initializers import pulling
     from mintet.results import result_dict, write_json
 

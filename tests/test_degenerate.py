@@ -180,7 +180,7 @@ def test_solve_and_exact_agree_from_the_command_line(kind, n, tmp_path):
 
     from click.testing import CliRunner
 
-    from cli.main import cli as main
+    from mintet.cli.main import cli as main
 
     pts, run = str(tmp_path / "p.csv"), CliRunner()
     r = run.invoke(main, ["gen", kind, "-o", pts] + ([] if n is None else ["--n", str(n)]))

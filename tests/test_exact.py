@@ -412,7 +412,7 @@ def test_bad_options_are_input_errors():
 
 
 def test_the_exact_command(tmp_path):
-    from cli.main import cli
+    from mintet.cli.main import cli
 
     pts = tmp_path / "p.csv"
     out = tmp_path / "r.json"

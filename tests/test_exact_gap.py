@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pandas as pd
 
-from islands.store import RUNS_SCHEMA, Store, read_runs
-from islands.tables import ROW_GAP, method_table, paper_table
+from mintet.islands.store import RUNS_SCHEMA, Store, read_runs
+from mintet.islands.tables import ROW_GAP, method_table, paper_table
 from report_rows import row, synthetic
 
 
@@ -56,8 +56,8 @@ def test_parts_written_before_the_lower_bound_column_still_read(tmp_path):
 
 
 def test_the_runner_stores_the_exact_lower_bound():
-    from islands.runner import execute_job
-    from islands.suite import expand, parse_suite
+    from mintet.islands.runner import execute_job
+    from mintet.islands.suite import expand, parse_suite
 
     for limit, proven in ((0, False), (60, True)):
         suite = parse_suite(f'name="gap"\n[[instances]]\nkind="sphere"\nn=[14]\n'

@@ -13,15 +13,15 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from islands.archipelago import (
+from mintet.islands.archipelago import (
     ArchipelagoConfig,
     IslandSpec,
     island_configs,
     island_seed,
     run_archipelago,
 )
-from islands.island import ROW_COLUMNS, Island
-from islands.topology import sources, topology_edges
+from mintet.islands.island import ROW_COLUMNS, Island
+from mintet.islands.topology import sources, topology_edges
 from mintet.errors import InputError
 from mintet.ga import GAConfig
 from mintet.points import sphere, stacked
@@ -361,5 +361,5 @@ def test_importing_the_island_model_does_not_import_ray():
     import subprocess
     import sys
 
-    code = "import sys, islands.archipelago, islands.island; sys.exit('ray' in sys.modules)"
+    code = "import sys, mintet.islands.archipelago, mintet.islands.island; sys.exit('ray' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from islands.archipelago import ArchipelagoConfig, IslandSpec, run_archipelago
-from islands.topology import random_edges, topology_edges
+from mintet.islands.archipelago import ArchipelagoConfig, IslandSpec, run_archipelago
+from mintet.islands.topology import random_edges, topology_edges
 from mintet.engine import chromosome, core, core_rng
 from mintet.errors import InputError
 from mintet.initializers import pulling, random_peeling

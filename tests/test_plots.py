@@ -27,8 +27,8 @@ def test_plot_writes_convergence_and_fig2(tmp_path, capsys):
 
 
 def test_convergence_draws_one_line_per_method_islands_as_their_best(tmp_path, monkeypatch):
-    from islands import plots
-    from islands.frames import load_generations, load_runs
+    from mintet.islands import plots
+    from mintet.islands.frames import load_generations, load_runs
 
     # sphere n = 10: GA on two sets; islands (two islands) on set 0; pulling and an exact optimum on both.
     rows = [row(10, 0, "ga_rp_random", 2), row(10, 1, "ga_rp_random", 1), row(10, 0, "islands", 2),

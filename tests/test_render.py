@@ -66,9 +66,9 @@ def test_show_needs_nothing_from_the_island_layer(tmp_path):
     problem = prepare(sphere(8, 1))
     res = tmp_path / "r.json"
     write_json(res, result_dict(pulling(problem), "pulling"))
-    code = ("import sys; from cli.main import main; "
+    code = ("import sys; from mintet.cli.main import main; "
             f"main(['show', {str(res)!r}, '-o', {str(tmp_path / 'p.png')!r}]); "
-            "sys.exit(sorted(m for m in sys.modules if m.split('.')[0] in ('islands', 'ray')) or 0)")
+            "sys.exit(sorted(m for m in sys.modules if m.startswith('mintet.islands') or m.split('.')[0] == 'ray') or 0)")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "p.png").stat().st_size > 5000

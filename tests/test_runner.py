@@ -26,8 +26,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from islands.runner import run_suite
-from islands.store import (
+from mintet.islands.runner import run_suite
+from mintet.islands.store import (
     TIMING_COLUMNS,
     read_generations,
     read_generations_table,
@@ -35,7 +35,7 @@ from islands.store import (
     read_runs,
     read_runs_table,
 )
-from islands.suite import builtin_suites, expand, load_suite, parse_suite
+from mintet.islands.suite import builtin_suites, expand, load_suite, parse_suite
 from mintet.errors import InputError
 from mintet.problem import prepare
 from mintet.tetra import verify
@@ -53,7 +53,7 @@ def _content(folder) -> tuple[list[dict], list[dict]]:
 
 def _mintet(*args: str) -> list[str]:
     exe = BIN / "mintet"
-    return [str(exe), *args] if exe.exists() else [sys.executable, "-m", "cli.main", *args]
+    return [str(exe), *args] if exe.exists() else [sys.executable, "-m", "mintet.cli.main", *args]
 
 
 def _sigint_default() -> None:
@@ -308,7 +308,7 @@ def test_jobs_lost_with_their_worker_are_run_again_a_bounded_number_of_times(ray
     would) gets the job run again; one that dies every time ends as a failed row after ATTEMPTS."""
     from types import SimpleNamespace
 
-    from islands.runner import ATTEMPTS, _run_ray, execute_job
+    from mintet.islands.runner import ATTEMPTS, _run_ray, execute_job
 
     jobs = load_suite("smoke").jobs()[7:10]  # sphere-n10-s1: rp, op, pulling
     flaky, doomed = jobs[0].job_id, jobs[1].job_id
@@ -317,7 +317,7 @@ def test_jobs_lost_with_their_worker_are_run_again_a_bounded_number_of_times(ray
     def task(job):  # pickled by value into the workers
         import os
 
-        from islands.runner import execute_job as run
+        from mintet.islands.runner import execute_job as run
 
         if job.job_id == flaky and not os.path.exists(marker):
             open(marker, "w").close()
@@ -576,7 +576,7 @@ def test_the_private_local_ray_refuses_clients_without_its_token(tmp_path):
         [sys.executable, "-c", textwrap.dedent("""
             import sys, ray
             from ray._raylet import AuthenticationMode, get_authentication_mode
-            from islands.runner import _RayPool
+            from mintet.islands.runner import _RayPool
             pool = _RayPool(None, 1)  # what `mintet run` does without --address
             print(ray.get_runtime_context().gcs_address, get_authentication_mode() == AuthenticationMode.TOKEN, flush=True)
             sys.stdin.readline()

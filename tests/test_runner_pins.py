@@ -26,11 +26,11 @@ from types import SimpleNamespace
 
 import pytest
 
-from islands import runner as R
-from islands import store as S
-from islands.runner import ATTEMPTS, Progress, RunInterrupted, Summary, execute_job, failed_row, run_suite
-from islands.store import TIMING_COLUMNS, Store, part_name, read_generations_table, read_manifest, read_runs_table
-from islands.suite import load_suite
+from mintet.islands import runner as R
+from mintet.islands import store as S
+from mintet.islands.runner import ATTEMPTS, Progress, RunInterrupted, Summary, execute_job, failed_row, run_suite
+from mintet.islands.store import TIMING_COLUMNS, Store, part_name, read_generations_table, read_manifest, read_runs_table
+from mintet.islands.suite import load_suite
 from mintet.errors import InputError
 
 # Per set: a baseline (no generation rows), a GA, and a GA with a bad parameter (fails wherever it runs).

@@ -6,9 +6,9 @@ import json
 
 import pytest
 
-from cli.main import main
-from islands.solve import solve
-from islands.suite import builtin_suites, load_suite
+from mintet.cli.main import main
+from mintet.islands.solve import solve
+from mintet.islands.suite import builtin_suites, load_suite
 from mintet.errors import InputError
 from mintet.initializers import pulling
 from mintet.memetic import MemeticConfig

@@ -23,10 +23,10 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from islands import store as S
-from islands.runner import execute_job, failed_row, run_suite
-from islands.store import GENERATIONS_SCHEMA, RUNS_SCHEMA, Damage, Store, part_name
-from islands.suite import load_suite
+from mintet.islands import store as S
+from mintet.islands.runner import execute_job, failed_row, run_suite
+from mintet.islands.store import GENERATIONS_SCHEMA, RUNS_SCHEMA, Damage, Store, part_name
+from mintet.islands.suite import load_suite
 from mintet.errors import InputError
 
 # Two baselines (no generation rows) and a GA (four generation rows) on each of two sets.

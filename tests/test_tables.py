@@ -17,7 +17,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from islands import tables
+from mintet.islands import tables
 from mintet.errors import InputError
 from report_rows import real_rows, row, run_main, store, synthetic
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from islands.verification import verify_runs
+from mintet.islands.verification import verify_runs
 from report_rows import real_rows
 
 
