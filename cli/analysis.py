@@ -56,12 +56,13 @@ def plot(folder: str, out: str) -> None:
 @click.argument("result", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), help="picture (.png, .pdf, .svg)")
 @click.option("--mesh", "--vtu", "mesh", type=click.Path(dir_okay=False),
-              help="also write the tets as a volume mesh: .vtu or .vtk (ParaView), .msh (Gmsh), .xdmf  [--vtu: the same]")
+              help="also write the tets as a volume mesh: .vtu or .vtk (ParaView), .msh (Gmsh), .xdmf, "
+                   ".node or .ele (TetGen: both files)  [--vtu: the same]")
 def show(result: str, out: str, mesh: str | None) -> None:
     """Draw RESULT.json (points read from it): hull grey, internal edges red."""
     from mintet.render import show_result
 
     s = show_result(result, out, mesh)
     state = "verified" if s["valid"] else f"INVALID: {s['reason']}"
-    extra = f" and {mesh}" if mesh else ""
+    extra = f" and {' + '.join(s['mesh_files'])}" if mesh else ""
     click.echo(f"n={s['n']}  tetrahedra={s['tetrahedra']}  internal_edges={s['internal_edges']}  ({state}) -> {out}{extra}")

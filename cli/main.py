@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import sys
 import time
+from dataclasses import dataclass
 
 import click
 
@@ -23,11 +24,50 @@ def cli() -> None:
     """Minimum tetrahedralizations of convex polyhedra (exact geometry, GA, Ray islands)."""
 
 
-def _load(points_path: str):
-    from mintet.points import read_points
+@dataclass(frozen=True)
+class _Input:
+    """The problem a command works on and, after ``--hull`` dropped points, how it maps to the input."""
+
+    problem: object  # mintet.problem.Problem
+    points: object = None  # the input's points (only when corners is set)
+    corners: object = None  # the input's indices of problem.points, or None when they are the input
+
+    def mapping(self) -> dict:
+        """result_dict's and read_result_file's keywords: results hold the input's points and indices."""
+        return {} if self.corners is None else {"corners": self.corners, "points": self.points}
+
+
+def _note(text: str) -> None:
+    click.echo(f"mintet: note: {text}", err=True)
+
+
+def _load(points_path: str, hull: bool = False) -> _Input:
+    """Read POINTS (saying what was merged); with ``hull`` keep only the corners of their hull."""
+    from mintet.formats import load
     from mintet.problem import prepare
 
-    return prepare(read_points(points_path))
+    pf = load(points_path)
+    if pf.note:
+        _note(f"{points_path}: {pf.note}")
+    if not hull:
+        try:
+            return _Input(prepare(pf.points))
+        except InputError as exc:  # convex position is all that is left to fail here
+            raise InputError(f"{exc}; --hull takes the corners of their hull instead") from None
+    from mintet.corners import hull_corners
+
+    P = pf.points
+    corners = hull_corners(P)
+    if len(corners) == len(P):
+        return _Input(prepare(P))
+    dropped = len(P) - len(corners)
+    _note(f"--hull: dropped {dropped} of {len(P)} points (inside the hull or on it without being a corner); "
+          f"the result keeps the input's points and indices")
+    return _Input(prepare(P[corners]), P, corners)
+
+
+_HULL = click.option("--hull", is_flag=True,
+                     help="take the corners of the points' hull (drop points inside it); indices stay the input's")
 
 
 @cli.command()
@@ -55,12 +95,14 @@ def gen(kind: str, n: int | None, seed: int, perturb: float | None, out: str) ->
 @click.option("--method", type=click.Choice(["rp", "op", "pulling", "delaunay"]), default="pulling", show_default=True)
 @click.option("--seed", type=int, default=0, show_default=True, help="seed of random peeling")
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False), help="result JSON")
-def baseline(points: str, method: str, seed: int, out: str | None) -> None:
+@_HULL
+def baseline(points: str, method: str, seed: int, out: str | None, hull: bool) -> None:
     """Tetrahedralize POINTS by one classical method and report its size."""
     from mintet.initializers import baseline as run_baseline
     from mintet.results import result_dict, write_json
 
-    problem = _load(points)
+    inp = _load(points, hull)
+    problem = inp.problem
     t0 = time.perf_counter()
     T = run_baseline(problem, method, seed)
     dt = time.perf_counter() - t0
@@ -70,26 +112,29 @@ def baseline(points: str, method: str, seed: int, out: str | None) -> None:
     note = "  (on cospherical points Delaunay's count is a round-off artefact)" if method == "delaunay" else ""
     click.echo(f"{method}: n={problem.n}  tetrahedra={T.tetrahedra}  internal_edges={T.internal_edges}  ({dt:.3f} s, verified){note}")
     if out:
-        write_json(out, result_dict(T, method, seed if method == "rp" else None, seconds=dt))
+        write_json(out, result_dict(T, method, seed if method == "rp" else None, seconds=dt, **inp.mapping()))
 
 
 @cli.command()
 @click.argument("points", type=click.Path(dir_okay=False))
 @click.argument("result", type=click.Path(dir_okay=False))
-def verify(points: str, result: str) -> None:
+@_HULL
+def verify(points: str, result: str, hull: bool) -> None:
     """Check RESULT.json against POINTS with the exact certificate (exit 1 if invalid).
 
     When RESULT.json carries an LP-dual certificate (``mintet exact``), its
     lower bound is re-derived independently by an exact scan over every
     4-subset (:mod:`mintet.certificate`); a certificate that does not check
-    exits 1 too.
+    exits 1 too.  ``--hull`` checks a result of ``solve --hull`` against the
+    corners of POINTS' hull, computed again.
     """
     from mintet.certificate import check
     from mintet.results import read_result_file
     from mintet.tetra import edge_count, verify as certify
 
-    problem = _load(points)
-    tets, data = read_result_file(result, problem)
+    inp = _load(points, hull)
+    problem = inp.problem
+    tets, data = read_result_file(result, problem, **inp.mapping())
     verdict = certify(problem, tets)
     if not verdict:
         click.echo(f"invalid: {verdict.reason}", err=True)
@@ -155,8 +200,9 @@ class _Progress:
 @click.option("--flip-rate", type=click.FloatRange(0, 1), default=0.5, show_default=True, help="P(3-2 flip) per mutation")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False), help="result JSON")
+@_HULL
 def solve(points, method, seconds, islands, workers, prove, init, mutation, population, generations, crossover_rate,
-          elitism, mutation_rate, flip_rate, seed, out) -> None:
+          elitism, mutation_rate, flip_rate, seed, out, hull) -> None:
     """Find a tetrahedralization of POINTS with few tetrahedra (never worse than the max-degree pulling by default)."""
     from mintet.islands.solve import solve as run_solve
     from mintet.ga import GAConfig
@@ -164,7 +210,8 @@ def solve(points, method, seconds, islands, workers, prove, init, mutation, popu
 
     if init == "islands":
         method, init = "islands", "rp"
-    problem = _load(points)
+    inp = _load(points, hull)
+    problem = inp.problem
     ga = GAConfig(generations=generations, population=population, crossover_rate=crossover_rate, elitism=elitism,
                   mutation_rate=mutation_rate, flip_rate=flip_rate, mutation=mutation, init=init)
     ga.resolved(problem.n)  # validates before anything runs
@@ -190,7 +237,8 @@ def solve(points, method, seconds, islands, workers, prove, init, mutation, popu
         write_json(out, result_dict(r.best, method, seed, seconds=r.seconds, initial_best=r.initial_best,
                                     pulling=r.pulling, proven=r.proven, lower_bound=r.lower_bound,
                                     generations=r.generations, **{k: v for k, v in r.details.items()
-                                                                   if k != "config"}, config=r.details.get("config")))
+                                                                   if k != "config"}, config=r.details.get("config"),
+                                    **inp.mapping()))
 
 
 from mintet.cli.run import run as _run  # noqa: E402

@@ -1,4 +1,4 @@
-"""Point sets: validation, deterministic generators, and file readers/writers.
+"""Point sets: validation and deterministic generators (files: :mod:`mintet.formats`).
 
 Every entry point that accepts points funnels them through :func:`check_points`,
 which rejects malformed or degenerate input with a one-line :class:`InputError`.
@@ -9,25 +9,23 @@ hull facets are the hull module's business, not this one's.
 Generators are pure functions of ``(n, seed)``: all randomness comes from
 ``np.random.default_rng(seed)``, so the same seed always gives the same array.
 
-Files are chosen by extension: ``.csv`` (header ``x,y,z``), ``.npy`` (n x 3
-float64), ``.json`` (``{"points": [[x, y, z], ...]}``) and ``.off``.  Floats
-are written in their shortest round-trip form, so a write/read cycle is
-bit-exact, and every write is atomic (temp file + ``os.replace``).
+:func:`read_points` and :func:`write_points` (every file format) live in
+:mod:`mintet.formats` and are importable from here too.
 """
 
 from __future__ import annotations
 
-import json
 import math
 import numbers
-import os
-import secrets
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
 from mintet.errors import InputError
 from mintet.predicates import orient3d, orient3d_signs, plane_signs
+
+if TYPE_CHECKING:
+    from mintet.formats import FORMATS, READ_FORMATS, read_points, write_points  # noqa: F401
 
 __all__ = [
     "check_points",
@@ -410,217 +408,11 @@ def generate(kind: str, n: int | None = None, seed: int | np.random.SeedSequence
     return check_points(pts)
 
 
-# ---------------------------------------------------------------------------
-# files
-# ---------------------------------------------------------------------------
+def __getattr__(name: str):
+    # The readers and writers live in mintet.formats (which imports this module);
+    # they stay importable from here, loaded on first use.
+    if name in ("read_points", "write_points", "FORMATS", "READ_FORMATS"):
+        from mintet import formats
 
-FORMATS = (".csv", ".npy", ".json", ".off")
-
-
-class _Malformed(Exception):
-    """Internal: a reader's complaint, turned into InputError with the path prepended."""
-
-
-def _float_token(tok: str, line_no: int) -> float:
-    try:
-        return float(tok)
-    except ValueError:
-        raise _Malformed(f"line {line_no}: {tok!r} is not a number") from None
-
-
-def _row(values: list[str], line_no: int) -> list[float]:
-    if len(values) != 3:
-        raise _Malformed(f"line {line_no} has {len(values)} values, expected 3")
-    return [_float_token(v, line_no) for v in values]
-
-
-def _read_csv(text: str) -> list[list[float]]:
-    rows: list[list[float]] = []
-    header_seen = False
-    for line_no, line in enumerate(text.splitlines(), 1):
-        if not line.strip():
-            continue
-        values = [v.strip() for v in line.split(",")]
-        if not header_seen and not rows:
-            header_seen = True
-            if [v.lower() for v in values] == ["x", "y", "z"]:
-                continue
-        rows.append(_row(values, line_no))
-    return rows
-
-
-def _read_off(text: str) -> list[list[float]]:
-    # Tokens per line with comments stripped, keeping real line numbers.
-    lines = []
-    for line_no, line in enumerate(text.splitlines(), 1):
-        toks = line.split("#", 1)[0].split()
-        if toks:
-            lines.append((line_no, toks))
-    if not lines or lines[0][1][0] != "OFF":
-        raise _Malformed("missing 'OFF' header line")
-    counts_line, counts = lines[0][0], lines[0][1][1:]
-    rest = lines[1:]
-    if not counts:  # counts usually sit on their own line, but may follow "OFF"
-        if not rest:
-            raise _Malformed("missing the 'vertices faces edges' counts line")
-        counts_line, counts = rest[0]
-        rest = rest[1:]
-    if len(counts) not in (2, 3) or not all(c.isdigit() for c in counts):
-        raise _Malformed(f"line {counts_line}: expected counts 'vertices faces edges', got {' '.join(counts)!r}")
-    nv = int(counts[0])
-    if len(rest) < nv:
-        raise _Malformed(f"header announces {nv} vertices, file has {len(rest)} vertex lines")
-    return [_row(toks, line_no) for line_no, toks in rest[:nv]]  # faces are ignored
-
-
-def _read_json(text: str) -> list[list[float]]:
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise _Malformed(f"invalid JSON at line {e.lineno}: {e.msg}") from None
-    pts = data.get("points") if isinstance(data, dict) else data
-    if not isinstance(pts, list):
-        raise _Malformed('expected {"points": [[x, y, z], ...]}')
-    for i, p in enumerate(pts):
-        if not isinstance(p, list):
-            raise _Malformed(f"point {i} is {json.dumps(p)[:40]}, expected [x, y, z]")
-        if len(p) != 3:
-            raise _Malformed(f"point {i} has {len(p)} values, expected 3")
-        for v in p:
-            # bool is an int subclass, but true/false are not coordinates.
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise _Malformed(f"point {i}: {json.dumps(v)[:40]} is not a number")
-    try:
-        return [[float(v) for v in p] for p in pts]
-    except OverflowError:  # a huge JSON integer
-        raise _Malformed("a coordinate is too large for float64") from None
-
-
-def _read_npy(path: str) -> np.ndarray:
-    with open(path, "rb") as fh:
-        magic = fh.read(6)
-    # np.load would otherwise try to unpickle anything without the magic.
-    if magic != b"\x93NUMPY":
-        raise _Malformed("not a .npy file")
-    try:
-        arr = np.load(path, allow_pickle=False)
-    except EOFError:
-        raise _Malformed("truncated .npy file") from None
-    except ValueError:
-        # Object arrays (which would need pickle) and corrupt headers.
-        raise _Malformed("not a plain numeric .npy array") from None
-    if not isinstance(arr, np.ndarray):
-        raise _Malformed("not a single .npy array")
-    if arr.dtype.kind not in "iuf":
-        raise _Malformed(f"array has dtype {arr.dtype}, expected numbers")
-    if arr.ndim != 2 or arr.shape[1] != 3:
-        raise _Malformed(f"array has shape {arr.shape}, expected (n, 3)")
-    return arr
-
-
-def _extension(path) -> str:
-    return os.path.splitext(os.fspath(path))[1].lower()
-
-
-def read_points(path) -> np.ndarray:
-    """Read points from a .csv, .npy, .json or .off file and validate them with check_points.
-
-    Raises InputError ("cannot read points from 'f': ...") for missing files,
-    unknown extensions and malformed content, and for invalid point sets.
-    """
-    name = os.fspath(path)
-    ext = _extension(name)
-    prefix = f"cannot read points from {name!r}"
-    try:
-        if ext not in FORMATS:
-            raise _Malformed(f"unknown extension {ext or '(none)'!r}; use one of {', '.join(FORMATS)}")
-        if ext == ".npy":
-            raw = _read_npy(name)
-        else:
-            try:
-                with open(name, encoding="utf-8") as fh:
-                    text = fh.read()
-            except UnicodeDecodeError:
-                raise _Malformed("not a UTF-8 text file") from None
-            reader = {".csv": _read_csv, ".json": _read_json, ".off": _read_off}[ext]
-            rows = reader(text)
-            raw = np.array(rows, dtype=np.float64).reshape(-1, 3)
-    except _Malformed as e:
-        raise InputError(f"{prefix}: {e}") from None
-    except FileNotFoundError:
-        raise InputError(f"{prefix}: no such file") from None
-    except IsADirectoryError:
-        raise InputError(f"{prefix}: is a directory") from None
-    except OSError as e:
-        raise InputError(f"{prefix}: {e.strerror or e}") from None
-    try:
-        return check_points(raw)
-    except InputError as e:
-        raise InputError(f"invalid points in {name!r}: {e}") from None
-
-
-def _fmt(x: float) -> str:
-    # repr is the shortest string that parses back to the same double.
-    return repr(x)
-
-
-def _render_text(ext: str, P: np.ndarray) -> str:
-    rows = P.tolist()
-    if ext == ".csv":
-        return "x,y,z\n" + "".join(f"{_fmt(x)},{_fmt(y)},{_fmt(z)}\n" for x, y, z in rows)
-    if ext == ".off":
-        return f"OFF\n{len(rows)} 0 0\n" + "".join(f"{_fmt(x)} {_fmt(y)} {_fmt(z)}\n" for x, y, z in rows)
-    # json uses repr for floats too, so the round trip is exact.
-    return json.dumps({"points": rows}, allow_nan=False) + "\n"
-
-
-def write_points(path, points, *, check: bool = True) -> None:
-    """Write points atomically to a .csv, .npy, .json or .off file (format by extension).
-
-    With ``check`` (the default) the points must pass check_points, so every
-    written file reads back; floats are written so the round trip is bit-exact.
-    """
-    name = os.fspath(path)
-    ext = _extension(name)
-    prefix = f"cannot write points to {name!r}"
-    if ext not in FORMATS:
-        raise InputError(f"{prefix}: unknown extension {ext or '(none)'!r}; use one of {', '.join(FORMATS)}")
-    if check:
-        P = check_points(points)
-    else:
-        P = _as_float_array(points)
-        if not np.isfinite(P).all():
-            # csv/json/off could not even represent these consistently.
-            raise InputError(f"{prefix}: non-finite coordinates")
-    directory = os.path.dirname(os.path.abspath(name))
-    # os.open with mode 0o666 lets the umask decide permissions, as a plain
-    # open() would; tempfile.mkstemp would leave the file 0600.
-    tmp = os.path.join(directory, f".{os.path.basename(name)}.{secrets.token_hex(6)}.tmp")
-    try:
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    except FileNotFoundError:
-        raise InputError(f"{prefix}: no such directory {directory!r}") from None
-    except OSError as e:
-        raise InputError(f"{prefix}: {e.strerror or e}") from None
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            if ext == ".npy":
-                np.save(fh, P, allow_pickle=False)
-            else:
-                fh.write(_render_text(ext, P).encode("utf-8"))
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, name)
-    except OSError as e:
-        _remove_quietly(tmp)
-        raise InputError(f"{prefix}: {e.strerror or e}") from None
-    except BaseException:
-        _remove_quietly(tmp)
-        raise
-
-
-def _remove_quietly(p: str) -> None:
-    try:
-        os.unlink(p)
-    except OSError:
-        pass
+        return getattr(formats, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

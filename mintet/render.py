@@ -9,6 +9,8 @@ use too.  Nothing here needs Ray or the island model.
 
 from __future__ import annotations
 
+import os
+import secrets
 from pathlib import Path
 
 import numpy as np
@@ -48,8 +50,9 @@ def show(points, tets, path, mesh=None) -> dict:
     internal edges is visibly better; two viewing angles side by side; the
     title gives n, t (tetrahedra) and e (internal edges) and whether the exact
     certificate accepts it (an invalid one is still drawn, for debugging).
-    ``mesh``: also write it as a volume mesh (:func:`write_mesh`; .vtu, .vtk, .msh, .xdmf).
-    Returns {"n", "tetrahedra", "internal_edges", "valid", "reason"}.
+    ``mesh``: also write it as a volume mesh (:func:`write_mesh`; .vtu, .vtk, .msh, .xdmf,
+    TetGen's .node + .ele).
+    Returns {"n", "tetrahedra", "internal_edges", "valid", "reason", "mesh_files"}.
     InputError for invalid points or tets that are not (t, 4) indices into them.
     """
     from mintet.problem import prepare
@@ -84,26 +87,29 @@ def show(points, tets, path, mesh=None) -> dict:
     status = "verified" if verdict else f"INVALID: {verdict.reason}"
     fig.suptitle(f"n = {n} points: t = {t} tetrahedra, e = {e} internal edges (red; hull edges grey) — {status}")
     save_figure(fig, path)
-    if mesh is not None:
-        write_mesh(P, T, mesh)
-    return {"n": n, "tetrahedra": t, "internal_edges": e, "valid": bool(verdict), "reason": verdict.reason}
+    files = write_mesh(P, T, mesh) if mesh is not None else []
+    return {"n": n, "tetrahedra": t, "internal_edges": e, "valid": bool(verdict), "reason": verdict.reason,
+            "mesh_files": files}
 
 
 #: Mesh formats by extension: meshio's format name and its writer options.  ".msh" is
 #: Gmsh 4.1 (binary: meshio's ASCII Gmsh writer garbles numpy 2 integers), not ANSYS,
-#: which meshio would guess; XDMF keeps its arrays inline (no .h5 beside it).
+#: which meshio would guess; XDMF keeps its arrays inline (no .h5 beside it); ".node"
+#: or ".ele" writes TetGen's pair of files, nodes and tets numbered from 0.
 MESH_FORMATS: dict[str, tuple[str, dict]] = {
     ".vtu": ("vtu", {}),
     ".vtk": ("vtk", {}),
     ".msh": ("gmsh", {}),
     ".xdmf": ("xdmf", {"data_format": "XML"}),
+    ".node": ("tetgen", {}),
+    ".ele": ("tetgen", {}),
 }
 
 
 def oriented(points, tets) -> np.ndarray:
     """The tets with each row ordered positively: det[p1-p0, p2-p0, p3-p0] > 0 (exact sign).
 
-    That is the node order of a linear tetrahedron in VTK, Gmsh and XDMF alike.
+    That is the node order of a linear tetrahedron in VTK, Gmsh, XDMF and TetGen alike.
     A degenerate tet (sign 0, only in an invalid input) is left as it is.
     """
     from mintet.predicates import orient3d_signs
@@ -126,40 +132,79 @@ def _mesh_format(path) -> tuple[str, dict]:
     return fmt
 
 
-def write_mesh(points, tets, path) -> None:
-    """Write the tets as a volume mesh through meshio, in the format of ``path``'s extension.
+def write_mesh(points, tets, path) -> list[str]:
+    """Write the tets as a volume mesh through meshio, in the format of ``path``'s extension; the files written.
 
-    ``.vtu`` / ``.vtk`` (ParaView), ``.msh`` (Gmsh 4.1) or ``.xdmf``.  Cells
-    are positively oriented (:func:`oriented`); point data ``point`` and cell
+    ``.vtu`` / ``.vtk`` (ParaView), ``.msh`` (Gmsh 4.1), ``.xdmf``, or
+    ``.node`` / ``.ele`` (TetGen: both files, beside each other).  Cells are
+    positively oriented (:func:`oriented`); point data ``point`` and cell
     data ``tet`` hold the 0-based indices of the result JSON, so a viewer can
-    label what mintet reports.  InputError for another extension or a missing
-    folder.
+    label what mintet reports; TetGen's files carry none
+    (their columns would be read as attributes and boundary markers), their
+    node numbers are the indices.  Each file appears complete or not at all
+    (written aside, then renamed).  InputError for another extension or a
+    missing folder.
     """
     import meshio
 
     name, options = _mesh_format(path)
     P = np.asarray(points, dtype=np.float64)
     T = oriented(P, tets)
-    # Gmsh stores node and element data as doubles; VTK and XDMF keep integers.
-    index = np.float64 if name == "gmsh" else np.int32
-    mesh = meshio.Mesh(P, [("tetra", T)], point_data={"point": np.arange(len(P), dtype=index)},
-                       cell_data={"tet": [np.arange(len(T), dtype=index)]})
-    meshio.write(Path(path), mesh, file_format=name, **options)
+    path = Path(path)
+    if name == "tetgen":
+        mesh = meshio.Mesh(P, [("tetra", T)])
+        targets = [path.with_suffix(".node"), path.with_suffix(".ele")]
+    else:
+        # Gmsh stores node and element data as doubles; VTK and XDMF keep integers.
+        index = np.float64 if name == "gmsh" else np.int32
+        mesh = meshio.Mesh(P, [("tetra", T)], point_data={"point": np.arange(len(P), dtype=index)},
+                           cell_data={"tet": [np.arange(len(T), dtype=index)]})
+        targets = [path]
+    stem = f".{path.stem}.{secrets.token_hex(6)}"
+    temps = [t.with_name(stem + t.suffix) for t in targets]
+    try:
+        meshio.write(temps[0], mesh, file_format=name, **options)
+        for tmp, target in zip(temps, targets):
+            os.replace(tmp, target)
+    finally:
+        for tmp in temps:
+            tmp.unlink(missing_ok=True)
+    return [str(t) for t in targets]
 
 
 def show_result(result_path, path, mesh=None) -> dict:
-    """:func:`show` for a result JSON, reading the points from the JSON itself."""
+    """:func:`show` for a result JSON, reading the points from the JSON itself.
+
+    A result of ``--hull`` is drawn on its corners (computed again, and
+    required to be the ones it lists); its mesh holds all the input's points
+    (those inside as unused nodes), so that the indices stay the result's.
+    """
+    from mintet.corners import hull_corners
+    from mintet.points import check_points
     from mintet.problem import prepare
     from mintet.results import load_json, read_result
 
     data = load_json(result_path)
+    name = str(result_path)
     if not isinstance(data, dict) or not data.get("points"):
-        raise InputError(f"result {str(result_path)!r} has no 'points' list to draw")
+        raise InputError(f"result {name!r} has no 'points' list to draw")
     try:
-        problem = prepare(np.asarray(data["points"], dtype=np.float64))
+        P = check_points(np.asarray(data["points"], dtype=np.float64))
+        corners = None
+        if "corners" in data:
+            corners = hull_corners(P)
+            if corners.tolist() != data["corners"]:
+                raise InputError("its 'corners' are not the corners of its points' hull")
+        problem = prepare(P if corners is None else P[corners])
     except (TypeError, ValueError) as exc:
         if isinstance(exc, InputError):
-            raise InputError(f"result {str(result_path)!r}: {exc}") from None
-        raise InputError(f"result {str(result_path)!r}: 'points' is not a list of [x, y, z]") from None
-    tets = read_result(result_path, problem)
-    return show(problem.points, tets, path, mesh)
+            raise InputError(f"result {name!r}: {exc}") from None
+        raise InputError(f"result {name!r}: 'points' is not a list of [x, y, z]") from None
+    tets = read_result(result_path, problem, corners, P)
+    if corners is None:
+        return show(problem.points, tets, path, mesh)
+    if mesh is not None:
+        _mesh_format(mesh)  # a bad extension fails before anything is drawn
+    drawn = show(problem.points, tets, path)
+    drawn["mesh_files"] = write_mesh(P, corners[tets], mesh) if mesh is not None else []
+    return drawn

@@ -1,10 +1,19 @@
-"""Result files: the JSON of DESIGN.md, written atomically, read back with checks."""
+"""Result files: the result JSON (README "Commands"), written atomically, read back with checks.
+
+Every result carries ``mintet_version`` and ``points_sha256``: the SHA-256
+(hex) of its ``points`` as an n x 3 array of little-endian IEEE-754 doubles,
+row by row (x, y, z of point 0, then point 1, ...), i.e. of
+``numpy.asarray(points, "<f8").tobytes()``; a result of ``--hull`` also
+lists ``corners``, the indices of the points its tets use.
+"""
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import tempfile
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -13,19 +22,48 @@ from .errors import InputError
 from .problem import Problem
 from .tetra import Tetrahedralization, as_tet_array
 
-__all__ = ["result_dict", "write_json", "load_json", "read_result", "read_result_file"]
+__all__ = ["result_dict", "points_sha256", "mintet_version", "write_json", "load_json", "read_result",
+           "read_result_file"]
 
 
-def result_dict(T: Tetrahedralization, method: str, seed=None, **extra) -> dict:
-    """The result JSON object: points, tets (0-based), counts, method, seed and extras."""
+@cache
+def mintet_version() -> str:
+    """The installed package's version ("unknown" when mintet runs from a tree that is not installed)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("mintet")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def points_sha256(points) -> str:
+    """SHA-256 (hex) of the points as n x 3 little-endian doubles, row by row: the result's ``points_sha256``."""
+    return hashlib.sha256(np.ascontiguousarray(points, dtype="<f8").tobytes()).hexdigest()
+
+
+def result_dict(T: Tetrahedralization, method: str, seed=None, *, corners=None, points=None, **extra) -> dict:
+    """The result JSON object: points, their hash, tets (0-based), counts, method, seed, version and extras.
+
+    ``corners`` (with ``points``, the input's points): T was computed on
+    ``points[corners]`` (``--hull``); the result then holds the input's points
+    and its tets the input's indices.
+    """
+    P, tets = T.problem.points, T.tet_array()
+    if corners is not None:
+        P, tets = np.asarray(points, dtype=np.float64), np.asarray(corners, dtype=np.int64)[tets]
     out = {
-        "points": T.problem.points.tolist(),
-        "tets": T.tet_array().tolist(),
+        "points": P.tolist(),
+        "points_sha256": points_sha256(P),
+        "tets": tets.tolist(),
         "tetrahedra": T.tetrahedra,
         "internal_edges": T.internal_edges,
         "method": method,
         "seed": seed,
+        "mintet_version": mintet_version(),
     }
+    if corners is not None:
+        out["corners"] = np.asarray(corners).tolist()
     out.update(extra)
     return out
 
@@ -60,29 +98,46 @@ def load_json(path):
         raise InputError(f"cannot read result {str(path)!r}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
 
 
-def read_result(path, problem: Problem) -> np.ndarray:
+def read_result(path, problem: Problem, corners=None, points=None) -> np.ndarray:
     """The tets of a result JSON as a (t, 4) array, checked against ``problem``'s points."""
-    return read_result_file(path, problem)[0]
+    return read_result_file(path, problem, corners, points)[0]
 
 
-def read_result_file(path, problem: Problem) -> tuple[np.ndarray, dict]:
-    """:func:`read_result`'s tets and the whole JSON object (e.g. its ``certificate``)."""
+def read_result_file(path, problem: Problem, corners=None, points=None) -> tuple[np.ndarray, dict]:
+    """:func:`read_result`'s tets and the whole JSON object (e.g. its ``certificate``).
+
+    ``corners`` (with ``points``, the input's points; ``--hull``): ``problem``
+    holds ``points[corners]``; the result's points must be the input's, its
+    tets use only corners, and the tets returned index ``problem``'s points.
+    """
+    name = str(path)
     data = load_json(path)
     if not isinstance(data, dict) or "tets" not in data:
-        raise InputError(f"result {str(path)!r} has no 'tets' list")
+        raise InputError(f"result {name!r} has no 'tets' list")
+    given = problem.points if corners is None else np.asarray(points, dtype=np.float64)
     if "points" in data:
         try:
             pts = np.asarray(data["points"], dtype=float)
         except (TypeError, ValueError):
-            raise InputError(f"result {str(path)!r}: 'points' is not a list of [x, y, z]") from None
-        if pts.shape != problem.points.shape or not np.array_equal(pts, problem.points):
-            raise InputError(f"result {str(path)!r} was computed for different points than the ones given")
+            raise InputError(f"result {name!r}: 'points' is not a list of [x, y, z]") from None
+        if pts.shape != given.shape or not np.array_equal(pts, given):
+            raise InputError(f"result {name!r} was computed for different points than the ones given")
+        digest = data.get("points_sha256")
+        if digest is not None and digest != points_sha256(pts):
+            raise InputError(f"result {name!r}: 'points_sha256' is not the hash of its points (the file was altered)")
     try:
         tets = as_tet_array(data["tets"])
     except (TypeError, ValueError) as exc:
-        raise InputError(f"result {str(path)!r}: {exc}") from None
+        raise InputError(f"result {name!r}: {exc}") from None
     if len(tets) == 0:
-        raise InputError(f"result {str(path)!r}: 'tets' is empty")
-    if tets.min() < 0 or tets.max() >= problem.n:
-        raise InputError(f"result {str(path)!r}: a tet refers to a point index outside 0..{problem.n - 1}")
+        raise InputError(f"result {name!r}: 'tets' is empty")
+    if tets.min() < 0 or tets.max() >= len(given):
+        raise InputError(f"result {name!r}: a tet refers to a point index outside 0..{len(given) - 1}")
+    if corners is not None:
+        slot = np.full(len(given), -1, dtype=np.int64)
+        slot[np.asarray(corners, dtype=np.int64)] = np.arange(len(corners))
+        tets = slot[tets]
+        if (tets < 0).any():
+            k = int(np.asarray(data["tets"]).ravel()[np.flatnonzero(tets.ravel() < 0)[0]])
+            raise InputError(f"result {name!r}: a tet uses point {k}, which is not a corner of the points' hull")
     return tets, data

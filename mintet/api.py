@@ -1,0 +1,176 @@
+"""mintet as a library: tetrahedralize a convex polyhedron, read point files, verify a result.
+
+The calls behind ``import mintet`` (README "Use it as a library"):
+:func:`tetrahedralize` runs ``mintet solve``'s search and, where it is cheap,
+the exact solver's proof; :func:`verify` is ``mintet verify``'s exact check;
+:func:`load_points` reads every format of ``mintet.formats.READ_FORMATS``.
+Bad input raises :class:`mintet.InputError` with a one-line message.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mintet.errors import InputError
+from mintet.formats import read_points
+
+__all__ = ["tetrahedralize", "TetrahedralizeResult", "load_points", "verify"]
+
+_PROVE = {"auto": "auto", "yes": "yes", "no": "no", True: "yes", False: "no"}
+_ANYTIME = ("memetic", "islands")  # the methods a time budget applies to
+
+
+@dataclass(frozen=True, repr=False, eq=False)
+class TetrahedralizeResult:
+    """What :func:`tetrahedralize` found: the tets, their counts, and what is proven about them.
+
+    ``tets``: (t, 4) int64 indices into ``points``, each row positively
+    oriented (det[p1 - p0, p2 - p0, p3 - p0] > 0, the VTK / Gmsh / TetGen
+    order).  ``lower_bound``: every tetrahedralization of these points has at
+    least this many tetrahedra, proven exactly (the LP-dual ``certificate``,
+    or Euler's t >= n - 3 when there is no internal edge); None when no proof
+    ran.  ``certificate``: that dual as the JSON object of README
+    "Certificates" (``mintet.certificate.check`` re-derives its bound), or None.
+    """
+
+    points: np.ndarray
+    tets: np.ndarray
+    internal_edges: int
+    lower_bound: int | None
+    certificate: dict | None
+    method: str
+    seed: int
+    seconds: float
+
+    @property
+    def tetrahedra(self) -> int:
+        """The number of tetrahedra t (= internal_edges + n - 3)."""
+        return len(self.tets)
+
+    @property
+    def proven(self) -> bool:
+        """Is ``tetrahedra`` proven minimal (the lower bound reaches it)?"""
+        return self.lower_bound is not None and self.lower_bound >= self.tetrahedra
+
+    def __repr__(self) -> str:
+        bound = "no proof attempted" if self.lower_bound is None else (
+            "proven optimal" if self.proven else f"lower bound {self.lower_bound}")
+        return (f"TetrahedralizeResult(n={len(self.points)}, tetrahedra={self.tetrahedra}, "
+                f"internal_edges={self.internal_edges}, {bound}, method={self.method!r}, seed={self.seed})")
+
+
+def tetrahedralize(points, *, method: str = "memetic", seconds: float | None = None, seed: int = 0,
+                   prove: str | bool = "auto") -> TetrahedralizeResult:
+    """A tetrahedralization of the convex hull of ``points`` with few tetrahedra, using only those points.
+
+    ``points``: (n, 3) coordinates of points in convex position (every point
+    a corner; :func:`mintet.hull_corners` picks the corners of any cloud).
+    ``method``: "memetic" (the strongest search), "islands", "ga" (the
+    paper's genetic algorithm) or "local-search"; ``seconds``: an anytime
+    budget for "memetic" and "islands" (the result then depends on the
+    machine's speed); ``seed``: the same seed gives the same result.
+    ``prove``: "auto" (the exact solver for n <= 40), "yes"/True, "no"/False.
+    The result is verified exactly before it is returned.
+
+    >>> import mintet
+    >>> cube = [[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)]
+    >>> r = mintet.tetrahedralize(cube, seed=1)
+    >>> r.tetrahedra, r.internal_edges, r.proven, r.tets.shape
+    (5, 0, True, (5, 4))
+    >>> bool(mintet.verify(cube, r.tets))
+    True
+    """
+    from mintet.islands.solve import METHODS, solve
+    from mintet.problem import prepare
+    from mintet.render import oriented
+
+    if method not in METHODS:
+        raise InputError(f"unknown method {method!r}; choose from: {', '.join(METHODS)}")
+    mode = _PROVE.get(prove) if isinstance(prove, (str, bool)) else None
+    if mode is None:
+        raise InputError(f"prove must be 'auto', 'yes', 'no', True or False, got {prove!r}")
+    if seconds is not None and method not in _ANYTIME:
+        raise InputError(f"seconds is a budget of the anytime methods ({', '.join(_ANYTIME)}), not of {method!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise InputError(f"seed must be an integer, got {seed!r}")
+    problem = prepare(points)
+    r = solve(problem, method, int(seed), seconds, prove="no")
+    best, lower, cert = r.best, None, None
+    if best.internal_edges == 0:
+        lower = problem.n - 3  # Euler: t = e + n - 3 >= n - 3, no certificate needed
+    elif mode == "yes" or (mode == "auto" and problem.n <= _prove_max_n()):
+        best, lower, cert = _prove(problem, best)
+    verdict = best.verify()
+    if not verdict:  # never hand out an unverified tetrahedralization
+        raise RuntimeError(f"mintet produced an invalid tetrahedralization: {verdict.reason}")
+    return TetrahedralizeResult(problem.points, oriented(problem.points, best.tet_array()), best.internal_edges,
+                                lower, cert, method, int(seed), r.seconds)
+
+
+def _prove_max_n() -> int:
+    from mintet.islands.solve import PROVE_MAX_N
+
+    return PROVE_MAX_N
+
+
+def _prove(problem, best):
+    """The exact solver seeded with ``best``: the better tetrahedralization, its exact bound, the certificate."""
+    from mintet.exact import solve_exact
+
+    ex = solve_exact(problem, time_limit=60, seed_tets=best.tet_array())
+    if ex.tetrahedra < best.tetrahedra:
+        best = ex.tetrahedralization
+    cert = None if ex.certificate is None else _certificate_json(problem, ex.certificate)
+    # The exact part only: HiGHS's MIP bound has no certificate anyone can re-check.
+    return best, int(ex.exact_lower_bound), cert
+
+
+def _certificate_json(problem, cert) -> dict:
+    """The certificate as README "Certificates" JSON, from either kind of certificate object the solver gives."""
+    from mintet import certificate
+
+    if isinstance(cert, getattr(certificate, "Certificate", ())):
+        return certificate.to_json(cert)
+    from mintet.exact import certificate_json
+
+    return certificate_json(problem, cert)
+
+
+def load_points(path) -> np.ndarray:
+    """The (n, 3) float64 points of a file in any format mintet reads (by extension), validated.
+
+    Meshes (.obj, .stl, .ply, .off, .vtk, .vtu, .msh, .xdmf) give their vertices,
+    exact repeats merged (the first occurrence kept, in file order); point lists
+    (.csv, .npy, .json, .topcom, .node) give their points as listed.
+
+    >>> import os, tempfile, mintet
+    >>> path = os.path.join(tempfile.mkdtemp(), "tet.json")
+    >>> with open(path, "w") as f:
+    ...     _ = f.write('{"points": [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]]}')
+    >>> mintet.load_points(path).tolist()[1]
+    [1.0, 0.0, 0.0]
+    """
+    return read_points(path)
+
+
+def verify(points, tets):
+    """The exact verdict on whether ``tets`` tetrahedralize the hull of ``points``: truthy, or falsy with a reason.
+
+    Checked as ``mintet verify`` does: no degenerate tet, every face a hull
+    facet used once or shared by two tets on opposite sides, the exact volume
+    sum equal to the hull's.  InputError when ``points`` are no valid input.
+
+    >>> import mintet
+    >>> cube = [[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)]
+    >>> mintet.verify(cube, [[0, 1, 2, 4], [1, 2, 3, 7], [1, 4, 5, 7], [2, 4, 6, 7], [1, 2, 4, 7]]).ok
+    True
+    >>> v = mintet.verify(cube, [[0, 1, 2, 4], [1, 2, 3, 7]])
+    >>> v.ok, v.reason
+    (False, 'face [1, 2, 4] bounds one tet but is not a hull facet (a gap)')
+    """
+    from mintet.problem import prepare
+    from mintet.tetra import verify as exact_verify
+
+    return exact_verify(prepare(points), tets)
