@@ -1,32 +1,24 @@
-"""Tests for mintet.points: validation, generators, readers/writers."""
+"""Tests for mintet.points: validation and generators (the file formats: tests/test_readers.py)."""
 
 from __future__ import annotations
 
 import itertools
-import json
-import os
-import tempfile
-from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
-from hypothesis.extra.numpy import arrays
 from scipy.spatial import ConvexHull
 
 from mintet.errors import InputError
 from mintet.points import (
-    FORMATS,
     GENERATORS,
     MIN_POINTS,
     bi_umbrella,
     check_points,
     generate,
-    read_points,
     sphere,
     stacked,
-    write_points,
 )
 from mintet.predicates import orient3d, orient3d_signs, plane_signs
 
@@ -295,156 +287,3 @@ def test_bi_umbrella_rim_is_not_coplanar():
     P = bi_umbrella(k, 0)
     quads = np.array(list(itertools.combinations(range(2, k + 2), 4)))
     assert np.all(orient3d_signs(P, quads) != 0)
-
-
-# ---------------------------------------------------------------------------
-# files
-# ---------------------------------------------------------------------------
-
-AWKWARD = np.array(
-    [
-        [0.1, 1e-300, -0.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [0.0, 0.0, 1.0],
-        [1.0 / 3.0, 2.0 / 3.0, 5e-324],
-        [-1e300, 1e-5, 123456789.123456789],
-        [np.nextafter(1.0, 2.0), -2.2250738585072014e-308, 0.30000000000000004],
-    ]
-)
-
-
-@pytest.mark.parametrize("ext", FORMATS)
-def test_round_trip_bit_exact(tmp_path, ext):
-    path = tmp_path / f"pts{ext}"
-    write_points(path, AWKWARD)
-    back = read_points(path)
-    assert back.dtype == np.float64 and back.shape == AWKWARD.shape
-    assert np.array_equal(bits(back), bits(AWKWARD))  # -0.0 keeps its sign bit
-    assert os.listdir(tmp_path) == [path.name]  # no temp file left behind
-    write_points(str(path), AWKWARD[::-1])  # overwrite in place, str path
-    assert np.array_equal(bits(read_points(str(path))), bits(AWKWARD[::-1]))
-
-
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
-@given(
-    P=arrays(
-        np.float64,
-        st.tuples(st.integers(4, 9), st.just(3)),
-        elements=st.floats(-1e100, 1e100, allow_nan=False, allow_subnormal=True),
-        unique=True,
-    )
-)
-def test_round_trip_property(P):
-    try:
-        check_points(P)
-    except InputError:
-        assume(False)
-    with tempfile.TemporaryDirectory() as d:
-        for ext in FORMATS:
-            path = os.path.join(d, "p" + ext)
-            write_points(path, P)
-            assert np.array_equal(bits(read_points(path)), bits(P)), ext
-
-
-def test_file_formats_look_right(tmp_path):
-    P = np.array(TET)
-    write_points(tmp_path / "a.csv", P)
-    assert (tmp_path / "a.csv").read_text().splitlines()[0] == "x,y,z"
-    write_points(tmp_path / "a.off", P)
-    lines = (tmp_path / "a.off").read_text().splitlines()
-    assert lines[0] == "OFF" and lines[1].split() == ["4", "0", "0"] and len(lines) == 6
-    write_points(tmp_path / "a.json", P)
-    assert json.loads((tmp_path / "a.json").read_text()) == {"points": TET}
-    write_points(tmp_path / "a.npy", P)
-    arr = np.load(tmp_path / "a.npy")
-    assert arr.dtype == np.float64 and arr.shape == (4, 3)
-
-
-def test_readers_accept_variants(tmp_path):
-    (tmp_path / "a.off").write_text(
-        "# a comment\nOFF  # header\n\n4 1 0\n0 0 0\n1 0 0  # vertex\n0 1 0\n0 0 1\n3 0 1 2\n"
-    )
-    assert np.array_equal(read_points(tmp_path / "a.off"), TET)
-    (tmp_path / "b.off").write_text("OFF 4 0 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n")
-    assert np.array_equal(read_points(tmp_path / "b.off"), TET)
-    (tmp_path / "c.csv").write_text("x, y, z\n0,0,0\n1, 0, 0\n\n0,1,0\n0,0,1\n\n")
-    assert np.array_equal(read_points(tmp_path / "c.csv"), TET)
-    (tmp_path / "d.json").write_text(json.dumps({"points": [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], "tets": []}))
-    assert np.array_equal(read_points(tmp_path / "d.json"), TET)
-    (tmp_path / "E.CSV").write_text("x,y,z\n0,0,0\n1,0,0\n0,1,0\n0,0,1\n")
-    assert np.array_equal(read_points(tmp_path / "E.CSV"), TET)
-
-
-@pytest.mark.parametrize(
-    "name, content, needles",
-    [
-        ("f.csv", "x,y,z\n0,0,0\n4,5\n", ["line 3 has 2 values, expected 3"]),
-        ("f.csv", "x,y,z\n0,0,0\n4,5,abc\n", ["line 3", "'abc' is not a number"]),
-        ("f.csv", "x,y,z\n0,0,0\n1,0,0\n0,1,0\n1,1,0\n", ["invalid points", "coplanar"]),
-        ("f.csv", "x,y,z\n0,0,0\n1,0,0\n0,1,0\n0,0,1\n1,0,0\n", ["duplicate points: 1 = 4"]),
-        ("f.csv", "x,y,z\n", ["at least 4 points, got 0"]),
-        ("f.json", "{bad", ["invalid JSON"]),
-        ("f.json", '{"points": [[0,0,0],[1,0]]}', ["point 1 has 2 values, expected 3"]),
-        ("f.json", '{"points": [[0,0,true]]}', ["point 0", "true is not a number"]),
-        ("f.json", '{"points": [[0,0,"1"]]}', ["point 0", "is not a number"]),
-        ("f.json", '{"pts": []}', ["expected"]),
-        ("f.json", '{"points": [[0,0,NaN],[1,0,0],[0,1,0],[0,0,1]]}', ["non-finite", "point 0"]),
-        ("f.off", "COFF\n4 0 0\n", ["'OFF'"]),
-        ("f.off", "OFF\n", ["counts"]),
-        ("f.off", "OFF\nfour 0 0\n", ["line 2", "counts"]),
-        ("f.off", "OFF\n5 0 0\n0 0 0\n1 0 0\n", ["5 vertices"]),
-        ("f.off", "OFF\n4 0 0\n0 0 0\n1 0 0 7\n0 1 0\n0 0 1\n", ["line 4 has 4 values, expected 3"]),
-        ("f.txt", "0 0 0\n", ["unknown extension '.txt'"]),
-        ("f", "0 0 0\n", ["unknown extension"]),
-        ("f.npy", "not numpy", ["not a .npy file"]),
-        ("f.npy", "", ["not a .npy file"]),
-    ],
-)
-def test_read_errors(tmp_path, name, content, needles):
-    path = tmp_path / name
-    path.write_text(content)
-    raises_one_line(lambda: read_points(path), repr(str(path)), *needles)
-
-
-def test_read_errors_binary_and_missing(tmp_path):
-    np.save(tmp_path / "a.npy", np.zeros((4, 2)))
-    raises_one_line(lambda: read_points(tmp_path / "a.npy"), "shape (4, 2)")
-    np.save(tmp_path / "b.npy", np.array([{}], dtype=object), allow_pickle=True)
-    raises_one_line(lambda: read_points(tmp_path / "b.npy"), "numeric")
-    np.save(tmp_path / "c.npy", np.array([["a", "b", "c"]] * 4))
-    raises_one_line(lambda: read_points(tmp_path / "c.npy"), "dtype")
-    (tmp_path / "d.csv").write_bytes(b"\xff\xfe\x00\x01")
-    raises_one_line(lambda: read_points(tmp_path / "d.csv"), "UTF-8")
-    raises_one_line(lambda: read_points(tmp_path / "missing.csv"), "cannot read points from", "no such file")
-    (tmp_path / "dir.csv").mkdir()
-    raises_one_line(lambda: read_points(tmp_path / "dir.csv"), "cannot read points from", "directory")
-
-
-def test_write_errors_leave_no_trace(tmp_path):
-    target = tmp_path / "keep.csv"
-    write_points(target, TET)
-    before = target.read_bytes()
-    raises_one_line(lambda: write_points(target, TET[:3]), "at least 4")
-    raises_one_line(lambda: write_points(target, [[0, 0, 0]] * 5), "duplicate")
-    raises_one_line(lambda: write_points(tmp_path / "x.txt", TET), "cannot write", "unknown extension")
-    raises_one_line(lambda: write_points(tmp_path / "nodir" / "x.csv", TET), "cannot write", "no such directory")
-    raises_one_line(lambda: write_points(tmp_path / "y.csv", [[np.nan, 0, 0]] * 4, check=False), "non-finite")
-    assert target.read_bytes() == before
-    assert sorted(os.listdir(tmp_path)) == ["keep.csv"]
-
-
-def test_write_unchecked_allows_degenerate_sets(tmp_path):
-    # check=False lets tests build bad input files; reading them still validates.
-    path = tmp_path / "flat.json"
-    write_points(path, [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], check=False)
-    raises_one_line(lambda: read_points(path), "invalid points", "coplanar")
-
-
-def test_generated_sets_round_trip(tmp_path):
-    for kind in GENERATORS:
-        P = generate(kind, 50, 1)
-        for ext in FORMATS:
-            path = Path(tmp_path) / f"{kind}{ext}"
-            write_points(path, P)
-            assert np.array_equal(bits(read_points(path)), bits(P))

@@ -64,20 +64,26 @@ def _text_reader(parse: Callable[[str], np.ndarray]) -> Callable[[str], tuple[np
 
 
 def _read_npy(path: str) -> tuple[np.ndarray, str]:
+    fmt = np.lib.format
     with open(path, "rb") as fh:
-        magic = fh.read(6)
-    # np.load would otherwise try to unpickle anything without the magic.
-    if magic != b"\x93NUMPY":
-        raise Malformed("not a .npy file")
-    try:
-        arr = np.load(path, allow_pickle=False)
-    except EOFError:
-        raise Malformed("truncated .npy file") from None
-    except ValueError:
-        # Object arrays (which would need pickle), corrupt headers, truncated data.
-        raise Malformed("not a plain numeric .npy array (or a truncated one)") from None
-    if not isinstance(arr, np.ndarray):
-        raise Malformed("not a single .npy array")
+        # np.load would otherwise try to unpickle anything without the magic.
+        if fh.read(6) != b"\x93NUMPY":
+            raise Malformed("not a .npy file")
+        fh.seek(0)
+        try:
+            version = fmt.read_magic(fh)
+            header = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+            header(fh)
+            start = fh.tell()
+            fh.seek(0)
+            arr = fmt.read_array(fh, allow_pickle=False)
+        except EOFError:
+            raise Malformed("truncated .npy file") from None
+        except Exception:  # noqa: BLE001 -- numpy's header parser raises what ast and tokenize raise on garbage
+            raise Malformed("not a plain numeric .npy array (a corrupt header, objects, or truncated data)") from None
+    size = os.path.getsize(path)
+    if size != start + arr.nbytes:  # np.load ignores bytes after the data: a file cut short or spliced
+        raise Malformed(f"the header describes {start + arr.nbytes} bytes, the file has {size}")
     if arr.dtype.kind not in "iuf":
         raise Malformed(f"array has dtype {arr.dtype}, expected numbers")
     if arr.ndim != 2 or arr.shape[1] != 3:
@@ -99,7 +105,9 @@ READ_FORMATS: dict[str, _Format] = {
     ".topcom": _Format("TOPCOM", False, _text_reader(text.read_topcom)),
     ".node": _Format("TetGen .node", False, _text_reader(text.read_node)),
     ".off": _Format("OFF", True, _text_reader(text.read_off)),
+    ".obj": _Format("Wavefront OBJ", True, _text_reader(text.read_obj)),
     ".stl": _Format("STL", True, meshes.read_stl),
+    ".ply": _Format("PLY", True, meshes.read_ply),
     **{ext: _Format(name, True, _meshio_reader(ext)) for ext, (_, name) in meshes.MESHIO_FORMATS.items()},
 }
 

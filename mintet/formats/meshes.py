@@ -1,4 +1,4 @@
-"""Readers of mesh files: STL (ASCII and binary), and OBJ, PLY, VTK, VTU, Gmsh and XDMF through meshio.
+"""Readers of mesh files: STL and PLY (ASCII and binary), and VTK, VTU, Gmsh and XDMF through meshio.
 
 A mesh's vertices are the points; its faces or cells are not read beyond
 what the format needs (they are only a hint, the hull is computed exactly).
@@ -6,10 +6,13 @@ Each reader returns the vertices as stored, a float64 (m, 3) array in file
 order, with every repeat still there: merging exact repeats is
 :func:`merge_repeats`' job, so that a note can say how many there were.
 
-STL is read here rather than through meshio: meshio's ASCII reader takes
-the last three tokens of any line ("vertex 1 2 3 4" would read as
-(2, 3, 4)) and cannot refuse a garbled file, and its binary check falls
-back to ASCII when the size does not match, which hides a truncated file.
+STL and PLY are read here rather than through meshio: meshio's ASCII STL
+reader takes the last three tokens of any line ("vertex 1 2 3 4" would
+read as (2, 3, 4)) and cannot refuse a garbled file, its binary check falls
+back to ASCII when the size does not match, which hides a truncated file;
+its PLY reader loops forever on a header cut short, reads a binary file
+cut at a record boundary as fewer vertices, and turns a word among ASCII
+numbers into NaN.
 """
 
 from __future__ import annotations
@@ -22,14 +25,13 @@ import warnings
 
 import numpy as np
 
+from .strict import check_ascii
 from .text import Malformed, number
 
-__all__ = ["read_stl", "read_meshio", "merge_repeats", "MESHIO_FORMATS"]
+__all__ = ["read_stl", "read_ply", "read_meshio", "merge_repeats", "MESHIO_FORMATS"]
 
 # extension -> (meshio's module name, the format's name in messages)
 MESHIO_FORMATS = {
-    ".obj": ("obj", "Wavefront OBJ"),
-    ".ply": ("ply", "PLY"),
     ".vtk": ("vtk", "legacy VTK"),
     ".vtu": ("vtu", "VTK XML (VTU)"),
     ".msh": ("gmsh", "Gmsh"),
@@ -114,11 +116,135 @@ def _read_ascii_stl(text: str) -> np.ndarray:
     return np.array(corners, dtype=np.float64).reshape(-1, 3)
 
 
+_PLY_TYPES = {
+    "char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2", "ushort": "u2",
+    "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4", "float": "f4", "float32": "f4",
+    "double": "f8", "float64": "f8",
+}
+
+
+def _ply_header(fh) -> tuple[str, list[tuple[str, int, list]]]:
+    """The PLY header: the format and the elements as (name, count, properties).
+
+    A property is (name, type) or (name, (count type, item type)) for a list.
+    """
+    def line() -> list[str]:
+        raw = fh.readline(4096)
+        if not raw:
+            raise Malformed("the header ends before 'end_header' (truncated file?)")
+        try:
+            return raw.decode("ascii").split()
+        except UnicodeDecodeError:
+            raise Malformed("the header is not ASCII text") from None
+
+    if fh.readline(8).rstrip(b"\r\n") != b"ply":
+        raise Malformed("a PLY file starts with the line 'ply'")
+    fmt = None
+    elements: list[tuple[str, int, list]] = []
+    while True:
+        toks = line()
+        if not toks or toks[0] in ("comment", "obj_info"):
+            continue
+        if toks[0] == "end_header":
+            break
+        if toks[0] == "format":
+            if len(toks) != 3 or toks[1] not in ("ascii", "binary_little_endian", "binary_big_endian") \
+                    or toks[2] != "1.0":
+                raise Malformed(f"unknown PLY format {' '.join(toks[1:])[:40]!r}")
+            fmt = toks[1]
+        elif toks[0] == "element":
+            if len(toks) != 3 or not toks[2].isdigit():
+                raise Malformed(f"expected 'element NAME COUNT', got {' '.join(toks)[:50]!r}")
+            elements.append((toks[1], int(toks[2]), []))
+        elif toks[0] == "property" and elements:
+            if len(toks) == 5 and toks[1] == "list" and toks[2] in _PLY_TYPES and toks[3] in _PLY_TYPES:
+                elements[-1][2].append((toks[4], (_PLY_TYPES[toks[2]], _PLY_TYPES[toks[3]])))
+            elif len(toks) == 3 and toks[1] in _PLY_TYPES:
+                elements[-1][2].append((toks[2], _PLY_TYPES[toks[1]]))
+            else:
+                raise Malformed(f"cannot read the property line {' '.join(toks)[:50]!r}")
+        else:
+            raise Malformed(f"unexpected header line {' '.join(toks)[:50]!r}")
+    if fmt is None:
+        raise Malformed("the header has no 'format' line")
+    return fmt, elements
+
+
+def read_ply(path: str) -> tuple[np.ndarray, str]:
+    """The x, y, z properties of a PLY file's 'vertex' element (ASCII or binary) and the encoding."""
+    with open(path, "rb") as fh:
+        fmt, elements = _ply_header(fh)
+        names = [e[0] for e in elements]
+        if "vertex" not in names:
+            raise Malformed("the header declares no 'vertex' element")
+        props = elements[names.index("vertex")][2]
+        pnames = [p[0] for p in props]
+        for axis in "xyz":
+            if pnames.count(axis) != 1 or isinstance(props[pnames.index(axis)][1], tuple):
+                raise Malformed(f"the vertex element needs one scalar property {axis!r}")
+        cols = [pnames.index(axis) for axis in "xyz"]
+        data = fh.read()
+    if fmt == "ascii":
+        return _ply_ascii(data.decode("ascii", errors="replace"), elements, names.index("vertex"), cols), "ASCII"
+    order = "<" if fmt == "binary_little_endian" else ">"
+    return _ply_binary(data, order, elements, names.index("vertex"), cols), "binary"
+
+
+def _ply_ascii(text: str, elements, vertex: int, cols: list[int]) -> np.ndarray:
+    lines = iter(line.split() for line in text.splitlines() if line.strip())
+    for k, (name, count, props) in enumerate(elements[: vertex + 1]):
+        rows = []
+        for i in range(count):
+            toks = next(lines, None)
+            if toks is None:
+                raise Malformed(f"the file ends in element {name!r} at {i} of {count} (truncated?)")
+            if k < vertex:
+                continue
+            if any(isinstance(t, tuple) for _, t in props) or len(toks) != len(props):
+                raise Malformed(f"vertex {i} has {len(toks)} values, the header declares {len(props)} properties")
+            rows.append([number(toks[c], f"vertex {i}:") for c in cols])
+    return np.array(rows, dtype=np.float64).reshape(-1, 3)
+
+
+def _ply_binary(data: bytes, order: str, elements, vertex: int, cols: list[int]) -> np.ndarray:
+    """The vertices of binary PLY data, every element walked so that the data's size must match the header."""
+    pos, out = 0, None
+    for k, (name, count, props) in enumerate(elements):
+        if all(not isinstance(t, tuple) for _, t in props):
+            dtype = np.dtype([(f"p{j}", order + t) for j, (_, t) in enumerate(props)])
+            if len(data) < pos + count * dtype.itemsize:
+                raise Malformed(f"the file ends in element {name!r}: {count} records of {dtype.itemsize} bytes "
+                                f"do not fit (truncated?)")
+            if k == vertex:
+                rec = np.frombuffer(data, dtype, count=count, offset=pos)
+                out = np.column_stack([rec[f"p{c}"] for c in cols]).astype(np.float64)
+            pos += count * dtype.itemsize
+            continue
+        if k == vertex:
+            raise Malformed("list properties on vertices are not supported")
+        for _ in range(count):  # records with lists: walked one by one
+            for _, t in props:
+                if isinstance(t, tuple):
+                    size = np.dtype(t[0]).itemsize
+                    if len(data) < pos + size:
+                        raise Malformed(f"the file ends in element {name!r} (truncated?)")
+                    items = int(np.frombuffer(data, order + t[0], count=1, offset=pos)[0])
+                    pos += size + items * np.dtype(t[1]).itemsize
+                else:
+                    pos += np.dtype(t).itemsize
+        if pos > len(data):
+            raise Malformed(f"the file ends in element {name!r} (truncated?)")
+    if pos != len(data):
+        raise Malformed(f"{len(data) - pos} bytes follow the last element the header declares")
+    return out
+
+
 def read_meshio(path: str, ext: str) -> np.ndarray:
     """The points of a mesh file as meshio reads them, in file order, as exact doubles."""
     import meshio
 
     module, name = MESHIO_FORMATS[ext]
+    check_ascii(path, ext)
     reader = getattr(meshio, module)
     # meshio reports some problems by printing (and one path exits); the message
     # the user sees is the one line below.  Any exception is a malformed file:
@@ -143,12 +269,8 @@ def _exact_doubles(points, name: str) -> np.ndarray:
     P = np.asarray(points)
     if P.size == 0:
         return np.zeros((0, 3))
-    if P.ndim != 2 or P.shape[1] not in (2, 3, 4):
+    if P.ndim != 2 or P.shape[1] not in (2, 3):
         raise Malformed(f"the {name} file's points have shape {P.shape}, expected (n, 3)")
-    if P.shape[1] == 4:  # OBJ's optional weight w: accepted only as the default 1
-        if not (P[:, 3] == 1).all():
-            raise Malformed(f"a vertex has weight w = {P[P[:, 3] != 1][0, 3]!r}; only w = 1 is supported")
-        P = P[:, :3]
     if P.shape[1] != 3:
         raise Malformed(f"the {name} file's points are {P.shape[1]}-dimensional, expected 3")
     if P.dtype.kind in "iu":

@@ -1,13 +1,14 @@
-"""Readers of the plain-text point formats: CSV, OFF, mintet and polymake JSON, TOPCOM, TetGen .node.
+"""Readers of the plain-text point formats: CSV, OFF, OBJ, mintet and polymake JSON, TOPCOM, TetGen .node.
 
 Each reader takes the file's text and returns the coordinates it states as
 a float64 (m, 3) array, unvalidated (NaN, repeats and degeneracy are
 :func:`mintet.points.check_points`' business), or raises :class:`Malformed`
 with a message naming the line or the point.  A number is a decimal
-literal (read to the nearest double, as every float format means it), or,
-where the format has them, an exact integer or rational p/q; an exact
-value that no double equals is refused rather than rounded, since the
-geometry is decided exactly on the doubles.
+literal as C's strtod reads it (to the nearest double, as every float
+format means it; nothing else, so "1e", "1_0" or "0x1f" are refused).  The
+exact formats (TOPCOM, polymake) state rationals: one that no double
+equals is refused rather than rounded, since the geometry is decided
+exactly on the doubles.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from fractions import Fraction
 
 import numpy as np
 
-__all__ = ["Malformed", "number", "read_csv", "read_off", "read_json", "read_topcom", "read_node"]
+__all__ = ["Malformed", "number", "is_number", "read_csv", "read_off", "read_obj", "read_json", "read_topcom", "read_node"]
 
 
 class Malformed(Exception):
@@ -41,18 +42,16 @@ def _exact(q: Fraction, what: str) -> float:
     return x
 
 
-def number(tok: str, what: str, rational: bool = False) -> float:
-    """The double a token states: a decimal literal, an integer (exact), or with ``rational`` p/q (exact)."""
+def is_number(tok: str) -> bool:
+    """Is ``tok`` a decimal literal (including inf and nan)?"""
+    return _DECIMAL.fullmatch(tok) is not None
+
+
+def number(tok: str, what: str) -> float:
+    """The double a decimal literal states (inf / nan pass: check_points names them)."""
     tok = tok.strip()
-    if _INTEGER.fullmatch(tok):
-        return _exact(Fraction(int(tok)), f"{what} {tok[:30]}")
     if _DECIMAL.fullmatch(tok):
-        return float(tok)  # inf / nan pass: check_points names them
-    m = _RATIONAL.fullmatch(tok) if rational else None
-    if m:
-        if int(m.group(2)) == 0:
-            raise Malformed(f"{what} {tok[:30]} divides by zero")
-        return _exact(Fraction(int(m.group(1)), int(m.group(2))), f"{what} {tok[:30]}")
+        return float(tok)
     raise Malformed(f"{what} {tok[:40]!r} is not a number")
 
 
@@ -112,6 +111,41 @@ def read_off(text: str) -> np.ndarray:
     return _array([_row(toks, line_no) for line_no, toks in rest[:nv]])
 
 
+# Every statement of the OBJ specification (Wavefront's appendix B1).
+_OBJ_STATEMENTS = frozenset(
+    "v vt vn vp cstype deg bmat step p l f curv curv2 surf parm trim hole scrv sp end con g s mg o bevel "
+    "c_interp d_interp lod usemtl mtllib shadow_obj trace_obj ctech stech".split())
+
+
+def read_obj(text: str) -> np.ndarray:
+    """The vertices ('v x y z', with an optional weight w = 1 or an r g b colour) of a Wavefront OBJ file.
+
+    Read here rather than through meshio, whose reader takes Python's float()
+    (so "1_0" reads as 10) and skips any line it does not know.  Statements
+    other than 'v' are not read, but one the OBJ specification does not have
+    is refused: it may be a vertex line gone wrong.
+    """
+    rows = []
+    for line_no, toks in _token_lines(text):
+        word = toks[0]
+        if word != "v":
+            if word not in _OBJ_STATEMENTS:
+                raise Malformed(f"line {line_no}: {word[:30]!r} is not an OBJ statement")
+            continue
+        values = toks[1:]
+        if len(values) == 4:
+            w = number(values[3], f"line {line_no}: weight")
+            if w != 1:
+                raise Malformed(f"line {line_no}: vertex weight w = {values[3][:20]}; only w = 1 is supported")
+        elif len(values) == 6:  # the common extension 'v x y z r g b'
+            for v in values[3:]:
+                number(v, f"line {line_no}: colour")
+        elif len(values) != 3:
+            raise Malformed(f"line {line_no}: a vertex has {len(values)} values, expected x y z")
+        rows.append([number(v, f"line {line_no}:") for v in values[:3]])
+    return _array(rows)
+
+
 def read_node(text: str) -> np.ndarray:
     """TetGen's .node: a line 'points 3 attributes markers', then 'index x y z [attributes] [marker]'."""
     lines = _token_lines(text)
@@ -168,10 +202,13 @@ def _fraction(v, what: str) -> Fraction:
 
 
 def _json_number(v, what: str) -> float:
-    """A coordinate of mintet's JSON: a JSON number (an integer exactly; NaN is check_points' to name)."""
+    """A coordinate of mintet's JSON: a JSON number (NaN is check_points' to name)."""
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise Malformed(f"{what}: {json.dumps(v)[:40]} is not a number")
-    return v if isinstance(v, float) else _exact(Fraction(v), f"{what}: {str(v)[:30]}")
+    try:
+        return float(v)
+    except OverflowError:  # a huge JSON integer
+        raise Malformed(f"{what}: a coordinate is too large for a double") from None
 
 
 def _dehomogenize(rows: list[list[Fraction]], what: str) -> np.ndarray:

@@ -1,0 +1,134 @@
+"""Strict checks of the ASCII point data that meshio parses loosely, run before meshio reads a file.
+
+meshio reads the numbers of ASCII VTK, VTU, Gmsh and XDMF files with
+numpy's text parsing, which takes "1e" as 1 and reads coordinates as one
+stream, so that a node line with an extra value shifts every point after
+it.  Each check below finds the point block of its format, requires every
+token in it to be a decimal literal, their number to be exactly three per
+point (per line where the format has lines), and raises Malformed
+otherwise; a binary encoding is left to meshio, whose reads of it are
+sized by the header.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+from .text import Malformed, is_number
+
+__all__ = ["check_ascii"]
+
+
+def _numbers(tokens: list[str], what: str) -> None:
+    for t in tokens:
+        if not is_number(t):
+            raise Malformed(f"{what}: {t[:40]!r} is not a number")
+
+
+def _count(tok: str, what: str) -> int:
+    if not tok.isdigit():
+        raise Malformed(f"{what}: expected a count, got {tok[:40]!r}")
+    return int(tok)
+
+
+def _vtk(data: bytes) -> None:
+    lines = data.split(b"\n", 4)
+    if len(lines) < 4 or lines[2].strip().upper() != b"ASCII":
+        return
+    text = data.decode("ascii", errors="replace")
+    toks = text.split()
+    try:
+        k = toks.index("POINTS")
+    except ValueError:
+        return  # meshio says what is missing
+    n = _count(toks[k + 1] if k + 1 < len(toks) else "", "POINTS")
+    block = toks[k + 3: k + 3 + 3 * n]
+    if len(block) < 3 * n:
+        raise Malformed(f"POINTS announces {n} points, the file ends after {len(block)} numbers (truncated?)")
+    _numbers(block, "POINTS")
+    after = toks[k + 3 + 3 * n: k + 4 + 3 * n]
+    if after and is_number(after[0]):
+        raise Malformed(f"POINTS announces {n} points but more numbers follow them")
+
+
+def _gmsh(data: bytes) -> None:
+    text = data.decode("ascii", errors="replace")
+    lines = [line.split() for line in text.splitlines()]
+    try:
+        fmt = lines.index(["$MeshFormat"])
+        start = lines.index(["$Nodes"])
+        end = lines.index(["$EndNodes"])
+    except ValueError:
+        return
+    head = lines[fmt + 1] if fmt + 1 < len(lines) else []
+    if len(head) < 2 or head[1] != "0" or not (start < end):
+        return  # binary (file-type 1), or a layout meshio will refuse
+    body = lines[start + 1:end]
+    if head[0].startswith("2"):
+        n = _count((body[0] if body else [""])[0], "$Nodes")
+        rows = body[1:]
+        if len(rows) != n or any(len(r) != 4 for r in rows):
+            raise Malformed(f"$Nodes announces {n} nodes of 'tag x y z', the section has other lines")
+        for r in rows:
+            _numbers(r, "$Nodes")
+        return
+    it = iter(body)
+    header = next(it, [])
+    if len(header) != 4:
+        raise Malformed("$Nodes: expected 'blocks nodes min-tag max-tag'")
+    for _ in range(_count(header[0], "$Nodes")):
+        block = next(it, [])
+        if len(block) != 4:
+            raise Malformed("$Nodes: expected 'dimension entity parametric nodes' for an entity block")
+        m = _count(block[3], "$Nodes")
+        width = 3 + (int(block[0]) if block[2] == "1" and block[0].isdigit() else 0)
+        tags = [next(it, None) for _ in range(m)]
+        coords = [next(it, None) for _ in range(m)]
+        if any(t is None or len(t) != 1 for t in tags) or any(c is None or len(c) != width for c in coords):
+            raise Malformed(f"$Nodes: a block of {m} nodes needs {m} tag lines and {m} lines of {width} coordinates")
+        for c in coords:
+            _numbers(c, "$Nodes")
+    if next(it, None) is not None:
+        raise Malformed("$Nodes: lines after the last node block")
+
+
+def _xml_points(path: str, find, what: str) -> None:
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, UnicodeDecodeError, ValueError) as e:
+        raise Malformed(f"not well-formed XML ({' '.join(str(e).split())[:80]})") from None
+    hit = find(root)
+    if hit is None:
+        return
+    item, n = hit
+    toks = (item.text or "").split()
+    _numbers(toks, what)
+    if n is not None and len(toks) != 3 * n:
+        raise Malformed(f"{what}: {len(toks)} numbers for {n} points")
+
+
+def _vtu(root):
+    piece = root.find("./UnstructuredGrid/Piece")
+    item = root.find("./UnstructuredGrid/Piece/Points/DataArray")
+    if piece is None or item is None or item.get("format") != "ascii":
+        return None
+    n = piece.get("NumberOfPoints", "")
+    return item, int(n) if n.isdigit() else None
+
+
+def _xdmf(root):
+    item = root.find(".//Geometry/DataItem")
+    if item is None or item.get("Format", "XML") != "XML":
+        return None
+    dims = (item.get("Dimensions") or "").split()
+    return item, int(dims[0]) if len(dims) == 2 and dims[0].isdigit() and dims[1] == "3" else None
+
+
+def check_ascii(path: str, ext: str) -> None:
+    """Raise Malformed unless the ASCII point block of the file (if it has one) is strictly numbers, 3 per point."""
+    if ext in (".vtu", ".xdmf"):
+        _xml_points(path, _vtu if ext == ".vtu" else _xdmf, "Points" if ext == ".vtu" else "Geometry")
+        return
+    with open(path, "rb") as fh:
+        data = fh.read()
+    (_vtk if ext == ".vtk" else _gmsh)(data)
