@@ -11,7 +11,7 @@ import meshio
 import numpy as np
 
 from mintet.initializers import pulling
-from mintet.points import sphere
+from mintet.points import sphere, write_points
 from mintet.problem import prepare
 from mintet.results import result_dict, write_json
 from report_rows import run_main
@@ -72,3 +72,40 @@ def test_show_needs_nothing_from_the_island_layer(tmp_path):
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "p.png").stat().st_size > 5000
+
+
+def test_show_writes_tetgen_node_and_ele_that_tetgen_and_meshio_read(tmp_path, capsys):
+    problem = prepare(sphere(11, 2))
+    T = pulling(problem)
+    res = tmp_path / "r.json"
+    write_json(res, result_dict(T, "pulling"))
+    for name in ("m.node", "k.ele"):  # either extension writes the pair
+        assert run_main(["show", str(res), "-o", str(tmp_path / "p.png"), "--mesh", str(tmp_path / name)]) == 0
+        stem = tmp_path / name.split(".")[0]
+        assert capsys.readouterr().out.rstrip().endswith(f"and {stem}.node + {stem}.ele")
+        node = (stem.with_suffix(".node")).read_text().splitlines()
+        assert node[1] == "11 3 0 0" and node[2].split()[0] == "0"  # no attributes, no markers, numbered from 0
+        m = meshio.read(stem.with_suffix(".node"))
+        assert np.array_equal(m.points, problem.points)
+        cells = m.cells[0].data
+        assert [sorted(c) for c in cells.tolist()] == [sorted(t) for t in T.tet_array().tolist()]
+        assert all(_volume6(problem.points, c) > 0 for c in cells.tolist())  # TetGen's order is VTK's
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["k.ele", "k.node", "m.ele", "m.node", "p.png", "r.json"]
+
+
+def test_show_draws_a_hull_result_on_its_corners_and_exports_every_input_point(tmp_path, capsys):
+    P = np.vstack([sphere(12, 4), [[0.05, 0.0, -0.02]]])  # point 12 inside
+    pts, res = tmp_path / "p.csv", tmp_path / "r.json"
+    write_points(pts, P)
+    assert run_main(["baseline", str(pts), "--hull", "-o", str(res)]) == 0
+    capsys.readouterr()
+    assert run_main(["show", str(res), "-o", str(tmp_path / "p.png"), "--mesh", str(tmp_path / "m.vtu")]) == 0
+    assert "n=12 " in capsys.readouterr().out
+    m = meshio.read(tmp_path / "m.vtu")
+    data = json.loads(res.read_text())
+    assert np.array_equal(m.points, P) and [sorted(c) for c in m.cells[0].data.tolist()] == \
+        [sorted(t) for t in data["tets"]]
+    data["corners"] = data["corners"][:-1]  # a result whose corners are not its points' hull corners
+    res.write_text(json.dumps(data))
+    assert run_main(["show", str(res), "-o", str(tmp_path / "q.png")]) == 2
+    assert "'corners' are not the corners" in capsys.readouterr().err

@@ -1,0 +1,155 @@
+"""The library: mintet.tetrahedralize / load_points / verify / hull_corners, their docstrings and README's example.
+
+Also what the package promises around them: ``import mintet`` stays cheap, the
+``py.typed`` marker ships, ``mintet --version`` and the result JSON's
+``mintet_version`` and ``points_sha256``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import doctest
+import hashlib
+import importlib
+import io
+import json
+import re
+import struct
+import subprocess
+import sys
+from fractions import Fraction
+from importlib.metadata import version
+from importlib.resources import files
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import mintet
+from mintet.certificate import check
+from mintet.points import sphere, stacked, write_points
+from mintet.problem import prepare
+from mintet.solids import solid
+from report_rows import run_main
+from test_points import raises_one_line
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def _volume6(P, tet) -> Fraction:
+    p0, p1, p2, p3 = ([Fraction(float(x)) for x in P[i]] for i in tet)
+    u, v, w = ([a - b for a, b in zip(q, p0)] for q in (p1, p2, p3))
+    return u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) + u[2] * (v[0] * w[1] - v[1] * w[0])
+
+
+def test_readme_library_example_runs_and_prints_what_it_says(tmp_path, monkeypatch):
+    text = README.read_text()
+    section = text[text.index("## Use it as a library"):text.index("## Commands")]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    P = solid("icosahedron").astype(np.float32)  # the example's part.stl: a binary STL, each corner repeated
+    F = prepare(P.astype(np.float64)).hull.facets
+    body = b"".join(b"\0" * 12 + P[f].astype("<f4").tobytes() + b"\0\0" for f in F)
+    (tmp_path / "part.stl").write_bytes(b"\0" * 80 + struct.pack("<I", len(F)) + body)
+    monkeypatch.chdir(tmp_path)
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        exec(compile(code, "README.md", "exec"), {})
+    lines = out.getvalue().splitlines()
+    assert lines[:3] == ["5 True", "(5, 4) int64", "True"]
+    assert lines[3].startswith("TetrahedralizeResult(n=12, tetrahedra=15, internal_edges=6, proven optimal")
+
+
+@pytest.mark.parametrize("module", ["mintet", "mintet.api", "mintet.formats", "mintet.corners"])
+def test_docstring_examples_run(module):
+    result = doctest.testmod(importlib.import_module(module), optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0 and result.failed == 0
+
+
+def test_import_mintet_loads_nothing_heavy():
+    code = ("import sys, mintet; heavy = sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('numpy', 'scipy', 'ray', 'meshio', 'pandas') or m.startswith('mintet.') and m != 'mintet.errors'); "
+            "print(heavy); assert mintet.InputError.__module__ == 'mintet.errors'")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]"
+    assert set(mintet.__all__) <= set(dir(mintet))
+    with pytest.raises(AttributeError):
+        mintet.no_such_thing  # noqa: B018
+
+
+def test_package_ships_its_typing_marker_and_says_its_version(capsys):
+    assert files("mintet").joinpath("py.typed").is_file()
+    assert mintet.__version__ == version("mintet")
+    assert run_main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"mintet, version {version('mintet')}"
+
+
+def test_tetrahedralize_gives_positive_verified_proven_tets_with_a_certificate_that_checks():
+    P = sphere(14, 5)
+    r = mintet.tetrahedralize(P, seed=3)
+    assert r.tets.dtype == np.int64 and r.tets.shape == (r.tetrahedra, 4)
+    assert all(_volume6(P, t) > 0 for t in r.tets.tolist())  # positively oriented, exactly
+    assert mintet.verify(P, r.tets) and np.array_equal(r.points, P)
+    assert r.tetrahedra == r.internal_edges + len(P) - 3  # Euler
+    assert r.proven and r.lower_bound == r.tetrahedra
+    c = check(P, r.certificate, r.tetrahedra)
+    assert c.ok and c.lower_bound == r.lower_bound
+    assert repr(r) == (f"TetrahedralizeResult(n=14, tetrahedra={r.tetrahedra}, internal_edges={r.internal_edges}, "
+                       "proven optimal, method='memetic', seed=3)")
+    again = mintet.tetrahedralize(P, seed=3, prove="no")
+    assert np.array_equal(again.tets, r.tets)  # the same seed, the same tets; the proof does not change them here
+    assert again.lower_bound is None and again.certificate is None and not again.proven
+    assert "no proof attempted" in repr(again)
+
+
+def test_tetrahedralize_methods_euler_and_bad_input():
+    S = stacked(9, 2)
+    r = mintet.tetrahedralize(S, prove="no")  # no internal edge: Euler proves it without the solver
+    assert r.internal_edges == 0 and r.lower_bound == 6 and r.proven and r.certificate is None
+    ga = mintet.tetrahedralize(sphere(10, 1), method="ga", prove=False)
+    assert ga.method == "ga" and mintet.verify(sphere(10, 1), ga.tets)
+    inside = np.vstack([solid("cube"), [[0.5, 0.5, 0.5]]])
+    raises_one_line(lambda: mintet.tetrahedralize(inside), "8 are not in convex position")
+    raises_one_line(lambda: mintet.tetrahedralize(S, method="annealing"), "unknown method 'annealing'")
+    raises_one_line(lambda: mintet.tetrahedralize(S, prove="maybe"), "prove must be")
+    raises_one_line(lambda: mintet.tetrahedralize(S, method="ga", seconds=1.0), "seconds", "not of 'ga'")
+    raises_one_line(lambda: mintet.tetrahedralize(S, seed=1.5), "seed must be an integer")
+    raises_one_line(lambda: mintet.tetrahedralize([[0, 0, 0]] * 4), "duplicate points")
+    corners = mintet.hull_corners(inside)
+    assert corners.tolist() == list(range(8))
+    assert mintet.tetrahedralize(inside[corners]).tetrahedra == 5
+
+
+def test_verify_says_why_and_refuses_bad_points():
+    cube = solid("cube")
+    good = mintet.tetrahedralize(cube).tets
+    assert mintet.verify(cube, good).ok and mintet.verify(cube, good.tolist()).reason == ""
+    assert mintet.verify(cube, good[:-1]).reason.endswith("(a gap)")
+    assert mintet.verify(cube, [[0, 1, 2]]).reason == "tets must be a list of 4 indices each, got shape (1, 3)"
+    assert mintet.verify(cube, [[0, 1, 2, 99]]).reason == "a tet refers to a point index outside 0..7"
+    raises_one_line(lambda: mintet.verify(cube[:3], good), "at least 4 points")
+
+
+def test_load_points_reads_every_format_like_read_points(tmp_path):
+    P = sphere(9, 2)
+    for ext in (".csv", ".npy", ".json", ".off"):
+        write_points(tmp_path / f"p{ext}", P)
+        assert np.array_equal(mintet.load_points(tmp_path / f"p{ext}"), P)
+    raises_one_line(lambda: mintet.load_points(tmp_path / "p.txt"), "unknown extension '.txt'")
+
+
+def test_result_json_carries_the_version_and_the_hash_of_its_points(tmp_path, capsys):
+    pts, res = tmp_path / "s.csv", tmp_path / "r.json"
+    write_points(pts, sphere(10, 3))
+    assert run_main(["baseline", str(pts), "-o", str(res)]) == 0
+    data = json.loads(res.read_text())
+    assert data["mintet_version"] == version("mintet")
+    # The documented bytes: every point's x, y, z as little-endian doubles, point after point.
+    raw = b"".join(struct.pack("<ddd", *p) for p in data["points"])
+    assert data["points_sha256"] == hashlib.sha256(raw).hexdigest()
+    assert run_main(["verify", str(pts), str(res)]) == 0
+    capsys.readouterr()
+    data["points_sha256"] = "0" * 64
+    res.write_text(json.dumps(data))
+    assert run_main(["verify", str(pts), str(res)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "'points_sha256' is not the hash of its points" in err

@@ -1,0 +1,238 @@
+"""Fuzzed readers: truncated, garbled, empty, huge-number, NaN, wrong-dimension and mixed-type files.
+
+One hypothesis test per reader (and encoding).  A clean file is written (by
+meshio for the mesh formats, by hand otherwise) with one coordinate set to
+a sentinel; the mutation replaces that coordinate's token by an overflowing
+number, a NaN, an extra or a missing value or a word (its bytes, in binary
+files), or truncates, garbles or empties the file.  Every outcome is either
+an InputError of one line (and, through the command line, one error line
+and exit status 2) or points that differ from the clean file's by no more
+than the mutation can have changed: a truncated binary file or a replaced
+coordinate never reads.  A reader that hangs fails after 20 s.
+
+MINTET_FUZZ=N runs N examples per reader (default 8, a few seconds in all);
+the report's longer run used MINTET_FUZZ=400.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import os
+import signal
+import struct
+import tempfile
+from fractions import Fraction
+
+import meshio
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from mintet.cli.main import main
+from mintet.errors import InputError
+from mintet.formats import load
+from mintet.points import sphere
+
+EXAMPLES = int(os.environ.get("MINTET_FUZZ", "8"))
+SENTINEL = 0.7109375  # 91/128: exact in float32, short in every text form, in no sphere set
+
+
+def _tris(n: int) -> np.ndarray:
+    return np.array([[i, (i + 1) % n, (i + 2) % n] for i in range(n)], dtype=np.int64)
+
+
+def _meshio(fmt: str, ext: str, **options):
+    def write(P: np.ndarray) -> bytes:
+        with tempfile.TemporaryDirectory() as d, contextlib.redirect_stderr(io.StringIO()):
+            path = os.path.join(d, "m" + ext)
+            meshio.write(path, meshio.Mesh(P, [("triangle", _tris(len(P)))]), file_format=fmt, **options)
+            with open(path, "rb") as fh:
+                return fh.read()
+    return write
+
+
+def _rows(fmt: str, P: np.ndarray) -> str:
+    return "".join(fmt.format(k, *r) for k, r in enumerate(P.tolist()))
+
+
+def _npy(P: np.ndarray) -> bytes:
+    buf = io.BytesIO()
+    np.save(buf, P)
+    return buf.getvalue()
+
+
+def _stl_ascii(P: np.ndarray) -> bytes:
+    facets = "".join("facet normal 0 0 1\n outer loop\n" + _rows("  vertex {1!r} {2!r} {3!r}\n", P[t])
+                     + " endloop\nendfacet\n" for t in _tris(len(P)))
+    return f"solid fuzz\n{facets}endsolid fuzz\n".encode()
+
+
+def _stl_binary(P: np.ndarray) -> bytes:
+    T = _tris(len(P))
+    rec = np.zeros(len(T), dtype=[("n", "<f4", (3,)), ("c", "<f4", (3, 3)), ("a", "<u2")])
+    rec["c"] = P[T]
+    return b"\0" * 80 + struct.pack("<I", len(T)) + rec.tobytes()
+
+
+def _exact(P: np.ndarray, w: str) -> list[list[str]]:
+    return [[str(Fraction(x)) for x in r] + [w] for r in P.tolist()]
+
+
+# reader -> (extension, writer, binary)
+WRITERS = {
+    "csv": (".csv", lambda P: ("x,y,z\n" + _rows("{1!r},{2!r},{3!r}\n", P)).encode(), False),
+    "json": (".json", lambda P: json.dumps({"points": P.tolist()}).encode(), False),
+    "polymake": (".json", lambda P: json.dumps({"_type": "polytope::Polytope<Rational>",
+                                                "VERTICES": [[r[-1]] + r[:-1] for r in _exact(P, "1")]}).encode(), False),
+    "topcom": (".topcom", lambda P: ("[" + ",".join("[" + ",".join(r) + "]" for r in _exact(P, "1")) + "]\n").encode(),
+               False),
+    "node": (".node", lambda P: (f"{len(P)} 3 0 0\n" + _rows("{0} {1!r} {2!r} {3!r}\n", P)).encode(), False),
+    "npy": (".npy", _npy, True),
+    "off": (".off", lambda P: (f"OFF\n{len(P)} 0 0\n" + _rows("{1!r} {2!r} {3!r}\n", P)).encode(), False),
+    "obj": (".obj", _meshio("obj", ".obj"), False),
+    "stl-ascii": (".stl", _stl_ascii, False),
+    "stl-binary": (".stl", _stl_binary, True),
+    "ply-ascii": (".ply", _meshio("ply", ".ply", binary=False), False),
+    "ply-binary": (".ply", _meshio("ply", ".ply"), True),
+    "vtk-ascii": (".vtk", _meshio("vtk", ".vtk", binary=False), False),
+    "vtk-binary": (".vtk", _meshio("vtk", ".vtk"), True),
+    "vtu-ascii": (".vtu", _meshio("vtu", ".vtu", binary=False), False),
+    "vtu-binary": (".vtu", _meshio("vtu", ".vtu"), True),
+    "msh-ascii": (".msh", _meshio("gmsh", ".msh", binary=False), False),
+    "msh-binary": (".msh", _meshio("gmsh", ".msh"), True),
+    "xdmf": (".xdmf", _meshio("xdmf", ".xdmf", data_format="XML"), False),
+}
+
+# Replacements of the sentinel's token: each makes the file wrong, so it must not read.
+TOKENS = {
+    "huge": ["1e999", "-1e400", "1" + "0" * 400, "1e309"],
+    "nan": ["nan", "NaN", "-nan"],
+    "wrong-dimension": ["0.25 0.25", ""],
+    "mixed-type": ["abc", "true", "null", "0x1F", "1_0", "--1", "1..2", '"1"', "1e", "[1]", "{}"],
+}
+KINDS = ["truncated", "garbled", "empty", *TOKENS, "inserted"]
+
+
+def _sentinel_text(data: bytes) -> bytes | None:
+    for form in (repr(SENTINEL), f"{SENTINEL:.16e}", f"{SENTINEL:e}", str(Fraction(SENTINEL)), f"{SENTINEL:.11e}"):
+        if form.encode() in data:
+            return form.encode()
+    return None
+
+
+def _sentinel_bytes(data: bytes) -> tuple[bytes, str] | None:
+    for code in ("<d", ">d", "<f", ">f"):
+        if struct.pack(code, SENTINEL) in data:
+            return struct.pack(code, SENTINEL), code
+    return None
+
+
+def mutate(data: bytes, binary: bool, kind: str, draw) -> tuple[bytes, bool]:
+    """(mutated data, whether it must be refused)."""
+    if kind == "empty":
+        return b"", True
+    if kind == "truncated":
+        return data[: draw(st.integers(0, len(data) - 1))], False
+    if kind in ("garbled", "inserted") or (binary and kind in ("wrong-dimension", "mixed-type")):
+        i = draw(st.integers(0, len(data) - 1))
+        junk = draw(st.binary(min_size=1, max_size=8))
+        if kind == "inserted" and not binary:  # binary data shifted by a byte is other data, not an error
+            return data[:i] + junk[:1] + data[i:], False
+        return data[:i] + junk + data[i + len(junk):], False
+    if binary:
+        found = _sentinel_bytes(data)
+        if found is None:
+            return data, False
+        old, code = found
+        value = float("nan") if kind == "nan" else float("inf")
+        return data.replace(old, struct.pack(code, value), 1), True
+    old = _sentinel_text(data)
+    assert old is not None, "every text writer writes the sentinel in one of the known forms"
+    return data.replace(old, draw(st.sampled_from(TOKENS[kind])).encode(), 1), True
+
+
+class _Hang(BaseException):
+    """Raised by the alarm: not an Exception, so no reader's catch-all can swallow it."""
+
+
+@contextlib.contextmanager
+def _deadline(seconds: int):
+    def ring(*_):
+        raise _Hang()
+
+    old = signal.signal(signal.SIGALRM, ring)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def _cli(path: str) -> tuple[int, str]:
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            main(["baseline", path])
+            code = 0
+        except SystemExit as exc:
+            code = int(exc.code or 0)
+    return code, err.getvalue()
+
+
+def _one_error_line(err: str) -> bool:
+    """stderr holds one error line, after any notes (a mesh's merged repeats)."""
+    lines = err.splitlines()
+    return (len(lines) >= 1 and lines[-1].startswith("mintet: error: ") and "Traceback" not in err
+            and all(line.startswith("mintet: note: ") for line in lines[:-1]))
+
+
+def _row_set(P: np.ndarray) -> set:
+    return set(map(tuple, P.tolist()))
+
+
+@pytest.mark.parametrize("reader", list(WRITERS))
+def test_fuzzed_files_give_one_error_line_or_what_the_file_says(reader, tmp_path):
+    ext, write, binary = WRITERS[reader]
+    kinds = [k for k in KINDS if not (binary and k == "inserted")]
+
+    @settings(max_examples=EXAMPLES, deadline=None, database=None,
+              suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+    @given(n=st.integers(4, 10), seed=st.integers(0, 2**16), at=st.integers(0, 29), kind=st.sampled_from(kinds),
+           data=st.data())
+    def run(n, seed, at, kind, data):
+        P = sphere(n, seed).astype(np.float32).astype(np.float64)  # STL stores float32: the same points everywhere
+        P[at % n, at % 3] = SENTINEL
+        clean = write(P)
+        path = str(tmp_path / ("f" + ext))
+        with open(path, "wb") as fh:
+            fh.write(clean)
+        reference = load(path).points
+        bad, must_refuse = mutate(clean, binary, kind, data.draw)
+        with open(path, "wb") as fh:
+            fh.write(bad)
+        with _deadline(20):
+            try:
+                got = load(path).points
+            except InputError as exc:
+                msg = str(exc)
+                assert msg and "\n" not in msg and path in msg, msg
+                got = None
+            code, err = _cli(path)
+        if got is None:
+            assert code == 2 and _one_error_line(err), err
+            return
+        assert not must_refuse, f"{kind}: read {len(got)} points from a file that is wrong"
+        assert code in (0, 2) and "Traceback" not in err
+        if code == 2:  # the points read, but are not in convex position: one error line all the same
+            assert _one_error_line(err), err
+        foreign = _row_set(got) - _row_set(reference)
+        # a garbled run of up to 8 bytes spans at most 3 coordinates (binary wrong-dimension and mixed-type
+        # files are garbled too: their layout has no tokens to replace)
+        allowed = {"truncated": 0 if binary else 1, "inserted": 1}.get(kind, 3)
+        assert len(foreign) <= allowed, f"{kind}: {len(foreign)} points the clean file does not have"
+
+    run()
