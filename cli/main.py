@@ -9,10 +9,16 @@ from __future__ import annotations
 import sys
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import click
 
 from mintet.errors import InputError
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from mintet.problem import Problem
 
 EXIT_INVALID = 1
 EXIT_INPUT = 2
@@ -28,9 +34,9 @@ def cli() -> None:
 class _Input:
     """The problem a command works on and, after ``--hull`` dropped points, how it maps to the input."""
 
-    problem: object  # mintet.problem.Problem
-    points: object = None  # the input's points (only when corners is set)
-    corners: object = None  # the input's indices of problem.points, or None when they are the input
+    problem: Problem
+    points: np.ndarray | None = None  # the input's points (only when corners is set)
+    corners: np.ndarray | None = None  # the input's indices of problem.points, or None when they are the input
 
     def mapping(self) -> dict:
         """result_dict's and read_result_file's keywords: results hold the input's points and indices."""

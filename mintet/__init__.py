@@ -10,7 +10,15 @@ stays cheap: no numpy, no island model, no Ray until they are needed.
 ARCHITECTURE.md maps the packages.
 """
 
+from typing import TYPE_CHECKING
+
 from mintet.errors import InputError
+
+if TYPE_CHECKING:  # what type checkers see of the lazy attributes below
+    from mintet.api import TetrahedralizeResult, load_points, tetrahedralize, verify  # noqa: F401
+    from mintet.corners import hull_corners  # noqa: F401
+
+    __version__: str
 
 __all__ = ["tetrahedralize", "TetrahedralizeResult", "load_points", "verify", "hull_corners", "InputError",
            "__version__"]

@@ -9,12 +9,18 @@ Bad input raises :class:`mintet.InputError` with a one-line message.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from mintet.errors import InputError
 from mintet.formats import read_points
+
+if TYPE_CHECKING:
+    from mintet.tetra import Verdict
 
 __all__ = ["tetrahedralize", "TetrahedralizeResult", "load_points", "verify"]
 
@@ -61,7 +67,7 @@ class TetrahedralizeResult:
                 f"internal_edges={self.internal_edges}, {bound}, method={self.method!r}, seed={self.seed})")
 
 
-def tetrahedralize(points, *, method: str = "memetic", seconds: float | None = None, seed: int = 0,
+def tetrahedralize(points: ArrayLike, *, method: str = "memetic", seconds: float | None = None, seed: int = 0,
                    prove: str | bool = "auto") -> TetrahedralizeResult:
     """A tetrahedralization of the convex hull of ``points`` with few tetrahedra, using only those points.
 
@@ -138,7 +144,7 @@ def _certificate_json(problem, cert) -> dict:
     return certificate_json(problem, cert)
 
 
-def load_points(path) -> np.ndarray:
+def load_points(path: str | os.PathLike) -> np.ndarray:
     """The (n, 3) float64 points of a file in any format mintet reads (by extension), validated.
 
     Meshes (.obj, .stl, .ply, .off, .vtk, .vtu, .msh, .xdmf) give their vertices,
@@ -155,7 +161,7 @@ def load_points(path) -> np.ndarray:
     return read_points(path)
 
 
-def verify(points, tets):
+def verify(points: ArrayLike, tets: ArrayLike) -> "Verdict":
     """The exact verdict on whether ``tets`` tetrahedralize the hull of ``points``: truthy, or falsy with a reason.
 
     Checked as ``mintet verify`` does: no degenerate tet, every face a hull

@@ -15,6 +15,7 @@ construction that skips every point inside or on the current hull.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import InputError
 from .hull import convex_hull
@@ -24,7 +25,7 @@ from .predicates import orient3d_signs, plane_signs
 __all__ = ["hull_corners"]
 
 
-def hull_corners(points) -> np.ndarray:
+def hull_corners(points: ArrayLike) -> np.ndarray:
     """Sorted int64 indices of the points that are corners (vertices) of their convex hull, exactly.
 
     ``points`` must pass :func:`mintet.points.check_points` (distinct, not

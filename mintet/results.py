@@ -37,7 +37,7 @@ def mintet_version() -> str:
         return "unknown"
 
 
-def points_sha256(points) -> str:
+def points_sha256(points: "np.typing.ArrayLike") -> str:
     """SHA-256 (hex) of the points as n x 3 little-endian doubles, row by row: the result's ``points_sha256``."""
     return hashlib.sha256(np.ascontiguousarray(points, dtype="<f8").tobytes()).hexdigest()
 

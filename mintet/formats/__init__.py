@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from mintet.errors import InputError
 from mintet.points import _as_float_array, check_points
@@ -138,7 +139,7 @@ def _extension(path: str) -> str:
     return os.path.splitext(path)[1].lower()
 
 
-def load(path) -> PointFile:
+def load(path: str | os.PathLike) -> PointFile:
     """Read and validate the points of a file in any format of READ_FORMATS (by extension).
 
     InputError ("cannot read points from 'f': ...") for a missing file, an
@@ -179,7 +180,7 @@ def load(path) -> PointFile:
     return PointFile(points, label, len(raw))
 
 
-def read_points(path) -> np.ndarray:
+def read_points(path: str | os.PathLike) -> np.ndarray:
     """The validated (n, 3) float64 points of a file in any format of READ_FORMATS; see :func:`load`."""
     return load(path).points
 
@@ -199,7 +200,7 @@ def _render_text(ext: str, P: np.ndarray) -> str:
     return json.dumps({"points": rows}, allow_nan=False) + "\n"
 
 
-def write_points(path, points, *, check: bool = True) -> None:
+def write_points(path: str | os.PathLike, points: ArrayLike, *, check: bool = True) -> None:
     """Write points atomically to a .csv, .npy, .json or .off file (format by extension).
 
     With ``check`` (the default) the points must pass check_points, so every

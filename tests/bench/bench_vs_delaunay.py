@@ -98,7 +98,8 @@ def _cell(r: dict | None) -> str:
         return "– | –"
     t = "–" if r["t"] is None else str(r["t"])
     if not r["ok"]:
-        t += " (fails verify)" if r.get("steiner", 0) == 0 else f" ({r['steiner']} Steiner points)"
+        k = r.get("steiner", 0)
+        t += " (fails verify)" if k == 0 else f" ({k} Steiner point{'s' if k > 1 else ''})"
     return f"{t} | {r['s']:.3f}"
 
 
