@@ -21,7 +21,8 @@ def exact(points: str, time_limit: float, out: str | None, verbose: bool) -> Non
     optimal: HiGHS's MIP proved it; time limit: the best found, with the best
     lower bound proven so far and the gap between them.
     """
-    from mintet.exact import certificate_json, solve_exact
+    from mintet.certificate import to_json
+    from mintet.exact import solve_exact
     from mintet.points import read_points
     from mintet.problem import prepare
     from mintet.results import result_dict, write_json
@@ -38,5 +39,5 @@ def exact(points: str, time_limit: float, out: str | None, verbose: bool) -> Non
         extra = dict(status=r.status, lower_bound=r.lower_bound, exact_lower_bound=r.exact_lower_bound, gap=gap,
                      lp_bound=None if math.isnan(r.lp_bound) else r.lp_bound, seconds=r.seconds)
         if r.certificate is not None:
-            extra["certificate"] = certificate_json(problem, r.certificate)
+            extra["certificate"] = to_json(r.certificate)
         write_json(out, result_dict(r.tetrahedralization, "exact", None, **extra), compact=r.certificate is not None)

@@ -33,17 +33,14 @@ Writing the rows as A x = b and a dual y, every tetrahedralization x has
 the Lagrangian bound, for *any* y.  Since #tets is an integer, it is at least
 ceil(bound); a tetrahedralization with ceil(bound) tets is a minimum.
 
-The certificate (the ``certificate`` object of a result JSON)
-------------------------------------------------------------
-    format           "mintet-lp-dual/1"
-    denominator      D, a positive integer: every dual is numerator / D
-    triangles        [[a, b, c], ...]   0-based point indices, a < b < c
-    triangle_duals   [Y_t, ...]         integers, one per triangle (omitted rows have dual 0)
-    cell_rows        [{"facet": [corners...], "edge": [u, w], "dual": Z}, ...]
-                                        ([] on a simplicial hull)
-    volume_dual      0                  (folded into the triangle rows, see above)
-    bound            "p/q"              the Lagrangian bound of these duals, exactly
-    lower_bound      ceil(bound)        every tetrahedralization has at least this many tets
+The certificate
+---------------
+Its fields (denominator D, the triangle rows with nonzero duals and their
+integer numerators, the cell rows, the claimed bound and its ceiling) and
+their JSON form are described once, in README "Certificates";
+:class:`Certificate` holds them parsed, :func:`parse` / :func:`to_json`
+convert, and :func:`check` re-derives the bound.  The exact solver
+(:mod:`mintet.exact`) emits :class:`Certificate` objects.
 
 Exactness of the scan
 ---------------------
@@ -366,15 +363,22 @@ def lagrangian_bound(points, cert: Certificate, geometry: _Geometry | None = Non
 
 
 def check(points, obj, tetrahedra: int | None = None) -> Check:
-    """Parse a certificate's JSON object and re-derive its bound on ``points``.
+    """Parse a certificate (its JSON object, or a :class:`Certificate`) and re-derive its bound on ``points``.
 
     ``ok`` when the certificate is well formed, its rows exist for these
     points, its duals give exactly the bound it claims, and lower_bound =
     ceil(bound) (and, given ``tetrahedra``, lower_bound <= tetrahedra: a
     certificate cannot prove more than a tetrahedralization reaches).
+    It proves a tetrahedralization of t tets minimal when ``ok`` and
+    ``lower_bound == t``.
+
+    >>> from fractions import Fraction
+    >>> from mintet.solids import solid
+    >>> check(solid("octahedron"), Certificate(1, [], [], [], Fraction(0), 0)).ok
+    True
     """
     try:
-        cert = parse(obj)
+        cert = parse(to_json(obj) if isinstance(obj, Certificate) else obj)  # one path of checks for both
         bound = lagrangian_bound(points, cert)
     except CertificateError as exc:
         return Check(False, str(exc))

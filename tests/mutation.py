@@ -13,7 +13,7 @@ mutated line) and the kill rate per module.
 
 Python modules: the reference engine (mintet/tetra.py's verify, flips,
 crossover), the certificate check (mintet/certificate.py, the certificate
-parts of mintet/exact.py) and the batch runner (islands/runner.py,
+pricing of mintet/exact/) and the batch runner (islands/runner.py,
 islands/store.py).  Each mutant changes one AST node of the module -- a
 comparison operator, and/or, a dropped ``not``, an ``if`` test forced to True
 or False, an integer constant +-1, an arithmetic operator, a dropped call
@@ -97,17 +97,16 @@ MODULES = {
     "certificate": dict(
         path="mintet/certificate.py",
         targets=None,
-        quick=["tests/test_certificate_pins.py"],
-        tests=["tests/test_certificate_pins.py", "tests/test_certificate.py"],
+        quick=["tests/test_certificate.py"],
+        tests=["tests/test_certificate.py"],
     ),
     "exact": dict(
         # The certificate parts: the exact bound, its check, its file form, the pricing scan
         # (the LP/MIP solver itself is not here: its answers are checked by the certificate).
-        path="mintet/exact.py",
-        targets=("_MAX_BITS", "DualCertificate", "lagrangian_bound", "check_certificate", "certificate_json",
-                 "cell_edges", "_Space.effective", "_Space.scan", "_Space.bound_numerator"),
-        quick=["tests/test_certificate_pins.py"],
-        tests=["tests/test_certificate_pins.py", "tests/test_certificate.py", "tests/test_exact.py",
+        path="mintet/exact/pricing.py",
+        targets=("MAX_BITS", "effective", "scan", "bound_numerator", "check_exact", "certificate_of"),
+        quick=["tests/test_certificate.py"],
+        tests=["tests/test_certificate.py", "tests/test_exact.py",
                "-k", "not brute_force and not time_limit and not linprog"],
     ),
     "runner": dict(

@@ -16,9 +16,13 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from mintet import exact as X
 from mintet.errors import InputError
-from mintet.exact import STATUSES, check_certificate, lagrangian_bound, solve_exact
+from mintet import certificate as C
+from mintet.exact import STATUSES, solve_exact
+from mintet.exact import lp as LP
+from mintet.exact import model as M
+from mintet.exact import pricing
+from mintet.exact import solve as SOLVE
 from mintet.initializers import pulling
 from mintet.points import bi_umbrella, sphere, stacked, write_points
 from mintet.problem import prepare
@@ -31,6 +35,39 @@ PROVEN = STATUSES[:2]  # ("certified", "optimal")
 # ---------------------------------------------------------------------------
 # the test-only brute force
 # ---------------------------------------------------------------------------
+
+
+def proves(pb, cert, tets) -> bool:
+    """Does the certificate prove that tets is a minimum tetrahedralization (checked independently)?"""
+    tets = np.asarray(tets)
+    if not verify(pb, tets):
+        return False
+    c = C.check(pb.points, cert, len(tets))
+    return c.ok and c.lower_bound == len(tets)
+
+
+def solver_bound(pb, Y, bits, Z=None) -> Fraction:
+    """The solver's own exact bound of the dense dual (Y, Z) / 2**bits: its limits, its fold, its scan."""
+    M.check_supported(pb)
+    S = M.space(pb)
+    Y, Z = pricing.check_exact(S, Y, bits, Z)
+    Ye = pricing.effective(S, Y, Z)
+    neg, _, _ = pricing.scan(S, Ye, bits)
+    return Fraction(pricing.bound_numerator(S, Ye, bits, neg, Z), 1 << bits)
+
+
+def dense(pb, cert):
+    """(Y over triangle codes, Z per cell edge, bits) of a solver certificate (denominator 2**bits)."""
+    n = pb.n
+    Y = np.zeros(n**3, dtype=np.int64)
+    for (a, b, c), y in zip(cert.triangles, cert.triangle_duals):
+        Y[(a * n + b) * n + c] = y
+    edges = M.cell_edges(pb)
+    where = {(min(e), max(e)): i for i, e in enumerate(edges)}
+    Z = np.zeros(len(edges), dtype=np.int64)
+    for _, e, z in cert.cell_rows:
+        Z[where[e]] = z
+    return Y, Z, cert.denominator.bit_length() - 1
 
 
 def _faces(t):
@@ -214,7 +251,7 @@ def test_column_generation_agrees_with_the_full_master(points):
 def test_the_public_linprog_fallback_gives_the_same_answer(monkeypatch, points):
     pb = prepare(points)
     want = solve_exact(pb).tetrahedra
-    monkeypatch.setattr(X, "_highs_pdlp", lambda *a, **k: None)  # as if scipy lacked the binding
+    monkeypatch.setattr(LP, "_highs_pdlp", lambda *a, **k: None)  # as if highspy were missing
     r = solve_exact(pb)
     _check(pb, r)
     assert r.tetrahedra == want
@@ -226,7 +263,7 @@ def test_a_seed_is_used_and_a_bad_seed_is_refused(monkeypatch):
     T, worst = pulls[0], pulls[-1]
     assert T.tetrahedra < worst.tetrahedra
     # The seed joins the default incumbents: better than them, it is the incumbent.
-    monkeypatch.setattr(X, "_best_seed", lambda problem, *a, **k: (worst, sorted(worst.tets)))
+    monkeypatch.setattr(SOLVE, "best_seed", lambda problem, *a, **k: (worst.tet_array(), sorted(worst.tets)))
     r = solve_exact(pb, seed_tets=T.tet_array())
     _check(pb, r)
     assert r.seed_tetrahedra == T.tetrahedra
@@ -244,25 +281,26 @@ def test_certificates_are_exact_and_tampering_is_caught():
     pb = prepare(sphere(12, 2))
     r = solve_exact(pb)
     cert = r.certificate
-    assert r.status == "certified" and cert is not None
+    assert r.status == "certified" and isinstance(cert, C.Certificate)
     assert isinstance(cert.bound, Fraction) and cert.bound > r.tetrahedra - 1
-    assert check_certificate(pb, cert, r.tets)
-    assert lagrangian_bound(pb, cert.numerators, cert.bits) == cert.bound
+    assert proves(pb, cert, r.tets)
+    Y, Z, bits = dense(pb, cert)
+    assert solver_bound(pb, Y, bits) == cert.bound == C.lagrangian_bound(pb.points, cert)
     # A claimed bound the dual does not give.
-    assert not check_certificate(pb, replace(cert, bound=cert.bound + Fraction(1, 2)), r.tets)
+    assert not proves(pb, replace(cert, bound=cert.bound + Fraction(1, 2)), r.tets)
     # A perturbed dual claiming the old bound.
-    Y = cert.numerators.copy()
-    tri = np.flatnonzero(Y)
-    Y[tri[::7]] += 1 << max(cert.bits - 2, 0)
-    assert not check_certificate(pb, replace(cert, numerators=Y), r.tets)
+    duals = list(cert.triangle_duals)
+    for i in range(0, len(duals), 7):
+        duals[i] += 1 << max(bits - 2, 0)
+    assert not proves(pb, replace(cert, triangle_duals=duals), r.tets)
     # ... whose honest bound is still sound (any dual gives a valid bound).
-    assert lagrangian_bound(pb, Y, cert.bits) <= r.tetrahedra
+    assert C.lagrangian_bound(pb.points, replace(cert, triangle_duals=duals)) <= r.tetrahedra
     # A genuine certificate does not vouch for a worse tetrahedralization.
     worse = max((pulling(pb, v) for v in range(pb.n)), key=lambda T: T.tetrahedra)
     assert worse.tetrahedra > r.tetrahedra
-    assert not check_certificate(pb, cert, worse.tet_array())
+    assert not proves(pb, cert, worse.tet_array())
     # Nor for tets that are not a tetrahedralization.
-    assert not check_certificate(pb, cert, r.tets[1:])
+    assert not proves(pb, cert, r.tets[1:])
 
 
 def test_random_duals_never_bound_above_the_optimum():
@@ -274,14 +312,14 @@ def test_random_duals_never_bound_above_the_optimum():
         y = rng.normal(size=n**3) * scale
         bits = 20
         Y = np.rint(y * (1 << bits)).astype(np.int64)
-        assert lagrangian_bound(pb, Y, bits) <= opt
+        assert solver_bound(pb, Y, bits) <= opt
     # The LP-optimal dual itself, pushed by a multiple, stays sound.
     cert = solve_exact(pb).certificate
     if cert is not None:
         for k in (2, 3):
-            assert lagrangian_bound(pb, cert.numerators * k, cert.bits) <= opt
+            assert C.lagrangian_bound(pb.points, replace(cert, triangle_duals=[k * y for y in cert.triangle_duals])) <= opt
     with pytest.raises(ValueError):
-        lagrangian_bound(pb, np.full(n**3, 1 << 50, dtype=np.int64), 10)
+        solver_bound(pb, np.full(n**3, 1 << 50, dtype=np.int64), 10)
 
 
 # ---------------------------------------------------------------------------
@@ -336,8 +374,8 @@ def test_solids_with_polygonal_facets_are_solved_exactly(name, size):
     _check(pb, r)
     assert r.tetrahedra == SOLID_MINIMA[name, size]
     if r.certificate is not None:  # (None when Euler alone certifies: no internal edge)
-        assert check_certificate(pb, r.certificate, r.tets)
-        assert (r.certificate.cells is None) == (not pb.hull.degenerate)
+        assert proves(pb, r.certificate, r.tets)
+        assert bool(r.certificate.cell_rows) == pb.hull.degenerate
 
 
 @pytest.mark.parametrize("name,size", [("cube", None), ("octahedron", None), ("prism", 6), ("prism", 8),
@@ -357,39 +395,43 @@ def test_cell_row_certificates_are_exact_and_tampering_is_caught():
     pb = prepare(solid("cuboctahedron"))
     r = solve_exact(pb)
     cert = r.certificate
-    assert r.status == "certified" and cert is not None and cert.cells is not None
-    edges = X.cell_edges(pb)
-    assert len(edges) == len(cert.cells) == 6 * 4  # six square facets
-    assert check_certificate(pb, cert, r.tets)
-    # The polygon triangles' own entries are ignored: the cell duals stand for them.
-    Y = cert.numerators.copy()
+    assert r.status == "certified" and cert is not None and cert.cell_rows
+    edges = M.cell_edges(pb)
+    assert len(edges) == 6 * 4  # six square facets
+    assert proves(pb, cert, r.tets)
+    Y, Z, bits = dense(pb, cert)
+    assert solver_bound(pb, Y, bits, Z) == cert.bound
+    # The polygon triangles' own entries are ignored by the solver's scan: the cell duals stand for them
+    # (the certificate has no such rows: the checker refuses them).
     n = pb.n
     for p in pb.hull.polygons:
         if len(p) == 4:
             a, b, c = sorted(p[:3])
             Y[(a * n + b) * n + c] += 12345
-    assert check_certificate(pb, replace(cert, numerators=Y), r.tets)
+    assert solver_bound(pb, Y, bits, Z) == cert.bound
     # Cell duals do matter: pushed up, the bound they claim is no longer theirs, and stays sound.
-    Z = cert.cells + (1 << max(cert.bits - 1, 0))
-    assert not check_certificate(pb, replace(cert, cells=Z), r.tets)
-    assert lagrangian_bound(pb, cert.numerators, cert.bits, Z) <= r.tetrahedra
+    up = replace(cert, cell_rows=[(F, e, z + (1 << max(bits - 1, 0))) for F, e, z in cert.cell_rows])
+    assert not proves(pb, up, r.tets)
+    assert C.lagrangian_bound(pb.points, up) <= r.tetrahedra
     with pytest.raises(ValueError):
-        lagrangian_bound(pb, cert.numerators, cert.bits, cert.cells[:-1])
+        solver_bound(pb, Y, bits, Z[:-1])
 
 
 def test_random_duals_never_bound_above_a_solids_optimum():
     pb = prepare(solid("prism", 10))
     opt = SOLID_MINIMA["prism", 10]
     rng = np.random.default_rng(1)
-    m = len(X.cell_edges(pb))
+    m = len(M.cell_edges(pb))
     for scale in (0.1, 0.5, 1.0, 3.0):
         bits = 20
         Y = np.rint(rng.normal(size=pb.n**3) * scale * (1 << bits)).astype(np.int64)
         Z = np.rint(rng.normal(size=m) * scale * (1 << bits)).astype(np.int64)
-        assert lagrangian_bound(pb, Y, bits, Z) <= opt
+        assert solver_bound(pb, Y, bits, Z) <= opt
     cert = solve_exact(pb).certificate
     for k in (2, 3):
-        assert lagrangian_bound(pb, cert.numerators * k, cert.bits, cert.cells * k) <= opt
+        big = replace(cert, triangle_duals=[k * y for y in cert.triangle_duals],
+                      cell_rows=[(F, e, k * z) for F, e, z in cert.cell_rows])
+        assert C.lagrangian_bound(pb.points, big) <= opt
 
 
 def test_polygonal_solids_under_a_time_limit_stay_honest():

@@ -1,0 +1,42 @@
+"""Incumbents: the tetrahedralizations the exact solver starts from and the columns they bring."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..initializers import pulling, random_peeling
+from ..problem import Problem
+
+__all__ = ["best_seed"]
+
+
+def _key(tets: np.ndarray) -> tuple[int, list]:
+    rows = np.sort(np.asarray(tets, dtype=np.int64), axis=1)
+    return len(rows), sorted(map(tuple, rows.tolist()))
+
+
+def best_seed(problem: Problem, rng_seed: int = 0, peelings: int = 8, searches: int = 3,
+              flips_per_point: int = 1000) -> tuple[np.ndarray, list]:
+    """The tets (k, 4) of the best of all n pullings, a few random peelings and a few local searches,
+    and the tets the best few of them use (the first master's columns).
+
+    The bound only certifies an incumbent it exceeds by less than one, so the
+    incumbent should be optimal: the local searches (descent with tabu kicks
+    from the best pulling, through :func:`mintet.localsearch.local_search`)
+    find tets fewer than the best pulling (n = 100: 182 vs 185).  Only
+    ``tet_array()`` of the candidates is used, so any engine's result fits.
+    """
+    from ..localsearch import local_search
+
+    cands = [pulling(problem, v).tet_array() for v in range(problem.n)]
+    rng = np.random.default_rng(rng_seed)
+    cands += [random_peeling(problem, rng).tet_array() for _ in range(peelings)]
+    if problem.n > 12:
+        flips = flips_per_point * problem.n
+        cands += [local_search(problem, flips, init="pulling", seed=k).best.tet_array() for k in range(searches)]
+    keyed = [(_key(T), T) for T in cands]
+    best = min(keyed, key=lambda kt: kt[0])[1]
+    # Columns: the best few (not all n pullings: a lean master LP solves faster).
+    keyed.sort(key=lambda kt: kt[0][0])
+    pool = [tuple(t) for k, T in keyed[: max(4, min(12, len(keyed)))] for t in k[1]]
+    return best, pool

@@ -1,0 +1,388 @@
+"""The exact solver: incumbent, LP relaxation by column generation, exact bound, MIP.
+
+1. Incumbent: the best of all n pullings, a few random peelings and a few
+   local searches (or a given ``seed_tets``).  Euler's t >= n - 3 certifies
+   it at once when it has no internal edge (stacked polytopes).
+2. LP relaxation, over x in [0, 1].  The master is solved by HiGHS's
+   first-order PDLP (through highspy, HiGHS's own binding;
+   ``linprog``'s interior point is the fallback; HiGHS's IPX, HiPO and
+   simplex took over 120 s on a master PDLP solves in 3 s).  Up to
+   FULL_COLUMNS columns one master holds every column; above, or with
+   ``columns="cg"``, column generation: a master over the seeds' tets and
+   every tet with three hull edges, grown by the columns priced most
+   negative, with in-out stabilisation -- the dual with the best exact bound
+   so far is a stability centre, each round evaluates points between it and
+   the master's dual exactly (a pricing scan over all C(n, 4) columns costs
+   ~0.1 s at n = 100) and adds the columns most negative at both.  The loop
+   stops as soon as the bound certifies the incumbent.  (Measured on sphere
+   sets, load ~6 on 2 cores: n = 80 in 28 s with a master of 4% of the
+   columns, where the single master took 180 s and plain column generation
+   154 s; n = 100 in ~2 min.)
+3. Exact bound.  Every dual y (the volume row's dual folded into the triangle
+   rows through the identity vol(s)/V = sum_t A[t, s] det(t, o)/(6V)) is
+   rounded to dyadic rationals Y / 2**bits; every column's reduced cost
+   d_s = 1 - sum_t A[t, s] Y_t / 2**bits is computed exactly in int64, and as
+   0 <= x_s <= 1 in any tetrahedralization,
+
+       #tets = sum_t (Y_t / 2**bits) b_t + sum_s d_s x_s >= y.b + sum_s min(0, d_s),
+
+   an exact rational.  It holds for *any* Y, so a poor dual (a time-limited
+   PDLP iterate) only weakens it.  An incumbent with t tets and bound > t - 1
+   is optimal: status "certified".
+4. MIP, by ``scipy.optimize.milp`` with the cut sum x <= t - 1, on columns
+   chosen by exact reduced-cost fixing (a solution with at most U tets uses
+   only columns with d_s <= U - bound): first the nearly tight ones (a small
+   MIP that usually finds an optimum, certified by step 3), then all that can
+   appear in a better solution.  HiGHS proving that MIP infeasible or optimal
+   gives status "optimal" (HiGHS's floating-point proof; the tets are still
+   verified exactly); otherwise "time limit", with HiGHS's dual bound.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import numpy as np
+
+from ..certificate import Certificate
+from ..errors import InputError
+from ..problem import prepare
+from ..tetra import Tetrahedralization, verify
+from . import pricing
+from .incumbent import best_seed
+from .lp import FULL_COLUMNS, dense_dual, solve_master
+from .mip import solve_mip
+from .model import check_supported, space
+
+__all__ = ["ExactResult", "solve_exact", "STATUSES"]
+
+STATUSES = ("certified", "optimal", "time limit")
+
+# Scalings of a master dual tried when bounding (cheap passes; a dual slightly
+# off dual-feasibility often bounds better scaled down a little).
+_THETAS = (1.0, 0.9999, 0.999, 0.99, 0.97, 0.9, 0.75, 0.5)
+# Points ybar + lam (y - ybar) between the stability centre and a master's dual tried each round.
+_LAMBDAS = (0.7, 0.5, 0.3, 0.15)
+# Largest MIP handed to HiGHS (columns); beyond it the result is not proven.
+_MIP_MAX = 300_000
+# A master optimum below t - 1 + this (PDLP's objective is accurate to ~1e-3 here)
+# means the incumbent t cannot be certified: search the master for a better one,
+# for at most this many seconds, and again after five more rounds if it fails.
+_NOT_CERTIFIABLE = 0.02
+_INCUMBENT_MIP_SECONDS = 60.0
+
+
+@dataclass(eq=False)
+class ExactResult:
+    """What :func:`solve_exact` returns.
+
+    ``status``: "certified" (the exact LP-dual bound, or Euler's t >= n - 3,
+    proves ``tets`` optimal), "optimal" (HiGHS proved it; tets verified
+    exactly) or "time limit" (the best tets found; not proven optimal).
+    ``lower_bound``: every tetrahedralization has at least this many tets
+    (the exact bound, raised by HiGHS's dual bound when a MIP ran).
+    ``exact_lower_bound``: the part of it that is exact (Euler / LP dual).
+    ``lp_bound``: the best exact Lagrangian bound of an LP dual, as a float:
+    within PDLP's tolerance (1e-4 relative) of the LP optimum over all C(n, 4)
+    columns when ``lp_converged``; nan when no LP dual was obtained (Euler
+    certified first, or the time ran out).  ``certificate`` holds that dual as a
+    :class:`mintet.certificate.Certificate` (README "Certificates"), which
+    :func:`mintet.certificate.check` re-derives independently.
+    """
+
+    tets: np.ndarray
+    tetrahedra: int
+    internal_edges: int
+    status: str
+    lower_bound: int
+    lp_bound: float
+    seconds: float
+    tetrahedralization: Tetrahedralization
+    columns: int = 0  # columns in the (last) master LP
+    total_columns: int = 0  # non-degenerate 4-subsets (all of them priced)
+    exact_lower_bound: int = 0
+    lp_converged: bool = False
+    lp_integral: bool = False
+    lp_rounds: int = 0
+    mip_columns: int = 0
+    mip_status: str = ""
+    seed_tetrahedra: int = 0
+    certificate: Certificate | None = None
+    timings: dict = field(default_factory=dict)
+
+    def summary(self) -> str:
+        return (
+            f"{self.status}: tetrahedra={self.tetrahedra} internal_edges={self.internal_edges} "
+            f"lp_bound={self.lp_bound:.4f} lower_bound={self.lower_bound} ({self.seconds:.2f} s)"
+        )
+
+
+def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None, *,
+                columns: str = "auto", verbose: bool = False) -> ExactResult:
+    """A minimum tetrahedralization by integer programming, with an honest status.
+
+    Contract: the returned ``tets`` always pass :func:`~mintet.tetra.verify`;
+    ``status`` is "certified" only when an exact argument (the LP-dual bound
+    of ``certificate``, or Euler's t >= n - 3) proves them optimal,
+    "optimal" only when HiGHS proved it (tets still verified exactly),
+    otherwise "time limit"; always ``lower_bound`` <= optimum <= ``tetrahedra``.
+    ``time_limit`` (seconds, None = none) bounds the whole call, but the
+    C(n, 4) signs and the seed are always computed (about 3 s at n = 100),
+    and HiGHS checks its limit only now and then.  Under a limit the best
+    exact bound found so far is returned (``exact_lower_bound``, its dual in
+    ``certificate``).
+    Column generation needs a good incumbent (it stops when the bound exceeds
+    t - 1); the default one comes from pullings, peelings and local searches,
+    and a small MIP over the master looks for a better one when the master's
+    optimum shows the incumbent cannot be certified.
+    ``seed_tets`` (e.g. a GA's best) joins the default incumbents (the best
+    pulling / peeling).  ``columns``: "full" (one master with every column),
+    "cg" (column generation) or "auto" (full up to FULL_COLUMNS columns).
+    Polygonal hull facets and coplanar interior quadruples are modelled
+    exactly (see the module docstring).  Raises InputError for invalid points,
+    an invalid ``seed_tets`` or more than MAX_POINTS points.
+    """
+    t_start = time.perf_counter()
+    problem = prepare(points_or_problem)
+    if time_limit is not None and not (time_limit >= 0):
+        raise InputError(f"exact: time limit must be >= 0 seconds, got {time_limit}")
+    if columns not in ("auto", "full", "cg"):
+        raise InputError(f"exact: columns must be auto, full or cg, got {columns!r}")
+    check_supported(problem)
+    n = problem.n
+    P = problem.points
+    timings: dict[str, float] = {}
+    deadline = None if time_limit is None else t_start + float(time_limit)
+
+    def remaining() -> float | None:
+        return None if deadline is None else max(0.0, deadline - time.perf_counter())
+
+    def log(msg: str) -> None:
+        if verbose:
+            print(f"[exact {time.perf_counter() - t_start:7.2f}s] {msg}", flush=True)
+
+    # -- incumbent --------------------------------------------------------------
+    seed_best, pool = best_seed(problem)
+    best_T = Tetrahedralization(problem, seed_best)
+    if seed_tets is not None:
+        seed_arr = np.asarray(seed_tets.tet_array() if isinstance(seed_tets, Tetrahedralization) else seed_tets)
+        verdict = verify(problem, seed_arr)
+        if not verdict:
+            raise InputError(f"exact: seed_tets is not a tetrahedralization of these points: {verdict.reason}")
+        T = Tetrahedralization(problem, seed_arr)
+        pool = list(T.tets) + pool
+        if T.tetrahedra <= best_T.tetrahedra:
+            best_T = T
+    seed_count = best_T.tetrahedra
+    timings["seed"] = time.perf_counter() - t_start
+
+    def accept(tets) -> bool:
+        nonlocal best_T
+        if tets is None or len(tets) == 0 or len(tets) >= best_T.tetrahedra or not verify(problem, tets):
+            return False
+        best_T = Tetrahedralization(problem, tets)
+        log(f"incumbent {best_T.tetrahedra}")
+        return True
+
+    euler = n - 3  # t = e + n - 3 >= n - 3, exactly
+    state = dict(bound=Fraction(euler), lp=None, fix=None, cert=None)  # best exact bound and its dual
+
+    def certified() -> bool:
+        return state["bound"] > best_T.tetrahedra - 1
+
+    def result(status: str, **kw) -> ExactResult:
+        tets = best_T.tet_array()
+        assert verify(problem, tets), "exact: internal error, the incumbent does not verify"
+        exact_lb = min(best_T.tetrahedra, math.ceil(state["bound"]))
+        mip_lb = kw.pop("mip_lb", None) or 0
+        lower = best_T.tetrahedra if status in ("certified", "optimal") else max(exact_lb, mip_lb)
+        lpb = state["lp"]
+        return ExactResult(
+            tets=tets, tetrahedra=best_T.tetrahedra, internal_edges=best_T.internal_edges, status=status,
+            lower_bound=int(lower), lp_bound=float(lpb) if lpb is not None else float("nan"),
+            seconds=time.perf_counter() - t_start, tetrahedralization=best_T, exact_lower_bound=int(exact_lb),
+            seed_tetrahedra=seed_count, certificate=certificate(), timings=timings, **kw)
+
+    def certificate() -> Certificate | None:
+        # Built once, at the end: the solver keeps the dense dual while it improves.
+        if state["cert"] is None:
+            return None
+        Y, bits, b, Z = state["cert"]
+        return pricing.certificate_of(problem, space(problem), Y, bits, b, Z)
+
+    if certified():  # Euler: no internal edge
+        return result("certified", columns=0, total_columns=0)
+
+    S = space(problem)
+    timings["signs"] = time.perf_counter() - t_start - timings["seed"]
+    all_g = np.flatnonzero(S.signs != 0)
+    mode = columns if columns != "auto" else ("full" if S.valid <= FULL_COLUMNS else "cg")
+
+    def bound_of(y: np.ndarray, z: np.ndarray, present=None, k: int = 0):
+        """Exact Lagrangian bound of the float dual (y, z), its exact form, and its k most negative new columns."""
+        Y, Z, bits = pricing.round_dual(y, z, S)
+        Ye = pricing.effective(S, Y, Z)
+        tol = max(1, int((1 << bits) * 1e-9))
+        neg, cand, _ = pricing.scan(S, Ye, bits, present, k, tol)
+        num = pricing.bound_numerator(S, Ye, bits, neg, Z)
+        return Fraction(num, 1 << bits), (Y, Z, Ye, bits, num), cand
+
+    def record(b: Fraction, exact_dual) -> None:
+        Y, Z, Ye, bits, num = exact_dual
+        if state["lp"] is None or b > state["lp"]:
+            state["lp"], state["fix"] = b, (Ye, bits, num)
+            if b > state["bound"]:
+                state["bound"] = b
+            if b > euler:
+                state["cert"] = (Y, bits, b, Z if S.n_cells else None)
+
+    def price(dual: tuple[np.ndarray, np.ndarray], present=None, k: int = 0):
+        """The best exact bound of a dual (y, z) and a few scalings of it; the k most negative columns at (y, z)."""
+        y, z = dual
+        best = None
+        for theta in _THETAS:
+            b, ex, cand = bound_of(theta * y, theta * z, present, k if theta == 1.0 else 0)
+            if theta == 1.0:
+                cands = cand
+            if best is None or b > best[0]:
+                best = (b, ex, theta)
+        record(best[0], best[1])
+        return best[0], cands, best[2]
+
+    # -- the LP relaxation -------------------------------------------------------
+    t_lp = time.perf_counter()
+    rounds = 0
+    converged = False
+    lp_integral = False
+    x_support = np.zeros(0, dtype=np.int64)
+    master_cols = 0
+    if mode == "full" and (remaining() is None or remaining() > 0):
+        g, lp = solve_master(S, P, all_g, deadline)
+        rounds = 1
+        master_cols = len(g)
+        if lp.y is not None:
+            y = dense_dual(S, lp, np.zeros(n**3))
+            b, _, _ = price(y)
+            converged = lp.status == "optimal"
+            log(f"lp ({lp.status}): {lp.objective:.6f} over {len(g)} columns; exact bound {float(b):.6f}")
+        if lp.x is not None:
+            x_support = g[lp.x > 1e-6]
+            if np.all(np.abs(lp.x - np.rint(lp.x)) <= 1e-6):
+                lp_integral = accept(S.quads(g[lp.x > 0.5])) or True
+    elif mode == "cg":
+        # Column generation with in-out stabilisation: ybar, the dual with the best
+        # exact bound so far, is the stability centre.  Each round prices the
+        # master's dual y and points on the segment from ybar to y (the exact bound
+        # is concave in the dual, and a scan costs ~0.1 s at n = 100, far less than a
+        # master), moves ybar to the best of them, and adds the columns most
+        # negative at y and at ybar.  Rows outside the master keep ybar's values.
+        present = np.zeros(S.N, dtype=bool)
+        g = np.unique(S.index(np.sort(np.array(pool, dtype=np.int64), axis=1)))
+        g = np.union1d(g[S.signs[g] != 0], S.hull_rich(problem, 3))
+        present[g] = True
+        ybar: tuple[np.ndarray, np.ndarray] | None = None
+        bbar = None
+        mip_next = 0
+        k_add = int(min(100_000, 3 * n * n))
+        while not certified():
+            rem = remaining()
+            if rem is not None and rem <= 0:
+                break
+            gk, lp = solve_master(S, P, g, deadline)
+            rounds += 1
+            master_cols = len(gk)
+            if lp.y is None:
+                break
+            y = dense_dual(S, lp, np.zeros(n**3) if ybar is None else ybar[0])
+            b, cand, theta = price(y, present, k_add)
+            pts = [(b, (theta * y[0], theta * y[1]))]
+            if ybar is not None:
+                for lam in _LAMBDAS:
+                    yl = (ybar[0] + lam * (y[0] - ybar[0]), ybar[1] + lam * (y[1] - ybar[1]))
+                    bl, ex, _ = bound_of(*yl)
+                    record(bl, ex)
+                    pts.append((bl, yl))
+            bt, yt = max(pts, key=lambda p: p[0])
+            if bbar is None or bt > bbar:
+                bbar, ybar = bt, yt
+            _, _, cand_bar = bound_of(*ybar, present, k_add // 2)
+            cand = np.union1d(cand, cand_bar)
+            log(f"round {rounds}: master {len(gk)} columns, lp {lp.objective:.6f} ({lp.status}), "
+                f"bound {float(b):.6f}, centre {float(bbar):.6f}, new {len(cand)}")
+            if lp.x is not None:
+                x_support = gk[lp.x > 1e-6]
+            if lp.status == "time limit":
+                break
+            # The master's optimum is at least the LP's: when it is within a hair of
+            # t - 1, no dual will ever certify the incumbent t, so look for a better
+            # one among the master's support and the nearly tight columns (a small MIP).
+            if (lp.x is not None and rounds >= mip_next and lp.objective < best_T.tetrahedra - 1 + _NOT_CERTIFIABLE
+                    and (remaining() is None or remaining() > 0)):
+                U = best_T.tetrahedra - 1
+                Ye, bits, num = state["fix"]
+                _, _, near = pricing.scan(S, Ye, bits, threshold=min(U * (1 << bits) - num, (1 << bits) // 100))
+                cols = np.union1d(near, x_support)
+                found = False
+                if len(cols) <= _MIP_MAX:
+                    cap = time.perf_counter() + _INCUMBENT_MIP_SECONDS
+                    st, tets, _ = solve_mip(S, P, cols, U, cap if deadline is None else min(deadline, cap))
+                    found = accept(tets)
+                    log(f"incumbent mip: {len(cols)} columns -> {st}, incumbent {best_T.tetrahedra}")
+                mip_next = rounds + (1 if found else 5)
+            if len(cand) == 0:
+                converged = True
+                break
+            present[cand] = True
+            g = np.concatenate([g, cand])
+    timings["lp"] = time.perf_counter() - t_lp
+    info = dict(columns=int(master_cols), total_columns=S.valid, lp_converged=converged,
+                lp_integral=bool(lp_integral), lp_rounds=rounds)
+    if certified():
+        return result("certified", **info)
+    if state["fix"] is None:
+        return result("time limit", **info)
+
+    # -- MIP over the columns that can appear in a better solution ---------------
+    # Reduced-cost fixing, exact: with the dual Y / 2**bits and its bound L, any
+    # tetrahedralization x has  #tets = L + sum over d_s > 0 of d_s x_s, so one with
+    # at most U tets uses only columns with d_s <= U - L.
+    t_mip = time.perf_counter()
+    Y, bits, num = state["fix"]
+    mip_status = ""
+    mip_lb = None
+    mip_cols = 0
+    # Stage A: the nearly tight columns (and the LP's support) -- a small MIP that
+    # usually finds an optimal tetrahedralization, certified if it meets the bound.
+    U = best_T.tetrahedra - 1
+    _, _, near = pricing.scan(S, Y, bits, threshold=min(U * (1 << bits) - num, (1 << bits) // 100))
+    near = np.union1d(near, x_support)
+    if 0 < len(near) <= _MIP_MAX and (remaining() is None or remaining() > 0):
+        st, tets, _ = solve_mip(S, P, near, U, deadline)
+        accept(tets)
+        log(f"mip A: {len(near)} columns -> {st}, incumbent {best_T.tetrahedra}")
+    if certified():
+        timings["mip"] = time.perf_counter() - t_mip
+        return result("certified", mip_columns=len(near), mip_status="A", **info)
+    # Stage B: every column that can appear in a better solution.
+    U = best_T.tetrahedra - 1
+    _, _, sel = pricing.scan(S, Y, bits, threshold=U * (1 << bits) - num)
+    mip_cols = len(sel)
+    status = "time limit"
+    if mip_cols > _MIP_MAX:
+        mip_status = f"skipped ({mip_cols} columns)"
+    elif remaining() is None or remaining() > 0:
+        st, tets, dual = solve_mip(S, P, sel, U, deadline)
+        found = accept(tets)
+        mip_status = st
+        if st == "infeasible" or (st == "optimal" and found):
+            status = "optimal"  # HiGHS: nothing better than the incumbent among the columns that could be
+        if np.isfinite(dual):
+            mip_lb = min(best_T.tetrahedra, math.ceil(dual - 1e-6))
+        log(f"mip B: {mip_cols} columns -> {st}, dual bound {dual}, incumbent {best_T.tetrahedra}")
+    timings["mip"] = time.perf_counter() - t_mip
+    if certified():
+        status = "certified"
+    return result(status, mip_columns=mip_cols, mip_status=mip_status, mip_lb=mip_lb, **info)
