@@ -13,7 +13,7 @@ mutated line) and the kill rate per module.
 
 Python modules: the reference engine (mintet/tetra.py's verify, flips,
 crossover), the certificate check (mintet/certificate.py, the certificate
-pricing of mintet/exact/) and the batch runner (islands/runner.py,
+pricing of mintet/exact/pricing.py) and the batch runner (islands/runner.py,
 islands/store.py).  Each mutant changes one AST node of the module -- a
 comparison operator, and/or, a dropped ``not``, an ``if`` test forced to True
 or False, an integer constant +-1, an arithmetic operator, a dropped call
@@ -101,12 +101,13 @@ MODULES = {
         tests=["tests/test_certificate.py"],
     ),
     "exact": dict(
-        # The certificate parts: the exact bound, its check, its file form, the pricing scan
-        # (the LP/MIP solver itself is not here: its answers are checked by the certificate).
+        # The solver's certificate parts: the exact dual, the cell-row fold, the merge of the
+        # compiled scan's parts into the bound, the certificate it emits (the LP/MIP solver itself
+        # is not here: its answers are checked by the certificate; the scan is mintet/core/pricing.cpp).
         path="mintet/exact/pricing.py",
-        targets=("MAX_BITS", "effective", "scan", "bound_numerator", "check_exact", "certificate_of"),
-        quick=["tests/test_certificate.py"],
-        tests=["tests/test_certificate.py", "tests/test_exact.py",
+        targets=None,
+        quick=["tests/test_pricing.py"],
+        tests=["tests/test_pricing.py", "tests/test_certificate.py", "tests/test_exact.py", "-m", "not ray",
                "-k", "not brute_force and not time_limit and not linprog"],
     ),
     "runner": dict(

@@ -40,6 +40,7 @@ from click.testing import CliRunner
 from mintet import certificate as C
 from mintet.exact import model as M
 from mintet.exact import pricing, solve_exact
+from mintet.exact import reference as R
 from mintet.initializers import pulling
 from mintet.points import sphere, write_points
 from mintet.predicates import orient3d_signs
@@ -57,15 +58,20 @@ def _solved(points):
 def solver_bound(pb, Y, bits, Z=None) -> Fraction:
     """The solver's own exact bound of the dense dual (Y, Z) / 2**bits (Y by triangle code, Z per cell edge)."""
     M.check_supported(pb)
-    S = M.space(pb)
-    Y, Z = pricing.check_exact(S, Y, bits, Z)
-    Ye = pricing.effective(S, Y, Z)
-    neg, _, _ = pricing.scan(S, Ye, bits)
-    return Fraction(pricing.bound_numerator(S, Ye, bits, neg, Z), 1 << bits)
+    S = R.space(pb)
+    Y, Z = R.check_exact(S, Y, bits, Z)
+    Ye = R.effective(S, Y, Z)
+    neg, _, _ = R.scan(S, Ye, bits)
+    return Fraction(R.bound_numerator(S, Ye, bits, neg, Z), 1 << bits)
 
 
 def certificate_of(pb, Y, bits, bound, Z=None) -> C.Certificate:
-    return pricing.certificate_of(pb, M.space(pb), Y, bits, bound, Z)
+    """The solver's certificate of the dense dual (Y, Z) / 2**bits."""
+    Yt = np.asarray(Y, dtype=np.int64)[R.space(pb).tcode]  # by triangle rank
+    rows = np.flatnonzero(Yt)
+    Mo = M.model(pb)
+    Z = np.zeros(Mo.n_cells, dtype=np.int64) if Z is None else np.asarray(Z, dtype=np.int64)
+    return pricing.certificate_of(Mo, pricing.ExactDual(rows, Yt[rows], Z, bits), bound)
 
 
 @pytest.fixture(scope="module")
@@ -828,19 +834,19 @@ def _reduced_costs(pb, Y, bits) -> np.ndarray:
 @pytest.mark.parametrize("points", [sphere(9, 2), solid("octahedron")], ids=["sphere", "octahedron"])
 def test_the_pricing_scan_against_brute_force_reduced_costs(points):
     pb = prepare(points)
-    S = M.space(pb)
+    S = R.space(pb)
     rng = np.random.default_rng(4)
     bits = 10
     Y = rng.integers(-3 << bits, 3 << bits, size=pb.n**3, dtype=np.int64)
     D = _reduced_costs(pb, Y, bits)
     valid = D != np.iinfo(np.int64).max
     assert valid.sum() == S.valid and S.N == len(D)
-    neg, cand, sel = pricing.scan(S, Y, bits)
+    neg, cand, sel = R.scan(S, Y, bits)
     assert neg == int(D[valid & (D < 0)].sum()) and neg < 0 and len(cand) == 0 and len(sel) == 0
     present = rng.random(len(D)) < 0.3
     tol = 1 << (bits - 2)
     for k in (1, 7, 40):
-        neg2, cand, sel = pricing.scan(S, Y, bits, present=present, k_best=k, tol=tol, threshold=-tol)
+        neg2, cand, sel = R.scan(S, Y, bits, present=present, k_best=k, tol=tol, threshold=-tol)
         assert neg2 == neg
         eligible = np.flatnonzero(valid & ~present & (D < -tol))
         assert len(cand) == min(k, len(eligible)) and np.all(np.diff(cand) > 0)
@@ -848,7 +854,7 @@ def test_the_pricing_scan_against_brute_force_reduced_costs(points):
         assert sorted(D[cand].tolist()) == sorted(D[eligible].tolist())[:len(cand)]
         assert sel.tolist() == np.flatnonzero(valid & (D <= -tol)).tolist()
     # Every column below a huge threshold: all non-degenerate ones, never a coplanar 4-subset.
-    _, _, sel = pricing.scan(S, Y, bits, threshold=np.iinfo(np.int64).max - 1)
+    _, _, sel = R.scan(S, Y, bits, threshold=np.iinfo(np.int64).max - 1)
     assert sel.tolist() == np.flatnonzero(valid).tolist()
     # The bound from the scan is the brute-force one.
     hull = [tuple(sorted(map(int, p))) for p in pb.hull.polygons]
@@ -860,32 +866,32 @@ def test_the_scan_on_a_small_integer_dual():
     """Denominator 1 and duals in {-1, 0, 1}: reduced costs of exactly 0 and -1 abound, so every
     strict / non-strict cut of the scan (negative total, candidates, threshold) is tested at its edge."""
     pb = prepare(sphere(9, 2))
-    S = M.space(pb)
+    S = R.space(pb)
     Y = np.random.default_rng(8).integers(-1, 2, size=pb.n**3, dtype=np.int64)
     D = _reduced_costs(pb, Y, 0)
     valid = D != np.iinfo(np.int64).max
     assert {0, -1} <= set(D[valid].tolist())
-    neg, cand, sel = pricing.scan(S, Y, 0, k_best=S.N)  # default tol 0, nothing present: every column with D < 0
+    neg, cand, sel = R.scan(S, Y, 0, k_best=S.N)  # default tol 0, nothing present: every column with D < 0
     assert neg == int(D[valid & (D < 0)].sum())
     assert cand.tolist() == np.flatnonzero(valid & (D < 0)).tolist() and len(sel) == 0
     present = np.zeros(S.N, dtype=bool)
     present[::3] = True
     eligible = np.flatnonzero(valid & ~present & (D < -1))
-    _, cand, _ = pricing.scan(S, Y, 0, present=present, k_best=len(eligible), tol=1)  # exactly as many as there are
+    _, cand, _ = R.scan(S, Y, 0, present=present, k_best=len(eligible), tol=1)  # exactly as many as there are
     assert cand.tolist() == eligible.tolist()
     for threshold in (-1, 0):
-        _, _, sel = pricing.scan(S, Y, 0, threshold=threshold)
+        _, _, sel = R.scan(S, Y, 0, threshold=threshold)
         assert sel.tolist() == np.flatnonzero(valid & (D <= threshold)).tolist()
 
 
 def test_bound_numerator_without_cell_duals():
     pb = prepare(solid("cube"))
-    S = M.space(pb)
+    S = R.space(pb)
     Y = np.random.default_rng(2).integers(-4, 5, size=pb.n**3, dtype=np.int64)
-    Ye = pricing.effective(S, Y, np.zeros(S.n_cells, dtype=np.int64))
-    neg, _, _ = pricing.scan(S, Ye, 2)
-    assert pricing.bound_numerator(S, Ye, 2, neg, None) == pricing.bound_numerator(S, Ye, 2, neg, np.zeros(S.n_cells, dtype=np.int64))
-    assert pricing.bound_numerator(S, Ye, 2, neg, np.ones(S.n_cells, dtype=np.int64)) == pricing.bound_numerator(S, Ye, 2, neg) + S.n_cells
+    Ye = R.effective(S, Y, np.zeros(S.n_cells, dtype=np.int64))
+    neg, _, _ = R.scan(S, Ye, 2)
+    assert R.bound_numerator(S, Ye, 2, neg, None) == R.bound_numerator(S, Ye, 2, neg, np.zeros(S.n_cells, dtype=np.int64))
+    assert R.bound_numerator(S, Ye, 2, neg, np.ones(S.n_cells, dtype=np.int64)) == R.bound_numerator(S, Ye, 2, neg) + S.n_cells
 
 
 def test_the_solvers_certificates_are_frozen_values(octa):

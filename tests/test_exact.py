@@ -21,7 +21,7 @@ from mintet import certificate as C
 from mintet.exact import STATUSES, solve_exact
 from mintet.exact import lp as LP
 from mintet.exact import model as M
-from mintet.exact import pricing
+from mintet.exact import reference as R
 from mintet.exact import solve as SOLVE
 from mintet.initializers import pulling
 from mintet.points import bi_umbrella, sphere, stacked, write_points
@@ -49,11 +49,11 @@ def proves(pb, cert, tets) -> bool:
 def solver_bound(pb, Y, bits, Z=None) -> Fraction:
     """The solver's own exact bound of the dense dual (Y, Z) / 2**bits: its limits, its fold, its scan."""
     M.check_supported(pb)
-    S = M.space(pb)
-    Y, Z = pricing.check_exact(S, Y, bits, Z)
-    Ye = pricing.effective(S, Y, Z)
-    neg, _, _ = pricing.scan(S, Ye, bits)
-    return Fraction(pricing.bound_numerator(S, Ye, bits, neg, Z), 1 << bits)
+    S = R.space(pb)
+    Y, Z = R.check_exact(S, Y, bits, Z)
+    Ye = R.effective(S, Y, Z)
+    neg, _, _ = R.scan(S, Ye, bits)
+    return Fraction(R.bound_numerator(S, Ye, bits, neg, Z), 1 << bits)
 
 
 def dense(pb, cert):

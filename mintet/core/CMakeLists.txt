@@ -32,7 +32,8 @@ nanobind_add_module(_core NB_STATIC
   tetra.cpp
   crossover.cpp
   initial.cpp
-  search.cpp)
+  search.cpp
+  pricing.cpp binding_pricing.cpp)
 # No -ffast-math or FMA contraction: the float filter's error bound assumes
 # IEEE round-to-nearest evaluation of exactly the written expression.
 target_compile_options(_core PRIVATE -O2 -ffp-contract=off)

@@ -90,6 +90,8 @@ Rng make_rng(const std::array<uint64_t, 4>& w) { return Rng(w[0], w[1], w[2], w[
 
 }  // namespace
 
+void bind_pricing(nb::module_& m);  // binding_pricing.cpp
+
 NB_MODULE(_core, m) {
   // Problems live in caches (functools, problem.__dict__) until the interpreter exits.
   nb::set_leak_warnings(false);
@@ -102,6 +104,7 @@ NB_MODULE(_core, m) {
   m.def("orient_exact", [](std::array<double, 3> a, std::array<double, 3> b, std::array<double, 3> c,
                            std::array<double, 3> d) { return orient_exact(a.data(), b.data(), c.data(), d.data()); },
         "Exact sign of det[b-a, c-a, d-a] (big-integer arithmetic).");
+  bind_pricing(m);
 
   nb::class_<Problem>(m, "Problem")
       .def("__init__",

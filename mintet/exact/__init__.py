@@ -1,9 +1,12 @@
 """Exact minimum tetrahedralizations by integer programming, with exact LP-dual certificates.
 
-The package: :mod:`.model` (the rows, the columns, the space of 4-subsets),
-:mod:`.lp` (the master LP through highspy), :mod:`.pricing` (exact reduced
-costs and the bound they give), :mod:`.mip`, :mod:`.incumbent` and
-:mod:`.solve` (:func:`solve_exact`).  Its certificates are
+The package: :mod:`.model` (the rows and columns by rank, the supported
+input), :mod:`.lp` (the master LP through highspy), :mod:`.pricing` (exact
+reduced costs and the bound they give, by the compiled scan),
+:mod:`.distributed` (that scan on Ray workers), :mod:`.mip`,
+:mod:`.incumbent`, :mod:`.solve` (:func:`solve_exact`), :mod:`.bound` (the
+anytime bound beside a search) and :mod:`.reference` (the numpy scan the
+compiled one is tested against).  Its certificates are
 :class:`mintet.certificate.Certificate` objects (format: README
 "Certificates"), re-checked independently by :func:`mintet.certificate.check`.
 

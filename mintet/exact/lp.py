@@ -1,8 +1,7 @@
 """The LP master: the model's equality rows over a set of columns, solved by HiGHS.
 
-Rows are numbered globally (0 = the volume row, 1 + the lexicographic index
-of a triangle, 1 + #triangles + the index of a polygon edge's cell row) and a
-master holds the rows its columns touch plus every facet and cell row.  The
+A master holds the rows its columns touch plus every facet and cell row
+(row ids: :func:`build`).  The
 master is solved by HiGHS's first-order PDLP through ``highspy`` (HiGHS's
 IPX, HiPO and simplex were far slower on these degenerate LPs); ``linprog``'s
 interior point is the fallback when highspy is unavailable.
@@ -18,9 +17,10 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.optimize import OptimizeWarning, linprog
 
-from .model import Space
+from .model import Model
+from .pricing import Dual
 
-__all__ = ["FULL_COLUMNS", "PDLP_TOLERANCE", "LPResult", "build", "solve_master", "dense_dual"]
+__all__ = ["FULL_COLUMNS", "PDLP_TOLERANCE", "LPResult", "build", "solve_master", "dual_of"]
 
 # Columns above which "auto" runs column generation instead of one master with
 # every column: stabilised column generation wins from n ~ 30 on (n = 50: 6 s vs
@@ -33,87 +33,52 @@ PDLP_TOLERANCE = 1e-4
 class LPResult:
     status: str  # "optimal", "time limit" or "failed"
     x: np.ndarray | None  # primal values of the master's columns
-    y: np.ndarray | None  # dual per used row (row 0 = volume)
-    rows: np.ndarray  # global row ids of the master's rows (0 = volume, 1 + lexicographic triangle index)
+    y: np.ndarray | None  # dual per master row
+    rows: np.ndarray  # global row ids of the master's rows (see build)
     objective: float
 
 
-def build(S: Space, P: np.ndarray, g: np.ndarray):
+def build(M: Model, g: np.ndarray):
     """The equality rows of the model restricted to columns g, in CSC arrays.
 
-    Rows are numbered globally (0 = volume row, 1 + lexicographic index of a
-    triangle, 1 + #triangles + index of a polygon edge's cell row) and
-    compressed to the rows the columns touch plus every facet and cell row.
-    Returns (column ids, indptr, indices, data, rhs, global row ids).
+    Rows are numbered globally (1 + the rank of a triangle, 1 + C(n, 3) + the
+    index of a polygon edge's cell row; see :class:`~mintet.exact.model.Model`)
+    and compressed to the rows the columns touch plus every facet and cell
+    row.  A tet on a polygon triangle counts once in each of that triangle's
+    polygon-edge cell rows instead.  Returns (column ids, indptr, indices,
+    data, rhs, global row ids).
     """
-    if S.n_cells:
-        return _build_polygonal(S, g)
-    n = S.n
-    Q = S.quads(g)
-    a, b, c, d = Q[:, 0], Q[:, 1], Q[:, 2], Q[:, 3]
-    R = np.empty((len(g), 5), dtype=np.int64)
-    R[:, 0] = 0
-    R[:, 1] = 1 + S.tri_index[(a * n + b) * n + c]
-    R[:, 2] = 1 + S.tri_index[(a * n + b) * n + d]
-    R[:, 3] = 1 + S.tri_index[(a * n + c) * n + d]
-    R[:, 4] = 1 + S.tri_index[(b * n + c) * n + d]
-    s = S.signs[g].astype(np.float64)
-    V = np.empty((len(g), 5))
-    V[:, 0] = _volumes(P, Q, S.volume)
-    V[:, 1], V[:, 2], V[:, 3], V[:, 4] = s, -s, s, -s
-    m_all = 1 + len(S.tri)
-    rhs_all = np.zeros(m_all)
-    rhs_all[0] = 1.0
-    hull_rows = 1 + S.tri_index[S.hull_codes]
-    rhs_all[hull_rows] = S.hull_sign
-    used = np.zeros(m_all, dtype=bool)
-    used[R.ravel()] = True
-    used[hull_rows] = True
-    used[0] = True
-    new_id = np.cumsum(used) - 1
-    indices = new_id[R].ravel().astype(np.int32)
-    indptr = (5 * np.arange(len(g) + 1)).astype(np.int32)
-    return g, indptr, indices, V.ravel(), rhs_all[used], np.flatnonzero(used)
-
-
-def _build_polygonal(S: Space, g: np.ndarray):
-    """:func:`build` for hulls with polygonal facets: no volume row, cell rows instead of their triangles."""
-    n = S.n
-    T = len(S.tri)
-    Q = S.quads(g)
-    a, b, c, d = Q[:, 0], Q[:, 1], Q[:, 2], Q[:, 3]
+    g = np.asarray(g, dtype=np.int64)
+    Q = M.quads(g)
     k = len(g)
     col = np.arange(k, dtype=np.int64)
-    s = S.signs[g].astype(np.float64)
+    s = M.signs(g).astype(np.float64)
+    T = M.T
     R, C, V = [], [], []
-    for ti, val in ((S.tri_index[(a * n + b) * n + c], s), (S.tri_index[(a * n + b) * n + d], -s),
-                    (S.tri_index[(a * n + c) * n + d], s), (S.tri_index[(b * n + c) * n + d], -s)):
-        pm = S.ptri[ti]
+    for tri, val in ((Q[:, [0, 1, 2]], s), (Q[:, [0, 1, 3]], -s), (Q[:, [0, 2, 3]], s), (Q[:, [1, 2, 3]], -s)):
+        ti = M.triangle_rank(tri)
+        at = np.searchsorted(M.ptri_rank, ti)
+        pm = (at < len(M.ptri_rank)) & (M.ptri_rank[np.minimum(at, len(M.ptri_rank) - 1)] == ti) \
+            if len(M.ptri_rank) else np.zeros(k, dtype=bool)
         R.append(1 + ti[~pm])
         C.append(col[~pm])
         V.append(val[~pm])
-        for j in range(3):  # a tet on a polygon triangle counts once in each of its edges' cell rows
-            cr = S.tri_cells[ti[pm], j]
-            m = cr >= 0
+        for j in range(3):
+            cr = M.ptri_cells[at[pm], j]
+            m = cr < M.n_cells
             R.append(1 + T + cr[m])
             C.append(col[pm][m])
             V.append(np.ones(int(m.sum())))
     R_, C_, V_ = np.concatenate(R), np.concatenate(C), np.concatenate(V)
-    m_all = 1 + T + S.n_cells
-    rhs_all = np.zeros(m_all)
-    hull_rows = 1 + S.tri_index[S.hull_codes]
-    rhs_all[hull_rows] = S.hull_sign
-    cell_rows = 1 + T + np.arange(S.n_cells)
-    rhs_all[cell_rows] = 1.0
-    used = np.zeros(m_all, dtype=bool)
-    used[R_] = True
-    used[hull_rows] = True
-    used[cell_rows] = True
-    new_id = np.cumsum(used) - 1
-    A = sp.csc_matrix((V_, (new_id[R_], C_)), shape=(int(used.sum()), k))
+    hull_rows = 1 + M.hull_rank
+    cell_rows = 1 + T + np.arange(M.n_cells, dtype=np.int64)
+    rows = np.unique(np.concatenate([R_, hull_rows, cell_rows]))
+    rhs = np.zeros(len(rows))
+    rhs[np.searchsorted(rows, hull_rows)] = M.hull_sign
+    rhs[np.searchsorted(rows, cell_rows)] = 1.0
+    A = sp.csc_matrix((V_, (np.searchsorted(rows, R_), C_)), shape=(len(rows), k))
     A.sort_indices()
-    return (g, A.indptr.astype(np.int32), A.indices.astype(np.int32), A.data.astype(np.float64),
-            rhs_all[used], np.flatnonzero(used))
+    return g, A.indptr.astype(np.int32), A.indices.astype(np.int32), A.data.astype(np.float64), rhs, rows
 
 
 def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float):
@@ -167,9 +132,9 @@ def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float)
     return status, x, y, obj
 
 
-def solve_master(S: Space, P: np.ndarray, g: np.ndarray, deadline: float | None) -> tuple[np.ndarray, LPResult]:
+def solve_master(M: Model, g: np.ndarray, deadline: float | None) -> tuple[np.ndarray, LPResult]:
     """min sum x over the columns g, x in [0, 1], the model's equalities; PDLP or linprog."""
-    g, indptr, indices, data, rhs, rows = build(S, P, g)
+    g, indptr, indices, data, rhs, rows = build(M, g)
     time_left = None if deadline is None else deadline - time.perf_counter()
     res = _highs_pdlp(indptr, indices, data, rhs, time_left, PDLP_TOLERANCE)
     if res is None:
@@ -189,26 +154,19 @@ def solve_master(S: Space, P: np.ndarray, g: np.ndarray, deadline: float | None)
     return g, LPResult(status, x, y, rows, obj)
 
 
-def dense_dual(S: Space, lp: LPResult, base: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The master's dual: a dense vector over triangle codes (volume dual folded in) and the cell duals.
-
-    Triangle rows outside the master keep ``base`` (their dual is free there).
-    """
-    y = base.copy()
-    T = len(S.tri)
+def dual_of(M: Model, lp: LPResult, base: Dual | None = None) -> Dual:
+    """The master's dual as a :class:`~mintet.exact.pricing.Dual`; rows outside the master keep ``base``'s values."""
+    T = M.T
     rows, yv = lp.rows, np.asarray(lp.y)
     tm = (rows >= 1) & (rows <= T)
-    y[S.tcode[rows[tm] - 1]] = yv[tm]
-    if S.volume_row and len(rows) and rows[0] == 0:
-        y = y + yv[0] * S.mu
-    z = np.zeros(S.n_cells)
+    r, y = rows[tm] - 1, yv[tm]
+    if base is not None and len(base.rows):
+        out = ~np.isin(base.rows, r)
+        r = np.concatenate([r, base.rows[out]])
+        y = np.concatenate([y, base.y[out]])
+        order = np.argsort(r, kind="stable")
+        r, y = r[order], y[order]
+    z = np.zeros(M.n_cells)
     cm = rows > T
     z[rows[cm] - 1 - T] = yv[cm]
-    return y, z
-
-
-def _volumes(P: np.ndarray, Q: np.ndarray, V: float) -> np.ndarray:
-    """Float tet volumes divided by the hull's (the volume row's coefficients)."""
-    A = P[Q[:, 0]]
-    det = np.einsum("ij,ij->i", np.cross(P[Q[:, 1]] - A, P[Q[:, 2]] - A), P[Q[:, 3]] - A)
-    return np.abs(det) / 6.0 / V
+    return Dual(r, y, z)

@@ -62,6 +62,7 @@ exhaustive search over every triangulation of the facets (tests/test_exact.py).
 
 from __future__ import annotations
 
+import math
 import weakref
 from itertools import combinations
 
@@ -71,144 +72,149 @@ from ..errors import InputError
 from ..predicates import orient3d_signs, plane_signs
 from ..problem import Problem, prepare
 
-__all__ = ["MAX_POINTS", "Space", "space", "cell_edges", "check_supported"]
+__all__ = ["MAX_POINTS", "Model", "model", "cell_edges", "check_supported"]
 
-# C(200, 4) = 64.7M columns: a sign byte each and a few seconds per pricing pass.
-MAX_POINTS = 200
+# The compiled pricing holds one int64 dual per triangle (C(n, 3): 1.3 GB at
+# n = 1000) and computes every orientation on the fly; the master LP and the
+# certificate hold only the rows they use.
+MAX_POINTS = 1000
 
 
-class Space:
-    """All 4-subsets of range(n) in lexicographic order, with their exact orientation signs.
+def _comb(m: np.ndarray, k: int) -> np.ndarray:
+    m = m.astype(np.int64)
+    out = np.ones_like(m)
+    for i in range(k):
+        out = out * (m - i)
+    return out // math.factorial(k)
 
-    Chunk a holds the quads (a, b, c, d) with (b, c, d) running over the
-    sorted triples with b > a -- a suffix of the lexicographic triple list --
-    so every chunk is a few vectorised gathers.  A column's global index is
-    its position in this order.
+
+class Model:
+    """The rows and columns of the integer program, by lexicographic rank, with no table of all of them.
+
+    Columns are the 4-subsets a < b < c < d in lexicographic order, rows the
+    triangles a < b < c in lexicographic order (their rank r; master row id
+    1 + r), then one cell row per edge of a polygonal hull facet (row id
+    1 + C(n, 3) + its index in :attr:`cell_edges`).  Row id 0 is unused (the
+    volume row, which the facet rows imply, is not part of the model: without
+    it every dual is supported on the rows of the master).  Ranks convert
+    arithmetically (:meth:`quads`, :meth:`quad_rank`, :meth:`triangles`,
+    :meth:`triangle_rank`), the same ranks as ``mintet._core.price``'s.
+
+    >>> from mintet.solids import solid
+    >>> from mintet.problem import prepare
+    >>> M = Model(prepare(solid("cube")))
+    >>> M.quads(M.quad_rank([[0, 1, 2, 7]])).tolist()
+    [[0, 1, 2, 7]]
     """
 
     def __init__(self, problem: Problem):
-        n = problem.n
-        P = problem.points
-        self.n = n
-        tri = np.array(list(combinations(range(n), 3)), dtype=np.int64).reshape(-1, 3)
-        self.tri = tri
-        b, c, d = tri[:, 0], tri[:, 1], tri[:, 2]
-        self.k_bc = b * n + c
-        self.k_bd = b * n + d
-        self.k_cd = c * n + d
-        self.tcode = (b * n + c) * n + d
-        self.tri_index = np.full(n**3, -1, dtype=np.int64)
-        self.tri_index[self.tcode] = np.arange(len(tri))
-        self.sfx = np.searchsorted(tri[:, 0], np.arange(n), side="right")
-        sizes = len(tri) - self.sfx
-        self.offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
-        self.N = int(self.offsets[-1])
-        self.signs = np.empty(self.N, dtype=np.int8)
-        for a in range(n - 3):
-            lo, hi = self.offsets[a], self.offsets[a + 1]
-            T = tri[self.sfx[a]:]
-            q = np.column_stack([np.full(len(T), a, dtype=np.int64), T])
-            self.signs[lo:hi] = orient3d_signs(P, q)
-        self.valid = int(np.count_nonzero(self.signs))
-        hull = problem.hull
-        polys = [tuple(int(v) for v in p) for p in hull.polygons]
+        n = self.n = problem.n
+        self.points = P = problem.points
+        m = n - 1 - np.arange(n, dtype=np.int64)  # elements after x
+        z = np.zeros(1, dtype=np.int64)
+        self.p2 = np.concatenate([z, np.cumsum(m)])
+        self.t3 = np.concatenate([z, np.cumsum(_comb(m, 2))])
+        self.t4 = np.concatenate([z, np.cumsum(_comb(m, 3))])
+        self.T = int(self.t3[-1])  # triangles
+        self.N = int(self.t4[-1])  # 4-subsets
+        polys = [tuple(int(v) for v in p) for p in problem.hull.polygons]
         # Hull side sign h_t of each triangular facet: every tet on it has A[t, s] = h_t.
         F = np.sort(np.array([p for p in polys if len(p) == 3], dtype=np.int64).reshape(-1, 3), axis=1)
-        self.hull_codes = (F[:, 0] * n + F[:, 1]) * n + F[:, 2]
         other = np.array([min(set(range(4)) - set(f)) for f in F.tolist()], dtype=np.int64).reshape(-1)
+        self.hull_rank = self.triangle_rank(F)
         self.hull_sign = orient3d_signs(P, np.column_stack([F, other])).astype(np.int64) if len(F) \
             else np.zeros(0, dtype=np.int64)
-        # Polygonal facets: their triangles get no row of their own; each polygon edge
-        # uw gets the cell row "the facet triangles on uw are covered exactly once".
-        # ptri marks those triangles, tri_cells lists the cell rows of their polygon
-        # edges (-1 padded), tri_sign their h_t.
-        T = len(tri)
-        self.ptri = np.zeros(T, dtype=bool)
-        self.tri_cells = np.full((T, 3), -1, dtype=np.int64)
-        tri_sign = np.zeros(T, dtype=np.int64)
+        # Polygonal facets: their triangles get no row of their own; each polygon edge uw
+        # gets the cell row "the facet triangles on uw are covered exactly once".  ptri_rank
+        # lists those triangles (sorted), ptri_sign their h_t, ptri_cells the cell rows of
+        # their polygon edges (padded with n_cells, an always-zero slot).
         self.cell_edges: list[tuple[int, int]] = []
+        self.cell_facets: list[tuple[int, ...]] = []
+        rows: list[tuple[int, int, list[int]]] = []
         for p in polys:
             if len(p) == 3:
                 continue
             k = len(p)
             edge_id = {frozenset((p[i], p[(i + 1) % k])): len(self.cell_edges) + i for i in range(k)}
             self.cell_edges += [(p[i], p[(i + 1) % k]) for i in range(k)]
+            self.cell_facets += [tuple(sorted(p))] * k
             x = next(v for v in range(n) if v not in p)  # off the facet's plane: its corners are all on it
             trip = np.array(list(combinations(sorted(p), 3)), dtype=np.int64)
-            ti = self.tri_index[(trip[:, 0] * n + trip[:, 1]) * n + trip[:, 2]]
-            self.ptri[ti] = True
-            tri_sign[ti] = orient3d_signs(P, np.column_stack([trip, np.full(len(trip), x)]))
-            for r, (a, b, c) in zip(ti.tolist(), trip.tolist()):
+            sides = orient3d_signs(P, np.column_stack([trip, np.full(len(trip), x)]))
+            for r, (a, b, c), h in zip(self.triangle_rank(trip).tolist(), trip.tolist(), sides.tolist()):
                 ids = [edge_id[e] for e in (frozenset((a, b)), frozenset((a, c)), frozenset((b, c))) if e in edge_id]
-                self.tri_cells[r, :len(ids)] = ids
+                rows.append((r, int(h), ids))
         self.n_cells = len(self.cell_edges)
-        # What pricing.effective() folds, gathered once: codes, h_t and cell rows (-1 -> the zero pad).
-        self.ptri_codes = self.tcode[self.ptri]
-        self.ptri_sign = tri_sign[self.ptri]
-        self.ptri_cells = np.where(self.tri_cells[self.ptri] < 0, self.n_cells, self.tri_cells[self.ptri])
-        # The volume row is redundant given the facet rows (module docstring); it is
-        # kept for simplicial hulls only, where its dual folds into the triangle duals:
-        # mu_t = det(t, o) / (6 V) gives vol(s)/V = sum_t A[t, s] mu_t for every tet s,
-        # so a volume-row dual y_v is the triangle dual y_v * mu (exactly, in real
-        # arithmetic).  With polygonal facets the sum over a facet's triangles would
-        # count its area several times, so there the cell rows alone fix the volume.
-        self.volume_row = self.n_cells == 0
-        self.volume = problem.hull.volume6 / 6.0 / 8.0 ** problem.hull.shift
-        self.mu = np.zeros(n**3)
-        if self.volume_row:
-            o = P.mean(axis=0)
-            A, B, C = P[tri[:, 0]], P[tri[:, 1]], P[tri[:, 2]]
-            det = np.einsum("ij,ij->i", np.cross(B - A, C - A), o - A)
-            self.mu[self.tcode] = det / 6.0 / self.volume
+        rows.sort()
+        self.ptri_rank = np.array([r for r, _, _ in rows], dtype=np.int64)
+        self.ptri_sign = np.array([h for _, h, _ in rows], dtype=np.int64)
+        self.ptri_cells = np.full((len(rows), 3), self.n_cells, dtype=np.int64)
+        for i, (_, _, ids) in enumerate(rows):
+            self.ptri_cells[i, :len(ids)] = ids
+        self.hull_edges = [tuple(map(int, divmod(int(e), n))) for e in problem.hull.edge_codes]
+        self._valid: int | None = None
 
-    def hull_rich(self, problem: Problem, k: int) -> np.ndarray:
-        """Global indices of the non-degenerate columns with at least k hull edges.
+    # -- ranks ---------------------------------------------------------------------
+    def triangle_rank(self, tris) -> np.ndarray:
+        """Lexicographic ranks of sorted triangles (k, 3)."""
+        t = np.asarray(tris, dtype=np.int64).reshape(-1, 3)
+        a, b, c = t[:, 0], t[:, 1], t[:, 2]
+        return self.t3[a] + self.p2[b] - self.p2[a + 1] + (c - b - 1)
+
+    def triangles(self, r) -> np.ndarray:
+        """The sorted triangles (k, 3) of lexicographic ranks r."""
+        r = np.asarray(r, dtype=np.int64).reshape(-1)
+        a = np.searchsorted(self.t3, r, side="right") - 1
+        r2 = r - self.t3[a] + self.p2[a + 1]
+        b = np.searchsorted(self.p2, r2, side="right") - 1
+        return np.column_stack([a, b, b + 1 + (r2 - self.p2[b])])
+
+    def quad_rank(self, quads) -> np.ndarray:
+        """Column indices (lexicographic ranks) of sorted quads (k, 4)."""
+        Q = np.asarray(quads, dtype=np.int64).reshape(-1, 4)
+        return self.t4[Q[:, 0]] + self.triangle_rank(Q[:, 1:]) - self.t3[Q[:, 0] + 1]
+
+    def quads(self, g) -> np.ndarray:
+        """The sorted quads (k, 4) of column indices g."""
+        g = np.asarray(g, dtype=np.int64).reshape(-1)
+        a = np.searchsorted(self.t4, g, side="right") - 1
+        return np.column_stack([a, self.triangles(g - self.t4[a] + self.t3[a + 1])])
+
+    # -- columns ---------------------------------------------------------------------
+    def signs(self, g) -> np.ndarray:
+        """Exact orientation signs of the columns g (0: a coplanar 4-subset, no column)."""
+        from .. import _core
+
+        return np.asarray(_core.quad_signs(self.points, np.ascontiguousarray(self.quads(g))), dtype=np.int8)
+
+    def all_columns(self) -> np.ndarray:
+        """Every non-degenerate column (for small n: the single master)."""
+        g = np.arange(self.N, dtype=np.int64)
+        return g[self.signs(g) != 0]
+
+    def rich_columns(self, k: int = 3) -> np.ndarray:
+        """The non-degenerate columns with at least k >= 3 hull edges.
 
         At the LP optimum most columns of small reduced cost have three or more
         hull edges (n = 30: 8% of all columns, 58% of the nearly tight ones), so
         they make a good first master.
         """
-        n = self.n
-        HE = np.zeros((n, n), dtype=np.int8)
-        for e in problem.hull.edge_codes:
-            u, v = divmod(e, n)
-            HE[u, v] = HE[v, u] = 1
-        out = []
-        tri = self.tri
-        for a in range(n - 3):
-            lo, hi = int(self.offsets[a]), int(self.offsets[a + 1])
-            T = tri[int(self.sfx[a]):]
-            b, c, d = T[:, 0], T[:, 1], T[:, 2]
-            cnt = HE[a, b] + HE[a, c] + HE[a, d] + HE[b, c] + HE[b, d] + HE[c, d]
-            sel = np.flatnonzero((cnt >= k) & (self.signs[lo:hi] != 0))
-            out.append(sel + lo)
-        return np.concatenate(out) if out else np.zeros(0, dtype=np.int64)
+        from .. import _core
 
-    # -- index conversions ----------------------------------------------------
-    def quads(self, g: np.ndarray) -> np.ndarray:
-        """The sorted quads (k, 4) of global column indices g."""
-        g = np.asarray(g, dtype=np.int64)
-        a = np.searchsorted(self.offsets, g, side="right") - 1
-        rows = self.sfx[a] + (g - self.offsets[a])
-        return np.column_stack([a, self.tri[rows]])
-
-    def index(self, quads: np.ndarray) -> np.ndarray:
-        """Global column indices of sorted quads (k, 4)."""
-        Q = np.asarray(quads, dtype=np.int64).reshape(-1, 4)
-        n = self.n
-        t = self.tri_index[(Q[:, 1] * n + Q[:, 2]) * n + Q[:, 3]]
-        return self.offsets[Q[:, 0]] + t - self.sfx[Q[:, 0]]
-
-_SPACES: "weakref.WeakKeyDictionary[Problem, Space]" = weakref.WeakKeyDictionary()
+        g = np.asarray(_core.rich_columns(self.n, self.hull_edges, k), dtype=np.int64)
+        return g[self.signs(g) != 0]
 
 
-def space(problem: Problem) -> Space:
-    """The column space of a prepared problem, built once per problem."""
-    S = _SPACES.get(problem)
-    if S is None:
-        S = Space(problem)
-        _SPACES[problem] = S
-    return S
+_CACHE: "weakref.WeakKeyDictionary[Problem, Model]" = weakref.WeakKeyDictionary()
+
+
+def model(problem: Problem) -> Model:
+    """The :class:`Model` of a prepared problem, built once per problem."""
+    M = _CACHE.get(problem)
+    if M is None:
+        M = Model(problem)
+        _CACHE[problem] = M
+    return M
 
 
 def cell_edges(problem) -> list[tuple[int, int]]:
@@ -220,7 +226,7 @@ def cell_edges(problem) -> list[tuple[int, int]]:
     """
     problem = prepare(problem)
     check_supported(problem)
-    return list(space(problem).cell_edges)
+    return list(model(problem).cell_edges)
 
 
 def check_supported(problem: Problem) -> None:

@@ -52,10 +52,11 @@ from ..errors import InputError
 from ..problem import prepare
 from ..tetra import Tetrahedralization, verify
 from . import pricing
+from .pricing import Dual, ExactDual, Priced
 from .incumbent import best_seed
-from .lp import FULL_COLUMNS, dense_dual, solve_master
+from .lp import FULL_COLUMNS, dual_of, solve_master
 from .mip import solve_mip
-from .model import check_supported, space
+from .model import check_supported, model
 
 __all__ = ["ExactResult", "solve_exact", "STATUSES"]
 
@@ -73,6 +74,9 @@ _MIP_MAX = 300_000
 # for at most this many seconds, and again after five more rounds if it fails.
 _NOT_CERTIFIABLE = 0.02
 _INCUMBENT_MIP_SECONDS = 60.0
+# Up to this many 4-subsets the non-degenerate ones are counted before the solve; above,
+# the first pricing scan (unpruned) counts them.
+_COUNT_COLUMNS = 5_000_000
 
 
 @dataclass(eq=False)
@@ -112,6 +116,8 @@ class ExactResult:
     seed_tetrahedra: int = 0
     certificate: Certificate | None = None
     timings: dict = field(default_factory=dict)
+    history: list = field(default_factory=list)  # (seconds, exact bound as a float, incumbent tets) at each rise
+    interrupted: bool = False  # stopped by Ctrl-C (KeyboardInterrupt): the best found so far
 
     def summary(self) -> str:
         return (
@@ -121,7 +127,8 @@ class ExactResult:
 
 
 def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None, *,
-                columns: str = "auto", verbose: bool = False) -> ExactResult:
+                columns: str = "auto", verbose: bool = False, bound_only: bool = False,
+                threads: int | None = None, executor=None, on_bound=None) -> ExactResult:
     """A minimum tetrahedralization by integer programming, with an honest status.
 
     Contract: the returned ``tets`` always pass :func:`~mintet.tetra.verify`;
@@ -130,10 +137,10 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     "optimal" only when HiGHS proved it (tets still verified exactly),
     otherwise "time limit"; always ``lower_bound`` <= optimum <= ``tetrahedra``.
     ``time_limit`` (seconds, None = none) bounds the whole call, but the
-    C(n, 4) signs and the seed are always computed (about 3 s at n = 100),
-    and HiGHS checks its limit only now and then.  Under a limit the best
+    seed is always computed, and HiGHS checks its limit only now and then.
+    Under a limit, or when interrupted (Ctrl-C: ``interrupted``), the best
     exact bound found so far is returned (``exact_lower_bound``, its dual in
-    ``certificate``).
+    ``certificate``; ``history`` lists each rise of the bound).
     Column generation needs a good incumbent (it stops when the bound exceeds
     t - 1); the default one comes from pullings, peelings and local searches,
     and a small MIP over the master looks for a better one when the master's
@@ -141,6 +148,11 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     ``seed_tets`` (e.g. a GA's best) joins the default incumbents (the best
     pulling / peeling).  ``columns``: "full" (one master with every column),
     "cg" (column generation) or "auto" (full up to FULL_COLUMNS columns).
+    ``bound_only``: no MIP, the anytime bound of column generation only (the
+    incumbent is then ``seed_tets`` or the cheap seeds).  ``threads`` (default:
+    the process's cores) and ``executor`` (a
+    :class:`mintet.exact.distributed.RayPricing`) run the pricing scan;
+    ``on_bound(seconds, bound, tetrahedra)`` is called at each rise of the bound.
     Polygonal hull facets and coplanar interior quadruples are modelled
     exactly (see the module docstring).  Raises InputError for invalid points,
     an invalid ``seed_tets`` or more than MAX_POINTS points.
@@ -153,9 +165,14 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
         raise InputError(f"exact: columns must be auto, full or cg, got {columns!r}")
     check_supported(problem)
     n = problem.n
-    P = problem.points
     timings: dict[str, float] = {}
     deadline = None if time_limit is None else t_start + float(time_limit)
+    seed_arr = None
+    if seed_tets is not None:
+        seed_arr = np.asarray(seed_tets.tet_array() if hasattr(seed_tets, "tet_array") else seed_tets)
+        verdict = verify(problem, seed_arr)
+        if not verdict:
+            raise InputError(f"exact: seed_tets is not a tetrahedralization of these points: {verdict.reason}")
 
     def remaining() -> float | None:
         return None if deadline is None else max(0.0, deadline - time.perf_counter())
@@ -165,13 +182,9 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
             print(f"[exact {time.perf_counter() - t_start:7.2f}s] {msg}", flush=True)
 
     # -- incumbent --------------------------------------------------------------
-    seed_best, pool = best_seed(problem)
+    seed_best, pool = best_seed(problem, searches=0 if bound_only and seed_arr is not None else 3)
     best_T = Tetrahedralization(problem, seed_best)
-    if seed_tets is not None:
-        seed_arr = np.asarray(seed_tets.tet_array() if isinstance(seed_tets, Tetrahedralization) else seed_tets)
-        verdict = verify(problem, seed_arr)
-        if not verdict:
-            raise InputError(f"exact: seed_tets is not a tetrahedralization of these points: {verdict.reason}")
+    if seed_arr is not None:
         T = Tetrahedralization(problem, seed_arr)
         pool = list(T.tets) + pool
         if T.tetrahedra <= best_T.tetrahedra:
@@ -188,7 +201,10 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
         return True
 
     euler = n - 3  # t = e + n - 3 >= n - 3, exactly
-    state = dict(bound=Fraction(euler), lp=None, fix=None, cert=None)  # best exact bound and its dual
+    # The best exact bound, the priced dual it came from (for reduced-cost fixing), its certificate's dual.
+    state: dict = dict(bound=Fraction(euler), lp=None, fix=None, cert=None)
+    history: list = []
+    M = model(problem)
 
     def certified() -> bool:
         return state["bound"] > best_T.tetrahedra - 1
@@ -200,149 +216,157 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
         mip_lb = kw.pop("mip_lb", None) or 0
         lower = best_T.tetrahedra if status in ("certified", "optimal") else max(exact_lb, mip_lb)
         lpb = state["lp"]
+        cert = None
+        if state["cert"] is not None:  # built once, at the end
+            cert = pricing.certificate_of(M, state["cert"].dual, state["cert"].bound)
         return ExactResult(
             tets=tets, tetrahedra=best_T.tetrahedra, internal_edges=best_T.internal_edges, status=status,
             lower_bound=int(lower), lp_bound=float(lpb) if lpb is not None else float("nan"),
             seconds=time.perf_counter() - t_start, tetrahedralization=best_T, exact_lower_bound=int(exact_lb),
-            seed_tetrahedra=seed_count, certificate=certificate(), timings=timings, **kw)
-
-    def certificate() -> Certificate | None:
-        # Built once, at the end: the solver keeps the dense dual while it improves.
-        if state["cert"] is None:
-            return None
-        Y, bits, b, Z = state["cert"]
-        return pricing.certificate_of(problem, space(problem), Y, bits, b, Z)
+            seed_tetrahedra=seed_count, certificate=cert, timings=timings, history=list(history), **kw)
 
     if certified():  # Euler: no internal edge
         return result("certified", columns=0, total_columns=0)
 
-    S = space(problem)
-    timings["signs"] = time.perf_counter() - t_start - timings["seed"]
-    all_g = np.flatnonzero(S.signs != 0)
-    mode = columns if columns != "auto" else ("full" if S.valid <= FULL_COLUMNS else "cg")
+    valid = int(np.count_nonzero(M.signs(np.arange(M.N)))) if M.N <= _COUNT_COLUMNS else M.N
+    mode = columns if columns != "auto" else ("full" if valid <= FULL_COLUMNS else "cg")
+    first_scan = [M.N > _COUNT_COLUMNS]  # count the non-degenerate columns during the first scan
 
-    def bound_of(y: np.ndarray, z: np.ndarray, present=None, k: int = 0):
-        """Exact Lagrangian bound of the float dual (y, z), its exact form, and its k most negative new columns."""
-        Y, Z, bits = pricing.round_dual(y, z, S)
-        Ye = pricing.effective(S, Y, Z)
-        tol = max(1, int((1 << bits) * 1e-9))
-        neg, cand, _ = pricing.scan(S, Ye, bits, present, k, tol)
-        num = pricing.bound_numerator(S, Ye, bits, neg, Z)
-        return Fraction(num, 1 << bits), (Y, Z, Ye, bits, num), cand
+    def scan(e: ExactDual, present=None, k: int = 0, threshold=None) -> Priced:
+        nonlocal valid
+        tol = max(1, int((1 << e.bits) * 1e-9))
+        pr = pricing.price(M, e, present, k, tol, threshold, threads=threads, executor=executor,
+                           prune=not first_scan[0])
+        if first_scan[0]:
+            valid, first_scan[0] = pr.columns, False
+        return pr
 
-    def record(b: Fraction, exact_dual) -> None:
-        Y, Z, Ye, bits, num = exact_dual
+    def record(pr: Priced) -> None:
+        b = pr.bound
         if state["lp"] is None or b > state["lp"]:
-            state["lp"], state["fix"] = b, (Ye, bits, num)
+            state["lp"], state["fix"] = b, pr
             if b > state["bound"]:
                 state["bound"] = b
+                t = time.perf_counter() - t_start
+                history.append((t, float(b), best_T.tetrahedra))
+                if on_bound is not None:
+                    on_bound(t, b, best_T.tetrahedra)
             if b > euler:
-                state["cert"] = (Y, bits, b, Z if S.n_cells else None)
+                state["cert"] = pr
 
-    def price(dual: tuple[np.ndarray, np.ndarray], present=None, k: int = 0):
-        """The best exact bound of a dual (y, z) and a few scalings of it; the k most negative columns at (y, z)."""
-        y, z = dual
+    def price(dual: Dual, present=None, k: int = 0):
+        """The best exact bound of a dual and a few scalings of it; the k most negative columns at the dual."""
         best = None
         for theta in _THETAS:
-            b, ex, cand = bound_of(theta * y, theta * z, present, k if theta == 1.0 else 0)
+            pr = scan(pricing.round_dual(dual.scaled(theta)), present, k if theta == 1.0 else 0)
             if theta == 1.0:
-                cands = cand
-            if best is None or b > best[0]:
-                best = (b, ex, theta)
-        record(best[0], best[1])
-        return best[0], cands, best[2]
+                cands = pr.best
+            if best is None or pr.bound > best[0].bound:
+                best = (pr, theta)
+        record(best[0])
+        return best[0].bound, cands, best[1]
 
-    # -- the LP relaxation -------------------------------------------------------
+    def near_columns(U: int, cap: bool) -> np.ndarray:
+        """Columns with reduced cost at most U - bound at the best dual (all that fit a solution of <= U tets)."""
+        pr = state["fix"]
+        one = 1 << pr.dual.bits
+        thr = U * one - pr.numerator
+        return scan(pr.dual, threshold=min(thr, one // 100) if cap else thr).below
+
     t_lp = time.perf_counter()
     rounds = 0
     converged = False
     lp_integral = False
     x_support = np.zeros(0, dtype=np.int64)
     master_cols = 0
-    if mode == "full" and (remaining() is None or remaining() > 0):
-        g, lp = solve_master(S, P, all_g, deadline)
-        rounds = 1
-        master_cols = len(g)
-        if lp.y is not None:
-            y = dense_dual(S, lp, np.zeros(n**3))
-            b, _, _ = price(y)
-            converged = lp.status == "optimal"
-            log(f"lp ({lp.status}): {lp.objective:.6f} over {len(g)} columns; exact bound {float(b):.6f}")
-        if lp.x is not None:
-            x_support = g[lp.x > 1e-6]
-            if np.all(np.abs(lp.x - np.rint(lp.x)) <= 1e-6):
-                lp_integral = accept(S.quads(g[lp.x > 0.5])) or True
-    elif mode == "cg":
-        # Column generation with in-out stabilisation: ybar, the dual with the best
-        # exact bound so far, is the stability centre.  Each round prices the
-        # master's dual y and points on the segment from ybar to y (the exact bound
-        # is concave in the dual, and a scan costs ~0.1 s at n = 100, far less than a
-        # master), moves ybar to the best of them, and adds the columns most
-        # negative at y and at ybar.  Rows outside the master keep ybar's values.
-        present = np.zeros(S.N, dtype=bool)
-        g = np.unique(S.index(np.sort(np.array(pool, dtype=np.int64), axis=1)))
-        g = np.union1d(g[S.signs[g] != 0], S.hull_rich(problem, 3))
-        present[g] = True
-        ybar: tuple[np.ndarray, np.ndarray] | None = None
-        bbar = None
-        mip_next = 0
-        k_add = int(min(100_000, 3 * n * n))
-        while not certified():
-            rem = remaining()
-            if rem is not None and rem <= 0:
-                break
-            gk, lp = solve_master(S, P, g, deadline)
-            rounds += 1
-            master_cols = len(gk)
-            if lp.y is None:
-                break
-            y = dense_dual(S, lp, np.zeros(n**3) if ybar is None else ybar[0])
-            b, cand, theta = price(y, present, k_add)
-            pts = [(b, (theta * y[0], theta * y[1]))]
-            if ybar is not None:
-                for lam in _LAMBDAS:
-                    yl = (ybar[0] + lam * (y[0] - ybar[0]), ybar[1] + lam * (y[1] - ybar[1]))
-                    bl, ex, _ = bound_of(*yl)
-                    record(bl, ex)
-                    pts.append((bl, yl))
-            bt, yt = max(pts, key=lambda p: p[0])
-            if bbar is None or bt > bbar:
-                bbar, ybar = bt, yt
-            _, _, cand_bar = bound_of(*ybar, present, k_add // 2)
-            cand = np.union1d(cand, cand_bar)
-            log(f"round {rounds}: master {len(gk)} columns, lp {lp.objective:.6f} ({lp.status}), "
-                f"bound {float(b):.6f}, centre {float(bbar):.6f}, new {len(cand)}")
+    interrupted = False
+    try:
+        # -- the LP relaxation -------------------------------------------------------
+        if mode == "full" and (remaining() is None or remaining() > 0):
+            g, lp = solve_master(M, M.all_columns(), deadline)
+            rounds = 1
+            master_cols = len(g)
+            if lp.y is not None:
+                b, _, _ = price(dual_of(M, lp))
+                converged = lp.status == "optimal"
+                log(f"lp ({lp.status}): {lp.objective:.6f} over {len(g)} columns; exact bound {float(b):.6f}")
             if lp.x is not None:
-                x_support = gk[lp.x > 1e-6]
-            if lp.status == "time limit":
-                break
-            # The master's optimum is at least the LP's: when it is within a hair of
-            # t - 1, no dual will ever certify the incumbent t, so look for a better
-            # one among the master's support and the nearly tight columns (a small MIP).
-            if (lp.x is not None and rounds >= mip_next and lp.objective < best_T.tetrahedra - 1 + _NOT_CERTIFIABLE
-                    and (remaining() is None or remaining() > 0)):
-                U = best_T.tetrahedra - 1
-                Ye, bits, num = state["fix"]
-                _, _, near = pricing.scan(S, Ye, bits, threshold=min(U * (1 << bits) - num, (1 << bits) // 100))
-                cols = np.union1d(near, x_support)
-                found = False
-                if len(cols) <= _MIP_MAX:
-                    cap = time.perf_counter() + _INCUMBENT_MIP_SECONDS
-                    st, tets, _ = solve_mip(S, P, cols, U, cap if deadline is None else min(deadline, cap))
-                    found = accept(tets)
-                    log(f"incumbent mip: {len(cols)} columns -> {st}, incumbent {best_T.tetrahedra}")
-                mip_next = rounds + (1 if found else 5)
-            if len(cand) == 0:
-                converged = True
-                break
-            present[cand] = True
-            g = np.concatenate([g, cand])
+                x_support = g[lp.x > 1e-6]
+                if np.all(np.abs(lp.x - np.rint(lp.x)) <= 1e-6):
+                    lp_integral = accept(M.quads(g[lp.x > 0.5])) or True
+        elif mode == "cg":
+            # Column generation with in-out stabilisation: ybar, the dual with the best
+            # exact bound so far, is the stability centre.  Each round prices the
+            # master's dual y and points on the segment from ybar to y (the exact bound
+            # is concave in the dual, and a compiled scan costs far less than a master),
+            # moves ybar to the best of them, and adds the columns most negative at y
+            # and at ybar.  Rows outside the master keep ybar's values.
+            g = np.unique(M.quad_rank(np.sort(np.array(pool, dtype=np.int64), axis=1)))
+            g = np.union1d(g[M.signs(g) != 0], M.rich_columns(3))
+            ybar: Dual | None = None
+            bbar = None
+            mip_next = 0
+            k_add = int(min(100_000, 3 * n * n))
+            while not certified():
+                rem = remaining()
+                if rem is not None and rem <= 0:
+                    break
+                t0 = time.perf_counter()
+                gk, lp = solve_master(M, g, deadline)
+                timings["master"] = timings.get("master", 0.0) + time.perf_counter() - t0
+                rounds += 1
+                master_cols = len(gk)
+                if lp.y is None:
+                    break
+                t0 = time.perf_counter()
+                y = dual_of(M, lp, ybar)
+                b, cand, theta = price(y, g, k_add)
+                pts = [(b, y.scaled(theta))]
+                if ybar is not None:
+                    for lam in _LAMBDAS:
+                        yl = ybar.toward(y, lam)
+                        pr = scan(pricing.round_dual(yl))
+                        record(pr)
+                        pts.append((pr.bound, yl))
+                bt, yt = max(pts, key=lambda p: p[0])
+                if bbar is None or bt > bbar:
+                    bbar, ybar = bt, yt
+                cand_bar = scan(pricing.round_dual(ybar), g, k_add // 2).best
+                cand = np.union1d(cand, cand_bar)
+                timings["pricing"] = timings.get("pricing", 0.0) + time.perf_counter() - t0
+                log(f"round {rounds}: master {len(gk)} columns, lp {lp.objective:.6f} ({lp.status}), "
+                    f"bound {float(b):.6f}, centre {float(bbar):.6f}, new {len(cand)}")
+                if lp.x is not None:
+                    x_support = gk[lp.x > 1e-6]
+                if lp.status == "time limit":
+                    break
+                # The master's optimum is at least the LP's: when it is within a hair of
+                # t - 1, no dual will ever certify the incumbent t, so look for a better
+                # one among the master's support and the nearly tight columns (a small MIP).
+                if (not bound_only and lp.x is not None and rounds >= mip_next
+                        and lp.objective < best_T.tetrahedra - 1 + _NOT_CERTIFIABLE
+                        and (remaining() is None or remaining() > 0)):
+                    U = best_T.tetrahedra - 1
+                    cols = np.union1d(near_columns(U, cap=True), x_support)
+                    found = False
+                    if len(cols) <= _MIP_MAX:
+                        cap = time.perf_counter() + _INCUMBENT_MIP_SECONDS
+                        st, tets, _ = solve_mip(M, cols, U, cap if deadline is None else min(deadline, cap))
+                        found = accept(tets)
+                        log(f"incumbent mip: {len(cols)} columns -> {st}, incumbent {best_T.tetrahedra}")
+                    mip_next = rounds + (1 if found else 5)
+                if len(cand) == 0:
+                    converged = True
+                    break
+                g = np.union1d(g, cand)
+    except KeyboardInterrupt:
+        interrupted = True
     timings["lp"] = time.perf_counter() - t_lp
-    info = dict(columns=int(master_cols), total_columns=S.valid, lp_converged=converged,
-                lp_integral=bool(lp_integral), lp_rounds=rounds)
+    info = dict(columns=int(master_cols), total_columns=int(valid), lp_converged=converged,
+                lp_integral=bool(lp_integral), lp_rounds=rounds, interrupted=interrupted)
     if certified():
         return result("certified", **info)
-    if state["fix"] is None:
+    if state["fix"] is None or bound_only or interrupted:
         return result("time limit", **info)
 
     # -- MIP over the columns that can appear in a better solution ---------------
@@ -350,38 +374,39 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     # tetrahedralization x has  #tets = L + sum over d_s > 0 of d_s x_s, so one with
     # at most U tets uses only columns with d_s <= U - L.
     t_mip = time.perf_counter()
-    Y, bits, num = state["fix"]
     mip_status = ""
     mip_lb = None
     mip_cols = 0
-    # Stage A: the nearly tight columns (and the LP's support) -- a small MIP that
-    # usually finds an optimal tetrahedralization, certified if it meets the bound.
-    U = best_T.tetrahedra - 1
-    _, _, near = pricing.scan(S, Y, bits, threshold=min(U * (1 << bits) - num, (1 << bits) // 100))
-    near = np.union1d(near, x_support)
-    if 0 < len(near) <= _MIP_MAX and (remaining() is None or remaining() > 0):
-        st, tets, _ = solve_mip(S, P, near, U, deadline)
-        accept(tets)
-        log(f"mip A: {len(near)} columns -> {st}, incumbent {best_T.tetrahedra}")
-    if certified():
-        timings["mip"] = time.perf_counter() - t_mip
-        return result("certified", mip_columns=len(near), mip_status="A", **info)
-    # Stage B: every column that can appear in a better solution.
-    U = best_T.tetrahedra - 1
-    _, _, sel = pricing.scan(S, Y, bits, threshold=U * (1 << bits) - num)
-    mip_cols = len(sel)
     status = "time limit"
-    if mip_cols > _MIP_MAX:
-        mip_status = f"skipped ({mip_cols} columns)"
-    elif remaining() is None or remaining() > 0:
-        st, tets, dual = solve_mip(S, P, sel, U, deadline)
-        found = accept(tets)
-        mip_status = st
-        if st == "infeasible" or (st == "optimal" and found):
-            status = "optimal"  # HiGHS: nothing better than the incumbent among the columns that could be
-        if np.isfinite(dual):
-            mip_lb = min(best_T.tetrahedra, math.ceil(dual - 1e-6))
-        log(f"mip B: {mip_cols} columns -> {st}, dual bound {dual}, incumbent {best_T.tetrahedra}")
+    try:
+        # Stage A: the nearly tight columns (and the LP's support) -- a small MIP that
+        # usually finds an optimal tetrahedralization, certified if it meets the bound.
+        U = best_T.tetrahedra - 1
+        near = np.union1d(near_columns(U, cap=True), x_support)
+        if 0 < len(near) <= _MIP_MAX and (remaining() is None or remaining() > 0):
+            st, tets, _ = solve_mip(M, near, U, deadline)
+            accept(tets)
+            log(f"mip A: {len(near)} columns -> {st}, incumbent {best_T.tetrahedra}")
+        if certified():
+            timings["mip"] = time.perf_counter() - t_mip
+            return result("certified", mip_columns=len(near), mip_status="A", **info)
+        # Stage B: every column that can appear in a better solution.
+        U = best_T.tetrahedra - 1
+        sel = near_columns(U, cap=False)
+        mip_cols = len(sel)
+        if mip_cols > _MIP_MAX:
+            mip_status = f"skipped ({mip_cols} columns)"
+        elif remaining() is None or remaining() > 0:
+            st, tets, dual = solve_mip(M, sel, U, deadline)
+            found = accept(tets)
+            mip_status = st
+            if st == "infeasible" or (st == "optimal" and found):
+                status = "optimal"  # HiGHS: nothing better than the incumbent among the columns that could be
+            if np.isfinite(dual):
+                mip_lb = min(best_T.tetrahedra, math.ceil(dual - 1e-6))
+            log(f"mip B: {mip_cols} columns -> {st}, dual bound {dual}, incumbent {best_T.tetrahedra}")
+    except KeyboardInterrupt:
+        info["interrupted"] = True
     timings["mip"] = time.perf_counter() - t_mip
     if certified():
         status = "certified"

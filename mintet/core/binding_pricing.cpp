@@ -1,0 +1,117 @@
+// Binding of the exact pricing scan (pricing.hpp): plain arrays in, plain arrays out.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/pair.h>
+#include <nanobind/stl/vector.h>
+
+#include <cstdlib>
+#include <stdexcept>
+
+#include "pricing.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+
+namespace {
+
+using Points = nb::ndarray<const double, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
+using Ints = nb::ndarray<const int64_t, nb::shape<-1>, nb::c_contig, nb::device::cpu>;
+using Quads = nb::ndarray<const int64_t, nb::shape<-1, 4>, nb::c_contig, nb::device::cpu>;
+
+constexpr int64_t kLimit = int64_t(1) << 60;  // |W|, one: every reduced cost fits int64
+
+template <class T>
+nb::ndarray<nb::numpy, T> to_numpy(std::vector<T> v) {
+  auto* heap = new std::vector<T>(std::move(v));
+  nb::capsule owner(heap, [](void* p) noexcept { delete static_cast<std::vector<T>*>(p); });
+  return nb::ndarray<nb::numpy, T>(heap->data(), {heap->size()}, owner);
+}
+
+int checked_n(Points pts) {
+  if (pts.shape(0) < 4 || pts.shape(0) > 100000) throw std::invalid_argument("points must be an (n, 3) array, 4 <= n <= 100000");
+  return int(pts.shape(0));
+}
+
+nb::dict price_binding(Points pts, Ints rows, Ints values, int64_t one, int64_t k_best, int64_t tol, Ints present,
+                       nb::object threshold, bool prune, int threads, int first_lo, int first_hi) {
+  const int n = checked_n(pts);
+  const mintet::Ranks R(n);
+  if (rows.shape(0) != values.shape(0)) throw std::invalid_argument("rows and values must have one length");
+  if (one <= 0 || one > kLimit) throw std::invalid_argument("one (the denominator) must be in 1..2**60");
+  // The duals, dense by triangle rank (the scan reads them at random).
+  std::vector<int64_t> W(size_t(R.triples()), 0);
+  const int64_t *rr = rows.data(), *v = values.data();
+  for (size_t i = 0; i < rows.shape(0); ++i) {
+    if (rr[i] < 0 || rr[i] >= R.triples()) throw std::invalid_argument("a row is not a triangle rank in 0..C(n, 3)-1");
+    if (v[i] > kLimit || v[i] < -kLimit) throw std::invalid_argument("a dual numerator exceeds 2**60 in absolute value");
+    W[size_t(rr[i])] = v[i];
+  }
+  const int64_t* w = W.data();
+  if (k_best < 0 || tol < 0) throw std::invalid_argument("k_best and tol must be >= 0");
+  if (threads < 1) throw std::invalid_argument("threads must be >= 1");
+  const int64_t* pr = present.data();
+  for (size_t i = 1; i < present.shape(0); ++i)
+    if (pr[i - 1] >= pr[i]) throw std::invalid_argument("present must be sorted and without repeats");
+  mintet::PricingQuery q;
+  q.one = one;
+  q.k_best = k_best;
+  q.tol = tol;
+  q.present = pr;
+  q.n_present = present.shape(0);
+  q.want_below = !threshold.is_none();
+  q.threshold = q.want_below ? nb::cast<int64_t>(threshold) : 0;
+  q.prune = prune;
+  q.threads = threads;
+  q.first_lo = first_lo;
+  q.first_hi = first_hi;
+  mintet::PricingResult r;
+  {
+    nb::gil_scoped_release release;
+    r = mintet::price(n, pts.data(), w, q);
+  }
+  std::vector<int64_t> cols, costs;
+  for (auto [D, c] : r.best) {
+    costs.push_back(D);
+    cols.push_back(c);
+  }
+  nb::dict out;
+  // The exact 128-bit total as two words: neg_total = neg_hi * 2**64 + neg_lo.
+  out["neg_hi"] = int64_t(r.neg_total >> 64);
+  out["neg_lo"] = uint64_t(r.neg_total & ~uint64_t(0));
+  out["columns"] = r.columns;
+  out["pruned"] = r.pruned;
+  out["best"] = to_numpy(std::move(cols));
+  out["best_cost"] = to_numpy(std::move(costs));
+  out["below"] = to_numpy(std::move(r.below));
+  return out;
+}
+
+}  // namespace
+
+void bind_pricing(nb::module_& m) {
+  m.def("price", &price_binding, "points"_a, "rows"_a, "values"_a, "one"_a, "k_best"_a = 0, "tol"_a = 0, "present"_a,
+        "threshold"_a = nb::none(), "prune"_a = true, "threads"_a = 1, "first_lo"_a = 0, "first_hi"_a = -1,
+        "Exact reduced costs D = one - s (W[abc] - W[abd] + W[acd] - W[bcd]) of every 4-subset (see pricing.hpp), "
+        "W = values at the triangle ranks rows (0 elsewhere): "
+        "a dict with the sum of the negative D (neg_hi * 2**64 + neg_lo), the k_best most negative columns "
+        "with D < -tol not in the sorted array present (best, best_cost), and the columns with D <= threshold "
+        "(below).  Releases the GIL and runs on `threads` threads.");
+  m.def("rich_columns",
+        [](int n, std::vector<std::pair<int, int>> edges, int k_min) {
+          if (n < 4 || n > 100000) throw std::invalid_argument("n must be in 4..100000");
+          return to_numpy(mintet::rich_columns(n, edges, k_min));
+        },
+        "n"_a, "edges"_a, "k_min"_a,
+        "Sorted column indices (lexicographic ranks) of the 4-subsets with at least k_min >= 3 of the edges.");
+  m.def("quad_signs",
+        [](Points pts, Quads quads) {
+          const int n = checked_n(pts);
+          std::vector<int8_t> s;
+          {
+            nb::gil_scoped_release release;
+            s = mintet::quad_signs(n, pts.data(), quads.data(), quads.shape(0));
+          }
+          return to_numpy(std::move(s));
+        },
+        "points"_a, "quads"_a, "Exact signs of det[b - a, c - a, d - a] for the rows (a, b, c, d) of quads.");
+}

@@ -1,0 +1,90 @@
+"""The pricing scan on Ray: one task per block of first vertices, merged into exactly the in-process answer.
+
+Each task scans the columns whose first vertex lies in its block
+(:func:`mintet.exact.pricing.blocks`: blocks of about equal numbers of
+columns) with the compiled scan; the negative sums add up exactly, the
+candidates are merged by (reduced cost, column) -- the order each block
+already uses --, the selections concatenate in column order.  So the result
+is identical to :func:`mintet.exact.pricing.price` in one process, whatever
+the number of workers.  Per round the driver ships the points, the nonzero
+duals (16 bytes each) and the master's columns (8 bytes each) once, through
+Ray's object store; each task returns its candidates and selection.
+
+Ray is imported only when a :class:`RayPricing` is made, so the solver runs
+without it.
+
+>>> from mintet.exact import solve_exact                      # doctest: +SKIP
+>>> with RayPricing(workers=2) as pool:                        # doctest: +SKIP
+...     r = solve_exact(points, executor=pool)
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from ..errors import InputError
+from .model import Model
+from .pricing import blocks
+
+__all__ = ["RayPricing"]
+
+
+def _price_block(points, rows, W, present, args: dict, lo: int, hi: int) -> dict:
+    from .. import _core
+
+    r = _core.price(points, rows, W, present=present, threads=1, first_lo=lo, first_hi=hi, **args)
+    return {k: (np.asarray(v) if hasattr(v, "__array__") else v) for k, v in r.items()}
+
+
+class RayPricing:
+    """Runs pricing scans as Ray tasks: on the Ray already running in this process, on the cluster
+    at ``address``, or on a local Ray of ``workers`` CPUs that it starts (and stops on close).
+
+    ``tasks`` (default 4 per CPU) is the number of blocks a scan is split into.
+    Raises InputError with one line when Ray cannot be started or joined.
+    """
+
+    def __init__(self, address: str | None = None, workers: int | None = None, tasks: int | None = None):
+        try:
+            import ray
+        except ImportError:
+            raise InputError("distributed pricing needs Ray (pip install ray)") from None
+        self.ray = ray
+        self.owned = False
+        if not ray.is_initialized():
+            quiet = dict(logging_level=logging.WARNING, log_to_driver=False)
+            try:
+                if address is None:
+                    # "local": a fresh instance, never some other Ray running on this machine.
+                    ray.init(address="local", num_cpus=workers or 2, include_dashboard=False, **quiet)
+                else:
+                    ray.init(address=address, **quiet)
+            except Exception as exc:  # noqa: BLE001 -- Ray's errors are many; each becomes one line
+                where = f"the Ray cluster at {address!r}" if address else "a local Ray"
+                msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+                raise InputError(f"cannot start or join {where}: {msg}") from None
+            self.owned = True
+        cpus = int(ray.cluster_resources().get("CPU", 1))
+        self.workers = max(1, min(workers, cpus) if workers else cpus)
+        self.tasks = tasks or 4 * self.workers
+        self._remote = ray.remote(num_cpus=1, max_retries=2)(_price_block)
+
+    def scan(self, M: Model, rows: np.ndarray, W: np.ndarray, present: np.ndarray, args: dict) -> list[dict]:
+        """The compiled scan's answer for each block of first vertices (merged by the caller)."""
+        ray = self.ray
+        refs = [ray.put(x) for x in (M.points, rows, W, present)]
+        futures = [self._remote.remote(*refs, args, lo, hi) for lo, hi in blocks(M, self.tasks)]
+        return ray.get(futures)
+
+    def close(self) -> None:
+        if self.owned:
+            self.ray.shutdown()
+            self.owned = False
+
+    def __enter__(self) -> "RayPricing":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

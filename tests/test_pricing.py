@@ -1,0 +1,257 @@
+"""The compiled pricing scan against the numpy reference and brute force: the same signs, reduced costs,
+candidates, selections and bound, exactly; the pruned scan misses nothing; threads and splits agree.
+
+The reference (:mod:`mintet.exact.reference`) holds a table of every sign and
+evaluates in numpy; the compiled scan (``mintet._core.price``) computes the
+signs on the fly in C++.  Both are exact, so every comparison is equality.
+"""
+
+from __future__ import annotations
+
+import itertools
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from mintet import _core
+from mintet import certificate as C
+from mintet.exact import model as M
+from mintet.exact import pricing
+from mintet.exact import reference as R
+from mintet.points import sphere
+from mintet.predicates import orient3d_signs
+from mintet.problem import prepare
+from mintet.solids import solid
+
+OCTAHEDRON = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=float)
+CASES = {
+    "sphere-9": lambda: sphere(9, 2),
+    "sphere-23": lambda: sphere(23, 4),
+    "sphere-40": lambda: sphere(40, 7),
+    "cube": lambda: solid("cube"),  # square facets: cell rows
+    "pentagonal-prism": lambda: solid("prism", 10),
+    "cuboctahedron": lambda: solid("cuboctahedron"),
+    "octahedron-coplanar": lambda: OCTAHEDRON,  # three coplanar quadruples through the interior
+}
+
+
+def _dense_random(pb, rng, bits: int, density: float, scale: int) -> tuple[np.ndarray, np.ndarray]:
+    """A random dual: dense by triangle code (the reference's form) and by triangle rank (the compiled form)."""
+    S = R.space(pb)
+    Yt = np.where(rng.random(len(S.tcode)) < density, rng.integers(-scale, scale + 1, len(S.tcode)), 0)
+    Yt = (Yt * (1 << bits) // 4).astype(np.int64)
+    Y = np.zeros(pb.n**3, dtype=np.int64)
+    Y[S.tcode] = Yt
+    return Y, Yt
+
+
+def _compiled(pb, Yt, bits, **kw):
+    rows = np.flatnonzero(Yt)
+    r = _core.price(pb.points, rows, np.ascontiguousarray(Yt[rows]), 1 << bits,
+                    present=kw.pop("present", np.zeros(0, dtype=np.int64)), **kw)
+    return (int(r["neg_hi"]) << 64) + int(r["neg_lo"]), r
+
+
+def _reference_costs(S, Y, bits) -> np.ndarray:
+    """D of every column from the reference's sign table (int64 max where coplanar)."""
+    n = S.n
+    Q = S.quads(np.arange(S.N))
+    a, b, c, d = Q.T
+    v = Y[(a * n + b) * n + c] - Y[(a * n + b) * n + d] + Y[(a * n + c) * n + d] - Y[(b * n + c) * n + d]
+    D = (1 << bits) - S.signs.astype(np.int64) * v
+    return np.where(S.signs != 0, D, np.iinfo(np.int64).max)
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_compiled_scan_equals_the_reference_on_random_duals(name):
+    pb = prepare(CASES[name]())
+    S = R.space(pb)
+    rng = np.random.default_rng(11)
+    bits = 12
+    for density, scale in ((1.0, 3), (0.3, 8), (0.05, 40)):
+        Y, Yt = _dense_random(pb, rng, bits, density, scale)
+        D = _reference_costs(S, Y, bits)
+        present = np.flatnonzero(rng.random(S.N) < 0.2)
+        mask = np.zeros(S.N, dtype=bool)
+        mask[present] = True
+        tol = 1 << (bits - 3)
+        eligible = np.flatnonzero(~mask & (D < -tol))
+        eligible = eligible[np.lexsort((eligible, D[eligible]))]  # by D, then by column
+        for k in (1, 17, 10_000):
+            neg, cand, sel = R.scan(S, Y, bits, mask, k, tol, threshold=-tol)
+            for prune, threads in ((False, 1), (True, 1), (True, 2)):
+                negc, r = _compiled(pb, Yt, bits, k_best=k, tol=tol, present=present, threshold=-tol,
+                                    prune=prune, threads=threads)
+                assert negc == neg
+                assert r["below"].tolist() == sel.tolist()
+                # The same k most negative columns (the compiled scan breaks ties by column index).
+                assert r["best"].tolist() == eligible[:k].tolist()
+                assert r["best_cost"].tolist() == D[eligible[:k]].tolist()
+                assert sorted(D[cand].tolist()) == r["best_cost"].tolist()
+        # Without pruning every non-degenerate column is evaluated: the reference's count.
+        _, r = _compiled(pb, Yt, bits, prune=False)
+        assert r["columns"] == S.valid and r["pruned"] == 0
+
+
+def _brute(pb, Yt, bits):
+    """Every 4-subset's reduced cost (None if coplanar), in lexicographic order, by brute force."""
+    Mo = M.model(pb)
+    out = []
+    for s in itertools.combinations(range(pb.n), 4):
+        if orient3d_signs(pb.points, np.array([s]))[0] == 0:
+            out.append(None)
+            continue
+        D = 1 << bits
+        for t in itertools.combinations(s, 3):
+            (apex,) = set(s) - set(t)
+            side = int(orient3d_signs(pb.points, np.array([[*t, apex]]))[0])
+            D -= side * int(Yt[Mo.triangle_rank([t])[0]])
+        out.append(D)
+    return out
+
+
+@pytest.mark.parametrize("name", ["sphere-9", "cube", "octahedron-coplanar"])
+def test_compiled_reduced_costs_and_signs_are_the_brute_force_ones(name):
+    pb = prepare(CASES[name]())
+    Mo = M.model(pb)
+    rng = np.random.default_rng(3)
+    _, Yt = _dense_random(pb, rng, 0, 1.0, 2)
+    want = _brute(pb, Yt, 0)
+    _, r = _compiled(pb, Yt, 0, k_best=Mo.N, tol=0, threshold=np.iinfo(np.int64).max - 1, prune=False)
+    assert r["below"].tolist() == [i for i, d in enumerate(want) if d is not None]  # coplanar: no column
+    neg = {int(c): int(d) for c, d in zip(r["best"], r["best_cost"])}
+    assert neg == {i: d for i, d in enumerate(want) if d is not None and d < 0}
+    assert list(r["best_cost"]) == sorted(r["best_cost"])  # most negative first
+    g = np.arange(Mo.N)
+    assert Mo.signs(g).tolist() == orient3d_signs(pb.points, Mo.quads(g)).tolist()
+
+
+@pytest.mark.parametrize("name", ["sphere-23", "pentagonal-prism", "cuboctahedron"])
+def test_the_compiled_bound_is_the_certificate_checkers(name):
+    """pricing.price's exact bound = mintet.certificate.lagrangian_bound (independent code) on random duals."""
+    pb = prepare(CASES[name]())
+    Mo = M.model(pb)
+    rng = np.random.default_rng(5)
+    for density in (1.0, 0.2):
+        bits = 20
+        rows = np.flatnonzero(rng.random(Mo.T) < density)
+        rows = rows[~np.isin(rows, Mo.ptri_rank)]
+        Y = np.rint(rng.normal(size=len(rows)) * (1 << bits) * 0.3).astype(np.int64)
+        Z = np.rint(rng.normal(size=Mo.n_cells) * (1 << bits) * 0.3).astype(np.int64)
+        e = pricing.ExactDual(rows, Y, Z, bits)
+        pr = pricing.price(Mo, e)
+        cert = pricing.certificate_of(Mo, e, pr.bound)
+        assert C.lagrangian_bound(pb.points, cert) == pr.bound
+        assert pr.bound == Fraction(pr.numerator, 1 << bits)
+
+
+def test_pruning_skips_work_and_misses_no_column():
+    """Sparse duals: most triangles and pairs are pruned, and every column the full scan reports
+    (negative, candidate, below a threshold) is still reported, with the same negative sum."""
+    pb = prepare(sphere(40, 3))
+    rng = np.random.default_rng(9)
+    _, Yt = _dense_random(pb, rng, 4, 0.01, 16)
+    for k, tol, thr in ((50, 0, -1), (10_000, 3, 0), (0, 0, 8)):
+        negf, full = _compiled(pb, Yt, 4, k_best=k, tol=tol, threshold=thr, prune=False)
+        negp, pruned = _compiled(pb, Yt, 4, k_best=k, tol=tol, threshold=thr, prune=True, threads=2)
+        assert negp == negf and negf < 0
+        assert pruned["best"].tolist() == full["best"].tolist()
+        assert pruned["best_cost"].tolist() == full["best_cost"].tolist()
+        assert pruned["below"].tolist() == full["below"].tolist() and len(full["below"])
+        assert pruned["pruned"] > full["columns"] // 3  # the bounds did skip much of the work
+    # A threshold above every reduced cost: nothing can be pruned.
+    _, everything = _compiled(pb, Yt, 4, threshold=1 << 40, prune=True)
+    assert everything["pruned"] == 0 and len(everything["below"]) == everything["columns"]
+
+
+def test_blocks_of_first_vertices_add_up_to_the_whole_scan():
+    pb = prepare(sphere(30, 1))
+    Mo = M.model(pb)
+    rng = np.random.default_rng(2)
+    _, Yt = _dense_random(pb, rng, 6, 0.5, 4)
+    neg, whole = _compiled(pb, Yt, 6, k_best=40, tol=1, threshold=-50)
+    for k in (1, 2, 5, 27):
+        bl = pricing.blocks(Mo, k)
+        assert bl[0][0] == 0 and bl[-1][1] == pb.n and all(a[1] == b[0] for a, b in zip(bl, bl[1:]))
+        parts = [_compiled(pb, Yt, 6, k_best=40, tol=1, threshold=-50, first_lo=lo, first_hi=hi) for lo, hi in bl]
+        assert sum(p[0] for p in parts) == neg
+        assert np.concatenate([p[1]["below"] for p in parts]).tolist() == whole["below"].tolist()
+        best = np.concatenate([p[1]["best"] for p in parts])
+        cost = np.concatenate([p[1]["best_cost"] for p in parts])
+        order = np.lexsort((best, cost))[:40]
+        assert best[order].tolist() == whole["best"].tolist()
+
+
+class _InProcessBlocks:
+    """An executor with RayPricing's interface that runs the blocks here (what each Ray task runs)."""
+
+    def __init__(self, tasks: int):
+        self.tasks = tasks
+
+    def scan(self, Mo, rows, W, present, args):
+        from mintet.exact.distributed import _price_block
+
+        return [_price_block(Mo.points, rows, W, present, args, lo, hi) for lo, hi in pricing.blocks(Mo, self.tasks)]
+
+
+def test_price_with_an_executor_is_price_in_process():
+    pb = prepare(solid("prism", 12))
+    Mo = M.model(pb)
+    rng = np.random.default_rng(4)
+    rows = np.flatnonzero(rng.random(Mo.T) < 0.4)
+    e = pricing.ExactDual(rows, rng.integers(-300, 300, len(rows)), rng.integers(-300, 300, Mo.n_cells), 8)
+    present = np.flatnonzero(rng.random(Mo.N) < 0.1)
+    want = pricing.price(Mo, e, present, 25, 2, -10)
+    for tasks in (1, 3, 7):
+        got = pricing.price(Mo, e, present, 25, 2, -10, executor=_InProcessBlocks(tasks))
+        assert (got.numerator, got.best.tolist(), got.below.tolist()) == (
+            want.numerator, want.best.tolist(), want.below.tolist())
+
+
+@pytest.mark.ray
+def test_distributed_pricing_on_ray_is_the_in_process_scan():
+    from mintet.exact.distributed import RayPricing
+
+    pb = prepare(sphere(36, 8))
+    Mo = M.model(pb)
+    rng = np.random.default_rng(6)
+    rows = np.flatnonzero(rng.random(Mo.T) < 0.5)
+    e = pricing.ExactDual(rows, rng.integers(-600, 600, len(rows)), np.zeros(0, dtype=np.int64), 8)
+    want = pricing.price(Mo, e, None, 30, 1, -20)
+    with RayPricing(workers=2) as pool:
+        got = pricing.price(Mo, e, None, 30, 1, -20, executor=pool)
+    assert (got.numerator, got.best.tolist(), got.below.tolist()) == (
+        want.numerator, want.best.tolist(), want.below.tolist())
+
+
+def test_ranks_and_rich_columns():
+    for pts in (sphere(13, 1), solid("cube"), solid("prism", 10)):
+        pb = prepare(pts)
+        Mo = M.model(pb)
+        g = np.arange(Mo.N)
+        Q = np.array(list(itertools.combinations(range(pb.n), 4)))
+        T = np.array(list(itertools.combinations(range(pb.n), 3)))
+        assert np.array_equal(Mo.quads(g), Q) and np.array_equal(Mo.quad_rank(Q), g)
+        assert np.array_equal(Mo.triangles(np.arange(Mo.T)), T) and np.array_equal(Mo.triangle_rank(T), np.arange(Mo.T))
+        edges = {tuple(sorted(e)) for e in Mo.hull_edges}
+        count = np.array([sum(tuple(e) in edges for e in itertools.combinations(q, 2)) for q in Q.tolist()])
+        want = np.flatnonzero((count >= 3) & (Mo.signs(g) != 0))
+        assert Mo.rich_columns(3).tolist() == want.tolist()
+
+
+def test_the_bindings_refuse_bad_input():
+    pb = prepare(sphere(8, 1))
+    P = pb.points
+    z = np.zeros(0, dtype=np.int64)
+    for kw, msg in ((dict(rows=np.array([56]), values=np.array([1])), "triangle rank"),
+                    (dict(rows=np.array([0]), values=np.array([1 << 61])), "exceeds 2\\*\\*60"),
+                    (dict(rows=np.array([0, 1]), values=np.array([1])), "one length")):
+        with pytest.raises(ValueError, match=msg):
+            _core.price(P, kw["rows"], kw["values"], 1, present=z)
+    with pytest.raises(ValueError, match="denominator"):
+        _core.price(P, z, z, 0, present=z)
+    with pytest.raises(ValueError, match="sorted"):
+        _core.price(P, z, z, 1, present=np.array([3, 2]))
+    with pytest.raises(ValueError, match="outside"):
+        _core.quad_signs(P, np.array([[0, 1, 2, 8]]))
