@@ -80,9 +80,9 @@ def verify(points: str, result: str) -> None:
     """Check RESULT.json against POINTS with the exact certificate (exit 1 if invalid).
 
     When RESULT.json carries an LP-dual certificate (``mintet exact``), its
-    lower bound is re-derived independently by an exact scan over every
-    4-subset (:mod:`mintet.certificate`); a certificate that does not check
-    exits 1 too.
+    lower bound is re-derived by the compiled exact scan over every 4-subset
+    (rows parsed and checked by :mod:`mintet.certificate`, whose own scan is
+    the independent reference); a certificate that does not check exits 1 too.
     """
     from mintet.certificate import check
     from mintet.results import read_result_file
@@ -98,7 +98,11 @@ def verify(points: str, result: str) -> None:
     e = edge_count(tets) - problem.hull_edges
     click.echo(f"valid: {t} tetrahedra, {e} internal edges (n={problem.n})")
     if "certificate" in data:
-        c = check(problem.points, data["certificate"], t)
+        from pathlib import Path
+
+        from mintet.exact.pricing import certificate_bound  # the compiled scan; mintet.certificate's is the reference
+
+        c = check(problem.points, data["certificate"], t, base=Path(result).parent, bound_of=certificate_bound)
         if not c.ok:
             click.echo(f"certificate does not check: {c.reason}", err=True)
             sys.exit(EXIT_INVALID)
@@ -155,8 +159,11 @@ class _Progress:
 @click.option("--flip-rate", type=click.FloatRange(0, 1), default=0.5, show_default=True, help="P(3-2 flip) per mutation")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False), help="result JSON")
+@click.option("--bound/--no-bound", "bound", default=None,
+              help="prove a lower bound (exact LP dual) beside the search within --time and print the gap "
+                   "[default: on for n > 40 when --time is given]")
 def solve(points, method, seconds, islands, workers, prove, init, mutation, population, generations, crossover_rate,
-          elitism, mutation_rate, flip_rate, seed, out) -> None:
+          elitism, mutation_rate, flip_rate, seed, out, bound) -> None:
     """Find a tetrahedralization of POINTS with few tetrahedra (never worse than the max-degree pulling by default)."""
     from mintet.islands.solve import solve as run_solve
     from mintet.ga import GAConfig
@@ -174,7 +181,24 @@ def solve(points, method, seconds, islands, workers, prove, init, mutation, popu
         if seconds is not None:
             click.echo(f"{t:8.2f} s  best {e} internal edges ({e + n - 3} tetrahedra)  [island {island}]")
 
-    r = run_solve(problem, method, seed, seconds, islands, workers, ga, prove, on_improvement=improved)
+    from mintet.cli.exact import bound_lines, start_bound, write_bound_certificate  # --bound (mintet.exact.bound)
+
+    bounder = start_bound(problem, bound, seconds, workers)
+    try:
+        r = run_solve(problem, method, seed, seconds, islands, workers, ga, prove, on_improvement=improved,
+                      bound=bounder)
+    except KeyboardInterrupt:
+        if bounder is None:
+            raise
+        report = bounder.finish(None, grace=0)  # the bound's own best tets and the bound so far
+        for line in bound_lines(report, len(bounder.tets)):
+            click.echo(line)
+        if out:
+            from mintet.tetra import Tetrahedralization
+
+            write_json(out, result_dict(Tetrahedralization(problem, bounder.tets), "bound", seed, interrupted=True,
+                                        bound=report, **write_bound_certificate(out, bounder, report)), compact=True)
+        sys.exit(130)
     e, t = r.best.internal_edges, r.best.tetrahedra
     click.echo(f"{method}: n={n}  tetrahedra={t}  internal_edges={e}  ({r.seconds:.2f} s, seed {seed}, verified)")
     click.echo(f"initial best {r.initial_best + n - 3} tetrahedra; max-degree pulling {r.pulling + n - 3}")
@@ -184,13 +208,18 @@ def solve(points, method, seconds, islands, workers, prove, init, mutation, popu
     elif r.proven is False:
         click.echo(f"not proven: the exact solver's lower bound is {r.lower_bound} tetrahedra "
                    f"(gap {t - r.lower_bound})")
-    else:
+    elif bounder is None:
         click.echo("not proven optimal (no proof attempted; --prove yes runs the exact solver)")
+    if bounder is not None:
+        for line in bound_lines(r.details["bound"], t):
+            click.echo(line)
     if out:
+        cert = write_bound_certificate(out, bounder, r.details.get("bound"))
         write_json(out, result_dict(r.best, method, seed, seconds=r.seconds, initial_best=r.initial_best,
                                     pulling=r.pulling, proven=r.proven, lower_bound=r.lower_bound,
                                     generations=r.generations, **{k: v for k, v in r.details.items()
-                                                                   if k != "config"}, config=r.details.get("config")))
+                                                                   if k != "config"}, config=r.details.get("config"),
+                                    **cert), compact=bool(cert))
 
 
 from mintet.cli.run import run as _run  # noqa: E402

@@ -78,6 +78,7 @@ def solve(
     prove: str = "auto",
     on_improvement: Callable[[float, int, int], None] | None = None,
     memetic: MemeticConfig | None = None,
+    bound=None,
 ) -> Solved:
     """Run ``method`` on ``points``; the result is verified, compared with pulling and, if cheap, proven.
 
@@ -86,6 +87,8 @@ def solve(
     the islands' specs.  ``prove``: "auto" (n <= PROVE_MAX_N), "yes", "no".
     ``on_improvement(seconds, internal_edges, island)`` sees each new best.
     ``memetic`` overrides the memetic islands' settings (default: MemeticConfig()).
+    ``bound``: a :class:`mintet.exact.bound.Bounder` started beside the search;
+    its report (lower bound, gap) lands in ``details["bound"]``.
     """
     if method not in METHODS:
         raise InputError(f"unknown method {method!r}; choose from: {', '.join(METHODS)}")
@@ -145,4 +148,6 @@ def solve(
         if ex.tetrahedra < best.tetrahedra:  # the proof found better: report the better one
             out.best = ex.tetrahedralization
         out.proven = out.lower_bound >= out.best.tetrahedra
+    if bound is not None:  # the anytime LP bound that ran beside the search (mintet.exact.bound)
+        out.details["bound"] = bound.finish(out.best)
     return out

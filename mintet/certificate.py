@@ -65,9 +65,11 @@ from itertools import combinations
 
 import numpy as np
 
-__all__ = ["FORMAT", "CertificateError", "Certificate", "parse", "to_json", "lagrangian_bound", "check", "Check"]
+__all__ = ["FORMAT", "FORMAT_2", "CertificateError", "Certificate", "parse", "to_json", "write_compact",
+           "lagrangian_bound", "check", "Check"]
 
-FORMAT = "mintet-lp-dual/1"
+FORMAT = "mintet-lp-dual/1"  # every row inline in the JSON
+FORMAT_2 = "mintet-lp-dual/2"  # a JSON header; the triangle rows in a numpy .npz side file
 _INT64_LIMIT = 1 << 40  # see "Exactness of the scan"
 _INT64_MAX_N = 200
 _SPLIT = 22
@@ -243,12 +245,18 @@ def _int(v, what: str) -> int:
     return v
 
 
-def parse(obj) -> Certificate:
-    """A :class:`Certificate` from its JSON object; CertificateError saying what is malformed."""
+def parse(obj, base=None) -> Certificate:
+    """A :class:`Certificate` from its JSON object; CertificateError saying what is malformed.
+
+    A ``mintet-lp-dual/2`` header names its side file relative to ``base``
+    (the result file's folder; default: the current one).
+    """
     if not isinstance(obj, dict):
         raise CertificateError("the certificate is not a JSON object")
+    if obj.get("format") == FORMAT_2:
+        obj = _inline(obj, base)
     if obj.get("format") != FORMAT:
-        raise CertificateError(f"unknown certificate format {obj.get('format')!r} (expected {FORMAT!r})")
+        raise CertificateError(f"unknown certificate format {obj.get('format')!r} (expected {FORMAT!r} or {FORMAT_2!r})")
     for key in ("denominator", "triangles", "triangle_duals", "cell_rows", "volume_dual", "bound", "lower_bound"):
         if key not in obj:
             raise CertificateError(f"the certificate has no {key!r}")
@@ -304,6 +312,82 @@ def to_json(cert: Certificate) -> dict:
         "bound": f"{cert.bound.numerator}/{cert.bound.denominator}",
         "lower_bound": int(cert.lower_bound),
     }
+
+
+_SIDE_KEYS = ("triangles", "triangle_duals")
+
+
+def _inline(obj: dict, base) -> dict:
+    """The /1 form of a /2 header: its side file read, checked against the header's size and SHA-256."""
+    import hashlib
+    import io
+    from pathlib import Path
+
+    side = obj.get("side_file")
+    if not isinstance(side, dict) or not {"name", "bytes", "sha256"} <= set(side):
+        raise CertificateError("a mintet-lp-dual/2 certificate needs side_file {name, bytes, sha256}")
+    name = side["name"]
+    if not isinstance(name, str) or Path(name).name != name:
+        raise CertificateError(f"the side file must be a plain file name beside the result, got {name!r}")
+    path = Path(base or ".") / name
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise CertificateError(f"cannot read the certificate's side file {str(path)!r}: {exc.strerror}") from None
+    if len(data) != side["bytes"]:
+        raise CertificateError(f"the side file {str(path)!r} has {len(data)} bytes, not the {side['bytes']} "
+                               f"its header records (truncated or replaced)")
+    if hashlib.sha256(data).hexdigest() != side["sha256"]:
+        raise CertificateError(f"the side file {str(path)!r} does not match the SHA-256 its header records (altered)")
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as z:
+            tris, duals = (np.asarray(z[k]) for k in _SIDE_KEYS)
+    except Exception as exc:  # noqa: BLE001 -- any unreadable archive is one reason
+        raise CertificateError(f"the side file {str(path)!r} is not a numpy .npz with {list(_SIDE_KEYS)}: "
+                               f"{type(exc).__name__}") from None
+    if tris.ndim != 2 or tris.shape[1:] != (3,) or duals.shape != (len(tris),) or tris.dtype.kind not in "iu" \
+            or duals.dtype.kind != "i":
+        raise CertificateError("the side file's triangles must be (k, 3) integers and its duals k integers")
+    out = {k: v for k, v in obj.items() if k not in ("side_file", "triangle_rows")}
+    if obj.get("triangle_rows") != len(tris):
+        raise CertificateError(f"the header records {obj.get('triangle_rows')!r} triangle rows, the side file has {len(tris)}")
+    out.update(format=FORMAT, triangles=tris.tolist(), triangle_duals=duals.tolist())
+    return out
+
+
+def write_compact(cert: Certificate, side_path) -> dict:
+    """Write the triangle rows to ``side_path`` (.npz: triangles (k, 3) uint16, triangle_duals (k,) int64)
+    and return the ``mintet-lp-dual/2`` header that names it (format: README "Certificates").
+
+    The side file is written atomically (a temporary file, then a rename).
+    Raises CertificateError if a dual does not fit int64.
+    """
+    import hashlib
+    import io
+    import os
+    import tempfile
+    from pathlib import Path
+
+    if any(abs(int(y)) >= 1 << 63 for y in cert.triangle_duals):
+        raise CertificateError("a triangle dual does not fit int64: write the certificate as mintet-lp-dual/1")
+    tris = np.asarray(cert.triangles, dtype=np.uint16).reshape(-1, 3)
+    buf = io.BytesIO()
+    np.savez_compressed(buf, triangles=tris, triangle_duals=np.asarray(cert.triangle_duals, dtype=np.int64))
+    data = buf.getvalue()
+    side = Path(side_path)
+    fd, tmp = tempfile.mkstemp(prefix=side.name + ".", suffix=".tmp", dir=side.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, side)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    head = to_json(Certificate(cert.denominator, [], [], cert.cell_rows, cert.bound, cert.lower_bound))
+    del head["triangles"], head["triangle_duals"]
+    head.update(format=FORMAT_2, triangle_rows=len(tris),
+                side_file=dict(name=side.name, bytes=len(data), sha256=hashlib.sha256(data).hexdigest()))
+    return head
 
 
 def lagrangian_bound(points, cert: Certificate, geometry: _Geometry | None = None) -> Fraction:
@@ -362,7 +446,7 @@ def lagrangian_bound(points, cert: Certificate, geometry: _Geometry | None = Non
     return Fraction(rhs + neg, D)
 
 
-def check(points, obj, tetrahedra: int | None = None) -> Check:
+def check(points, obj, tetrahedra: int | None = None, *, base=None, bound_of=None) -> Check:
     """Parse a certificate (its JSON object, or a :class:`Certificate`) and re-derive its bound on ``points``.
 
     ``ok`` when the certificate is well formed, its rows exist for these
@@ -370,7 +454,10 @@ def check(points, obj, tetrahedra: int | None = None) -> Check:
     ceil(bound) (and, given ``tetrahedra``, lower_bound <= tetrahedra: a
     certificate cannot prove more than a tetrahedralization reaches).
     It proves a tetrahedralization of t tets minimal when ``ok`` and
-    ``lower_bound == t``.
+    ``lower_bound == t``.  ``base``: the folder of a /2 certificate's side
+    file.  ``bound_of(points, cert)`` replaces :func:`lagrangian_bound`
+    (e.g. the compiled scan, :func:`mintet.exact.pricing.certificate_bound`;
+    it raises CertificateError for rows these points do not have).
 
     >>> from fractions import Fraction
     >>> from mintet.solids import solid
@@ -378,8 +465,8 @@ def check(points, obj, tetrahedra: int | None = None) -> Check:
     True
     """
     try:
-        cert = parse(to_json(obj) if isinstance(obj, Certificate) else obj)  # one path of checks for both
-        bound = lagrangian_bound(points, cert)
+        cert = parse(to_json(obj) if isinstance(obj, Certificate) else obj, base)  # one path of checks for all
+        bound = (bound_of or lagrangian_bound)(points, cert)
     except CertificateError as exc:
         return Check(False, str(exc))
     lb = math.ceil(bound)

@@ -229,15 +229,89 @@ def test_verify_checks_the_certificate_in_the_file(tmp_path, sphere_cert):
     res = run.invoke(cli, ["verify", str(pts), str(out)])
     assert res.exit_code == 0 and "optimal (certificate checks)" in res.output, res.output
     data = json.loads(out.read_text())
-    data["certificate"]["triangle_duals"][0] += data["certificate"]["denominator"] // 4
-    out.write_text(json.dumps(data))
+    head = data["certificate"]
+    assert head["format"] == C.FORMAT_2 and "triangles" not in head
+    side = tmp_path / head["side_file"]["name"]
+    assert side == tmp_path / "r.json.dual.npz"
+    with np.load(side) as z:
+        tris, duals = z["triangles"], z["triangle_duals"]
+    assert len(tris) == head["triangle_rows"] > 0
+    # Its /1 twin (every row inline) checks to the same bound, by both scans.
+    twin = C.to_json(C.parse(head, base=tmp_path))
+    assert twin["format"] == C.FORMAT and twin["triangles"] == tris.tolist()
+    c1, c2 = C.check(sphere(13, 4), twin), C.check(sphere(13, 4), head, base=tmp_path, bound_of=pricing.certificate_bound)
+    assert c1.ok and c2.ok and c1.bound == c2.bound == Fraction(head["bound"])
+    # The /1 twin in the result file: verify reads /1 as before.
+    out.write_text(json.dumps(dict(data, certificate=twin)))
+    assert run.invoke(cli, ["verify", str(pts), str(out)]).exit_code == 0
+    twin["triangle_duals"][0] += twin["denominator"] // 4
+    out.write_text(json.dumps(dict(data, certificate=twin)))
     res = run.invoke(cli, ["verify", str(pts), str(out)])
     assert res.exit_code == 1 and "certificate does not check" in res.output
     # Another point set's certificate pasted into this result.
-    data["certificate"] = sphere_cert[2]
-    out.write_text(json.dumps(data))
+    out.write_text(json.dumps(dict(data, certificate=sphere_cert[2])))
     res = run.invoke(cli, ["verify", str(pts), str(out)])
     assert res.exit_code == 1 and "certificate does not check" in res.output
+    # The side file tampered with, truncated, missing: one line each, exit 1.
+    out.write_text(json.dumps(data))
+    good = side.read_bytes()
+    bumped = duals.copy()
+    bumped[0] += 1
+    np.savez_compressed(side, triangles=tris, triangle_duals=bumped)
+    for broken, reason in ((None, "does not match the SHA-256"), (good[:-10], "truncated or replaced"),
+                           (b"", "truncated or replaced")):
+        if broken is not None:
+            side.write_bytes(broken)
+        res = run.invoke(cli, ["verify", str(pts), str(out)])
+        assert res.exit_code == 1 and reason in res.output, res.output
+        assert len(res.output.strip().splitlines()) == 2  # the valid line, then the one reason
+    side.unlink()
+    res = run.invoke(cli, ["verify", str(pts), str(out)])
+    assert res.exit_code == 1 and "cannot read the certificate's side file" in res.output
+    # The header's own claims are checked too, once the side file is intact again.
+    side.write_bytes(good)
+    res = run.invoke(cli, ["verify", str(pts), str(out)])
+    assert res.exit_code == 0, res.output
+    for key, val, reason in (("triangle_rows", head["triangle_rows"] + 1, "triangle rows"),
+                             ("side_file", dict(head["side_file"], name="../r.json.dual.npz"), "plain file name"),
+                             ("side_file", "x", "side_file {name, bytes, sha256}")):
+        c = C.check(sphere(13, 4), dict(head, **{key: val}), base=tmp_path)
+        assert not c.ok and reason in c.reason, c.reason
+
+
+def test_a_compact_certificate_with_an_altered_archive_is_refused(tmp_path, sphere_cert):
+    """A side file whose bytes match its header but whose content is not the archive the format names."""
+    import hashlib
+
+    pb, r, obj = sphere_cert
+    head = C.write_compact(r.certificate, tmp_path / "c.npz")
+    assert C.check(pb.points, head, r.tetrahedra, base=tmp_path).ok
+    for content in (b"not an archive", None):
+        path = tmp_path / "c.npz"
+        if content is None:  # an archive with the wrong shapes
+            np.savez(path, triangles=np.zeros((3, 2), dtype=np.int64), triangle_duals=np.zeros(3, dtype=np.int64))
+            content = path.read_bytes()
+        path.write_bytes(content)
+        forged = dict(head, side_file=dict(head["side_file"], bytes=len(content),
+                                           sha256=hashlib.sha256(content).hexdigest()))
+        c = C.check(pb.points, forged, base=tmp_path)
+        assert not c.ok and ("not a numpy .npz" in c.reason or "(k, 3) integers" in c.reason), c.reason
+
+
+def test_the_compiled_check_agrees_with_the_reference_and_refuses_the_same_rows(sphere_cert, solid_cert):
+    for pb, r, obj in (sphere_cert, solid_cert):
+        ref = C.check(pb.points, obj, r.tetrahedra)
+        fast = C.check(pb.points, obj, r.tetrahedra, bound_of=pricing.certificate_bound)
+        assert ref == fast and ref.ok
+    pb, r, obj = solid_cert
+    sq = next(sorted(map(int, p)) for p in pb.hull.polygons if len(p) == 4)
+    row = dict(obj["cell_rows"][0])
+    for bad in (dict(obj, triangles=obj["triangles"] + [sq[:3]], triangle_duals=obj["triangle_duals"] + [1]),
+                dict(obj, triangles=[[0, 1, pb.n]] + obj["triangles"][1:]),
+                dict(obj, cell_rows=[dict(row, facet=row["facet"][:3])] + obj["cell_rows"][1:]),
+                dict(obj, cell_rows=[dict(row, facet=sq, edge=_diagonal(pb, sq))] + obj["cell_rows"][1:])):
+        ref, fast = C.check(pb.points, bad), C.check(pb.points, bad, bound_of=pricing.certificate_bound)
+        assert not ref.ok and ref == fast
 
 
 def test_verify_reports_a_bound_below_the_result_as_a_gap(tmp_path, sphere_cert):
@@ -356,10 +430,14 @@ def test_a_bound_below_the_result_checks_as_a_bound(octa):
 def test_the_certificate_must_be_an_object_of_this_format(octa):
     pb, obj, _ = octa
     assert _reason(pb.points, [obj]) == "the certificate is not a JSON object"
-    assert _reason(pb.points, dict(obj, format="mintet-lp-dual/2")) == (
-        "unknown certificate format 'mintet-lp-dual/2' (expected 'mintet-lp-dual/1')")
+    assert _reason(pb.points, dict(obj, format="mintet-lp-dual/3")) == (
+        "unknown certificate format 'mintet-lp-dual/3' (expected 'mintet-lp-dual/1' or 'mintet-lp-dual/2')")
     no_format = {k: v for k, v in obj.items() if k != "format"}
-    assert _reason(pb.points, no_format) == "unknown certificate format None (expected 'mintet-lp-dual/1')"
+    assert _reason(pb.points, no_format) == (
+        "unknown certificate format None (expected 'mintet-lp-dual/1' or 'mintet-lp-dual/2')")
+    # A /2 header is read as such: without its side file it is refused for that, not for its format.
+    assert _reason(pb.points, dict(obj, format="mintet-lp-dual/2")) == (
+        "a mintet-lp-dual/2 certificate needs side_file {name, bytes, sha256}")
 
 
 @pytest.mark.parametrize("key", ["denominator", "triangles", "triangle_duals", "cell_rows", "volume_dual", "bound",

@@ -469,3 +469,59 @@ def test_the_exact_command(tmp_path):
     assert verify(pb, data["tets"])
     res = CliRunner().invoke(cli, ["verify", str(pts), str(out)])
     assert res.exit_code == 0, res.output
+
+
+def test_bad_input_to_exact_and_solve_bound_is_one_line(tmp_path, capsys):
+    from mintet.cli.main import main
+
+    pts = tmp_path / "p.csv"
+    write_points(pts, sphere(45, 1))
+    for args, want in ((["exact", str(pts), "--time-limit", "-1"], "--time-limit"),
+                       (["exact", str(tmp_path / "none.csv")], "cannot read points"),
+                       (["solve", str(pts), "--bound"], "--bound needs a time budget")):
+        with pytest.raises(SystemExit) as exc:
+            main(args)
+        err = capsys.readouterr().err.strip().splitlines()
+        assert exc.value.code == 2 and want in err[-1] and "Traceback" not in "".join(err)
+
+
+def test_solve_bound_prints_the_gap_and_writes_a_checkable_certificate(tmp_path):
+    from mintet.cli.main import cli
+
+    pts, out = tmp_path / "p.csv", tmp_path / "r.json"
+    write_points(pts, sphere(44, 3))
+    res = CliRunner().invoke(cli, ["solve", str(pts), "--time", "6", "-o", str(out)])  # n > 40: on by default
+    assert res.exit_code == 0, res.output
+    line = next(x for x in res.output.splitlines() if x.startswith("lower bound "))
+    data = json.loads(out.read_text())
+    L, t = data["bound"]["lower_bound"], data["tetrahedra"]
+    assert line.startswith(f"lower bound {L}, gap {t - L} ({100 * (t - L) / L:.2f} %)")
+    assert 44 - 3 <= L <= t
+    if "certificate" in data:  # a bound above Euler's came with its dual
+        res = CliRunner().invoke(cli, ["verify", str(pts), str(out)])
+        assert res.exit_code == 0 and f"lower bound {L} tetrahedra (certificate checks" in res.output, res.output
+    res = CliRunner().invoke(cli, ["solve", str(pts), "--time", "1", "--no-bound"])
+    assert res.exit_code == 0 and "lower bound " not in res.output
+
+
+def test_ctrl_c_on_exact_still_writes_the_best_bound(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    pts, out = tmp_path / "p.csv", tmp_path / "r.json"
+    write_points(pts, sphere(70, 2))
+    proc = subprocess.Popen([sys.executable, "-m", "mintet.cli.main", "exact", str(pts), "--time-limit", "600",
+                             "--verbose", "-o", str(out)], stdout=subprocess.PIPE, text=True)
+    for line in proc.stdout:  # interrupt once a bound has been proven
+        if "round 1:" in line:
+            proc.send_signal(signal.SIGINT)
+            break
+    rest = proc.communicate(timeout=300)[0]
+    assert proc.returncode == 0, rest
+    assert "(interrupted)" in rest
+    data = json.loads(out.read_text())
+    assert data["interrupted"] and data["status"] == "time limit"
+    res = CliRunner().invoke(__import__("mintet.cli.main", fromlist=["cli"]).cli, ["verify", str(pts), str(out)])
+    assert res.exit_code == 0, res.output
+    assert (f"lower bound {data['lower_bound']} tetrahedra" in res.output) == ("certificate" in data)

@@ -21,10 +21,10 @@ _ALL_PULLINGS = 200
 
 
 def best_seed(problem: Problem, rng_seed: int = 0, peelings: int = 8, searches: int = 3,
-              flips_per_point: int = 1000) -> tuple[np.ndarray, list]:
-    """The tets (k, 4) of the best of the pullings (from every vertex up to 200 points, from 200
-    spread vertices above), a few random peelings and a few local searches, and the tets the
-    best few of them use (the first master's columns).
+              flips_per_point: int = 1000, pullings: int = _ALL_PULLINGS) -> tuple[np.ndarray, list]:
+    """The tets (k, 4) of the best of the pullings (from every vertex up to ``pullings`` points,
+    from that many spread vertices above), a few random peelings and a few local searches, and
+    the tets the best few of them use (the first master's columns).
 
     The bound only certifies an incumbent it exceeds by less than one, so the
     incumbent should be optimal: the local searches (descent with tabu kicks
@@ -35,7 +35,7 @@ def best_seed(problem: Problem, rng_seed: int = 0, peelings: int = 8, searches: 
     from ..localsearch import local_search
 
     n = problem.n
-    apexes = range(n) if n <= _ALL_PULLINGS else np.linspace(0, n - 1, _ALL_PULLINGS).astype(int).tolist()
+    apexes = range(n) if n <= pullings else np.linspace(0, n - 1, pullings).astype(int).tolist()
     cands = [pulling(problem, v).tet_array() for v in apexes]
     rng = np.random.default_rng(rng_seed)
     cands += [random_peeling(problem, rng).tet_array() for _ in range(peelings)]

@@ -27,8 +27,8 @@ import numpy as np
 from .. import certificate as C
 from .model import Model
 
-__all__ = ["Dual", "ExactDual", "Priced", "round_dual", "effective", "price", "certificate_of", "default_threads",
-           "blocks"]
+__all__ = ["Dual", "ExactDual", "Priced", "round_dual", "effective", "price", "certificate_of", "certificate_bound",
+           "default_threads", "blocks"]
 
 _I64 = np.iinfo(np.int64)
 
@@ -56,12 +56,18 @@ class Dual:
 
 @dataclass(frozen=True, eq=False)
 class ExactDual:
-    """An exact dual: integers ``Y`` on ``rows`` and ``Z`` per cell row, over the denominator 2**bits."""
+    """An exact dual: integers ``Y`` on ``rows`` and ``Z`` per cell row, over the denominator 2**bits
+    (or over ``denominator`` when given: a certificate's may be any positive integer)."""
 
     rows: np.ndarray
     Y: np.ndarray
     Z: np.ndarray
     bits: int
+    denominator: int | None = None
+
+    @property
+    def one(self) -> int:
+        return self.denominator if self.denominator is not None else 1 << self.bits
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,7 +82,7 @@ class Priced:
 
     @property
     def bound(self) -> Fraction:
-        return Fraction(self.numerator, 1 << self.dual.bits)
+        return Fraction(self.numerator, self.dual.one)
 
 
 def default_threads() -> int:
@@ -151,7 +157,7 @@ def price(M: Model, e: ExactDual, present: np.ndarray | None = None, k_best: int
     present = np.zeros(0, dtype=np.int64) if present is None else np.ascontiguousarray(present, dtype=np.int64)
     if threshold is not None:
         threshold = int(min(max(threshold, _I64.min), _I64.max))
-    args = dict(one=1 << e.bits, k_best=int(k_best), tol=int(tol), threshold=threshold, prune=prune)
+    args = dict(one=e.one, k_best=int(k_best), tol=int(tol), threshold=threshold, prune=prune)
     if executor is not None:
         parts = executor.scan(M, rows, W, present, args)
     else:
@@ -188,3 +194,54 @@ def certificate_of(M: Model, e: ExactDual, bound: Fraction) -> C.Certificate:
              for (u, w), F, z in zip(M.cell_edges, M.cell_facets, np.asarray(e.Z).tolist()) if z]
     return C.Certificate(1 << int(e.bits), [tuple(t) for t in tris.tolist()], e.Y[keep].tolist(),
                          cells, bound, math.ceil(bound))
+
+
+_SCAN_LIMIT = 1 << 60  # the compiled scan's exactness range for numerators and the denominator
+
+
+def certificate_bound(points, cert: C.Certificate) -> Fraction:
+    """The Lagrangian bound of a certificate on ``points`` by the compiled scan (the fast side of
+    ``mintet verify``; :func:`mintet.certificate.lagrangian_bound` is the independent reference).
+
+    The rows are checked against mintet's own hull: CertificateError (with the
+    reference checker's reasons) for a triangle outside the points or inside a
+    polygonal facet, a cell row of a facet or edge the hull does not have, or
+    points the model does not cover.  Numerators beyond 2**60 take the
+    reference scan (exact either way).
+    """
+    from ..errors import InputError
+    from ..problem import prepare
+    from .model import check_supported, model
+
+    D = int(cert.denominator)
+    big = max([D] + [abs(int(y)) for y in cert.triangle_duals] + [abs(int(z)) for _, _, z in cert.cell_rows])
+    if big > _SCAN_LIMIT:
+        return C.lagrangian_bound(points, cert)
+    try:
+        problem = prepare(points)
+        check_supported(problem)
+    except InputError as exc:
+        raise C.CertificateError(f"the points do not fit the model: {exc}") from None
+    M = model(problem)
+    n = M.n
+    tris = np.asarray(cert.triangles, dtype=np.int64).reshape(-1, 3)
+    bad = np.flatnonzero((tris[:, 0] < 0) | (tris[:, 2] >= n))
+    if len(bad):
+        raise C.CertificateError(f"triangle {tris[bad[0]].tolist()} refers to a point outside 0..{n - 1}")
+    ranks = M.triangle_rank(tris)
+    inside = np.flatnonzero(np.isin(ranks, M.ptri_rank))
+    if len(inside):
+        raise C.CertificateError(f"triangle {tris[inside[0]].tolist()} lies in a polygonal hull facet, whose tets "
+                                 f"are counted by its edge rows, not by triangle rows")
+    where = {(F, (min(u, w), max(u, w))): i for i, ((u, w), F) in enumerate(zip(M.cell_edges, M.cell_facets))}
+    facets = {F for F, _ in where}
+    Z = np.zeros(M.n_cells, dtype=np.int64)
+    for F, (u, w), z in cert.cell_rows:
+        if F not in facets:
+            raise C.CertificateError(f"{list(F)} is not a polygonal hull facet of these points")
+        if (F, (u, w)) not in where:
+            raise C.CertificateError(f"[{u}, {w}] is not an edge of the facet {list(F)}")
+        Z[where[F, (u, w)]] = z
+    order = np.argsort(ranks)
+    e = ExactDual(ranks[order], np.asarray(cert.triangle_duals, dtype=np.int64).reshape(-1)[order], Z, 0, D)
+    return price(M, e).bound

@@ -182,7 +182,9 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
             print(f"[exact {time.perf_counter() - t_start:7.2f}s] {msg}", flush=True)
 
     # -- incumbent --------------------------------------------------------------
-    seed_best, pool = best_seed(problem, searches=0 if bound_only and seed_arr is not None else 3)
+    # A bound needs columns, not the best incumbent: fewer, cheaper seeds.
+    seed_best, pool = best_seed(problem, searches=3, pullings=200) if not bound_only else \
+        best_seed(problem, searches=0 if seed_arr is not None else 1, pullings=12)
     best_T = Tetrahedralization(problem, seed_best)
     if seed_arr is not None:
         T = Tetrahedralization(problem, seed_arr)
