@@ -200,13 +200,13 @@ class _Ray:
     """The islands as one Ray actor each; a call runs on all of them in parallel."""
 
     def __init__(self, points, configs, seeds, offsets, engine, workers=None):
-        import ray
+        from contextlib import ExitStack
 
-        self.ray = ray
-        self.started = not ray.is_initialized()
-        if self.started:
-            # address="local": a bare ray.init() would join any other Ray running on this machine.
-            ray.init(address="local", num_cpus=workers or 2, include_dashboard=False, log_to_driver=False)
+        from .executors import ray_session
+
+        # The one way mintet starts Ray: the running one, else a private local Ray (shut down in close()).
+        self.session = ExitStack()
+        self.ray = ray = self.session.enter_context(ray_session(workers=workers or 2))
         self.actors = []
         try:
             cls = remote_island()
@@ -225,8 +225,7 @@ class _Ray:
         for a in self.actors:
             self.ray.kill(a)
         self.actors = []
-        if self.started:
-            self.ray.shutdown()
+        self.session.close()
 
 
 def run_archipelago(

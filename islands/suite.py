@@ -19,33 +19,18 @@ A suite (built-in name such as ``paper-table``, or a path to a TOML file)::
     #                          # methods' stopping target unless they set one
 
     [methods.ga_rp_random]     # name -> kind + parameters; table order = job order
-    kind = "ga"                # ga | islands | baseline | local_search | exact
+    kind = "ga"                # ga | islands | memetic | baseline | local_search | exact
     init = "rp"
 
-Kinds and their keys:
-
-- ``ga``: GAConfig fields (generations/population omitted: the paper's 20 n and
-  40 for n <= 15, else 50).
-- ``islands``: ArchipelagoConfig fields: ``islands = [{init=..., mutation=...,
-  population=...}, ...]``, ``topology``, ``interval``, ``migrants``,
-  ``generations`` (default: the GA's, per island), ``population`` (TOTAL,
-  default: one GA run's), ``ga = {...}`` (GAConfig fields), ``target``.
-- ``memetic``: memetic islands (:mod:`mintet.memetic`, each island a full
-  population): ``islands`` (default pulling, rp, op), ``topology`` (ring,
-  complete, random, none), ``interval`` (generations per epoch, default 2),
-  ``migrants``, ``generations`` (per island), ``target`` and ``memetic = {...}``
-  (population, improve, t_hot, t_cold, crossover_rate, restart, restart_hot,
-  patience; defaults sized by n).
-- ``baseline``: ``baseline = "rp" | "op" | "pulling" | "delaunay"``, ``report =
-  "best" | "one"`` (which of the two figures ``best`` holds), ``population``
-  (size of the initial population whose best chromosome is ``baseline_best``;
-  default: the GA's).  One draw: RP with the job's seed, the x-ordered OP,
-  the max-degree pulling.
-- ``local_search``: ``init``, ``flips`` (an integer or ``"auto"`` = round(
-  mutation_rate x (population - elitism) x generations) of the suite's GA at n),
-  ``target``, and optionally ``kick``, ``restart``, ``block``.
-- ``exact``: reserved; its jobs are skipped with a note while ``mintet.exact``
-  does not exist.
+Kinds and their keys are those of the method registry
+(:mod:`mintet.islands.methods`): ``ga`` (GAConfig fields; generations and
+population default to the paper's 20 n and 40 for n <= 15, else 50),
+``islands`` (the GA as an island model), ``memetic`` (memetic islands),
+``baseline`` (rp, op, pulling, delaunay; ``report`` = best | one),
+``local_search`` and ``exact`` (the proven minimum, ``time_limit``).
+A baseline's one draw is RP with the job's seed, the x-ordered OP, the
+max-degree pulling; its ``best`` is the best chromosome of a GA-sized
+initial population (``report = "best"``) or that one draw.
 
 Every method also takes ``max_n``: no jobs for larger instances (e.g. the
 exact method where it would not finish).
@@ -58,24 +43,21 @@ method, so a job's result never depends on which other jobs run or where.
 
 from __future__ import annotations
 
-import dataclasses
-import importlib.util
 import json
 import re
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from mintet.errors import InputError
-from mintet.ga import GAConfig
-from mintet.initializers import BASELINES
 from mintet.points import GENERATORS
 from mintet.solids import SOLIDS, solid
 from mintet.seeds import derive
+
+from .methods import GA_FIELDS, KIND_NAMES, KINDS, _int, _unknown
 
 __all__ = [
     "Suite",
@@ -88,27 +70,11 @@ __all__ = [
     "parse_suite",
     "expand",
     "resolve_params",
+    "instance_id",
 ]
 
-METHOD_KINDS = ("ga", "islands", "memetic", "baseline", "local_search", "exact")
+METHOD_KINDS = KIND_NAMES
 
-_GA_FIELDS = tuple(f.name for f in dataclasses.fields(GAConfig))
-# ArchipelagoConfig's fields, spelled out so a suite loads (and its typos are
-# caught) even where islands.archipelago cannot be imported.
-_ISLANDS_FIELDS = ("islands", "topology", "interval", "migrants", "generations", "population", "ga", "target")
-_ISLAND_SPEC_FIELDS = ("init", "mutation", "population")
-_MEMETIC_ISLANDS_FIELDS = ("islands", "topology", "interval", "migrants", "generations", "memetic", "target")
-# MemeticConfig's settings a suite may give (init, mutation and target come from the islands).
-_MEMETIC_FIELDS = ("population", "generations", "improve", "t_hot", "t_cold", "crossover_rate", "restart",
-                   "restart_hot", "patience")
-_ALLOWED = {
-    "ga": set(_GA_FIELDS),
-    "islands": set(_ISLANDS_FIELDS),
-    "memetic": set(_MEMETIC_ISLANDS_FIELDS),
-    "baseline": {"baseline", "report", "population"},
-    "local_search": {"init", "flips", "target", "kick", "restart", "block"},
-    "exact": {"time_limit"},
-}
 _TOP_KEYS = {"name", "description", "seed", "ga", "instances", "methods"}
 _INSTANCE_KEYS = {"kind", "n", "k", "sets", "seed", "optimum"}
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
@@ -149,7 +115,7 @@ class Suite:
     text: str = field(default="", repr=False)  # the TOML text itself
 
     def jobs(self) -> list["Job"]:
-        """The runnable jobs (skipped methods left out; see :func:`expand`)."""
+        """The suite's jobs in order (see :func:`expand`)."""
         return expand(self)[0]
 
 
@@ -207,20 +173,6 @@ def load_suite(name_or_path: str | Path) -> Suite:
     return parse_suite(text, source=f"builtin:{text_name}", default_name=text_name)
 
 
-def _int(where: str, v: Any, minimum: int | None = None) -> int:
-    if isinstance(v, bool) or not isinstance(v, int):
-        raise InputError(f"{where} must be an integer, got {v!r}")
-    if minimum is not None and v < minimum:
-        raise InputError(f"{where} must be >= {minimum}, got {v}")
-    return v
-
-
-def _unknown(where: str, keys, allowed) -> None:
-    extra = sorted(set(keys) - set(allowed))
-    if extra:
-        raise InputError(f"{where}: unknown key {extra[0]!r}; allowed: {', '.join(sorted(allowed))}")
-
-
 def parse_suite(text: str, source: str = "<string>", default_name: str = "suite") -> Suite:
     """Parse and validate suite TOML text (structure and names; values are checked per job)."""
     try:
@@ -239,7 +191,7 @@ def parse_suite(text: str, source: str = "<string>", default_name: str = "suite"
     ga = data.get("ga", {})
     if not isinstance(ga, dict):
         raise InputError(f"{where}: [ga] must be a table of GAConfig fields")
-    _unknown(f"{where}: [ga]", ga, _GA_FIELDS)
+    _unknown(f"{where}: [ga]", ga, GA_FIELDS)
 
     raw_instances = data.get("instances")
     if not isinstance(raw_instances, list) or not raw_instances:
@@ -284,29 +236,13 @@ def parse_suite(text: str, source: str = "<string>", default_name: str = "suite"
         if not isinstance(spec, dict):
             raise InputError(f"{w} must be a table")
         kind = spec.get("kind")
-        if kind not in METHOD_KINDS:
-            raise InputError(f"{w}: unknown kind {kind!r}; choose from: {', '.join(METHOD_KINDS)}")
+        if kind not in KIND_NAMES:
+            raise InputError(f"{w}: unknown kind {kind!r}; choose from: {', '.join(KIND_NAMES)}")
         params = {k: v for k, v in spec.items() if k != "kind"}
-        allowed = _ALLOWED[kind]
-        if allowed is not None:
-            _unknown(f"{w} ({kind})", params, allowed | {"max_n"})
+        _unknown(f"{w} ({kind})", params, KINDS[kind].fields | {"max_n"})
         if "max_n" in params:
             _int(f"{w}: max_n", params["max_n"], 4)
-        if kind == "memetic" and "memetic" in params:
-            if not isinstance(params["memetic"], dict):
-                raise InputError(f"{w}: memetic must be a table of memetic settings")
-            _unknown(f"{w}: memetic", params["memetic"], _MEMETIC_FIELDS)
-        if kind in ("islands", "memetic"):
-            if "ga" in params:
-                if not isinstance(params["ga"], dict):
-                    raise InputError(f"{w}: ga must be a table of GAConfig fields")
-                _unknown(f"{w}: ga", params["ga"], _GA_FIELDS)
-            if "islands" in params:
-                isl = params["islands"]
-                if not isinstance(isl, list) or not isl or not all(isinstance(s, dict) for s in isl):
-                    raise InputError(f"{w}: islands must be a non-empty list of tables like {{init = \"rp\"}}")
-                for s in isl:
-                    _unknown(f"{w}: an island", s, _ISLAND_SPEC_FIELDS)
+        KINDS[kind].check(w, params)
         methods.append(Method(mname, kind, params))
 
     return Suite(name, description, seed, dict(ga), instances, methods, source, data, text)
@@ -317,122 +253,20 @@ def parse_suite(text: str, source: str = "<string>", default_name: str = "suite"
 # ---------------------------------------------------------------------------
 
 
-def _exact_available() -> bool:
-    try:
-        return importlib.util.find_spec("mintet.exact") is not None
-    except (ImportError, ValueError):
-        return False
-
-
-def _ga_base(suite_ga: dict, overrides: dict, n: int) -> GAConfig:
-    return GAConfig(**{**suite_ga, **overrides}).resolved(n)
-
-
 def resolve_params(suite: Suite, method: Method, n: int, optimum: int | None = None) -> dict:
     """The method's parameters made explicit for n points (JSON-able); InputError if invalid.
 
-    What is stored in the runs table and what the worker runs are the same dict.
+    What is stored in the runs table and what the worker runs are the same dict
+    (the resolution is the method kind's, :mod:`mintet.islands.methods`).
     """
     p = {k: v for k, v in method.params.items() if k != "max_n"}
-    suite_ga = suite.ga
+    kind = KINDS.get(method.kind)
+    if kind is None:
+        raise InputError(f"unknown method kind {method.kind!r}")
     try:
-        if method.kind == "ga":
-            over = dict(p)
-            if optimum is not None and "target" not in over and "target" not in suite_ga:
-                over["target"] = optimum
-            return _ga_base(suite_ga, over, n).to_dict()
-        if method.kind == "islands":
-            ga_over = dict(p.get("ga", {}))
-            target = p.get("target", ga_over.get("target", suite_ga.get("target", optimum if optimum is not None else 0)))
-            ga_over["target"] = target
-            base = _ga_base(suite_ga, ga_over, n)
-            # The island GA's own generations/population are the archipelago's
-            # business (split of the TOTAL); keep them unresolved.
-            ga = GAConfig(**{**suite_ga, **ga_over}).to_dict()
-            specs = p.get("islands", [{"init": "rp"}, {"init": "op"}, {"init": "pulling"}])
-            islands = [{"init": s.get("init"), "mutation": s.get("mutation", "random"), "population": s.get("population")} for s in specs]
-            for s in islands:
-                GAConfig(init=s["init"], mutation=s["mutation"]).validate()
-            out = {
-                "islands": islands,
-                "topology": p.get("topology", "ring"),
-                "interval": p.get("interval", 10),
-                "migrants": p.get("migrants", 1),
-                "generations": p.get("generations", base.generations),
-                "population": p.get("population", base.population),
-                "ga": ga,
-                "target": target,
-            }
-            _int("islands: interval", out["interval"], 1)
-            _int("islands: migrants", out["migrants"], 0)
-            _int("islands: generations", out["generations"], 0)
-            _int("islands: population", out["population"], 1)
-            return out
-        if method.kind == "memetic":
-            from mintet.memetic import MemeticConfig
-
-            target = p.get("target", suite_ga.get("target", optimum if optimum is not None else 0))
-            specs = p.get("islands", MEMETIC_ISLANDS)
-            islands = [{"init": s.get("init"), "mutation": s.get("mutation", "random"), "population": s.get("population")}
-                       for s in specs]
-            mem = MemeticConfig(**p.get("memetic", {}))
-            for s in islands:
-                dataclasses.replace(mem, init=s["init"]).resolved(n)  # validates
-            resolved = mem.resolved(n)
-            out = {
-                "islands": islands,
-                "topology": p.get("topology", "ring"),
-                "interval": p.get("interval", 2),
-                "migrants": p.get("migrants", 1),
-                "generations": p.get("generations", resolved.generations),
-                "memetic": {k: getattr(resolved, k) for k in _MEMETIC_FIELDS},
-                "target": target,
-            }
-            _int("memetic: interval", out["interval"], 1)
-            _int("memetic: migrants", out["migrants"], 0)
-            _int("memetic: generations", out["generations"], 0)
-            return out
-        if method.kind == "baseline":
-            name = p.get("baseline")
-            if name not in BASELINES:
-                raise InputError(f"unknown baseline {name!r}; choose from: {', '.join(BASELINES)}")
-            report = p.get("report", "best")
-            if report not in ("best", "one"):
-                raise InputError(f"report must be 'best' or 'one', got {report!r}")
-            population = p.get("population")
-            if population is None:
-                population = _ga_base(suite_ga, {}, n).population
-            population = _int("baseline: population", population, 1)
-            if name == "delaunay":
-                population = None  # deterministic: one draw is the whole story
-            return {"baseline": name, "report": report, "population": population}
-        if method.kind == "local_search":
-            from mintet.localsearch import ga_flip_budget
-
-            init = p.get("init", "rp")
-            GAConfig(init=init).validate()
-            flips = p.get("flips", "auto")
-            if flips == "auto":
-                # The flips one GA run spends: each non-elite child mutates with
-                # probability mutation_rate, once per generation.
-                flips = ga_flip_budget(GAConfig(**suite_ga), n)
-            flips = _int("local_search: flips", flips, 0)
-            target = p.get("target", suite_ga.get("target", optimum if optimum is not None else 0))
-            out = {"init": init, "flips": flips, "target": target}
-            for key in ("kick", "restart", "block"):
-                if key in p:
-                    out[key] = _int(f"local_search: {key}", p[key], 1)
-            return out
-        if method.kind == "exact":
-            return dict(p)
+        return kind.resolve(suite.ga, p, n, optimum)
     except TypeError as exc:  # e.g. a string where GAConfig compares numbers
         raise InputError(f"bad parameter: {exc}") from None
-    raise InputError(f"unknown method kind {method.kind!r}")
-
-
-# The default memetic islands: the max-degree pulling is in the first one's initial
-# population, so a memetic run never ends worse than that pulling.
-MEMETIC_ISLANDS = [{"init": "pulling"}, {"init": "rp"}, {"init": "op"}]
 
 
 def instance_id(kind: str, n: int, set_index: int) -> str:
@@ -441,14 +275,9 @@ def instance_id(kind: str, n: int, set_index: int) -> str:
 
 
 def expand(suite: Suite) -> tuple[list[Job], list[str]]:
-    """All jobs of the suite in order, and notes on what was skipped (and why)."""
+    """All jobs of the suite in order, and notes on the expansion for the user (the manifest keeps them)."""
     notes: list[str] = []
-    methods = []
-    for m in suite.methods:
-        if m.kind == "exact" and not _exact_available():
-            notes.append(f"method {m.name!r} (exact) skipped: mintet.exact is not available yet")
-            continue
-        methods.append(m)
+    methods = suite.methods
     jobs: list[Job] = []
     seen: set[str] = set()
     for inst in suite.instances:

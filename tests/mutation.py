@@ -13,8 +13,8 @@ mutated line) and the kill rate per module.
 
 Python modules: the reference engine (mintet/tetra.py's verify, flips,
 crossover), the certificate check (mintet/certificate.py, the certificate
-parts of mintet/exact.py) and the batch runner (islands/runner.py,
-islands/store.py).  Each mutant changes one AST node of the module -- a
+parts of mintet/exact.py) and the batch runner (islands/*.py, six entries
+below).  Each mutant changes one AST node of the module -- a
 comparison operator, and/or, a dropped ``not``, an ``if`` test forced to True
 or False, an integer constant +-1, an arithmetic operator, a dropped call
 statement or ``continue`` / ``break``, min/max, any/all, True/False -- and
@@ -110,24 +110,47 @@ MODULES = {
         tests=["tests/test_certificate_pins.py", "tests/test_certificate.py", "tests/test_exact.py",
                "-k", "not brute_force and not time_limit and not linprog"],
     ),
+    # The batch runner, one entry per module (their kill rates add up to the runner's).
+    "methods": dict(
+        path="islands/methods.py",
+        targets=None,
+        quick=["tests/test_jobs.py", "tests/test_suite.py"],
+        tests=["tests/test_jobs.py", "tests/test_suite.py", "tests/test_runner.py", "-m", "not ray", "-k", "not interrupted"],
+    ),
+    "jobs": dict(
+        path="islands/jobs.py",
+        targets=None,
+        quick=["tests/test_jobs.py"],
+        tests=["tests/test_jobs.py", "tests/test_runner.py", "tests/test_store.py", "-m", "not ray", "-k", "not interrupted"],
+    ),
+    "executors": dict(
+        # Not ray_session / _init / _check_reachable: they need a Ray cluster per mutant
+        # (the ray tests of tests/test_executors.py and tests/test_runner.py cover them);
+        # run_ray runs against a stand-in Ray.
+        path="islands/executors.py",
+        targets=("one_line", "ATTEMPTS", "SYSTEM_FAILURES", "ray_pool", "run_local", "system_failure", "run_ray"),
+        quick=["tests/test_executors.py", "-m", "not ray"],
+        tests=["tests/test_executors.py", "tests/test_runner.py", "-m", "not ray", "-k", "not interrupted"],
+    ),
+    "progress": dict(
+        path="islands/progress.py",
+        targets=None,
+        quick=["tests/test_progress.py"],
+        tests=["tests/test_progress.py", "tests/test_runner.py", "-m", "not ray", "-k", "not interrupted"],
+    ),
     "runner": dict(
-        # Not _RayPool / _check_reachable's cluster paths: they need a Ray cluster per mutant
-        # (tests/test_runner.py's ray tests cover them); _run_ray runs against a stand-in Ray.
         path="islands/runner.py",
-        targets=("_one_line", "_base_row", "failed_row", "_gen_row", "_Clock", "_population_best", "_run_baseline",
-                 "_search_fields", "_run_ga", "_run_islands", "_run_memetic", "_run_local_search", "_run_exact",
-                 "execute_job", "_clock_text", "Progress", "_run_local", "ATTEMPTS", "_SYSTEM_FAILURES",
-                 "_system_failure", "_run_ray", "Summary", "_normal", "run_suite", "_quietly"),
-        quick=["tests/test_runner_pins.py"],
+        targets=None,
+        quick=["tests/test_runner.py", "-m", "not ray", "-k", "not interrupted and not reverifies and not damaged"],
         # (test_runner's interrupted-run test runs `mintet run` in a subprocess: the real module, not the mutant.)
-        tests=["tests/test_runner_pins.py", "tests/test_runner.py", "-m", "not ray", "-k", "not interrupted"],
+        tests=["tests/test_runner.py", "-m", "not ray", "-k", "not interrupted"],
     ),
     "store": dict(
         path="islands/store.py",
         targets=None,
-        quick=["tests/test_store_pins.py", "tests/test_runner_pins.py"],
-        tests=["tests/test_store_pins.py", "tests/test_runner_pins.py", "tests/test_runner.py", "tests/test_tables.py",
-               "-m", "not ray", "-k", "not interrupted"],
+        quick=["tests/test_store.py", "tests/test_runner.py", "-m", "not ray", "-k", "not interrupted and not reverifies"],
+        tests=["tests/test_store.py", "tests/test_runner.py", "tests/test_tables.py", "-m", "not ray", "-k",
+               "not interrupted"],
     ),
 }
 

@@ -1,13 +1,23 @@
-"""The suite runner end to end: suites -> jobs -> Parquet, under both executors.
+"""The suite runner end to end: suites -> jobs -> Parquet, under both executors, and its promises.
 
-The ``smoke`` suite (28 small jobs, every method kind) is run once in-process
+The ``smoke`` suite (every method kind but exact on small instances) is run once in-process
 and is the reference: a run on Ray (1 and 2 workers, and on a separately
 started local cluster), an interrupted-then-resumed run, and the stored
 certificates are all checked against it.  Only the timing columns may differ.
+
+The ``tiny`` suite (:data:`suite_runs.TINY`) pins the details those runs cannot see:
+- resume refuses a folder whose manifest holds another suite definition, even
+  one with the same job ids (changed parameters); ``--no-resume`` starts clean;
+- a rerun counts every stored failure, and ``--retry-failed`` reruns exactly those;
+- a crash between a job's two part writes, or Ctrl-C, loses only that job: a
+  rerun runs it again and the folder ends as an undisturbed run;
+- on Ray (a stand-in that fixes the order of events) retries are counted and announced
+  and the session is closed; the summary and the progress a suite prints.
 """
 
 from __future__ import annotations
 
+import io
 import logging
 import os
 import secrets
@@ -26,19 +36,25 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from mintet.islands.runner import run_suite
+from mintet.errors import InputError
+from mintet.islands import runner as R
+from mintet.islands import store as S
+from mintet.islands.jobs import failed_row
+from mintet.islands.runner import ATTEMPTS, RunInterrupted, Summary, run_suite
 from mintet.islands.store import (
     TIMING_COLUMNS,
+    Store,
+    part_name,
     read_generations,
     read_generations_table,
     read_manifest,
     read_runs,
     read_runs_table,
 )
-from mintet.islands.suite import builtin_suites, expand, load_suite, parse_suite
-from mintet.errors import InputError
+from mintet.islands.suite import load_suite
 from mintet.problem import prepare
 from mintet.tetra import verify
+from suite_runs import JOBS, TINY, FakeRay, content, fake_session, run_local, write_suite
 
 BIN = Path(sys.executable).parent
 SMOKE_JOBS = len(load_suite("smoke").jobs())
@@ -75,8 +91,9 @@ def reference(tmp_path_factory) -> Path:
     return out
 
 
+
 @pytest.fixture(scope="module")
-def ray_session():
+def ray_local():
     ray = pytest.importorskip("ray")
     ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level=logging.ERROR)
     yield ray
@@ -84,73 +101,7 @@ def ray_session():
 
 
 # ---------------------------------------------------------------------------
-# suites
-# ---------------------------------------------------------------------------
-
-
-def test_builtin_suites_expand_with_stable_ids_and_seeds():
-    assert {"paper-table", "paper-fig2", "known-optimum", "polytopes", "smoke"} <= set(builtin_suites())
-    suite = load_suite("paper-table")
-    jobs, notes = expand(suite)
-    assert notes == []
-    assert len(jobs) == 4 * 10 * 11  # nine heuristic columns, memetic islands and exact
-    assert len({j.job_id for j in jobs}) == len(jobs)
-    assert jobs[0].job_id == "sphere-n10-s0/rp"
-    again = load_suite("paper-table").jobs()
-    assert [(j.job_id, j.seed, j.method_seed, j.points_entropy) for j in jobs] == [
-        (j.job_id, j.seed, j.method_seed, j.points_entropy) for j in again
-    ]
-    by = {j.job_id: j for j in jobs}
-    for n, pop in ((10, 40), (15, 40), (20, 50), (30, 50)):
-        ga = by[f"sphere-n{n}-s3/ga_rp_random"].params
-        assert (ga["generations"], ga["population"], ga["crossover_rate"], ga["elitism"], ga["mutation_rate"], ga["flip_rate"]) == (
-            20 * n, pop, 0.05, 1, 0.7, 0.5)
-        isl = by[f"sphere-n{n}-s3/islands"].params
-        assert (isl["generations"], isl["population"]) == (ga["generations"], ga["population"])
-        assert [s["init"] for s in isl["islands"]] == ["rp", "op", "pulling"]
-        assert by[f"sphere-n{n}-s3/local_search"].params["flips"] == round(0.7 * (pop - 1) * 20 * n)
-        assert by[f"sphere-n{n}-s3/rp"].params == {"baseline": "rp", "report": "best", "population": pop}
-        mem = by[f"sphere-n{n}-s3/memetic"].params
-        assert [s["init"] for s in mem["islands"]] == ["pulling", "rp", "op"] and mem["memetic"]["improve"] == min(300 * n, max(1000, 4 * n * n))
-    # A job's seeds depend on its own keys only, not on the rest of the suite.
-    small = parse_suite(textwrap.dedent("""
-        seed = 2002
-        [[instances]]
-        kind = "sphere"
-        n = [30]
-        sets = 4
-        [methods.ga_rp_random]
-        kind = "ga"
-    """))
-    j = small.jobs()[3]
-    assert j.job_id == "sphere-n30-s3/ga_rp_random"
-    assert (j.seed, j.method_seed, j.points_entropy) == (
-        by[j.job_id].seed, by[j.job_id].method_seed, by[j.job_id].points_entropy)
-    known = {j.job_id: j for j in load_suite("known-optimum").jobs()}
-    assert known["bi-umbrella-n22-s0/ga_rp_random"].params["target"] == 1
-    assert known["stacked-n100-s2/islands"].params["target"] == 0
-
-
-def test_suite_errors_and_exact_placeholder(tmp_path):
-    with pytest.raises(InputError, match="unknown suite 'nope'"):
-        load_suite("nope")
-    with pytest.raises(InputError, match="unknown key 'popsize'"):
-        parse_suite('[[instances]]\nkind="sphere"\nn=[8]\n[methods.g]\nkind="ga"\npopsize=3\n')
-    with pytest.raises(InputError, match="unknown generator kind"):
-        parse_suite('[[instances]]\nkind="dodecagon"\nn=[8]\n[methods.g]\nkind="ga"\n')
-    suite = parse_suite('[[instances]]\nkind="sphere"\nn=[8]\n[methods.x]\nkind="exact"\ntime_limit=5\n[methods.g]\nkind="ga"\n')
-    jobs, notes = expand(suite)
-    try:
-        import mintet.exact  # noqa: F401
-    except ImportError:
-        assert [j.method for j in jobs] == ["g"]
-        assert "mintet.exact" in notes[0] and "skipped" in notes[0]
-    else:
-        assert [j.method for j in jobs] == ["x", "g"]
-
-
-# ---------------------------------------------------------------------------
-# runs
+# the smoke suite, end to end
 # ---------------------------------------------------------------------------
 
 
@@ -181,7 +132,7 @@ def test_every_stored_tetrahedralization_reverifies(reference):
 
 @pytest.mark.ray
 @pytest.mark.parametrize("workers", [1, 2])
-def test_ray_matches_local(reference, ray_session, tmp_path, workers):
+def test_ray_matches_local(reference, ray_local, tmp_path, workers):
     summary = run_suite("smoke", tmp_path / "ray", executor="ray", workers=workers, progress=False)
     assert summary.workers == workers and summary.ran == SMOKE_JOBS
     assert _content(tmp_path / "ray") == _content(reference)
@@ -302,45 +253,6 @@ def test_resume_moves_damaged_parts_aside_and_reruns_their_jobs(reference, tmp_p
     assert (again.ran, again.damaged) == (0, [])
 
 
-@pytest.mark.ray
-def test_jobs_lost_with_their_worker_are_run_again_a_bounded_number_of_times(ray_session, tmp_path):
-    """_run_ray on the test's own Ray: a worker that dies under a job (os._exit, as a lost node
-    would) gets the job run again; one that dies every time ends as a failed row after ATTEMPTS."""
-    from types import SimpleNamespace
-
-    from mintet.islands.runner import ATTEMPTS, _run_ray, execute_job
-
-    jobs = load_suite("smoke").jobs()[7:10]  # sphere-n10-s1: rp, op, pulling
-    flaky, doomed = jobs[0].job_id, jobs[1].job_id
-    marker = str(tmp_path / "crashed-once")
-
-    def task(job):  # pickled by value into the workers
-        import os
-
-        from mintet.islands.runner import execute_job as run
-
-        if job.job_id == flaky and not os.path.exists(marker):
-            open(marker, "w").close()
-            os._exit(1)  # the worker process dies with the job in it
-        if job.job_id == doomed:
-            os._exit(1)
-        return run(job)
-
-    pool = SimpleNamespace(ray=ray_session, slots=2, remote=ray_session.remote(num_cpus=1, max_retries=0)(task))
-    rows: dict[str, dict] = {}
-    retries: list[tuple[str, int, str]] = []
-    _run_ray(jobs, lambda job, row, gens: rows.setdefault(job.job_id, row), pool,
-             lambda job, attempt, error: retries.append((job.job_id, attempt, error.split(":")[0])))
-    assert sorted(retries) == sorted([(flaky, 2, "WorkerCrashedError")] +
-                                     [(doomed, a, "WorkerCrashedError") for a in range(2, ATTEMPTS + 1)])
-    untimed = lambda row: {k: v for k, v in row.items() if k != "seconds"}  # noqa: E731
-    assert untimed(rows[flaky]) == untimed(execute_job(jobs[0])[0]) and rows[flaky]["status"] == "ok"
-    assert rows[doomed]["status"] == "failed"
-    assert rows[doomed]["error"].startswith("WorkerCrashedError")
-    assert rows[doomed]["error"].endswith(f"(a system failure, {ATTEMPTS} attempts)")
-    assert rows[jobs[2].job_id]["status"] == "ok" and len(rows) == 3
-
-
 _LOSSY_CLUSTER = textwrap.dedent("""
     # A head without CPUs and two 1-CPU nodes on loopback; once OUT holds a part
     # and the first node is busy, that node is removed (SIGKILL, as a lost machine).
@@ -425,22 +337,6 @@ def test_a_suite_survives_a_lost_node(tmp_path):
     assert "8 of 8 jobs stored" in done.stdout and "none failed" in done.stdout, done.stdout
     assert f"{len(retry)} job{'s' if len(retry) > 1 else ''} lost to a system failure and run again" in done.stdout
     assert _content(out) == _content(undisturbed)
-
-
-def test_readers_report_empty_and_corrupt_folders(reference, tmp_path):
-    with pytest.raises(InputError, match="no runs"):
-        read_runs(tmp_path)
-    (tmp_path / "runs").mkdir()
-    for p in (reference / "runs").glob("*.parquet"):
-        (tmp_path / "runs" / p.name).write_bytes(p.read_bytes())
-        break
-    (tmp_path / "runs" / "zzz__broken.parquet").write_bytes(b"PAR1 not really")
-    with pytest.raises(InputError, match="corrupt part file .*zzz__broken"):
-        read_runs(tmp_path)
-    (tmp_path / "runs" / "zzz__broken.parquet").unlink()
-    # A temp file of an interrupted write is not a result.
-    (tmp_path / "runs" / ".x.parquet.abc.tmp").write_bytes(b"half")
-    assert len(read_runs(tmp_path)) == 1
 
 
 def _free_port() -> int:
@@ -567,39 +463,294 @@ def test_ray_job_submit_runs_a_suite_on_the_cluster(reference, ray_head, tmp_pat
     assert _content(out) == _content(reference)
 
 
-@pytest.mark.ray
-def test_the_private_local_ray_refuses_clients_without_its_token(tmp_path):
-    """The Ray that `mintet run` starts for itself runs in token mode: Ray says so, and its GCS
-    lets in a client holding the token but refuses one with a wrong token or none."""
-    env = {k: v for k, v in os.environ.items() if not k.startswith("RAY_AUTH")}  # Ray's defaults
-    owner = subprocess.Popen(
-        [sys.executable, "-c", textwrap.dedent("""
-            import sys, ray
-            from ray._raylet import AuthenticationMode, get_authentication_mode
-            from mintet.islands.runner import _RayPool
-            pool = _RayPool(None, 1)  # what `mintet run` does without --address
-            print(ray.get_runtime_context().gcs_address, get_authentication_mode() == AuthenticationMode.TOKEN, flush=True)
-            sys.stdin.readline()
-            pool.close()
-        """)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-    client = textwrap.dedent("""
-        import logging, sys, ray
-        try:
-            ray.init(address=sys.argv[1], logging_level=logging.ERROR, log_to_driver=False)
-        except ray.exceptions.AuthenticationError:
-            sys.exit(3)
-        sys.exit(0 if ray.cluster_resources().get("CPU") == 1 else 1)
-    """)
-    try:
-        gcs, token_mode = owner.stdout.readline().split()
-        assert token_mode == "True"
 
-        def join(**extra) -> int:
-            return subprocess.run([sys.executable, "-c", client, gcs], capture_output=True, timeout=120,
-                                  env={**env, **extra}).returncode
+# ---------------------------------------------------------------------------
+# the tiny suite: the runner's promises
+# ---------------------------------------------------------------------------
 
-        assert join() == 0  # the token ray.init made (or found) lets this machine's user in
-        assert join(RAY_AUTH_TOKEN=secrets.token_hex(32)) == 3
-        assert join(RAY_AUTH_MODE="disabled") == 3  # no token sent at all
-    finally:
-        owner.communicate("\n", timeout=60)
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    """(suite path, its undisturbed in-process run)."""
+    d = tmp_path_factory.mktemp("tiny")
+    toml = write_suite(d)
+    out = d / "out"
+    s = run_local(toml, out)
+    assert (s.total, s.ran, s.failed) == (6, 6, 2)
+    return toml, out
+
+
+def test_resume_refuses_a_changed_definition_even_with_the_same_job_ids(tiny, tmp_path):
+    toml, ref = tiny
+    out = tmp_path / "out"
+    assert run_local(toml, out).ran == 6
+    again = run_local(toml, out)  # unchanged: resumed, nothing to do
+    assert (again.resumed, again.ran, again.failed) == (6, 0, 2)
+    changed = write_suite(tmp_path, TINY.replace("generations = 3", "generations = 4"), "changed.toml")
+    assert [j.job_id for j in load_suite(changed).jobs()] == JOBS == [j.job_id for j in load_suite(toml).jobs()]
+    msg = f"^{str(out)!r} holds results of a different suite definition \\('tiny'\\); use another --out or --no-resume$"
+    with pytest.raises(InputError, match=msg):
+        run_local(changed, out)
+    more = write_suite(tmp_path, TINY.replace("sets = 2", "sets = 3"), "more.toml")
+    with pytest.raises(InputError, match="different suite definition"):
+        run_local(more, out)
+    # The refused runs changed nothing.
+    assert content(out) == content(ref) and len(read_manifest(out)["sessions"]) == 2
+    # --no-resume: a clean start under the new definition.
+    fresh = run_local(changed, out, resume=False)
+    assert (fresh.resumed, fresh.ran) == (0, 6)
+    m = read_manifest(out)
+    assert m["definition"]["ga"]["generations"] == 4 and len(m["sessions"]) == 1
+    assert run_local(changed, out).ran == 0
+
+
+def test_a_manifest_of_other_job_ids_is_refused(tiny, tmp_path):
+    toml, ref = tiny
+    out = tmp_path / "out"
+    run_local(toml, out)
+    m = read_manifest(out)
+    Store(out).write_manifest(dict(m, job_ids=m["job_ids"][:-1]))
+    with pytest.raises(InputError, match="different suite definition"):
+        run_local(toml, out)
+
+
+def test_a_rerun_counts_every_stored_failure_and_retry_failed_reruns_exactly_those(tiny, tmp_path):
+    toml, ref = tiny
+    out = tmp_path / "out"
+    first = run_local(toml, out)
+    assert (first.ran, first.failed, [j for j, _ in first.failures]) == (6, 2, [JOBS[2], JOBS[5]])
+    assert first.failures[0][1] == "InputError: unknown mutation 'sideways'; choose from: random, ranking"
+    # A job that succeeds on its own, stored as failed (as a lost worker leaves it).
+    job = load_suite(toml).jobs()[1]
+    Store(out).write_job(failed_row(job, "WorkerCrashedError: gone (a system failure, 3 attempts)"), [])
+    kept = run_local(toml, out)
+    assert (kept.resumed, kept.ran, kept.failed, kept.retried_failed, kept.failures) == (6, 0, 3, 0, [])
+    assert kept.text().endswith("3 failed. Failed jobs are kept as results; add --retry-failed to run them again.")
+    again = run_local(toml, out, retry_failed=True)
+    assert (again.resumed, again.ran, again.retried_failed, again.failed) == (3, 3, 3, 2)
+    assert [j for j, _ in again.failures] == [JOBS[2], JOBS[5]]
+    assert "3 that had failed run again" in again.text()
+    assert content(out) == content(ref)
+    # Nothing failed left to retry but the deterministic failures.
+    last = run_local(toml, out, retry_failed=True)
+    assert (last.ran, last.retried_failed, last.failed) == (2, 2, 2)
+
+
+def test_a_suite_without_failures_says_none_failed(tmp_path):
+    toml = write_suite(tmp_path, TINY.replace('mutation = "sideways"', 'mutation = "ranking"'))
+    s = run_local(toml, tmp_path / "out")
+    assert (s.ran, s.failed, s.failures) == (6, 0, []) and s.text().endswith("; none failed.")
+    assert run_local(toml, tmp_path / "out", retry_failed=True).ran == 0
+
+
+class _Crash(BaseException):
+    """The process dying between two writes (nothing catches it)."""
+
+
+def test_a_crash_between_a_jobs_two_part_writes_reruns_that_job(tiny, tmp_path, monkeypatch):
+    toml, ref = tiny
+    out = tmp_path / "out"
+    real = S._write_atomic
+    seen: list[str] = []
+
+    def crash(table, path):
+        if path.name == part_name(JOBS[4]):
+            seen.append(path.parent.name)
+            if len(seen) == 2:
+                raise _Crash
+        real(table, path)
+
+    monkeypatch.setattr(S, "_write_atomic", crash)
+    with pytest.raises(_Crash):
+        run_local(toml, out)
+    monkeypatch.setattr(S, "_write_atomic", real)
+    assert seen == ["generations", "runs"]
+    # Committed: the four jobs before it.  Its generations part is there, ignored.
+    assert read_runs_table(out).column("job_id").to_pylist() == JOBS[:4]
+    assert (out / "generations" / part_name(JOBS[4])).is_file()
+    assert {r["job_id"] for r in read_generations_table(out).to_pylist()} == {JOBS[1]}
+    s = run_local(toml, out)
+    assert (s.resumed, s.ran, s.damaged) == (4, 2, [])
+    assert content(out) == content(ref)
+
+
+def test_ctrl_c_keeps_the_finished_jobs_and_a_rerun_finishes(tiny, tmp_path, monkeypatch):
+    toml, ref = tiny
+    out = tmp_path / "out"
+    real = R.execute_job
+
+    def interrupted(job):
+        if job.job_id == JOBS[3]:
+            raise KeyboardInterrupt
+        return real(job)
+
+    monkeypatch.setattr(R, "execute_job", interrupted)
+    with pytest.raises(RunInterrupted) as info:
+        run_local(toml, out)
+    s = info.value.summary
+    assert (s.interrupted, s.ran, s.resumed, s.failed, s.total) == (True, 3, 0, 1, 6)
+    assert s.text().startswith("suite tiny interrupted: 3 of 6 jobs stored")
+    assert s.text().endswith(" Rerun the same command to resume.") and "--retry-failed" not in s.text()
+    assert str(info.value) == s.text()
+    session = read_manifest(out)["sessions"][-1]
+    assert (session["interrupted"], session["ran"], session["failed"]) == (True, 3, 1) and "finished" in session
+    monkeypatch.setattr(R, "execute_job", real)
+    again = run_local(toml, out)
+    assert (again.resumed, again.ran, again.interrupted) == (3, 3, False)
+    assert content(out) == content(ref)
+
+
+def test_the_manifest_records_the_suite_and_each_session(tiny, tmp_path):
+    toml, _ = tiny
+    out = tmp_path / "out"
+    run_local(toml, out)
+    run_local(toml, out)
+    m = read_manifest(out)
+    assert (m["suite"], m["jobs"], m["job_ids"], m["source"], m["skipped"]) == ("tiny", 6, JOBS, toml, [])
+    assert m["toml"] == TINY and m["definition"]["methods"]["bad"]["mutation"] == "sideways"
+    assert {"mintet", "numpy", "ray", "pyarrow", "pandas", "python"} <= set(m["versions"])
+    assert [(x["executor"], x["ran"], x["failed"], x["interrupted"], x["retried"]) for x in m["sessions"]] == [
+        ("local", 6, 2, False, 0), ("local", 0, 0, False, 0)]
+    assert m["started"] == m["sessions"][0]["started"] and all("finished" in x for x in m["sessions"])
+
+
+def test_bad_arguments_are_one_line_errors(tiny, tmp_path):
+    toml, _ = tiny
+    with pytest.raises(InputError, match="^unknown executor 'dask'; choose from: ray, local$"):
+        run_suite(toml, tmp_path / "o", executor="dask")
+    with pytest.raises(InputError, match="^--address joins a Ray cluster: it needs --executor ray$"):
+        run_suite(toml, tmp_path / "o", executor="local", address="auto")
+    with pytest.raises(InputError, match="^workers must be at least 1, got 0$"):
+        run_suite(toml, tmp_path / "o", executor="local", workers=0)
+    (tmp_path / "file").write_text("")
+    with pytest.raises(InputError, match="exists and is not a folder"):
+        run_local(toml, tmp_path / "file")
+    assert not (tmp_path / "o").exists()
+    one = run_local(toml, tmp_path / "one", workers=1)
+    assert one.notes == [] and one.workers == 1
+    two = run_local(toml, tmp_path / "two", workers=2)
+    assert two.notes == ["the local executor runs one job at a time (--workers 2 applies to Ray)"]
+    assert two.workers == 1 and two.text().endswith(
+        "Note: the local executor runs one job at a time (--workers 2 applies to Ray). "
+        "Failed jobs are kept as results; add --retry-failed to run them again.")
+
+
+def test_run_suite_on_ray_counts_retries_and_closes_its_pool(tiny, tmp_path, monkeypatch):
+    toml, ref = tiny
+    seen = []
+    fake = FakeRay({JOBS[1]: ["WorkerCrashedError"], JOBS[4]: ["NodeDiedError", "NodeDiedError"]})
+    monkeypatch.setattr(R, "ray_session", fake_session(fake, seen))
+    out = tmp_path / "out"
+    s = run_suite(toml, out, executor="ray", workers=3, progress=False)
+    assert (s.ran, s.failed, s.workers, s.executor) == (6, 2, 2, "ray") and seen == [(None, 3), "closed"]
+    assert [j for j, _ in s.retried] == [JOBS[1], JOBS[4], JOBS[4]]
+    assert "2 jobs lost to a system failure and run again (3 retries; first: sphere-n8-s0/ga: WorkerCrashedError: " in s.text()
+    assert read_manifest(out)["sessions"][-1]["retried"] == 3
+    assert content(out) == content(ref)
+    # Nothing pending: no Ray at all.
+    assert run_suite(toml, out, executor="ray", workers=3, progress=False).ran == 0 and seen == [(None, 3), "closed"]
+
+
+def test_summary_texts():
+    s = Summary("smoke", "out", "local", 1, 6, 0, 6, 0, 1.5)
+    assert s.stored == 6
+    assert s.text() == "suite smoke done: 6 of 6 jobs stored in out; 6 run now in 1.5 s (local, 1 worker); none failed."
+    s = Summary("smoke", "out", "ray", 2, 10, 4, 5, 3, 2.25, notes=["x", "y"], failures=[("a/b", "E: e"), ("c/d", "F")],
+                damaged=["runs/a.parquet: cut", "runs/b.parquet: cut"], damaged_dir="out/damaged/S",
+                retried=[("a/b", "NodeDiedError: n"), ("a/b", "NodeDiedError: m"), ("e/f", "W")], retried_failed=2)
+    assert s.stored == 9
+    assert s.text() == (
+        "suite smoke done: 9 of 10 jobs stored in out; 5 run now in 2.2 s (ray, 2 workers); 4 kept from an earlier "
+        "run; 2 that had failed run again; 3 failed. 2 damaged part files moved to out/damaged/S and their jobs rerun "
+        "(first: runs/a.parquet: cut). 2 jobs lost to a system failure and run again (3 retries; first: a/b: "
+        "NodeDiedError: n). First failure: a/b: E: e (and 1 more). Note: x. Note: y. Failed jobs are kept as results; "
+        "add --retry-failed to run them again.")
+    s = Summary("smoke", "out", "ray", 1, 3, 0, 1, 1, 0.0, failures=[("a/b", "E")], damaged=["runs/a.parquet: cut"],
+                damaged_dir="D", retried=[("a/b", "W")], interrupted=True)
+    assert s.text() == (
+        "suite smoke interrupted: 1 of 3 jobs stored in out; 1 run now in 0.0 s (ray, 1 worker); 1 failed. "
+        "1 damaged part file moved to D and their jobs rerun (first: runs/a.parquet: cut). 1 job lost to a system "
+        "failure and run again (1 retry; first: a/b: W). First failure: a/b: E. Rerun the same command to resume.")
+
+
+def test_run_suite_takes_a_suite_object(tiny, tmp_path):
+    toml, ref = tiny
+    out = tmp_path / "out"
+    s = run_suite(load_suite(toml), out, executor="local", progress=False)
+    assert (s.ran, s.failed) == (6, 2) and content(out) == content(ref)
+
+
+def test_the_manifest_is_on_disk_before_the_first_job_runs(tiny, tmp_path, monkeypatch):
+    toml, _ = tiny
+    out = tmp_path / "out"
+    seen = []
+    real = R.execute_job
+
+    def spy(job):
+        seen.append(read_manifest(out)["sessions"])
+        return real(job)
+
+    monkeypatch.setattr(R, "execute_job", spy)
+    run_local(toml, out)
+    first = seen[0]
+    assert len(seen) == 6 and len(first) == 1
+    assert set(first[0]) == {"started", "executor", "address", "workers"}  # no "damaged": nothing was
+    assert set(read_manifest(out)["sessions"][0]) == {"started", "executor", "address", "workers", "interrupted",
+                                                       "ran", "failed", "retried", "finished"}
+
+
+def test_summary_times_and_workers(tiny, tmp_path):
+    toml, ref = tiny
+    out = tmp_path / "out"
+    shutil.copytree(ref, out)
+    t0 = time.perf_counter()
+    s = run_local(toml, out)
+    assert 0 <= s.seconds <= time.perf_counter() - t0
+    # Nothing pending: no Ray is started, and the summary names the workers asked for (one by default).
+    assert run_suite(toml, out, executor="ray", workers=3, progress=False).workers == 3
+    assert run_suite(toml, out, executor="ray", progress=False).workers == 1
+    assert run_suite(toml, out, executor="local", workers=3, progress=False).workers == 1
+
+
+class _Tty(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_the_progress_a_suite_prints(tiny, tmp_path, monkeypatch):
+    """Off a terminal: a line per failure, the first and the last job; on a terminal one redrawn line,
+    closed by a newline; a damaged part is named, with what happens to its job."""
+    toml, ref = tiny
+    out = tmp_path / "out"
+    err = io.StringIO()
+    monkeypatch.setattr(sys, "stderr", err)
+    run_suite(toml, out, executor="local")
+    lines = err.getvalue().splitlines()
+    assert lines[0].split()[2] == "1/6" and lines[0].split("  ")[-1] == JOBS[0]  # the first job, whenever it ends
+    assert sum("FAILED sphere-n8-s" in x for x in lines) == 2 and lines[-1].split()[2] == "6/6"
+    # a cut-off part and a stray: both named, only the first reruns a job
+    store = Store(out)
+    p = store.runs / part_name(JOBS[1])
+    p.write_bytes(p.read_bytes()[:40])
+    (store.runs / "zzz.parquet").write_bytes(b"x")
+    tty = _Tty()
+    monkeypatch.setattr(sys, "stderr", tty)
+    run_suite(toml, out, executor="local")
+    text = tty.getvalue()
+    notes = [x for x in text.splitlines() if x.startswith("damaged part moved to ")]
+    assert len(notes) == 2 and text.endswith("\n") and "\r" in text
+    assert notes[0].endswith("; rerunning its job") and f"runs/{part_name(JOBS[1])}: " in notes[0]
+    assert "runs/zzz.parquet: not a part of any job of this suite" in notes[1] and not notes[1].endswith("job")
+
+
+def test_retries_are_announced(tiny, tmp_path, monkeypatch):
+    toml, _ = tiny
+    fake = FakeRay({JOBS[1]: ["WorkerCrashedError"]})
+    monkeypatch.setattr(R, "ray_session", fake_session(fake, []))
+    err = io.StringIO()
+    monkeypatch.setattr(sys, "stderr", err)
+    run_suite(toml, tmp_path / "out", executor="ray")
+    retry = [x for x in err.getvalue().splitlines() if x.startswith("RETRY")]
+    assert len(retry) == 1 and retry[0].startswith(
+        f"RETRY {JOBS[1]} (attempt 2 of {ATTEMPTS}) after a system failure: WorkerCrashedError")
+

@@ -1,4 +1,4 @@
-"""The store's promises, each pinned: commit order, what resume trusts, what the readers show.
+"""The store: commit order, what resume trusts, what the readers show; each promise pinned.
 
 A job is committed by its runs part; the generations part is written first,
 so a crash between the two leaves a job that is simply not stored (its
@@ -7,7 +7,7 @@ without its generation rows.  Store.scan counts a job as stored only when both
 parts read back as rows of their schema for that job; each way a part can be
 unsound has its reason text pinned here, and so has what move_aside moves.
 tests/test_runner.py runs the same through `mintet run`; this file calls the
-store directly, on the parts of one tiny suite run.
+store directly, on the parts of one tiny suite run (its own: two baselines and a GA per set).
 """
 
 from __future__ import annotations
@@ -24,7 +24,8 @@ import pyarrow.parquet as pq
 import pytest
 
 from mintet.islands import store as S
-from mintet.islands.runner import execute_job, failed_row, run_suite
+from mintet.islands.jobs import execute_job, failed_row
+from mintet.islands.runner import run_suite
 from mintet.islands.store import GENERATIONS_SCHEMA, RUNS_SCHEMA, Damage, Store, part_name
 from mintet.islands.suite import load_suite
 from mintet.errors import InputError
@@ -463,3 +464,20 @@ def test_the_manifest_is_written_for_reading(folder):
     store = Store(folder)
     store.write_manifest({"suite": "x", "jobs": 2, "a": [1]})
     assert store.manifest_path.read_text() == '{\n "suite": "x",\n "jobs": 2,\n "a": [\n  1\n ]\n}\n'
+
+
+def test_readers_report_empty_and_corrupt_folders(tiny, tmp_path):
+    with pytest.raises(InputError, match="no runs"):
+        S.read_runs(tmp_path)
+    (tmp_path / "runs").mkdir()
+    for p in (tiny[1] / "runs").glob("*.parquet"):
+        (tmp_path / "runs" / p.name).write_bytes(p.read_bytes())
+        break
+    (tmp_path / "runs" / "zzz__broken.parquet").write_bytes(b"PAR1 not really")
+    with pytest.raises(InputError, match="corrupt part file .*zzz__broken"):
+        S.read_runs(tmp_path)
+    (tmp_path / "runs" / "zzz__broken.parquet").unlink()
+    # A temp file of an interrupted write is not a result.
+    (tmp_path / "runs" / ".x.parquet.abc.tmp").write_bytes(b"half")
+    assert len(S.read_runs(tmp_path)) == 1
+

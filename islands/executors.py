@@ -1,0 +1,227 @@
+"""Where jobs run: in this process, or as Ray tasks with retries; and the one way mintet starts Ray.
+
+:func:`ray_session` is the only place that starts or joins Ray: the suite
+runner and the archipelago (``mintet solve --workers``) both use it.  Inside a
+running Ray it does nothing; with an address it joins that cluster; otherwise
+it starts a private local Ray for the command and stops it afterwards.
+
+:func:`run_local` runs jobs one after another in this process;
+:func:`run_ray` runs them as Ray tasks, at most ``pool.slots`` in flight, and
+runs a job lost to a system failure (its worker or node died, its result was
+lost) again, :data:`ATTEMPTS` runs at most.  Both hand every result to a
+``sink(job, row, gens)`` in the driver.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import socket
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Callable, Iterator
+
+from mintet.errors import InputError
+
+if TYPE_CHECKING:
+    from .suite import Job
+
+__all__ = ["ray_session", "RayPool", "ray_pool", "run_local", "run_ray", "one_line", "ATTEMPTS", "SYSTEM_FAILURES"]
+
+Sink = Callable[["Job", dict, list], None]
+Retry = Callable[["Job", int, str], None]
+Execute = Callable[["Job"], tuple]  # job -> (runs row, generations rows)
+Failed = Callable[["Job", str], dict]  # (job, error) -> the runs row of a failed job
+
+#: Attempts per job on Ray: a job lost to a system failure is run again, at most this often in all.
+ATTEMPTS = 3
+
+# Failures of the cluster, not of the job: the worker process, its node or the
+# object holding the result went away.  A job's own errors never get here
+# (execute_job turns them into a failed row); what remains is Ray telling us
+# the job did not get to finish, so running it again is safe (it is a pure
+# function of its description) and gives the same rows.
+SYSTEM_FAILURES = ("WorkerCrashedError", "NodeDiedError", "ObjectLostError", "RayActorError", "LocalRayletDiedError",
+                   "OutOfMemoryError", "ObjectStoreFullError", "OutOfDiskError", "RaySystemError", "RpcError")
+
+
+def one_line(exc: BaseException) -> str:
+    """``Type: first line of the message`` (the type alone for an empty message)."""
+    text = str(exc).strip().splitlines()
+    msg = text[0] if text else ""
+    return f"{type(exc).__name__}: {msg}" if msg else type(exc).__name__
+
+
+# ---------------------------------------------------------------------------
+# Ray, started once
+# ---------------------------------------------------------------------------
+
+
+def _check_reachable(address: str, timeout: float = 5.0) -> None:
+    """Fail fast (InputError) if a HOST:PORT or "auto" Ray address has nothing listening.
+
+    ray.init retries an unreachable GCS for minutes, and "auto" happily picks a
+    stale address left in Ray's temp folder by a cluster that has since stopped.
+    """
+    target = address
+    if address == "auto":
+        try:
+            from ray._private.services import canonicalize_bootstrap_address_or_die
+
+            target = canonicalize_bootstrap_address_or_die("auto")
+        except ConnectionError as exc:
+            raise InputError(f"no running Ray cluster found for --address auto: {one_line(exc)}") from None
+        except Exception:
+            return  # a private helper that moved: let ray.init decide
+    host, _, port = target.rpartition(":")
+    if not host or not port.isdigit():
+        return  # not HOST:PORT; ray.init will say what is wrong
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout):
+            pass
+    except OSError as exc:
+        found = f" (found {target} for auto)" if address == "auto" else ""
+        raise InputError(f"cannot reach the Ray cluster at {target}{found}: {exc.strerror or exc}") from None
+
+
+def _init(ray, address: str | None, workers: int | None) -> None:
+    quiet = dict(logging_level=logging.WARNING, log_to_driver=False)
+    try:
+        if address is None:
+            # "local": always a fresh instance, even where a `ray start`
+            # cluster (or a stale address file of one) is around.
+            ray.init(address="local", num_cpus=workers or os.cpu_count() or 1, include_dashboard=False, **quiet)
+        elif address.startswith("ray://"):
+            ray.init(address=address)  # Ray Client forwards unknown kwargs to the server
+        else:
+            _check_reachable(address)
+            ray.init(address=address, **quiet)
+    except InputError:
+        raise
+    except ray.exceptions.AuthenticationError as exc:
+        if address is None:  # e.g. RAY_AUTH_TOKEN_PATH naming a missing file
+            raise InputError(f"cannot start a local Ray: {one_line(exc)}") from None
+        # Ray's own message is a paragraph; say what to do in one line.
+        raise InputError(
+            f"the Ray cluster at {address!r} did not accept this client's authentication token (missing or "
+            "wrong): put the token that `ray get-auth-token` prints on the head node in ~/.ray/auth_token "
+            "here, or in RAY_AUTH_TOKEN (a cluster started with RAY_AUTH_MODE=disabled needs it here too)") from None
+    except (ConnectionError, ValueError, RuntimeError) as exc:
+        where = f"the Ray cluster at {address!r}" if address else "a local Ray"
+        raise InputError(f"cannot start or join {where}: {one_line(exc)}") from None
+
+
+@contextmanager
+def ray_session(address: str | None = None, workers: int | None = None) -> Iterator[Any]:
+    """Ray for the duration of a ``with`` block; yields the ``ray`` module.
+
+    Inside an initialised Ray it uses that one and leaves it running.  Else
+    with ``address`` (``"auto"``, ``"HOST:PORT"``, ``"ray://HOST:PORT"``) it
+    joins that cluster, and without one it starts a private local Ray of
+    ``workers`` CPUs (default: the machine's) with no dashboard; either is
+    shut down when the block ends.  InputError (one line) when Ray cannot be
+    started or joined, or the cluster refuses this client's token.
+
+    The private Ray's ports listen on every interface (Ray has no option to bind
+    them to loopback), so what guards them is Ray's token authentication, on by
+    default from Ray 2.59 (``ray.init`` creates ~/.ray/auth_token if it is
+    missing); only an explicit ``RAY_AUTH_MODE=disabled`` turns it off, and
+    Ray then warns.
+
+    >>> with ray_session(workers=2) as ray:                      # doctest: +SKIP
+    ...     ray.get(ray.remote(lambda: 1).remote())
+    1
+    """
+    import ray
+
+    owned = not ray.is_initialized()
+    if owned:
+        _init(ray, address, workers)
+    try:
+        yield ray
+    finally:
+        if owned:
+            # On Ctrl-C (or an unexpected error) a failing shutdown must not hide the cause.
+            try:
+                ray.shutdown()
+            except BaseException:
+                pass
+
+
+# ---------------------------------------------------------------------------
+# executors
+# ---------------------------------------------------------------------------
+
+
+@dataclass
+class RayPool:
+    """What :func:`run_ray` needs of Ray: the module, the jobs allowed in flight, the remote job function."""
+
+    ray: Any
+    slots: int
+    remote: Any
+
+
+def ray_pool(ray, workers: int | None, fn: Execute) -> RayPool:
+    """A pool on the running Ray running ``fn`` remotely: ``workers`` in flight at most (default: the cluster's CPUs)."""
+    cpus = int(ray.cluster_resources().get("CPU", 1))
+    # At most `workers` jobs in flight, even on a bigger (or shared) cluster.
+    slots = max(1, min(workers, cpus) if workers else cpus)
+    return RayPool(ray, slots, ray.remote(num_cpus=1, max_retries=0)(fn))
+
+
+def run_local(jobs: list["Job"], sink: Sink, execute: Execute) -> None:
+    """Run ``jobs`` in this process with ``execute``, in order; sink each result."""
+    for job in jobs:
+        row, gens = execute(job)
+        sink(job, row, gens)
+
+
+def system_failure(ray, exc: BaseException) -> bool:
+    """Whether ``exc`` is Ray saying a job did not get to finish (see :data:`SYSTEM_FAILURES`)."""
+    kinds = tuple(k for k in (getattr(ray.exceptions, n, None) for n in SYSTEM_FAILURES) if isinstance(k, type))
+    return isinstance(exc, kinds)
+
+
+def run_ray(jobs: list["Job"], sink: Sink, pool: RayPool, failed: Failed, on_retry: Retry | None = None) -> None:
+    """Run the jobs as Ray tasks, at most ``pool.slots`` in flight, in job order; sink each result.
+
+    A job lost to a system failure (:data:`SYSTEM_FAILURES`) goes back to
+    the front of the queue, up to :data:`ATTEMPTS` runs in all (``on_retry``
+    hears of each: job, the attempt about to start, the error); after that,
+    or for any other Ray error, it is sunk as the row ``failed(job, error)``.
+    """
+    ray = pool.ray
+    queue = list(reversed(jobs))  # pop() from the end = job order
+    inflight: dict = {}
+    attempts: dict[str, int] = {}
+    try:
+        while queue or inflight:
+            while queue and len(inflight) < pool.slots:
+                job = queue.pop()
+                attempts[job.job_id] = attempts.get(job.job_id, 0) + 1
+                inflight[pool.remote.remote(job)] = job
+            ready, _ = ray.wait(list(inflight), num_returns=1)
+            for ref in ready:
+                job = inflight.pop(ref)
+                try:
+                    row, gens = ray.get(ref)
+                except ray.exceptions.RayError as exc:  # the job did not finish: Ray says why
+                    error = one_line(exc)
+                    n = attempts[job.job_id]
+                    if system_failure(ray, exc) and n < ATTEMPTS:
+                        if on_retry is not None:
+                            on_retry(job, n + 1, error)
+                        queue.append(job)  # next to run
+                        continue
+                    if system_failure(ray, exc):
+                        error += f" (a system failure, {n} attempts)"
+                    row, gens = failed(job, error), []
+                sink(job, row, gens)
+    finally:
+        # Normal exit leaves nothing in flight; on Ctrl-C stop what is running.
+        for ref in inflight:
+            try:
+                ray.cancel(ref, force=True)
+            except Exception:
+                pass

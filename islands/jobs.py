@@ -1,0 +1,117 @@
+"""One job, executed: a suite's (instance, method) pair -> its runs row and generation rows.
+
+:func:`execute_job` runs anywhere (the driver or a Ray worker): it builds the
+instance's points from the job's seed, runs the job's method kind
+(:mod:`mintet.islands.methods`), makes sure the result is verified (once: by
+the search itself or here) and returns the rows in the store's layout
+(:mod:`mintet.islands.store`).  A job's own failure -- bad input, a bad
+parameter, an invalid result -- is a ``failed`` row, never an exception; an
+interrupt (KeyboardInterrupt) is not a failure and propagates.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+
+from mintet.errors import InputError
+from mintet.points import generate
+from mintet.problem import prepare
+from mintet.tetra import verify
+
+from .executors import one_line
+from .methods import KINDS
+from .suite import Job
+
+__all__ = ["execute_job", "failed_row"]
+
+
+def _base_row(job: Job) -> dict:
+    return {
+        "suite": job.suite,
+        "job_index": job.index,
+        "job_id": job.job_id,
+        "instance_id": job.instance_id,
+        "kind": job.kind,
+        "n": job.n,
+        "set": job.set,
+        "optimum": job.optimum,
+        "method": job.method,
+        "method_kind": job.method_kind,
+        "params": json.dumps(job.params, sort_keys=True),
+        "seed": job.seed,
+        "method_seed": job.method_seed,
+        "status": "failed",
+        "error": None,
+        "points": [],
+        "tets": [],
+    }
+
+
+def failed_row(job: Job, error: str, points: list | None = None, seconds: float | None = None) -> dict:
+    """The runs row of a job that did not produce a result."""
+    row = _base_row(job)
+    row.update(error=error, points=points or [], seconds=seconds)
+    return row
+
+
+def _gen_row(job: Job, r: dict) -> dict:
+    """A generations row of ``job`` from one history row of its method (see methods.Outcome)."""
+    return {
+        "suite": job.suite,
+        "job_id": job.job_id,
+        "instance_id": job.instance_id,
+        "n": job.n,
+        "method": job.method,
+        "island": r["island"],
+        "init": r.get("init"),
+        "generation": r["generation"],
+        "best": r.get("best"),
+        "mean": None if r.get("mean") is None else float(r["mean"]),
+        "worst": r.get("worst"),
+        "distinct": r.get("distinct"),
+        "flips_23": r.get("flips_23"),
+        "flips_32": r.get("flips_32"),
+        "crossovers": r.get("crossovers"),
+        "migrants_in": r.get("migrants_in", 0),
+        "seconds": r.get("seconds"),
+    }
+
+
+def execute_job(job: Job) -> tuple[dict, list[dict]]:
+    """Run one job: (its runs row, its generations rows).  Never raises for a job's own failure.
+
+    The result is a pure function of ``job`` apart from the ``seconds`` fields.
+    KeyboardInterrupt (and other BaseExceptions) propagate: an interrupted job
+    is not a failed one.
+    """
+    t0 = time.perf_counter()
+    points: list = []
+    try:
+        if job.error is not None:
+            raise InputError(job.error)
+        problem = prepare(generate(job.kind, job.n, job.points_seed()))
+        points = problem.points.tolist()
+        kind = KINDS.get(job.method_kind)
+        if kind is None:
+            raise InputError(f"unknown method kind {job.method_kind!r}")
+        out = kind.run(job, problem)
+        T = out.best
+        tets = T.tet_array()
+        # Nothing is stored that the certificate does not accept.
+        verdict = verify(problem, tets)
+        if not verdict:
+            raise AssertionError(f"invalid tetrahedralization: {verdict.reason}")
+        row = _base_row(job)
+        row.update(out.fields)
+        row.update(
+            status="ok",
+            best=int(T.internal_edges),
+            tetrahedra=int(T.tetrahedra),
+            seconds=time.perf_counter() - t0,
+            points=points,
+            tets=tets.tolist(),
+        )
+        return row, [_gen_row(job, r) for r in out.history]
+    except Exception as exc:  # a job's failure is data, not the suite's end
+        return failed_row(job, one_line(exc), points, time.perf_counter() - t0), []

@@ -1,0 +1,162 @@
+"""The executors: Ray tasks with retries (on a stand-in Ray that fixes the order of events, and on a
+real one whose workers die), and the one way mintet starts Ray."""
+
+from __future__ import annotations
+
+import logging
+import os
+import secrets
+import subprocess
+import sys
+import textwrap
+from types import SimpleNamespace
+
+import pytest
+
+from mintet.islands import executors as E
+from mintet.islands.executors import ATTEMPTS, ray_session
+from mintet.islands.jobs import execute_job, failed_row
+from mintet.islands.suite import load_suite, parse_suite
+from suite_runs import JOBS, TINY, Exceptions, FakeRay, fake_pool
+
+
+@pytest.fixture(scope="module")
+def ray_local():
+    ray = pytest.importorskip("ray")
+    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level=logging.ERROR)
+    yield ray
+    ray.shutdown()
+
+
+def test_system_failures_are_retried_next_and_a_jobs_own_ray_error_is_not():
+    jobs = parse_suite(TINY).jobs()[:4]  # pulling, ga, bad, pulling
+    fake = FakeRay({jobs[0].job_id: ["WorkerCrashedError"],  # lost once, then fine
+                     jobs[1].job_id: ["NodeDiedError"] * ATTEMPTS,  # lost every time
+                     jobs[3].job_id: ["RayTaskError"]})  # a Ray error that is no system failure
+    rows: list[tuple[str, dict]] = []
+    retries: list[tuple[str, int, str]] = []
+    E.run_ray(jobs, lambda job, row, gens: rows.append((job.job_id, row)), fake_pool(fake), failed_row,
+              lambda job, attempt, error: retries.append((job.job_id, attempt, error)))
+    a, b, c, d = (j.job_id for j in jobs)
+    # Two in flight at most; a retried job is the next one submitted.
+    assert fake.most == 2
+    assert fake.submitted == [a, b, a, b, c, b, d]
+    assert retries == [(a, 2, "WorkerCrashedError: workercrashederror says why"),
+                       (b, 2, "NodeDiedError: nodediederror says why"),
+                       (b, 3, "NodeDiedError: nodediederror says why")]
+    got = dict(rows)
+    assert [j for j, _ in rows] == [a, c, b, d] and len(rows) == 4  # each job sunk once
+    assert got[a]["status"] == "ok" and got[a]["best"] == execute_job(jobs[0])[0]["best"]
+    assert got[b]["status"] == "failed" and got[b]["error"] == (
+        f"NodeDiedError: nodediederror says why (a system failure, {ATTEMPTS} attempts)")
+    assert got[c]["status"] == "failed" and got[c]["error"].startswith("InputError: unknown mutation")
+    assert got[d]["error"] == "RayTaskError: raytaskerror says why"  # at once, not retried, no suffix
+    assert fake.cancelled == []
+
+
+def test_ctrl_c_on_ray_cancels_what_is_in_flight():
+    jobs = parse_suite(TINY).jobs()
+    for fails in (False, True):  # a cancel that fails does not hide the interrupt
+        fake = FakeRay({}, interrupt_after=1, cancel_fails=fails)
+        rows = []
+        with pytest.raises(KeyboardInterrupt):
+            E.run_ray(jobs, lambda job, row, gens: rows.append(job.job_id), fake_pool(fake, slots=3), failed_row)
+        assert rows == [JOBS[0]] and fake.submitted == JOBS[:4]
+        assert fake.cancelled == JOBS[1:4]
+
+
+def test_system_failure_names_are_rays():
+    ray = pytest.importorskip("ray")
+    missing = [n for n in E.SYSTEM_FAILURES if not isinstance(getattr(ray.exceptions, n, None), type)]
+    assert missing == []
+    assert E.system_failure(ray, ray.exceptions.WorkerCrashedError())
+    assert not E.system_failure(ray, ray.exceptions.RayError())
+    # Names a Ray version lacks are skipped, not an error.
+    assert E.system_failure(SimpleNamespace(exceptions=Exceptions), Exceptions.NodeDiedError())
+    assert not E.system_failure(SimpleNamespace(exceptions=Exceptions), Exceptions.RayTaskError())
+
+
+@pytest.mark.ray
+def test_jobs_lost_with_their_worker_are_run_again_a_bounded_number_of_times(ray_local, tmp_path):
+    """run_ray on the test's own Ray: a worker that dies under a job (os._exit, as a lost node
+    would) gets the job run again; one that dies every time ends as a failed row after ATTEMPTS."""
+    from types import SimpleNamespace
+
+
+    jobs = load_suite("smoke").jobs()[7:10]  # sphere-n10-s1: rp, op, pulling
+    flaky, doomed = jobs[0].job_id, jobs[1].job_id
+    marker = str(tmp_path / "crashed-once")
+
+    def task(job):  # pickled by value into the workers
+        import os
+
+        from mintet.islands.jobs import execute_job as run
+
+        if job.job_id == flaky and not os.path.exists(marker):
+            open(marker, "w").close()
+            os._exit(1)  # the worker process dies with the job in it
+        if job.job_id == doomed:
+            os._exit(1)
+        return run(job)
+
+    pool = SimpleNamespace(ray=ray_local, slots=2, remote=ray_local.remote(num_cpus=1, max_retries=0)(task))
+    rows: dict[str, dict] = {}
+    retries: list[tuple[str, int, str]] = []
+    E.run_ray(jobs, lambda job, row, gens: rows.setdefault(job.job_id, row), pool, failed_row,
+              lambda job, attempt, error: retries.append((job.job_id, attempt, error.split(":")[0])))
+    assert sorted(retries) == sorted([(flaky, 2, "WorkerCrashedError")] +
+                                     [(doomed, a, "WorkerCrashedError") for a in range(2, ATTEMPTS + 1)])
+    untimed = lambda row: {k: v for k, v in row.items() if k != "seconds"}  # noqa: E731
+    assert untimed(rows[flaky]) == untimed(execute_job(jobs[0])[0]) and rows[flaky]["status"] == "ok"
+    assert rows[doomed]["status"] == "failed"
+    assert rows[doomed]["error"].startswith("WorkerCrashedError")
+    assert rows[doomed]["error"].endswith(f"(a system failure, {ATTEMPTS} attempts)")
+    assert rows[jobs[2].job_id]["status"] == "ok" and len(rows) == 3
+
+
+@pytest.mark.ray
+def test_a_session_inside_a_running_ray_uses_it_and_leaves_it_running(ray_local):
+    with ray_session("no-such-host:1", 5) as ray:  # neither joined nor started: the running one is used
+        assert ray is ray_local and ray.cluster_resources()["CPU"] == 2
+    assert ray_local.is_initialized()
+    pool = E.ray_pool(ray_local, 5, execute_job)
+    assert pool.slots == 2  # at most the cluster's CPUs
+    assert E.ray_pool(ray_local, 1, execute_job).slots == 1 and E.ray_pool(ray_local, None, execute_job).slots == 2
+
+
+@pytest.mark.ray
+def test_the_private_local_ray_refuses_clients_without_its_token(tmp_path):
+    """The Ray that `mintet run` starts for itself runs in token mode: Ray says so, and its GCS
+    lets in a client holding the token but refuses one with a wrong token or none."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith("RAY_AUTH")}  # Ray's defaults
+    owner = subprocess.Popen(
+        [sys.executable, "-c", textwrap.dedent("""
+            import sys, ray
+            from ray._raylet import AuthenticationMode, get_authentication_mode
+            from mintet.islands.executors import ray_session
+            with ray_session(None, 1):  # what `mintet run` does without --address
+                print(ray.get_runtime_context().gcs_address, get_authentication_mode() == AuthenticationMode.TOKEN, flush=True)
+                sys.stdin.readline()
+        """)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    client = textwrap.dedent("""
+        import logging, sys, ray
+        try:
+            ray.init(address=sys.argv[1], logging_level=logging.ERROR, log_to_driver=False)
+        except ray.exceptions.AuthenticationError:
+            sys.exit(3)
+        sys.exit(0 if ray.cluster_resources().get("CPU") == 1 else 1)
+    """)
+    try:
+        gcs, token_mode = owner.stdout.readline().split()
+        assert token_mode == "True"
+
+        def join(**extra) -> int:
+            return subprocess.run([sys.executable, "-c", client, gcs], capture_output=True, timeout=120,
+                                  env={**env, **extra}).returncode
+
+        assert join() == 0  # the token ray.init made (or found) lets this machine's user in
+        assert join(RAY_AUTH_TOKEN=secrets.token_hex(32)) == 3
+        assert join(RAY_AUTH_MODE="disabled") == 3  # no token sent at all
+    finally:
+        owner.communicate("\n", timeout=60)
+
