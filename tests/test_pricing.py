@@ -255,3 +255,19 @@ def test_the_bindings_refuse_bad_input():
         _core.price(P, z, z, 1, present=np.array([3, 2]))
     with pytest.raises(ValueError, match="outside"):
         _core.quad_signs(P, np.array([[0, 1, 2, 8]]))
+
+
+@pytest.mark.parametrize("name", ["sphere-9", "pentagonal-prism", "octahedron-coplanar"])
+def test_reduced_costs_of_given_columns_are_the_references(name):
+    """pricing.reduced_costs (the master's column management) = the reference scan's D, folded cell rows included."""
+    pb = prepare(CASES[name]())
+    Mo, S = M.model(pb), R.space(pb)
+    rng = np.random.default_rng(12)
+    rows = np.flatnonzero(rng.random(Mo.T) < 0.5)
+    rows = rows[~np.isin(rows, Mo.ptri_rank)]
+    e = pricing.ExactDual(rows, rng.integers(-50, 50, len(rows)), rng.integers(-50, 50, Mo.n_cells), 4)
+    Y = np.zeros(pb.n**3, dtype=np.int64)
+    Y[S.tcode[rows]] = e.Y
+    want = _reference_costs(S, R.effective(S, Y, e.Z), 4)
+    g = np.sort(rng.choice(Mo.N, size=Mo.N // 2, replace=False))
+    assert pricing.reduced_costs(Mo, e, g).tolist() == want[g].tolist()

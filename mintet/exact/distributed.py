@@ -34,8 +34,9 @@ __all__ = ["RayPricing"]
 def _price_block(points, rows, W, present, args: dict, lo: int, hi: int) -> dict:
     from .. import _core
 
-    r = _core.price(points, rows, W, present=present, threads=1, first_lo=lo, first_hi=hi, **args)
-    return {k: (np.asarray(v) if hasattr(v, "__array__") else v) for k, v in r.items()}
+    r = _core.price_many(points, rows, W, present=present, threads=1, first_lo=lo, first_hi=hi, **args)
+    return {k: ([np.asarray(x) for x in v] if isinstance(v, list) else (np.asarray(v) if hasattr(v, "__array__") else v))
+            for k, v in r.items()}
 
 
 class RayPricing:
@@ -71,8 +72,8 @@ class RayPricing:
         self.tasks = tasks or 4 * self.workers
         self._remote = ray.remote(num_cpus=1, max_retries=2)(_price_block)
 
-    def scan(self, M: Model, rows: np.ndarray, W: np.ndarray, present: np.ndarray, args: dict) -> list[dict]:
-        """The compiled scan's answer for each block of first vertices (merged by the caller)."""
+    def scan(self, M: Model, rows: list, W: list, present: np.ndarray, args: dict) -> list[dict]:
+        """The compiled scan's answer (``_core.price_many``) for each block of first vertices (merged by the caller)."""
         ray = self.ray
         refs = [ray.put(x) for x in (M.points, rows, W, present)]
         futures = [self._remote.remote(*refs, args, lo, hi) for lo, hi in blocks(M, self.tasks)]

@@ -132,11 +132,12 @@ def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float)
     return status, x, y, obj
 
 
-def solve_master(M: Model, g: np.ndarray, deadline: float | None) -> tuple[np.ndarray, LPResult]:
-    """min sum x over the columns g, x in [0, 1], the model's equalities; PDLP or linprog."""
+def solve_master(M: Model, g: np.ndarray, deadline: float | None,
+                 tol: float = PDLP_TOLERANCE) -> tuple[np.ndarray, LPResult]:
+    """min sum x over the columns g, x in [0, 1], the model's equalities; PDLP (to ``tol``) or linprog."""
     g, indptr, indices, data, rhs, rows = build(M, g)
     time_left = None if deadline is None else deadline - time.perf_counter()
-    res = _highs_pdlp(indptr, indices, data, rhs, time_left, PDLP_TOLERANCE)
+    res = _highs_pdlp(indptr, indices, data, rhs, time_left, tol)
     if res is None:
         # Public fallback: linprog's interior point without crossover (central duals;
         # run_crossover is a HiGHS option linprog hands over verbatim, with a warning).

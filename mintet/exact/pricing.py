@@ -27,7 +27,8 @@ import numpy as np
 from .. import certificate as C
 from .model import Model
 
-__all__ = ["Dual", "ExactDual", "Priced", "round_dual", "effective", "price", "certificate_of", "certificate_bound",
+__all__ = ["Dual", "ExactDual", "Priced", "round_dual", "effective", "price", "price_many", "certificate_of",
+           "certificate_bound",
            "default_threads", "blocks"]
 
 _I64 = np.iinfo(np.int64)
@@ -151,35 +152,63 @@ def price(M: Model, e: ExactDual, present: np.ndarray | None = None, k_best: int
     ``executor`` (a :class:`mintet.exact.distributed.RayPricing`) spreads the
     scan over Ray workers: the same answer.
     """
-    rows, W = effective(M, e)
-    rows = np.ascontiguousarray(rows, dtype=np.int64)
-    W = np.ascontiguousarray(W, dtype=np.int64)
+    return price_many(M, [e], present, [k_best], [tol], threshold, threads=threads, prune=prune,
+                      executor=executor)[0]
+
+
+def price_many(M: Model, duals: list[ExactDual], present: np.ndarray | None = None, k_best=None, tol=None,
+               threshold: int | None = None, *, threads: int | None = None, prune: bool = True,
+               executor=None) -> list[Priced]:
+    """:func:`price` for several duals in one pass over the columns (each sign is computed once).
+
+    ``k_best`` and ``tol`` are per dual (default 0); ``threshold`` selects for the first dual only.
+    """
+    m = len(duals)
+    k_best = [0] * m if k_best is None else [int(k) for k in k_best]
+    tol = [0] * m if tol is None else [int(t) for t in tol]
+    folded = [effective(M, e) for e in duals]
+    rows = [np.ascontiguousarray(r, dtype=np.int64) for r, _ in folded]
+    W = [np.ascontiguousarray(w, dtype=np.int64) for _, w in folded]
     present = np.zeros(0, dtype=np.int64) if present is None else np.ascontiguousarray(present, dtype=np.int64)
     if threshold is not None:
         threshold = int(min(max(threshold, _I64.min), _I64.max))
-    args = dict(one=e.one, k_best=int(k_best), tol=int(tol), threshold=threshold, prune=prune)
+    args = dict(ones=[e.one for e in duals], k_best=k_best, tol=tol, threshold=threshold, prune=prune)
     if executor is not None:
         parts = executor.scan(M, rows, W, present, args)
     else:
         from .. import _core
 
-        parts = [_core.price(M.points, rows, W, present=present, threads=threads or default_threads(), **args)]
-    neg, cols, costs, below, columns = 0, [], [], [], 0
-    for r in parts:
-        neg += (int(r["neg_hi"]) << 64) + int(r["neg_lo"])
-        cols.append(np.asarray(r["best"], dtype=np.int64))
-        costs.append(np.asarray(r["best_cost"], dtype=np.int64))
-        below.append(np.asarray(r["below"], dtype=np.int64))
-        columns += int(r["columns"])
-    best = np.concatenate(cols)
-    if len(parts) > 1 and len(best) > k_best:
-        order = np.lexsort((best, np.concatenate(costs)))[:k_best]  # by D, then by column
-        best = best[order]
-    at = np.minimum(np.searchsorted(rows, M.hull_rank), max(len(rows) - 1, 0))
-    on = (at < len(rows)) & (rows[at] == M.hull_rank) if len(rows) else np.zeros(len(M.hull_rank), dtype=bool)
-    rhs = int(np.sum(M.hull_sign[on] * W[at[on]]))  # |rhs| < 2**40 * 2n: exact in int64
-    numerator = rhs + int(np.asarray(e.Z, dtype=np.int64).sum()) + neg
-    return Priced(e, numerator, np.sort(best), np.sort(np.concatenate(below)), columns)
+        parts = [_core.price_many(M.points, rows, W, present=present, threads=threads or default_threads(), **args)]
+    below = np.sort(np.concatenate([np.asarray(p["below"], dtype=np.int64) for p in parts]))
+    columns = sum(int(p["columns"]) for p in parts)
+    out = []
+    for j, e in enumerate(duals):
+        neg = sum((int(p["neg_hi"][j]) << 64) + int(p["neg_lo"][j]) for p in parts)
+        best = np.concatenate([np.asarray(p["best"][j], dtype=np.int64) for p in parts])
+        if len(parts) > 1 and len(best) > k_best[j]:
+            cost = np.concatenate([np.asarray(p["best_cost"][j], dtype=np.int64) for p in parts])
+            best = best[np.lexsort((best, cost))[:k_best[j]]]  # by D, then by column
+        r, w = rows[j], W[j]
+        at = np.minimum(np.searchsorted(r, M.hull_rank), max(len(r) - 1, 0))
+        on = (r[at] == M.hull_rank) if len(r) else np.zeros(len(M.hull_rank), dtype=bool)
+        rhs = int(np.sum(M.hull_sign[on] * w[at[on]]))  # |rhs| < 2**40 * 2n: exact in int64
+        numerator = rhs + int(np.asarray(e.Z, dtype=np.int64).sum()) + neg
+        out.append(Priced(e, numerator, np.sort(best), below if j == 0 else below[:0], columns))
+    return out
+
+
+def reduced_costs(M: Model, e: ExactDual, g: np.ndarray) -> np.ndarray:
+    """D = one * d_s of the columns g at the exact dual e (int64, exact; int64 max for coplanar 4-subsets)."""
+    rows, W = effective(M, e)
+    Q = M.quads(g)
+    v = np.zeros(len(Q), dtype=np.int64)
+    for cols, sign in (([0, 1, 2], 1), ([0, 1, 3], -1), ([0, 2, 3], 1), ([1, 2, 3], -1)):
+        r = M.triangle_rank(Q[:, cols])
+        at = np.minimum(np.searchsorted(rows, r), max(len(rows) - 1, 0))
+        w = np.where(rows[at] == r, W[at], 0) if len(rows) else np.zeros(len(r), dtype=np.int64)
+        v += sign * w
+    s = M.signs(g).astype(np.int64)
+    return np.where(s != 0, e.one - s * v, _I64.max)
 
 
 def certificate_of(M: Model, e: ExactDual, bound: Fraction) -> C.Certificate:

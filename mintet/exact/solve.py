@@ -54,7 +54,7 @@ from ..tetra import Tetrahedralization, verify
 from . import pricing
 from .pricing import Dual, ExactDual, Priced
 from .incumbent import best_seed
-from .lp import FULL_COLUMNS, dual_of, solve_master
+from .lp import FULL_COLUMNS, PDLP_TOLERANCE, dual_of, solve_master
 from .mip import solve_mip
 from .model import check_supported, model
 
@@ -74,9 +74,19 @@ _MIP_MAX = 300_000
 # for at most this many seconds, and again after five more rounds if it fails.
 _NOT_CERTIFIABLE = 0.02
 _INCUMBENT_MIP_SECONDS = 60.0
+# PDLP's tolerance in the rounds that add more than _EARLY_GROWTH times the master's
+# columns (PDLP_TOLERANCE afterwards, and always before convergence is declared).
+_EARLY_TOLERANCE = 1e-3
+_EARLY_GROWTH = 0.1
 # Up to this many 4-subsets the non-degenerate ones are counted before the solve; above,
 # the first pricing scan (unpruned) counts them.
 _COUNT_COLUMNS = 5_000_000
+# Column management: above this many master columns, those with reduced cost above
+# DROP_COST at both the master's dual and the centre (and not in the LP's support) go.
+_MASTER_KEEP = 40_000
+_DROP_COST = 0.5
+# Memory of the duals one pricing pass evaluates at once (8 bytes per triangle each).
+_SCAN_BYTES = 3 << 30
 
 
 @dataclass(eq=False)
@@ -234,14 +244,21 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     mode = columns if columns != "auto" else ("full" if valid <= FULL_COLUMNS else "cg")
     first_scan = [M.N > _COUNT_COLUMNS]  # count the non-degenerate columns during the first scan
 
-    def scan(e: ExactDual, present=None, k: int = 0, threshold=None) -> Priced:
+    def scan_many(duals: list[ExactDual], present=None, ks=None, threshold=None) -> list[Priced]:
         nonlocal valid
-        tol = max(1, int((1 << e.bits) * 1e-9))
-        pr = pricing.price(M, e, present, k, tol, threshold, threads=threads, executor=executor,
-                           prune=not first_scan[0])
-        if first_scan[0]:
-            valid, first_scan[0] = pr.columns, False
-        return pr
+        tols = [max(1, int((1 << e.bits) * 1e-9)) for e in duals]
+        ks = ks or [0] * len(duals)
+        out: list[Priced] = []
+        step = max(1, _SCAN_BYTES // (8 * M.T))  # duals per pass: each is a dense C(n, 3) array in the scan
+        for i in range(0, len(duals), step):
+            out += pricing.price_many(M, duals[i:i + step], present, ks[i:i + step], tols[i:i + step], threshold,
+                                      threads=threads, executor=executor, prune=not first_scan[0])
+            if first_scan[0]:
+                valid, first_scan[0] = out[-1].columns, False
+        return out
+
+    def scan(e: ExactDual, present=None, k: int = 0, threshold=None) -> Priced:
+        return scan_many([e], present, [k], threshold)[0]
 
     def record(pr: Priced) -> None:
         b = pr.bound
@@ -256,17 +273,25 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
             if b > euler:
                 state["cert"] = pr
 
-    def price(dual: Dual, present=None, k: int = 0):
-        """The best exact bound of a dual and a few scalings of it; the k most negative columns at the dual."""
-        best = None
-        for theta in _THETAS:
-            pr = scan(pricing.round_dual(dual.scaled(theta)), present, k if theta == 1.0 else 0)
-            if theta == 1.0:
-                cands = pr.best
-            if best is None or pr.bound > best[0].bound:
-                best = (pr, theta)
-        record(best[0])
-        return best[0].bound, cands, best[1]
+    def price(dual: Dual, present=None, k: int = 0, centre: Dual | None = None, lams=()):
+        """One pass: the exact bounds of a dual and a few scalings of it, of the points between the centre
+        and it, and of the centre; the k most negative columns at the dual (and k // 2 at the centre).
+
+        Returns (bound at the dual, its candidates, the best scaling, [(bound, dual) of the others], the
+        centre's candidates)."""
+        duals = [dual.scaled(theta) for theta in _THETAS] + [centre.toward(dual, lam) for lam in lams]
+        ks = [k] + [0] * (len(duals) - 1)
+        if centre is not None:
+            duals.append(centre)
+            ks.append(k // 2)
+        prs = scan_many([pricing.round_dual(d) for d in duals], present, ks)
+        for pr in prs:
+            record(pr)
+        nt = len(_THETAS)
+        best = max(range(nt), key=lambda i: prs[i].bound)  # (the first of equal bounds, as before)
+        others = [(prs[i].bound, duals[i]) for i in range(nt, nt + len(lams))]
+        cand_centre = prs[-1].best if centre is not None else np.zeros(0, dtype=np.int64)
+        return prs[0].bound, prs[0].best, _THETAS[best], others, cand_centre
 
     def near_columns(U: int, cap: bool) -> np.ndarray:
         """Columns with reduced cost at most U - bound at the best dual (all that fit a solution of <= U tets)."""
@@ -289,7 +314,7 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
             rounds = 1
             master_cols = len(g)
             if lp.y is not None:
-                b, _, _ = price(dual_of(M, lp))
+                b, _, _, _, _ = price(dual_of(M, lp))
                 converged = lp.status == "optimal"
                 log(f"lp ({lp.status}): {lp.objective:.6f} over {len(g)} columns; exact bound {float(b):.6f}")
             if lp.x is not None:
@@ -309,12 +334,13 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
             bbar = None
             mip_next = 0
             k_add = int(min(100_000, 3 * n * n))
+            tol = _EARLY_TOLERANCE
             while not certified():
                 rem = remaining()
                 if rem is not None and rem <= 0:
                     break
                 t0 = time.perf_counter()
-                gk, lp = solve_master(M, g, deadline)
+                gk, lp = solve_master(M, g, deadline, tol)
                 timings["master"] = timings.get("master", 0.0) + time.perf_counter() - t0
                 rounds += 1
                 master_cols = len(gk)
@@ -322,18 +348,13 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                     break
                 t0 = time.perf_counter()
                 y = dual_of(M, lp, ybar)
-                b, cand, theta = price(y, g, k_add)
-                pts = [(b, y.scaled(theta))]
-                if ybar is not None:
-                    for lam in _LAMBDAS:
-                        yl = ybar.toward(y, lam)
-                        pr = scan(pricing.round_dual(yl))
-                        record(pr)
-                        pts.append((pr.bound, yl))
+                b, cand, theta, others, cand_bar = price(y, g, k_add, ybar, _LAMBDAS if ybar is not None else ())
+                pts = [(b, y.scaled(theta))] + others
                 bt, yt = max(pts, key=lambda p: p[0])
                 if bbar is None or bt > bbar:
                     bbar, ybar = bt, yt
-                cand_bar = scan(pricing.round_dual(ybar), g, k_add // 2).best
+                if len(cand_bar) == 0 and rounds == 1:  # the first centre: its own candidates
+                    cand_bar = scan(pricing.round_dual(ybar), g, k_add // 2).best
                 cand = np.union1d(cand, cand_bar)
                 timings["pricing"] = timings.get("pricing", 0.0) + time.perf_counter() - t0
                 log(f"round {rounds}: master {len(gk)} columns, lp {lp.objective:.6f} ({lp.status}), "
@@ -357,9 +378,27 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                         found = accept(tets)
                         log(f"incumbent mip: {len(cols)} columns -> {st}, incumbent {best_T.tetrahedra}")
                     mip_next = rounds + (1 if found else 5)
+                if len(cand) == 0 and tol > PDLP_TOLERANCE:
+                    tol = PDLP_TOLERANCE  # converged to the loose tolerance: once more at the final one
+                    continue
                 if len(cand) == 0:
                     converged = True
                     break
+                # While the master still changes much, a loose PDLP tolerance is enough: any
+                # dual gives an exact bound, and the next round's columns move the optimum anyway.
+                tol = _EARLY_TOLERANCE if len(cand) > _EARLY_GROWTH * len(g) else PDLP_TOLERANCE
+                if len(gk) > _MASTER_KEEP:
+                    # Column management: drop the columns far from entering at both the master's
+                    # dual and the centre (reduced cost above DROP_COST), unless the LP uses them;
+                    # pricing brings back any that become attractive again.
+                    far = np.ones(len(gk), dtype=bool)
+                    for d in (y.scaled(theta), ybar):
+                        e = pricing.round_dual(d)
+                        far &= pricing.reduced_costs(M, e, gk) > int(_DROP_COST * e.one)
+                    far &= ~np.isin(gk, x_support)
+                    if far.any():
+                        g = gk[~far]
+                        log(f"dropped {int(far.sum())} columns")
                 g = np.union1d(g, cand)
     except KeyboardInterrupt:
         interrupted = True
