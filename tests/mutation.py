@@ -106,7 +106,7 @@ MODULES = {
         # is not here: its answers are checked by the certificate; the scan is mintet/core/pricing.cpp).
         path="mintet/exact/pricing.py",
         targets=None,
-        quick=["tests/test_pricing.py"],
+        quick=["tests/test_pricing.py", "-m", "not ray"],
         tests=["tests/test_pricing.py", "tests/test_certificate.py", "tests/test_exact.py", "-m", "not ray",
                "-k", "not brute_force and not time_limit and not linprog"],
     ),
