@@ -85,6 +85,7 @@ _COUNT_COLUMNS = 5_000_000
 # DROP_COST at both the master's dual and the centre (and not in the LP's support) go.
 _MASTER_KEEP = 40_000
 _DROP_COST = 0.5
+_DROP_NEAR = 0.02
 # Memory of the duals one pricing pass evaluates at once (8 bytes per triangle each).
 _SCAN_BYTES = 3 << 30
 
@@ -387,10 +388,11 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                 # While the master still changes much, a loose PDLP tolerance is enough: any
                 # dual gives an exact bound, and the next round's columns move the optimum anyway.
                 tol = _EARLY_TOLERANCE if len(cand) > _EARLY_GROWTH * len(g) else PDLP_TOLERANCE
-                if len(gk) > _MASTER_KEEP:
-                    # Column management: drop the columns far from entering at both the master's
-                    # dual and the centre (reduced cost above DROP_COST), unless the LP uses them;
-                    # pricing brings back any that become attractive again.
+                if len(gk) > _MASTER_KEEP and bbar is not None and bbar > (1 - _DROP_NEAR) * lp.objective:
+                    # Column management, once the centre's bound is within _DROP_NEAR of the master's
+                    # optimum (before, its reduced costs say little): drop the columns far from
+                    # entering at both the master's dual and the centre (reduced cost above
+                    # DROP_COST), unless the LP uses them; pricing brings back any that return.
                     far = np.ones(len(gk), dtype=bool)
                     for d in (y.scaled(theta), ybar):
                         e = pricing.round_dual(d)
