@@ -4,6 +4,8 @@
 #include <nanobind/stl/pair.h>
 #include <nanobind/stl/vector.h>
 
+#include <string>
+
 #include <cstdlib>
 #include <stdexcept>
 
@@ -32,12 +34,15 @@ int checked_n(Points pts) {
   return int(pts.shape(0));
 }
 
-nb::dict price_binding(Points pts, Ints rows, Ints values, int64_t one, int64_t k_best, int64_t tol, Ints present,
-                       nb::object threshold, bool prune, int threads, int first_lo, int first_hi) {
-  const int n = checked_n(pts);
-  const mintet::Ranks R(n);
+struct Scan {
+  std::vector<std::vector<int64_t>> W;  // dense by triangle rank, one per dual
+  mintet::PricingQuery q;
+};
+
+void add_dual(Scan& sc, const mintet::Ranks& R, Ints rows, Ints values, int64_t one, int64_t k_best, int64_t tol) {
   if (rows.shape(0) != values.shape(0)) throw std::invalid_argument("rows and values must have one length");
   if (one <= 0 || one > kLimit) throw std::invalid_argument("one (the denominator) must be in 1..2**60");
+  if (k_best < 0 || tol < 0) throw std::invalid_argument("k_best and tol must be >= 0");
   // The duals, dense by triangle rank (the scan reads them at random).
   std::vector<int64_t> W(size_t(R.triples()), 0);
   const int64_t *rr = rows.data(), *v = values.data();
@@ -46,44 +51,78 @@ nb::dict price_binding(Points pts, Ints rows, Ints values, int64_t one, int64_t 
     if (v[i] > kLimit || v[i] < -kLimit) throw std::invalid_argument("a dual numerator exceeds 2**60 in absolute value");
     W[size_t(rr[i])] = v[i];
   }
-  const int64_t* w = W.data();
-  if (k_best < 0 || tol < 0) throw std::invalid_argument("k_best and tol must be >= 0");
+  sc.W.push_back(std::move(W));
+  mintet::DualSpec d;
+  d.one = one;
+  d.k_best = k_best;
+  d.tol = tol;
+  sc.q.duals.push_back(d);
+}
+
+nb::dict run_scan(Points pts, Scan& sc, Ints present, nb::object threshold, bool prune, int threads, int first_lo,
+                  int first_hi) {
   if (threads < 1) throw std::invalid_argument("threads must be >= 1");
   const int64_t* pr = present.data();
   for (size_t i = 1; i < present.shape(0); ++i)
     if (pr[i - 1] >= pr[i]) throw std::invalid_argument("present must be sorted and without repeats");
-  mintet::PricingQuery q;
-  q.one = one;
-  q.k_best = k_best;
-  q.tol = tol;
-  q.present = pr;
-  q.n_present = present.shape(0);
-  q.want_below = !threshold.is_none();
-  q.threshold = q.want_below ? nb::cast<int64_t>(threshold) : 0;
-  q.prune = prune;
-  q.threads = threads;
-  q.first_lo = first_lo;
-  q.first_hi = first_hi;
+  for (size_t j = 0; j < sc.W.size(); ++j) sc.q.duals[j].W = sc.W[j].data();
+  sc.q.present = pr;
+  sc.q.n_present = present.shape(0);
+  sc.q.want_below = !threshold.is_none();
+  sc.q.threshold = sc.q.want_below ? nb::cast<int64_t>(threshold) : 0;
+  sc.q.prune = prune;
+  sc.q.threads = threads;
+  sc.q.first_lo = first_lo;
+  sc.q.first_hi = first_hi;
   mintet::PricingResult r;
   {
     nb::gil_scoped_release release;
-    r = mintet::price(n, pts.data(), w, q);
+    r = mintet::price(int(pts.shape(0)), pts.data(), sc.q);
   }
-  std::vector<int64_t> cols, costs;
-  for (auto [D, c] : r.best) {
-    costs.push_back(D);
-    cols.push_back(c);
+  nb::list neg_hi, neg_lo, best, best_cost;
+  for (auto& dr : r.duals) {
+    // The exact 128-bit total as two words: neg_total = neg_hi * 2**64 + neg_lo.
+    neg_hi.append(int64_t(dr.neg_total >> 64));
+    neg_lo.append(uint64_t(dr.neg_total & ~uint64_t(0)));
+    std::vector<int64_t> cols, costs;
+    for (auto [D, c] : dr.best) {
+      costs.push_back(D);
+      cols.push_back(c);
+    }
+    best.append(to_numpy(std::move(cols)));
+    best_cost.append(to_numpy(std::move(costs)));
   }
   nb::dict out;
-  // The exact 128-bit total as two words: neg_total = neg_hi * 2**64 + neg_lo.
-  out["neg_hi"] = int64_t(r.neg_total >> 64);
-  out["neg_lo"] = uint64_t(r.neg_total & ~uint64_t(0));
+  out["neg_hi"] = neg_hi;
+  out["neg_lo"] = neg_lo;
+  out["best"] = best;
+  out["best_cost"] = best_cost;
   out["columns"] = r.columns;
   out["pruned"] = r.pruned;
-  out["best"] = to_numpy(std::move(cols));
-  out["best_cost"] = to_numpy(std::move(costs));
   out["below"] = to_numpy(std::move(r.below));
   return out;
+}
+
+nb::dict price_binding(Points pts, Ints rows, Ints values, int64_t one, int64_t k_best, int64_t tol, Ints present,
+                       nb::object threshold, bool prune, int threads, int first_lo, int first_hi) {
+  const mintet::Ranks R(checked_n(pts));
+  Scan sc;
+  add_dual(sc, R, rows, values, one, k_best, tol);
+  nb::dict r = run_scan(pts, sc, present, threshold, prune, threads, first_lo, first_hi);
+  for (const char* key : {"neg_hi", "neg_lo", "best", "best_cost"}) r[key] = nb::list(r[key])[0];
+  return r;
+}
+
+nb::dict price_many_binding(Points pts, std::vector<Ints> rows, std::vector<Ints> values, std::vector<int64_t> ones,
+                            std::vector<int64_t> k_best, std::vector<int64_t> tol, Ints present, nb::object threshold,
+                            bool prune, int threads, int first_lo, int first_hi) {
+  const mintet::Ranks R(checked_n(pts));
+  const size_t m = rows.size();
+  if (values.size() != m || ones.size() != m || k_best.size() != m || tol.size() != m || m == 0)
+    throw std::invalid_argument("rows, values, ones, k_best and tol must be lists of one length >= 1");
+  Scan sc;
+  for (size_t j = 0; j < m; ++j) add_dual(sc, R, rows[j], values[j], ones[j], k_best[j], tol[j]);
+  return run_scan(pts, sc, present, threshold, prune, threads, first_lo, first_hi);
 }
 
 }  // namespace
@@ -96,6 +135,12 @@ void bind_pricing(nb::module_& m) {
         "a dict with the sum of the negative D (neg_hi * 2**64 + neg_lo), the k_best most negative columns "
         "with D < -tol not in the sorted array present (best, best_cost), and the columns with D <= threshold "
         "(below).  Releases the GIL and runs on `threads` threads.");
+  m.def("price_many", &price_many_binding, "points"_a, "rows"_a, "values"_a, "ones"_a, "k_best"_a, "tol"_a,
+        "present"_a, "threshold"_a = nb::none(), "prune"_a = true, "threads"_a = 1, "first_lo"_a = 0,
+        "first_hi"_a = -1,
+        "price for several duals in one pass (the signs computed once): lists of rows, values, ones, k_best and "
+        "tol, one entry per dual; the dict's neg_hi, neg_lo, best and best_cost are lists, one per dual; below "
+        "is for the first dual.");
   m.def("rich_columns",
         [](int n, std::vector<std::pair<int, int>> edges, int k_min) {
           if (n < 4 || n > 100000) throw std::invalid_argument("n must be in 4..100000");

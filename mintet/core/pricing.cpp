@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
-#include <queue>
 #include <stdexcept>
 #include <thread>
 
@@ -26,11 +25,28 @@ namespace {
 
 using Cand = std::pair<int64_t, int64_t>;  // (D, column): the order the candidates are chosen in
 
+// One thread's findings.  Its columns come in increasing order (pairs are taken in
+// order, columns within a pair increase), so a candidate tied with the k-th best
+// so far on D ranks after it and can be dropped: the buffer keeps every (D, column)
+// with D < cut, and when it holds 2k it is cut back to the k best.
 struct Local {
-  __int128 neg = 0;
+  struct Per {
+    __int128 neg = 0;
+    std::vector<Cand> best;
+    int64_t cut = std::numeric_limits<int64_t>::max();
+  };
+  std::vector<Per> per;
   int64_t columns = 0, pruned = 0;
-  std::priority_queue<Cand> heap;  // the k smallest so far, the largest on top
   std::vector<int64_t> below;
+
+  static void offer(Per& P, int64_t D, int64_t col, size_t k) {
+    P.best.emplace_back(D, col);
+    if (P.best.size() >= 2 * k) {
+      std::nth_element(P.best.begin(), P.best.begin() + std::ptrdiff_t(k - 1), P.best.end());
+      P.best.resize(k);
+      P.cut = std::max_element(P.best.begin(), P.best.end())->first;
+    }
+  }
 };
 
 // Signs of sorted quadruples: a static filter over the whole set first (one
@@ -93,30 +109,48 @@ bool contains(const int64_t* sorted, size_t count, int64_t x) {
 
 }  // namespace
 
-PricingResult price(int n, const double* xyz, const int64_t* W, const PricingQuery& q) {
-  if (n < 4) return PricingResult{};
+PricingResult price(int n, const double* xyz, const PricingQuery& q) {
+  const size_t m = q.duals.size();
+  PricingResult out;
+  out.duals.resize(m);
+  if (n < 4 || m == 0) return out;
   const Ranks R(n);
   const int hi_first = q.first_hi < 0 ? n : std::min(q.first_hi, n);
-  // The largest D anything asks for: D < 0 always (the bound term).
-  __int128 T = -1;
-  if (q.k_best > 0) T = std::max<__int128>(T, __int128(-q.tol) - 1);
-  if (q.want_below) T = std::max<__int128>(T, q.threshold);
-  const __int128 one = q.one;
-  // Maxima of |W| over the triangles on each edge and on each vertex.
-  std::vector<int64_t> Me, Mv;
+  // Per dual: the largest D anything asks for (D < 0 always: the bound term), and the
+  // largest D that is reported (candidates: D < -tol; selection: D <= threshold).
+  std::vector<__int128> T(m, -1);
+  std::vector<int64_t> report(m, std::numeric_limits<int64_t>::min());
+  std::vector<size_t> k(m, 0);
+  for (size_t j = 0; j < m; ++j) {
+    const DualSpec& dj = q.duals[j];
+    k[j] = dj.k_best > 0 ? size_t(dj.k_best) : 0;
+    if (k[j]) {
+      T[j] = std::max<__int128>(T[j], __int128(-dj.tol) - 1);
+      report[j] = -dj.tol - 1;
+    }
+    if (j == 0 && q.want_below) {
+      T[j] = std::max<__int128>(T[j], q.threshold);
+      report[j] = std::max(report[j], q.threshold);
+    }
+  }
+  // Maxima of |W| over the triangles on each edge and on each vertex, per dual.
+  std::vector<std::vector<int64_t>> Me(m), Mv(m);
   if (q.prune) {
-    Me.assign(size_t(n) * size_t(n), 0);
-    Mv.assign(size_t(n), 0);
-    int64_t r = 0;
-    for (int a = 0; a < n; ++a)
-      for (int b = a + 1; b < n; ++b)
-        for (int c = b + 1; c < n; ++c, ++r) {
-          const int64_t w = std::llabs(W[r]);
-          if (!w) continue;
-          int64_t* e[3] = {&Me[size_t(a) * n + b], &Me[size_t(a) * n + c], &Me[size_t(b) * n + c]};
-          for (int64_t* m : e) *m = std::max(*m, w);
-          for (int v : {a, b, c}) Mv[size_t(v)] = std::max(Mv[size_t(v)], w);
-        }
+    for (size_t j = 0; j < m; ++j) {
+      Me[j].assign(size_t(n) * size_t(n), 0);
+      Mv[j].assign(size_t(n), 0);
+      const int64_t* W = q.duals[j].W;
+      int64_t r = 0;
+      for (int a = 0; a < n; ++a)
+        for (int b = a + 1; b < n; ++b)
+          for (int c = b + 1; c < n; ++c, ++r) {
+            const int64_t w = std::llabs(W[r]);
+            if (!w) continue;
+            int64_t* e[3] = {&Me[j][size_t(a) * n + b], &Me[j][size_t(a) * n + c], &Me[j][size_t(b) * n + c]};
+            for (int64_t* x : e) *x = std::max(*x, w);
+            for (int v : {a, b, c}) Mv[j][size_t(v)] = std::max(Mv[j][size_t(v)], w);
+          }
+    }
   }
   std::vector<std::pair<int, int>> pairs;
   for (int a = std::max(0, q.first_lo); a < hi_first && a + 3 < n; ++a)
@@ -124,46 +158,71 @@ PricingResult price(int n, const double* xyz, const int64_t* W, const PricingQue
   const Signs sign(n, xyz);
   const int threads = std::max(1, std::min(q.threads, 256));
   std::vector<Local> locals(static_cast<size_t>(threads));
+  for (Local& L : locals) L.per.resize(m);
   std::atomic<size_t> next{0};
-  const size_t k = q.k_best > 0 ? size_t(q.k_best) : 0;
 
   auto work = [&](Local& L) {
+    std::vector<int64_t> w_abc(m);
+    std::vector<const int64_t*> w_abd(m), w_acd(m), w_bcd(m);
+    std::vector<uint8_t> live(m);  // per triangle: the duals that can report or add to the sum
     for (size_t i; (i = next.fetch_add(1)) < pairs.size();) {
       const int a = pairs[i].first, b = pairs[i].second;
-      const int64_t m_ab = q.prune ? Me[size_t(a) * n + b] : 0;
-      if (q.prune && one - (__int128(2) * m_ab + Mv[size_t(a)] + Mv[size_t(b)]) > T) {
-        const int64_t rest = n - 1 - b;
-        L.pruned += rest * (rest - 1) / 2;
-        continue;
+      if (q.prune) {
+        bool any = false;
+        for (size_t j = 0; j < m && !any; ++j)
+          any = q.duals[j].one - (__int128(2) * Me[j][size_t(a) * n + b] + Mv[j][size_t(a)] + Mv[j][size_t(b)]) <= T[j];
+        if (!any) {
+          const int64_t rest = n - 1 - b;
+          L.pruned += rest * (rest - 1) / 2;
+          continue;
+        }
       }
       for (int c = b + 1; c + 1 < n; ++c) {
-        const int64_t w_abc = W[R.triple(a, b, c)];
-        if (q.prune && one - (__int128(std::llabs(w_abc)) + m_ab + Me[size_t(a) * n + c] + Me[size_t(b) * n + c]) > T) {
+        const int64_t r_abc = R.triple(a, b, c), r_abd = R.triple(a, b, c + 1), r_acd = R.triple(a, c, c + 1),
+                      r_bcd = R.triple(b, c, c + 1);
+        bool any = false;
+        for (size_t j = 0; j < m; ++j) {
+          const int64_t* W = q.duals[j].W;
+          w_abc[j] = W[r_abc];
+          // The triangles abd, acd, bcd and the column abcd all have consecutive ranks in d.
+          w_abd[j] = W + r_abd;
+          w_acd[j] = W + r_acd;
+          w_bcd[j] = W + r_bcd;
+          live[j] = !q.prune || q.duals[j].one - (__int128(std::llabs(w_abc[j])) + Me[j][size_t(a) * n + b] +
+                                                  Me[j][size_t(a) * n + c] + Me[j][size_t(b) * n + c]) <= T[j];
+          any = any || live[j];
+        }
+        if (!any) {
           L.pruned += n - 1 - c;
           continue;
         }
-        // The triangles abd, acd, bcd and the column abcd all have consecutive ranks in d.
-        const int64_t* w_abd = W + R.triple(a, b, c + 1);
-        const int64_t* w_acd = W + R.triple(a, c, c + 1);
-        const int64_t* w_bcd = W + R.triple(b, c, c + 1);
         int64_t col = R.quad(a, b, c, c + 1);
         double nrm[3];
         sign.normal(a, b, c, nrm);
-        for (int d = c + 1; d < n; ++d, ++col, ++w_abd, ++w_acd, ++w_bcd) {
-          const int s = sign.side(a, b, c, d, nrm);
-          if (!s) continue;
+        const double* pa = sign.at(a);
+        for (int d = c + 1, off = 0; d < n; ++d, ++col, ++off) {
+          // Branch-free on the common path: the signs and reduced costs of random-looking
+          // duals are unpredictable; only the rare undecided sign and the rare report branch.
+          const double* pd = sign.at(d);
+          const double det = nrm[0] * (pd[0] - pa[0]) + nrm[1] * (pd[1] - pa[1]) + nrm[2] * (pd[2] - pa[2]);
+          int s = (det > sign.nbound) - (-det > sign.nbound);
+          if (__builtin_expect(s == 0, 0)) {
+            s = sign(a, b, c, d);
+            if (!s) continue;  // coplanar: no column
+          }
           ++L.columns;
-          const int64_t v = w_abc - *w_abd + *w_acd - *w_bcd;  // |v| <= 2^62: no overflow
-          const int64_t D = q.one - (s > 0 ? v : -v);
-          if (D < 0) L.neg += D;
-          if (k && D < -q.tol) {
-            const Cand cand(D, col);
-            if ((L.heap.size() < k || cand < L.heap.top()) && !contains(q.present, q.n_present, col)) {
-              L.heap.push(cand);
-              if (L.heap.size() > k) L.heap.pop();
+          for (size_t j = 0; j < m; ++j) {
+            if (!live[j]) continue;  // a pruned dual: every D > T[j] here, nothing to add or report
+            const int64_t v = w_abc[j] - w_abd[j][off] + w_acd[j][off] - w_bcd[j][off];  // |v| <= 2^62
+            const int64_t D = q.duals[j].one - s * v;
+            Local::Per& P = L.per[j];
+            P.neg += D < 0 ? D : 0;
+            if (__builtin_expect(D <= report[j], 0)) {
+              if (k[j] && D < -q.duals[j].tol && D < P.cut && !contains(q.present, q.n_present, col))
+                Local::offer(P, D, col, k[j]);
+              if (j == 0 && q.want_below && D <= q.threshold) L.below.push_back(col);
             }
           }
-          if (q.want_below && D <= q.threshold) L.below.push_back(col);
         }
       }
     }
@@ -175,16 +234,20 @@ PricingResult price(int n, const double* xyz, const int64_t* W, const PricingQue
     for (int t = 0; t < threads; ++t) pool.emplace_back(work, std::ref(locals[size_t(t)]));
     for (auto& th : pool) th.join();
   }
-  PricingResult out;
   for (Local& L : locals) {
-    out.neg_total += L.neg;
     out.columns += L.columns;
     out.pruned += L.pruned;
-    for (; !L.heap.empty(); L.heap.pop()) out.best.push_back(L.heap.top());
     out.below.insert(out.below.end(), L.below.begin(), L.below.end());
+    for (size_t j = 0; j < m; ++j) {
+      out.duals[j].neg_total += L.per[j].neg;
+      out.duals[j].best.insert(out.duals[j].best.end(), L.per[j].best.begin(), L.per[j].best.end());
+    }
   }
-  std::sort(out.best.begin(), out.best.end());
-  if (out.best.size() > k) out.best.resize(k);
+  for (size_t j = 0; j < m; ++j) {
+    auto& best = out.duals[j].best;
+    std::sort(best.begin(), best.end());
+    if (best.size() > k[j]) best.resize(k[j]);
+  }
   std::sort(out.below.begin(), out.below.end());
   return out;
 }

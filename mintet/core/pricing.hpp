@@ -43,29 +43,40 @@ struct Ranks {
   int64_t quad(int a, int b, int c, int d) const { return t4[size_t(a)] + triple(b, c, d) - t3[size_t(a) + 1]; }
 };
 
-struct PricingQuery {
-  int64_t one = 1;            // the denominator: D = one - s * v
+// One dual of a scan: its numerators by triangle rank (C(n, 3) entries, |W| <= 2^60),
+// its denominator (0 < one <= 2^60), and how many candidates it reports.
+struct DualSpec {
+  const int64_t* W = nullptr;
+  int64_t one = 1;            // D = one - s * v
   int64_t k_best = 0;         // report the k most negative columns with D < -tol not in `present`
   int64_t tol = 0;
+};
+
+// A scan evaluates several duals at once: the signs (the costly part) are computed once per 4-subset.
+struct PricingQuery {
+  std::vector<DualSpec> duals;
   const int64_t* present = nullptr;  // sorted column indices already in the master
   size_t n_present = 0;
-  bool want_below = false;    // report every column with D <= threshold
+  bool want_below = false;    // report every column with D <= threshold for the first dual
   int64_t threshold = 0;
   bool prune = true;
   int threads = 1;
   int first_lo = 0, first_hi = -1;  // scan the columns whose first vertex is in [first_lo, first_hi)
 };
 
-struct PricingResult {
+struct DualResult {
   __int128 neg_total = 0;     // sum of the negative D
-  int64_t columns = 0;        // non-degenerate 4-subsets whose sign was computed
-  int64_t pruned = 0;         // 4-subsets skipped by the bounds
   std::vector<std::pair<int64_t, int64_t>> best;  // (D, column), most negative first, ties by column
-  std::vector<int64_t> below;  // sorted columns with D <= threshold
 };
 
-// W has C(n, 3) entries, |W| <= 2^62 and 0 < one <= 2^62 (checked by the binding).
-PricingResult price(int n, const double* xyz, const int64_t* W, const PricingQuery& q);
+struct PricingResult {
+  std::vector<DualResult> duals;
+  int64_t columns = 0;        // non-degenerate 4-subsets whose sign was computed
+  int64_t pruned = 0;         // 4-subsets skipped by the bounds (for every dual at once)
+  std::vector<int64_t> below;  // sorted columns with D <= threshold (first dual)
+};
+
+PricingResult price(int n, const double* xyz, const PricingQuery& q);
 
 // Sorted column indices of the 4-subsets with at least k_min >= 3 hull edges
 // (edges given as pairs u, w).

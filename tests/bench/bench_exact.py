@@ -1,9 +1,18 @@
-"""Benchmark of the exact solver on random sphere sets: prints status, bound, incumbent and time per set.
+"""Benchmarks of the exact solver: the pricing scan OLD (numpy, sign table) vs NEW (compiled) in one run,
+the scan on Ray workers, and solver runs with the bound's history.
 
-    python tests/bench_exact.py --n 80 100 --seeds 1201 1202 1203 1204 1205 --time-limit 600
+    python tests/bench/bench_exact.py pricing --n 100 150 200 300            # OLD and NEW side by side
+    python tests/bench/bench_exact.py ray --n 300 --workers 2                # in-process vs Ray tasks
+    python tests/bench/bench_exact.py solve --n 150 200 --seeds 1201 --time-limit 600
+    python tests/bench/bench_exact.py solve --n 500 --bound-only --time-limit 1800
 
-Figures depend on the machine's load; the script prints the process's CPU
-seconds and ``os.getloadavg()`` with each row.  It asserts nothing.
+Every row carries os.getloadavg() (the machine is shared: figures at a load
+above the core count are inflated) and the process's CPU seconds.  OLD is
+:mod:`mintet.exact.reference` (the solver's scan before the compiled one: a
+sign byte per 4-subset, built first, then numpy passes); it is skipped above
+n = 200, where it would not fit.  The duals are random (dense: every triangle
+row, |y| ~ 0.3, as an LP dual of these masters; sparse: 2 % of the rows),
+exactly rounded to 2**-30.  Writes nothing.
 """
 
 from __future__ import annotations
@@ -12,28 +21,126 @@ import argparse
 import os
 import time
 
-from mintet.exact import solve_exact
+import numpy as np
+
+from mintet import _core
+from mintet.exact import model as M
+from mintet.exact import pricing
+from mintet.exact import reference as R
 from mintet.points import sphere
+from mintet.problem import prepare
+
+
+def _load() -> str:
+    return f"{os.getloadavg()[0]:.1f}"
+
+
+def _dual(Mo, rng, density: float, bits: int = 30) -> pricing.ExactDual:
+    rows = np.flatnonzero(rng.random(Mo.T) < density)
+    Y = np.rint(rng.normal(size=len(rows)) * 0.3 * (1 << bits)).astype(np.int64)
+    return pricing.ExactDual(rows, Y, np.zeros(Mo.n_cells, dtype=np.int64), bits)
+
+
+def bench_pricing(a) -> None:
+    print("n,dual,path,threads,prune,build_s,scan_s,scan_cpu_s,speedup_vs_old,columns_scanned,negative_sum_equal,load1")
+    for n in a.n:
+        pb = prepare(sphere(n, a.seed))
+        Mo = M.model(pb)
+        rng = np.random.default_rng(a.seed)
+        for kind, density in (("dense", 1.0), ("sparse", 0.02)):
+            e = _dual(Mo, rng, density)
+            k = min(100_000, 3 * n * n)
+            old = None
+            if n <= 200 and not a.no_old:
+                t0 = time.perf_counter()
+                S = R.space(pb)
+                build = time.perf_counter() - t0
+                Y = np.zeros(n**3, dtype=np.int64)
+                Y[S.tcode[e.rows]] = e.Y
+                t0, c0 = time.perf_counter(), time.process_time()
+                neg_old, _, _ = R.scan(S, Y, e.bits, None, k, 1)
+                old, old_cpu = time.perf_counter() - t0, time.process_time() - c0
+                print(f"{n},{kind},OLD numpy,1,-,{build:.2f},{old:.3f},{old_cpu:.3f},1.00,{S.valid},-,{_load()}",
+                      flush=True)
+            for threads, prune in ((1, False), (1, True), (a.threads, True)):
+                t0, c0 = time.perf_counter(), time.process_time()
+                r = _core.price(pb.points, e.rows, e.Y, 1 << e.bits, k_best=k, tol=1, present=np.zeros(0, np.int64),
+                                prune=prune, threads=threads)
+                dt, cpu = time.perf_counter() - t0, time.process_time() - c0
+                neg = (int(r["neg_hi"]) << 64) + int(r["neg_lo"])
+                same = "-" if old is None else str(neg == neg_old)
+                sp = "-" if old is None else f"{old / dt:.2f}"  # wall-clock ratio
+                print(f"{n},{kind},NEW compiled,{threads},{prune},0.00,{dt:.3f},{cpu:.3f},{sp},{r['columns']},{same},"
+                      f"{_load()}", flush=True)
+
+
+def bench_ray(a) -> None:
+    from mintet.exact.distributed import RayPricing
+
+    print("n,path,workers,tasks,scan_s,speedup,identical,load1")
+    with RayPricing(workers=a.workers) as pool:
+        for n in a.n:
+            pb = prepare(sphere(n, a.seed))
+            Mo = M.model(pb)
+            e = _dual(Mo, np.random.default_rng(a.seed), 1.0)
+            k = min(100_000, 3 * n * n)
+            t0 = time.perf_counter()
+            one = pricing.price(Mo, e, None, k, 1, threads=1)
+            base = time.perf_counter() - t0
+            print(f"{n},in-process,1,1,{base:.2f},1.00,-,{_load()}", flush=True)
+            pricing.price(Mo, e, None, k, 1, executor=pool)  # warm the workers (imports, object store)
+            t0 = time.perf_counter()
+            got = pricing.price(Mo, e, None, k, 1, executor=pool)
+            dt = time.perf_counter() - t0
+            same = got.numerator == one.numerator and np.array_equal(got.best, one.best)
+            print(f"{n},ray,{pool.workers},{pool.tasks},{dt:.2f},{base / dt:.2f},{same},{_load()}", flush=True)
+
+
+def bench_solve(a) -> None:
+    from mintet.exact import solve_exact
+    from mintet.exact.distributed import RayPricing
+
+    pool = RayPricing(workers=a.workers) if a.workers else None
+    print("n,seed,status,tetrahedra,lower_bound,gap,gap_pct,lp_bound,seconds,seed_s,master_s,pricing_s,mip_s,rounds,"
+          "master_columns,cpu_s,load1")
+    try:
+        for n in a.n:
+            for s in a.seeds:
+                t0, c0 = time.perf_counter(), time.process_time()
+
+                def rose(t, b, tets, n=n, s=s):
+                    print(f"#history n={n} seed={s} t={t:.1f}s bound={float(b):.4f} incumbent={tets} load={_load()}",
+                          flush=True)
+
+                r = solve_exact(sphere(n, s), time_limit=a.time_limit, verbose=a.verbose, bound_only=a.bound_only,
+                                threads=a.threads, executor=pool, on_bound=rose)
+                tm = r.timings
+                gap = r.tetrahedra - r.lower_bound
+                print(f"{n},{s},{r.status},{r.tetrahedra},{r.lower_bound},{gap},{100 * gap / r.lower_bound:.2f},"
+                      f"{r.lp_bound:.4f},{time.perf_counter() - t0:.1f},{tm.get('seed', 0):.1f},"
+                      f"{tm.get('master', 0):.1f},{tm.get('pricing', 0):.1f},{tm.get('mip', 0):.1f},{r.lp_rounds},"
+                      f"{r.columns},{time.process_time() - c0:.1f},{_load()}", flush=True)
+    finally:
+        if pool is not None:
+            pool.close()
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--n", type=int, nargs="+", default=[50, 80])
-    ap.add_argument("--seeds", type=int, nargs="+", default=[1201, 1202, 1203])
+    ap.add_argument("what", choices=["pricing", "ray", "solve"])
+    ap.add_argument("--n", type=int, nargs="+", default=[100, 150])
+    ap.add_argument("--seed", type=int, default=1201, help="pricing / ray: the sphere set's seed")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1201], help="solve: the sphere sets' seeds")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--workers", type=int, default=0, help="ray: Ray CPUs (default 2); solve: price on Ray")
     ap.add_argument("--time-limit", type=float, default=600.0)
+    ap.add_argument("--bound-only", action="store_true", help="solve: the anytime bound only (no MIP)")
+    ap.add_argument("--no-old", action="store_true", help="pricing: skip the numpy scan")
     ap.add_argument("--verbose", action="store_true")
     a = ap.parse_args()
-    print("n,seed,status,tetrahedra,internal_edges,lower_bound,exact_lower_bound,gap_edges,lp_bound,seconds,"
-          "seed_s,lp_s,mip_s,rounds,master_columns,cpu_s,load1")
-    for n in a.n:
-        for s in a.seeds:
-            t0, c0 = time.perf_counter(), time.process_time()
-            r = solve_exact(sphere(n, s), time_limit=a.time_limit, verbose=a.verbose)
-            tm = r.timings
-            print(f"{n},{s},{r.status},{r.tetrahedra},{r.internal_edges},{r.lower_bound},{r.exact_lower_bound},"
-                  f"{r.tetrahedra - r.lower_bound},{r.lp_bound:.4f},{time.perf_counter() - t0:.1f},"
-                  f"{tm.get('seed', 0):.1f},{tm.get('lp', 0):.1f},{tm.get('mip', 0):.1f},{r.lp_rounds},{r.columns},"
-                  f"{time.process_time() - c0:.1f},{os.getloadavg()[0]:.1f}", flush=True)
+    if a.what == "ray":
+        a.workers = a.workers or 2
+    {"pricing": bench_pricing, "ray": bench_ray, "solve": bench_solve}[a.what](a)
 
 
 if __name__ == "__main__":
