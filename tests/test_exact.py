@@ -499,7 +499,10 @@ def test_solve_bound_prints_the_gap_and_writes_a_checkable_certificate(tmp_path)
     assert 44 - 3 <= L <= t
     if "certificate" in data:  # a bound above Euler's came with its dual
         res = CliRunner().invoke(cli, ["verify", str(pts), str(out)])
-        assert res.exit_code == 0 and f"lower bound {L} tetrahedra (certificate checks" in res.output, res.output
+        # The bound may reach the result's count (then verify calls it optimal) or stop below it.
+        said = (f"every tetrahedralization has at least {L} tetrahedra" if L >= t
+                else f"lower bound {L} tetrahedra (certificate checks")
+        assert res.exit_code == 0 and "certificate checks" in res.output and said in res.output, res.output
     res = CliRunner().invoke(cli, ["solve", str(pts), "--time", "1", "--no-bound"])
     assert res.exit_code == 0 and "lower bound " not in res.output
 
