@@ -13,7 +13,9 @@ Qhull's and TetGen's counts there follow round-off, not a property of
 Delaunay.
 
 Prints one markdown table; writes it with the command, the budgets and the
-machine's load into DIR/README.md only with ``--out DIR``.
+machine's load into DIR/README.md only with ``--out DIR``, keeping that file's
+hand-written reading of the figures (from its heading ``## What the table
+shows`` on) for whoever rewrites it against the new table.
 
     python tests/bench/bench_vs_delaunay.py                       # every size, every solid
     python tests/bench/bench_vs_delaunay.py --sizes 50 100 --no-solids
@@ -39,6 +41,7 @@ from mintet.tetra import verify
 
 SIZES = (50, 100, 200, 500, 1000, 2000, 5000, 10000)
 SOLID_SIZES = {"prism": 10, "antiprism": 12}
+_NOTES = "## What the table shows"  # the report's hand-written part, kept when --out rewrites the table
 
 
 def _load() -> str:
@@ -116,8 +119,10 @@ def main(argv=None) -> int:
         import tetgen  # noqa: F401
 
         tg_name = f"TetGen {tetgen.__version__} (-pYQ)"
+        tg_source = f"the `tetgen` package {tetgen.__version__} from PyPI (`pip install tetgen`: a binary wheel)"
     except ImportError:
         tg_name = "TetGen (not installed: pip install tetgen)"
+        tg_source = "the `tetgen` package, not installed in this run (`pip install tetgen`)"
     cases = [(f"sphere n = {n}", lambda n=n: sphere(n, args.seed), n) for n in args.sizes]
     if not args.no_solids:
         cases += [(name, lambda name=name: solid(name, SOLID_SIZES.get(name)), None) for name in SOLIDS]
@@ -146,8 +151,8 @@ def main(argv=None) -> int:
             "",
             f"t = tetrahedra, s = wall seconds. mintet: `mintet solve`'s defaults (memetic islands, in-process; "
             f"the exact proof where n <= 40, its time included), with `--time {args.budget:g}` above n = "
-            f"{args.budget_above}. Delaunay: `scipy.spatial.Delaunay(points).simplices`. TetGen: the `tetgen` "
-            "package on the exact hull's triangles with `-pYQ`. Every count is of a tetrahedralization that "
+            f"{args.budget_above}. Delaunay: `scipy.spatial.Delaunay(points).simplices`. TetGen: {tg_source}, "
+            "on the exact hull's triangles with `-pYQ`; not a dependency of mintet. Every count is of a tetrahedralization that "
             "passes mintet's exact verify unless the cell says otherwise. The load column is the machine's "
             "1 / 5 / 15-minute load average when the row started (2 cores, shared).",
             "",
@@ -155,7 +160,10 @@ def main(argv=None) -> int:
             *rows,
             "",
         ]
-        (args.out / "README.md").write_text("\n".join(text))
+        report = args.out / "README.md"
+        old = report.read_text() if report.exists() else ""
+        notes = old[old.index(_NOTES):] if _NOTES in old else ""
+        report.write_text("\n".join(text) + ("\n" + notes if notes else ""))
     return 0
 
 
