@@ -26,6 +26,7 @@ __all__ = ["tetrahedralize", "TetrahedralizeResult", "load_points", "verify"]
 
 _PROVE = {"auto": "auto", "yes": "yes", "no": "no", True: "yes", False: "no"}
 _ANYTIME = ("memetic", "islands")  # the methods a time budget applies to
+_PROVE_SECONDS = 60  # the exact solver's limit; the bound it proved by then is kept
 
 
 @dataclass(frozen=True, repr=False, eq=False)
@@ -77,7 +78,8 @@ def tetrahedralize(points: ArrayLike, *, method: str = "memetic", seconds: float
     paper's genetic algorithm) or "local-search"; ``seconds``: an anytime
     budget for "memetic" and "islands" (the result then depends on the
     machine's speed); ``seed``: the same seed gives the same result.
-    ``prove``: "auto" (the exact solver for n <= 40), "yes"/True, "no"/False.
+    ``prove``: "auto" (the exact solver for n <= 40), "yes"/True, "no"/False;
+    the exact solver stops after 60 s with the bound it proved by then.
     The result is verified exactly before it is returned.
 
     >>> import mintet
@@ -123,25 +125,16 @@ def _prove_max_n() -> int:
 
 def _prove(problem, best):
     """The exact solver seeded with ``best``: the better tetrahedralization, its exact bound, the certificate."""
+    from mintet.certificate import to_json
     from mintet.exact import solve_exact
 
-    ex = solve_exact(problem, time_limit=60, seed_tets=best.tet_array())
+    ex = solve_exact(problem, time_limit=_PROVE_SECONDS, seed_tets=best.tet_array())
     if ex.tetrahedra < best.tetrahedra:
         best = ex.tetrahedralization
-    cert = None if ex.certificate is None else _certificate_json(problem, ex.certificate)
-    # The exact part only: HiGHS's MIP bound has no certificate anyone can re-check.
-    return best, int(ex.exact_lower_bound), cert
-
-
-def _certificate_json(problem, cert) -> dict:
-    """The certificate as README "Certificates" JSON, from either kind of certificate object the solver gives."""
-    from mintet import certificate
-
-    if isinstance(cert, getattr(certificate, "Certificate", ())):
-        return certificate.to_json(cert)
-    from mintet.exact import certificate_json
-
-    return certificate_json(problem, cert)
+    # The exact part only (HiGHS's MIP bound has no certificate anyone can re-check), and never below
+    # Euler's t >= n - 3, which holds for every tetrahedralization even when no dual came in time.
+    lower = max(int(ex.exact_lower_bound), problem.n - 3)
+    return best, lower, None if ex.certificate is None else to_json(ex.certificate)
 
 
 def load_points(path: str | os.PathLike) -> np.ndarray:

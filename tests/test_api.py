@@ -135,6 +135,10 @@ def test_load_points_reads_every_format_like_read_points(tmp_path):
         write_points(tmp_path / f"p{ext}", P)
         assert np.array_equal(mintet.load_points(tmp_path / f"p{ext}"), P)
     raises_one_line(lambda: mintet.load_points(tmp_path / "p.txt"), "unknown extension '.txt'")
+    # A mesh: its vertices, the exact repeat (vertex 5 = vertex 1) merged, the unused vertex 4 kept.
+    (tmp_path / "m.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 1 1 1\nv 1 0 0\nf 1 2 3\nf 1 6 4\n")
+    assert mintet.load_points(tmp_path / "m.obj").tolist() == [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1]]
+    raises_one_line(lambda: mintet.load_points(tmp_path / "none.stl"), "no such file")
 
 
 def test_result_json_carries_the_version_and_the_hash_of_its_points(tmp_path, capsys):
