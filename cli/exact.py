@@ -77,8 +77,10 @@ def write_bound_certificate(out: str, bounder, report: dict) -> dict:
               help="price on a local Ray of this many CPUs (the scan split by first vertex)")
 @click.option("--address", default=None, help="price on the Ray cluster at ADDR (e.g. HOST:6379 or auto)")
 @click.option("--verbose", is_flag=True, help="print each round's proven bound and the incumbent")
+@click.option("--hull", is_flag=True,
+              help="take the corners of the points' hull (drop points inside it); indices stay the input's")
 def exact(points: str, time_limit: float, out: str | None, threads: int | None, workers: int | None,
-          address: str | None, verbose: bool) -> None:
+          address: str | None, verbose: bool, hull: bool) -> None:
     """Solve POINTS exactly; the status says what is proven.
 
     certified: an exact LP-dual bound (or Euler) proves the count optimal;
@@ -86,11 +88,11 @@ def exact(points: str, time_limit: float, out: str | None, threads: int | None, 
     lower bound proven so far and the gap between them.  Ctrl-C stops the
     solve and still reports (and with -o writes) the best bound so far.
     """
+    from mintet.cli.main import _load  # the merge note and --hull of every command that reads POINTS
     from mintet.exact import solve_exact
-    from mintet.points import read_points
-    from mintet.problem import prepare
 
-    problem = prepare(read_points(points))
+    inp = _load(points, hull)
+    problem = inp.problem
     pool = None
     if workers is not None or address is not None:
         from mintet.exact.distributed import RayPricing
@@ -111,4 +113,4 @@ def exact(points: str, time_limit: float, out: str | None, threads: int | None, 
     click.echo(f"lower_bound={r.lower_bound} tetrahedra{how}  gap={gap} (tetrahedra = internal edges)  "
                f"lp_bound={lp}  time={r.seconds:.2f} s")
     if out:
-        write_exact_result(out, r)
+        write_exact_result(out, r, **inp.mapping())

@@ -414,6 +414,9 @@ def test_solids_from_mesh_files_solve_to_their_proven_minima(tmp_path, capsys, k
     assert err == note
     assert run_main(["verify", str(path), str(tmp_path / "r.json")]) == 0
     assert f"valid: {minimum} tetrahedra" in capsys.readouterr().out
+    assert run_main(["exact", str(path)]) == 0  # the exact solver reads meshes alike, with the same note
+    out, err = capsys.readouterr()
+    assert f"exact: certified  tetrahedra={minimum} " in out and err == note
 
 
 def _dodecahedron_pentagons(P: np.ndarray) -> np.ndarray:
@@ -462,6 +465,17 @@ def test_an_interior_vertex_is_refused_without_hull_and_dropped_with_it(tmp_path
     # baseline --hull drops it as well.
     assert run_main(["baseline", str(path), "--hull"]) == 0
     assert "pulling: n=12  tetrahedra=15" in capsys.readouterr().out
+    # So does exact --hull; its certificate numbers the corners and verify --hull re-derives it.
+    assert run_main(["exact", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--hull" in err, err
+    assert run_main(["exact", str(path), "--hull", "-o", str(res)]) == 0
+    out, err = capsys.readouterr()
+    assert "exact: certified  tetrahedra=15 " in out and "dropped 1 of 13 points" in err
+    data = json.loads(res.read_text())
+    assert data["points"] == Q.tolist() and 5 not in {i for t in data["tets"] for i in t}
+    assert run_main(["verify", str(path), str(res), "--hull"]) == 0
+    assert "optimal (certificate checks)" in capsys.readouterr().out
 
 
 # ---------------------------------------------------------------------------
