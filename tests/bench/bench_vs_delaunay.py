@@ -33,11 +33,11 @@ from pathlib import Path
 
 import numpy as np
 
+import mintet
 from mintet.islands.solve import solve
 from mintet.points import sphere
 from mintet.problem import prepare
 from mintet.solids import SOLIDS, solid
-from mintet.tetra import verify
 
 SIZES = (50, 100, 200, 500, 1000, 2000, 5000, 10000)
 SOLID_SIZES = {"prism": 10, "antiprism": 12}
@@ -78,7 +78,7 @@ def run_delaunay(problem) -> dict:
     except QhullError:
         return {"t": None, "s": time.perf_counter() - t0, "ok": False}
     dt = time.perf_counter() - t0
-    return {"t": len(simplices), "s": dt, "ok": bool(verify(problem, simplices))}
+    return {"t": len(simplices), "s": dt, "ok": bool(mintet.verify(problem.points, simplices))}
 
 
 def run_tetgen(problem) -> dict | None:
@@ -92,7 +92,7 @@ def run_tetgen(problem) -> dict | None:
         nodes, elems = tg.tetrahedralize(switches="pYQ")[:2]
     dt = time.perf_counter() - t0
     steiner = len(nodes) - problem.n
-    ok = steiner == 0 and np.array_equal(nodes, problem.points) and bool(verify(problem, elems))
+    ok = steiner == 0 and np.array_equal(nodes, problem.points) and bool(mintet.verify(problem.points, elems))
     return {"t": len(elems), "s": dt, "ok": ok, "steiner": steiner}
 
 
