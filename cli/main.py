@@ -193,8 +193,9 @@ def solve(points, method, seconds, islands, workers, prove, init, mutation, popu
                                                                    if k != "config"}, config=r.details.get("config")))
 
 
-from mintet.cli.run import run as _run  # noqa: E402
+from mintet.cli.run import compact as _compact, run as _run  # noqa: E402
 cli.add_command(_run)
+cli.add_command(_compact)
 
 from mintet.cli.analysis import table as _table, plot as _plot, show as _show  # noqa: E402
 for _c in (_table, _plot, _show): cli.add_command(_c)

@@ -1,4 +1,5 @@
-"""``mintet run SUITE``: run a suite's jobs (local Ray, a cluster, or in-process) into Parquet."""
+"""``mintet run SUITE``: run a suite's jobs (local Ray, a cluster, or in-process) into Parquet;
+``mintet compact DIR``: merge a results folder's small parts."""
 
 from __future__ import annotations
 
@@ -22,13 +23,17 @@ import click
               help="skip jobs already stored in the folder / start the folder afresh")
 @click.option("--retry-failed", is_flag=True,
               help="run again the jobs stored as failed (kept as results otherwise)")
+@click.option("--batch-seconds", type=click.FloatRange(min=0), default=2.0, show_default=True,
+              help="commit finished jobs at least this often (what a kill may lose besides the jobs in flight)")
 def run(suite: str, out: str | None, executor: str, address: str | None, workers: int | None, resume: bool,
-        retry_failed: bool) -> None:
+        retry_failed: bool, batch_seconds: float) -> None:
     """Run SUITE (a built-in name such as paper-table, or a TOML path) and store its results.
 
-    Each job's runs and generations parts are written as it finishes; rerunning
-    the same command resumes an interrupted run.  On Ray a job lost with its
-    worker or node is run again (3 runs at most) before it counts as failed.
+    Finished jobs are committed in batches (every 2 s) and the parts merged at
+    the end; rerunning the same command resumes an interrupted run.  On Ray a
+    job lost with its worker or node is run again (3 runs at most) before it
+    counts as failed.  Without --address, $RAY_ADDRESS names the cluster to
+    join; without either a private local Ray is started for the command.
     """
     from mintet.islands.runner import RunInterrupted, run_suite
     from mintet.islands.suite import load_suite
@@ -37,8 +42,17 @@ def run(suite: str, out: str | None, executor: str, address: str | None, workers
     out = out or os.path.join("runs", s.name)
     try:
         summary = run_suite(s, out, executor=executor, address=address, workers=workers, resume=resume,
-                            retry_failed=retry_failed)
+                            retry_failed=retry_failed, batch_seconds=batch_seconds)
     except RunInterrupted as exc:
         click.echo(exc.summary.text(), err=True)
         sys.exit(130)
     click.echo(summary.text())
+
+
+@click.command()
+@click.argument("folder", metavar="DIR", type=click.Path(file_okay=False))
+def compact(folder: str) -> None:
+    """Merge the small parts of the results folder DIR into one (atomic; `mintet run` does it on finishing)."""
+    from mintet.islands.store import compact_folder
+
+    click.echo(compact_folder(folder))

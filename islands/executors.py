@@ -5,11 +5,11 @@ runner and the archipelago (``mintet solve --workers``) both use it.  Inside a
 running Ray it does nothing; with an address it joins that cluster; otherwise
 it starts a private local Ray for the command and stops it afterwards.
 
-:func:`run_local` runs jobs one after another in this process;
-:func:`run_ray` runs them as Ray tasks, at most ``pool.slots`` in flight, and
-runs a job lost to a system failure (its worker or node died, its result was
-lost) again, :data:`ATTEMPTS` runs at most.  Both hand every result to a
-``sink(job, row, gens)`` in the driver.
+:func:`run_local` runs jobs one after another in this process and hands each
+result to ``sink(job, row, gens)``; :func:`run_ray` runs them as Ray tasks of
+a few jobs each, at most ``pool.slots`` in flight, hands each task's result to
+``sink(jobs, result)``, and runs a job lost to a system failure (its worker or
+node died, its result was lost) again, :data:`ATTEMPTS` runs at most.
 """
 
 from __future__ import annotations
@@ -17,6 +17,8 @@ from __future__ import annotations
 import logging
 import os
 import socket
+import time
+from collections import deque
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Callable, Iterator
@@ -28,10 +30,10 @@ if TYPE_CHECKING:
 
 __all__ = ["ray_session", "RayPool", "ray_pool", "run_local", "run_ray", "one_line", "ATTEMPTS", "SYSTEM_FAILURES"]
 
-Sink = Callable[["Job", dict, list], None]
-Retry = Callable[["Job", int, str], None]
-Execute = Callable[["Job"], tuple]  # job -> (runs row, generations rows)
-Failed = Callable[["Job", str], dict]  # (job, error) -> the runs row of a failed job
+Sink = Callable[["Job", dict, list], None]  # (job, its runs row, its generation rows)
+BatchSink = Callable[[list, Any], None]  # (jobs, the result of running them)
+Retry = Callable[["Job", int, str], None]  # (job, the attempt about to start, the error)
+Lost = Callable[["Job", str], Any]  # (job, error) -> the result of a job that did not finish
 
 #: Attempts per job on Ray: a job lost to a system failure is run again, at most this often in all.
 ATTEMPTS = 3
@@ -84,13 +86,18 @@ def _check_reachable(address: str, timeout: float = 5.0) -> None:
         raise InputError(f"cannot reach the Ray cluster at {target}{found}: {exc.strerror or exc}") from None
 
 
+#: Ray settings of the private local Ray: what it would spend on metrics and usage reports it does not need.
+PRIVATE_RAY_CONFIG = {"enable_metrics_collection": False}
+
+
 def _init(ray, address: str | None, workers: int | None) -> None:
     quiet = dict(logging_level=logging.WARNING, log_to_driver=False)
     try:
         if address is None:
             # "local": always a fresh instance, even where a `ray start`
             # cluster (or a stale address file of one) is around.
-            ray.init(address="local", num_cpus=workers or os.cpu_count() or 1, include_dashboard=False, **quiet)
+            ray.init(address="local", num_cpus=workers or os.cpu_count() or 1, include_dashboard=False,
+                     _system_config=PRIVATE_RAY_CONFIG, **quiet)
         elif address.startswith("ray://"):
             ray.init(address=address)  # Ray Client forwards unknown kwargs to the server
         else:
@@ -115,12 +122,15 @@ def _init(ray, address: str | None, workers: int | None) -> None:
 def ray_session(address: str | None = None, workers: int | None = None) -> Iterator[Any]:
     """Ray for the duration of a ``with`` block; yields the ``ray`` module.
 
-    Inside an initialised Ray it uses that one and leaves it running.  Else
-    with ``address`` (``"auto"``, ``"HOST:PORT"``, ``"ray://HOST:PORT"``) it
-    joins that cluster, and without one it starts a private local Ray of
-    ``workers`` CPUs (default: the machine's) with no dashboard; either is
-    shut down when the block ends.  InputError (one line) when Ray cannot be
-    started or joined, or the cluster refuses this client's token.
+    Inside an initialised Ray it uses that one and leaves it running (so a
+    command starts Ray once, whatever asks for it).  Else with ``address``
+    (``"auto"``, ``"HOST:PORT"``, ``"ray://HOST:PORT"``; default
+    ``$RAY_ADDRESS``) it joins that cluster, and without one it starts a
+    private local Ray of ``workers`` CPUs (default: the machine's) with the
+    least Ray allows: no dashboard, no runtime environment, workers' output not
+    forwarded, no metrics collection.  Either is left (or shut down) when the
+    block ends.  InputError (one line) when Ray cannot be started or joined, or
+    the cluster refuses this client's token.
 
     The private Ray's ports listen on every interface (Ray has no option to bind
     them to loopback), so what guards them is Ray's token authentication, on by
@@ -136,7 +146,7 @@ def ray_session(address: str | None = None, workers: int | None = None) -> Itera
 
     owned = not ray.is_initialized()
     if owned:
-        _init(ray, address, workers)
+        _init(ray, address or os.environ.get("RAY_ADDRESS") or None, workers)
     try:
         yield ray
     finally:
@@ -162,7 +172,7 @@ class RayPool:
     remote: Any
 
 
-def ray_pool(ray, workers: int | None, fn: Execute) -> RayPool:
+def ray_pool(ray, workers: int | None, fn: Callable) -> RayPool:
     """A pool on the running Ray running ``fn`` remotely: ``workers`` in flight at most (default: the cluster's CPUs)."""
     cpus = int(ray.cluster_resources().get("CPU", 1))
     # At most `workers` jobs in flight, even on a bigger (or shared) cluster.
@@ -170,7 +180,7 @@ def ray_pool(ray, workers: int | None, fn: Execute) -> RayPool:
     return RayPool(ray, slots, ray.remote(num_cpus=1, max_retries=0)(fn))
 
 
-def run_local(jobs: list["Job"], sink: Sink, execute: Execute) -> None:
+def run_local(jobs: list["Job"], sink: Sink, execute: Callable) -> None:
     """Run ``jobs`` in this process with ``execute``, in order; sink each result."""
     for job in jobs:
         row, gens = execute(job)
@@ -183,41 +193,72 @@ def system_failure(ray, exc: BaseException) -> bool:
     return isinstance(exc, kinds)
 
 
-def run_ray(jobs: list["Job"], sink: Sink, pool: RayPool, failed: Failed, on_retry: Retry | None = None) -> None:
-    """Run the jobs as Ray tasks, at most ``pool.slots`` in flight, in job order; sink each result.
+def run_ray(jobs: list["Job"], sink: BatchSink, pool: RayPool, lost: Lost, on_retry: Retry | None = None,
+            tick: Callable[[], None] | None = None, chunk_seconds: float = 0.5, max_chunk: int = 256) -> None:
+    """Run the jobs as Ray tasks of a few jobs each, at most ``pool.slots`` tasks in flight, in job order.
 
-    A job lost to a system failure (:data:`SYSTEM_FAILURES`) goes back to
-    the front of the queue, up to :data:`ATTEMPTS` runs in all (``on_retry``
-    hears of each: job, the attempt about to start, the error); after that,
-    or for any other Ray error, it is sunk as the row ``failed(job, error)``.
+    ``pool.remote`` runs a list of jobs and returns one result for all of
+    them, which goes to ``sink(jobs, result)``.  A task's size grows from one
+    job to about ``chunk_seconds`` of work (by the time its jobs have taken so
+    far; at most ``max_chunk`` and a fair share of what is left, so the last
+    tasks end together).  The jobs of a task lost to a system failure
+    (:data:`SYSTEM_FAILURES`) go back to the front of the queue, each then run
+    alone, up to :data:`ATTEMPTS` runs in all (``on_retry`` hears of each: job,
+    the attempt about to start, the error); after that, or for any other Ray
+    error, each job is sunk alone as ``lost(job, error)``.  ``tick()`` is
+    called at least once a second while tasks run (the runner commits a batch
+    there).
     """
     ray = pool.ray
-    queue = list(reversed(jobs))  # pop() from the end = job order
-    inflight: dict = {}
+    queue: deque = deque(jobs)
+    alone: set[str] = set()  # retried jobs: one per task, so a job that kills its worker takes no other with it
+    inflight: dict = {}  # ref -> (jobs, submitted at)
     attempts: dict[str, int] = {}
+    finished, busy = 0, 0.0  # jobs done and the seconds their tasks took
+
+    def take() -> list:
+        if queue[0].job_id in alone:
+            return [queue.popleft()]
+        size = 1 if finished == 0 else round(chunk_seconds * finished / max(busy, 1e-6))
+        size = max(1, min(size, max_chunk, -(-len(queue) // (2 * pool.slots))))
+        chunk = []
+        while queue and len(chunk) < size and queue[0].job_id not in alone:
+            chunk.append(queue.popleft())
+        return chunk
+
     try:
         while queue or inflight:
             while queue and len(inflight) < pool.slots:
-                job = queue.pop()
-                attempts[job.job_id] = attempts.get(job.job_id, 0) + 1
-                inflight[pool.remote.remote(job)] = job
-            ready, _ = ray.wait(list(inflight), num_returns=1)
+                chunk = take()
+                for job in chunk:
+                    attempts[job.job_id] = attempts.get(job.job_id, 0) + 1
+                inflight[pool.remote.remote(chunk)] = (chunk, time.monotonic())
+            ready, _ = ray.wait(list(inflight), num_returns=1, timeout=1.0)
             for ref in ready:
-                job = inflight.pop(ref)
+                chunk, started = inflight.pop(ref)
                 try:
-                    row, gens = ray.get(ref)
-                except ray.exceptions.RayError as exc:  # the job did not finish: Ray says why
+                    result = ray.get(ref)
+                except ray.exceptions.RayError as exc:  # the jobs did not finish: Ray says why
                     error = one_line(exc)
-                    n = attempts[job.job_id]
-                    if system_failure(ray, exc) and n < ATTEMPTS:
-                        if on_retry is not None:
-                            on_retry(job, n + 1, error)
-                        queue.append(job)  # next to run
-                        continue
-                    if system_failure(ray, exc):
-                        error += f" (a system failure, {n} attempts)"
-                    row, gens = failed(job, error), []
-                sink(job, row, gens)
+                    again = []
+                    for job in chunk:
+                        n = attempts[job.job_id]
+                        if system_failure(ray, exc) and n < ATTEMPTS:
+                            if on_retry is not None:
+                                on_retry(job, n + 1, error)
+                            again.append(job)
+                        else:
+                            suffix = f" (a system failure, {n} attempts)" if system_failure(ray, exc) else ""
+                            sink([job], lost(job, error + suffix))
+                    for job in reversed(again):  # next to run, in job order
+                        alone.add(job.job_id)
+                        queue.appendleft(job)
+                    continue
+                finished += len(chunk)
+                busy += time.monotonic() - started
+                sink(chunk, result)
+            if tick is not None:
+                tick()
     finally:
         # Normal exit leaves nothing in flight; on Ctrl-C stop what is running.
         for ref in inflight:

@@ -2,7 +2,7 @@
 
 Off a terminal (a log file, CI) it prints the first finished job, then at most
 one line per 5 s and the last job, and every failure on a line of its own; on
-a terminal it redraws one line.  :meth:`Progress.note` prints a line of its own
+a terminal it redraws one line, at most ten times a second.  :meth:`Progress.note` prints a line of its own
 (damaged parts, retries) without breaking the bar.
 """
 
@@ -34,6 +34,8 @@ class Progress:
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.t0 = time.perf_counter()
         self._last = -math.inf  # the first finished job is always shown
+        self._drawn = -math.inf  # when the terminal line was last redrawn
+        self._stale, self._stale_job = False, ""  # a finished job the terminal line does not show yet
         self._width = 0
         if self.enabled and not self.tty and already:
             self._line(f"{already} of {total} already stored")
@@ -56,10 +58,12 @@ class Progress:
             return
         now = time.perf_counter()
         if self.tty:
-            text = self._text(job_id)
-            self.stream.write("\r" + text.ljust(self._width))
-            self._width = len(text)
-            self.stream.flush()
+            # At most ten redraws a second: a batch of results arrives at once.
+            if status != "ok" or self.done == self.total or now - self._drawn >= 0.1:
+                self._draw(job_id)
+                self._drawn = now
+            else:
+                self._stale, self._stale_job = True, job_id
         elif status != "ok":
             self._line(f"FAILED {job_id}: {error}")
         elif now - self._last >= 5.0 or self.done == self.total:
@@ -70,6 +74,13 @@ class Progress:
             self.stream.flush()
             self._width = 0
 
+    def _draw(self, last: str) -> None:
+        text = self._text(last)
+        self.stream.write("\r" + text.ljust(self._width))
+        self._width = len(text)
+        self.stream.flush()
+        self._stale = False
+
     def note(self, text: str) -> None:
         """A line of its own (before the bar starts on a terminal)."""
         if self.enabled:
@@ -78,6 +89,9 @@ class Progress:
             self._width = 0
 
     def close(self) -> None:
+        """End the bar (on a terminal: its final state, then a newline)."""
         if self.enabled and self.tty:
+            if self._stale:
+                self._draw(self._stale_job)
             self.stream.write("\n")
             self.stream.flush()

@@ -1,24 +1,25 @@
-"""Run a suite's jobs in-process or on Ray, store each as it finishes, resume after interruption.
+"""Run a suite's jobs in-process or on Ray, commit them in batches, resume after interruption.
 
-``run_suite(suite, out_dir)`` expands the suite (:mod:`mintet.islands.suite`), skips
-the jobs already stored soundly in ``out_dir`` (resume; a part that does not
-read back sound is moved to ``out_dir/damaged/`` and its job rerun), runs the
-rest (:mod:`mintet.islands.jobs`, on an executor of
-:mod:`mintet.islands.executors`) and writes every finished job's parts at once
-(:mod:`mintet.islands.store`), so an interruption loses at most the jobs in
-flight.  A job that raises becomes a ``failed`` row with its error; the suite
-goes on.  Ctrl-C cancels what is pending, keeps every finished part and raises
-:class:`RunInterrupted`.
+``run_suite(suite, out_dir)`` expands the suite (:mod:`mintet.islands.suite`),
+takes the folder's lock, skips the jobs already stored soundly in ``out_dir``
+(resume; a part that does not read back sound is moved to ``out_dir/damaged/``
+and its jobs rerun), runs the rest (:mod:`mintet.islands.jobs`, on an executor
+of :mod:`mintet.islands.executors`), commits the finished jobs in batches of
+about ``batch_seconds`` (:mod:`mintet.islands.store`) and merges the small
+parts at the end, so an interruption loses at most the jobs in flight and the
+last batch.  A job that raises becomes a ``failed`` row with its error; the
+suite goes on.  Ctrl-C cancels what is pending, commits every finished job and
+raises :class:`RunInterrupted`.
 
 Executors: ``"local"`` runs the jobs in this process, in job order; ``"ray"``
-runs each as a Ray task (``num_cpus=1``) with at most ``workers`` in flight,
-on a local Ray started here (``num_cpus`` = workers or the machine's cores)
-or, with ``address`` (``"auto"``, ``"HOST:PORT"``, ``"ray://HOST:PORT"``), on
-an existing cluster.  A task lost to the cluster (worker or node died, result
-object lost) is run again, :data:`ATTEMPTS` times at most; a job's own error
-is a failed row at once.  A job is a pure function of its description (all seeds
-derive from stable keys), so both executors and any worker count store the
-same rows apart from the timing columns.
+runs them as Ray tasks of a few jobs each (``num_cpus=1``) with at most
+``workers`` tasks in flight, on the running Ray, the cluster at ``address``
+(or ``$RAY_ADDRESS``), or a private local Ray started here.  A task lost to the
+cluster (worker or node died, result object lost) has its jobs run again,
+:data:`ATTEMPTS` times at most; a job's own error is a failed row at once.  A
+job is a pure function of its description (all seeds derive from stable
+keys), so both executors and any worker count store the same rows apart from
+the timing columns.
 """
 
 from __future__ import annotations
@@ -36,9 +37,9 @@ import numpy as np
 from mintet.errors import InputError
 
 from .executors import ATTEMPTS, ray_pool, ray_session, run_local, run_ray
-from .jobs import execute_job, failed_row
+from .jobs import execute_batch, execute_job, failed_batch
 from .progress import Progress
-from .store import Store
+from .store import BatchWriter, Store
 from .suite import Job, Suite, expand, load_suite
 
 __all__ = ["run_suite", "Summary", "RunInterrupted", "EXECUTORS", "ATTEMPTS"]
@@ -138,6 +139,8 @@ def run_suite(
     resume: bool = True,
     progress: bool = True,
     retry_failed: bool = False,
+    batch_seconds: float = 2.0,
+    task_seconds: float = 0.5,
 ) -> Summary:
     """Run every job of ``suite`` not yet stored in ``out_dir``; return a Summary.
 
@@ -146,6 +149,12 @@ def run_suite(
     deterministic).  On Ray a job lost to a system failure (its worker or node
     died, its result was lost) is rerun within this run, :data:`ATTEMPTS` runs
     at most, and only then stored as failed.
+
+    ``batch_seconds``: finished jobs are committed together once the oldest
+    uncommitted one is this old (and at the end, and on Ctrl-C), so a kill
+    loses at most that much finished work besides the jobs in flight.
+    ``task_seconds``: on Ray, about this much work goes into one task (by the
+    time the jobs have taken so far; the first tasks hold one job each).
 
     Raises InputError for a bad suite/executor/folder (one line) and
     RunInterrupted on Ctrl-C (after cancelling pending work; parts kept).
@@ -156,6 +165,8 @@ def run_suite(
         raise InputError("--address joins a Ray cluster: it needs --executor ray")
     if workers is not None and workers < 1:
         raise InputError(f"workers must be at least 1, got {workers}")
+    if not batch_seconds >= 0 or not task_seconds >= 0:
+        raise InputError(f"batch and task seconds must be >= 0, got {batch_seconds} and {task_seconds}")
     if not isinstance(suite, Suite):
         suite = load_suite(suite)
     jobs, notes = expand(suite)
@@ -164,19 +175,13 @@ def run_suite(
     store = Store(out_dir)
     if store.root.exists() and not store.root.is_dir():
         raise InputError(f"output {str(out_dir)!r} exists and is not a folder")
+    with store.lock():
+        return _run_locked(suite, jobs, notes, store, executor, address, workers, resume, progress, retry_failed,
+                           batch_seconds, task_seconds)
 
-    old = store.read_manifest() if resume else None
-    if old is not None and (old.get("definition") != _normal(suite.definition) or old.get("job_ids") != [j.job_id for j in jobs]):
-        raise InputError(
-            f"{str(out_dir)!r} holds results of a different suite definition ({old.get('suite')!r}); "
-            "use another --out or --no-resume"
-        )
-    if not resume:
-        store.clear()
-    store.prepare()
 
-    started = datetime.now(timezone.utc).isoformat(timespec="seconds")
-    manifest = old or {
+def _new_manifest(suite: Suite, jobs: list[Job], notes: list[str], started: str) -> dict:
+    return {
         "suite": suite.name,
         "description": suite.description,
         "source": suite.source,
@@ -197,38 +202,75 @@ def run_suite(
         "host": platform.node(),
         "sessions": [],
     }
+
+
+def _run_locked(suite: Suite, jobs: list[Job], notes: list[str], store: Store, executor: str, address: str | None,
+                workers: int | None, resume: bool, progress: bool, retry_failed: bool, batch_seconds: float,
+                task_seconds: float) -> Summary:
+    out_dir = str(store.root)
+    old = store.read_manifest() if resume else None
+    if old is not None and (old.get("definition") != _normal(suite.definition) or old.get("job_ids") != [j.job_id for j in jobs]):
+        raise InputError(
+            f"{out_dir!r} holds results of a different suite definition ({old.get('suite')!r}); "
+            "use another --out or --no-resume"
+        )
+    if not resume:
+        store.clear()
+    store.prepare()
+
+    started = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    manifest = old or _new_manifest(suite, jobs, notes, started)
     session = {"started": started, "executor": executor, "address": address, "workers": workers}
     manifest["sessions"].append(session)
     store.write_manifest(manifest)
 
     # Resume trusts only parts that read back sound; the rest go aside and their jobs rerun.
     scan = store.scan(j.job_id for j in jobs)
-    damaged_dir = None
+    damaged_dir = store.repair(scan)
     if scan.damaged:
-        stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-        damaged_dir = str(store.move_aside(scan.damaged, stamp))
         session["damaged"] = [d.text() for d in scan.damaged]
     done = scan.status
     again = {j for j, status in done.items() if status != "ok"} if retry_failed else set()
+    store.drop(again)  # their failed rows go, so the new ones are stored once
     done = {j: status for j, status in done.items() if j not in again}
     pending = [j for j in jobs if j.job_id not in done]
     failed_before = sum(1 for status in done.values() if status != "ok")
 
     bar = Progress(suite.name, len(jobs), len(done), enabled=progress)
     for d in scan.damaged:
-        bar.note(f"damaged part moved to {damaged_dir}: {d.text()}" + ("" if d.job_id is None else "; rerunning its job"))
+        rerun = len(set(d.jobs) & {j.job_id for j in pending})
+        bar.note(f"damaged part moved to {damaged_dir}: {d.text()}"
+                 + (f"; rerunning its {rerun} job{'s' if rerun != 1 else ''}" if rerun else ""))
     failures: list[tuple[str, str]] = []
     retried: list[tuple[str, str]] = []
     ran = 0
     t0 = time.perf_counter()
+    writer = BatchWriter(store, seconds=batch_seconds)
+
+    def finished(job_id: str, status: str, error: str | None) -> None:
+        nonlocal ran
+        ran += 1
+        if status != "ok":
+            failures.append((job_id, error))
+        bar.update(job_id, status, error)
 
     def sink(job: Job, row: dict, gens: list) -> None:
-        nonlocal ran
-        store.write_job(row, gens)
-        ran += 1
-        if row["status"] != "ok":
-            failures.append((job.job_id, row["error"]))
-        bar.update(job.job_id, row["status"], row["error"])
+        writer.add(row, gens)
+        finished(job.job_id, row["status"], row["error"])
+        if writer.due():
+            writer.flush()
+
+    def sink_batch(chunk: list[Job], result) -> None:
+        runs, gens = result
+        writer.add_tables(runs, gens)
+        for job_id, status, error in zip(*(runs.column(c).to_pylist() for c in ("job_id", "status", "error"))):
+            finished(job_id, status, error)
+        if writer.due():
+            writer.flush()
+
+    def tick() -> None:
+        if writer.due():
+            writer.flush()
 
     def on_retry(job: Job, attempt: int, error: str) -> None:
         retried.append((job.job_id, error))
@@ -241,22 +283,33 @@ def run_suite(
             run_local(pending, sink, execute_job)
         elif pending:
             with ray_session(address, workers) as ray:
-                pool = ray_pool(ray, workers, execute_job)
+                pool = ray_pool(ray, workers, execute_batch)
                 n_workers = pool.slots
-                run_ray(pending, sink, pool, failed_row, on_retry)
+                run_ray(pending, sink_batch, pool, failed_batch, on_retry, tick, chunk_seconds=task_seconds)
     except KeyboardInterrupt:
         interrupted = True
     finally:
         bar.close()
-    summary = Summary(suite.name, str(out_dir), executor, n_workers, len(jobs), len(done), ran,
+        # Every finished job is committed, also on Ctrl-C (a second failure must not hide the first).
+        if interrupted:
+            _quietly(writer.flush)
+        else:
+            writer.flush()
+    merged = 0
+    if not interrupted:
+        merged, _ = store.compact()
+    session.update(interrupted=interrupted, ran=ran, failed=len(failures), retried=len(retried), commits=writer.commits,
+                   compacted=merged, finished=datetime.now(timezone.utc).isoformat(timespec="seconds"))
+    summary = Summary(suite.name, out_dir, executor, n_workers, len(jobs), len(done), ran,
                       failed_before + len(failures), time.perf_counter() - t0, notes, failures, interrupted,
-                      damaged=[d.text() for d in scan.damaged], damaged_dir=damaged_dir, retried=retried,
-                      retried_failed=len(again))
-    session.update(interrupted=interrupted, ran=ran, failed=len(failures), retried=len(retried),
-                   finished=datetime.now(timezone.utc).isoformat(timespec="seconds"))
+                      damaged=[d.text() for d in scan.damaged], damaged_dir=None if damaged_dir is None else str(damaged_dir),
+                      retried=retried, retried_failed=len(again))
     if interrupted:
+        _quietly(store.write_index)
         _quietly(store.write_manifest, manifest)
         raise RunInterrupted(summary) from None
+    if writer.commits and not merged:
+        store.write_index()
     store.write_manifest(manifest)
     return summary
 

@@ -47,6 +47,7 @@ import json
 import re
 import tomllib
 from dataclasses import dataclass, field
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
 
@@ -121,7 +122,12 @@ class Suite:
 
 @dataclass
 class Job:
-    """One (instance, method) pair with everything a worker needs; picklable."""
+    """One (instance, method) pair with everything a worker needs; picklable.
+
+    Its seeds are derived on first use (in the worker, not while a suite of
+    10^5 jobs is expanded): ``points_entropy`` from (root, "points", instance
+    id), ``seed`` and ``method_seed`` from (root, instance id, method).
+    """
 
     index: int
     job_id: str
@@ -133,11 +139,27 @@ class Job:
     optimum: int | None
     method: str
     method_kind: str
-    params: dict  # resolved for n (or the raw parameters if they do not resolve)
-    points_entropy: list[int]
-    seed: str  # the method's derived SeedSequence entropy, as text
-    method_seed: int  # the integer seed handed to the method
+    params: dict  # resolved for n (or the raw parameters if they do not resolve); shared, never mutated
+    root: int  # the instance group's root seed
     error: str | None = None  # set when the parameters do not resolve: the job fails
+
+    @cached_property
+    def points_entropy(self) -> list[int]:
+        return list(derive(self.root, "points", self.instance_id).entropy)
+
+    @cached_property
+    def _method_seq(self) -> np.random.SeedSequence:
+        return derive(self.root, self.instance_id, self.method)
+
+    @property
+    def seed(self) -> str:
+        """The method's derived SeedSequence entropy, as text."""
+        return json.dumps(list(self._method_seq.entropy))
+
+    @cached_property
+    def method_seed(self) -> int:
+        """The integer seed handed to the method: 32 bits, what `mintet solve --seed` and every method API accept."""
+        return int(self._method_seq.generate_state(1, np.uint32)[0])
 
     def points_seed(self) -> np.random.SeedSequence:
         return np.random.SeedSequence(self.points_entropy)
@@ -280,6 +302,7 @@ def expand(suite: Suite) -> tuple[list[Job], list[str]]:
     methods = suite.methods
     jobs: list[Job] = []
     seen: set[str] = set()
+    resolved: dict[tuple, tuple[dict, str | None]] = {}  # (method, n, optimum) -> (params, error): one resolution each
     for inst in suite.instances:
         for n in inst.sizes:
             for s in range(inst.sets):
@@ -287,35 +310,16 @@ def expand(suite: Suite) -> tuple[list[Job], list[str]]:
                 if iid in seen:
                     raise InputError(f"suite {suite.source!r}: instance {iid} appears twice (same kind and size in two groups)")
                 seen.add(iid)
-                points_entropy = derive(inst.seed, "points", iid).entropy
                 for m in methods:
                     if n > m.params.get("max_n", n):
                         continue
-                    ss = derive(inst.seed, iid, m.name)
-                    error = None
-                    try:
-                        params = resolve_params(suite, m, n, inst.optimum)
-                    except InputError as exc:
-                        params, error = dict(m.params), str(exc)
-                    jobs.append(
-                        Job(
-                            index=len(jobs),
-                            job_id=f"{iid}/{m.name}",
-                            suite=suite.name,
-                            instance_id=iid,
-                            kind=inst.kind,
-                            n=n,
-                            set=s,
-                            optimum=inst.optimum,
-                            method=m.name,
-                            method_kind=m.kind,
-                            params=params,
-                            points_entropy=list(points_entropy),
-                            seed=json.dumps(list(ss.entropy)),
-                            # 32 bits: what `mintet solve --seed` and every
-                            # method API accept, and derive() keeps intact.
-                            method_seed=int(ss.generate_state(1, np.uint32)[0]),
-                            error=error,
-                        )
-                    )
+                    key = (m.name, n, inst.optimum)
+                    if key not in resolved:
+                        try:
+                            resolved[key] = (resolve_params(suite, m, n, inst.optimum), None)
+                        except InputError as exc:
+                            resolved[key] = (dict(m.params), str(exc))
+                    params, error = resolved[key]
+                    jobs.append(Job(len(jobs), f"{iid}/{m.name}", suite.name, iid, inst.kind, n, s, inst.optimum, m.name,
+                                    m.kind, params, inst.seed, error))
     return jobs, notes

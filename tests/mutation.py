@@ -13,7 +13,7 @@ mutated line) and the kill rate per module.
 
 Python modules: the reference engine (mintet/tetra.py's verify, flips,
 crossover), the certificate check (mintet/certificate.py, the certificate
-parts of mintet/exact.py) and the batch runner (islands/*.py, six entries
+parts of mintet/exact.py) and the batch runner (islands/*.py, seven entries
 below).  Each mutant changes one AST node of the module -- a
 comparison operator, and/or, a dropped ``not``, an ``if`` test forced to True
 or False, an integer constant +-1, an arithmetic operator, a dropped call
@@ -148,7 +148,14 @@ MODULES = {
     "store": dict(
         path="islands/store.py",
         targets=None,
-        quick=["tests/test_store.py", "tests/test_runner.py", "-m", "not ray", "-k", "not interrupted and not reverifies"],
+        quick=["tests/test_store.py"],
+        tests=["tests/test_store.py", "tests/test_runner.py", "tests/test_tables.py", "-m", "not ray", "-k",
+               "not interrupted"],
+    ),
+    "parts": dict(
+        path="islands/parts.py",
+        targets=None,
+        quick=["tests/test_store.py"],
         tests=["tests/test_store.py", "tests/test_runner.py", "tests/test_tables.py", "-m", "not ray", "-k",
                "not interrupted"],
     ),

@@ -12,9 +12,11 @@ import textwrap
 from contextlib import contextmanager
 from types import SimpleNamespace
 
-from mintet.islands.jobs import execute_job
+import pyarrow.compute as pc
+
+from mintet.islands.jobs import execute_batch
 from mintet.islands.runner import run_suite
-from mintet.islands.store import TIMING_COLUMNS, read_generations_table, read_runs_table
+from mintet.islands.store import TIMING_COLUMNS, Store, read_generations_table, read_runs_table
 
 TINY = textwrap.dedent("""
     name = "tiny"
@@ -102,6 +104,24 @@ def content(folder):
     return runs, gens
 
 
+def split_parts(folder, reverse: bool = False) -> list[str]:
+    """Rewrite the folder as one part per job, committed in job order (as a run with tiny batches leaves
+    it) or in reverse; the part names in job order."""
+    store = Store(folder)
+    store.scan()
+    runs, gens = read_runs_table(folder), read_generations_table(folder)
+    for name in list(store.parts):
+        store._delete(name)
+    store.parts = {}
+    names = []
+    for i in (reversed if reverse else list)(range(runs.num_rows)):
+        r = runs.slice(i, 1)
+        g = gens.filter(pc.equal(gens.column("job_id"), r.column("job_id")[0]))
+        names.append(store.commit(r, g).name)
+    store.write_index()
+    return names[::-1] if reverse else names
+
+
 # ---------------------------------------------------------------------------
 # a stand-in for Ray
 # ---------------------------------------------------------------------------
@@ -122,10 +142,11 @@ class Exceptions:
 
 
 class FakeRay:
-    """What the Ray executor uses of Ray: remote(job) -> ref, wait (first submitted first ready), get, cancel.
+    """What the Ray executor uses of Ray: remote(jobs) -> ref, wait (first submitted first ready), get, cancel.
 
-    ``plan[job_id]`` lists what each attempt does: "ok" (runs execute_job), or
-    the name of an exception in Exceptions to raise from get.
+    ``plan[job_id]`` lists what each attempt of a job does: "ok" (it runs), or
+    the name of an exception in Exceptions, which its task's get raises (the
+    first such job of a task decides).  ``tasks`` records each task's job ids.
     """
 
     exceptions = Exceptions
@@ -135,33 +156,36 @@ class FakeRay:
         self.cpus = cpus
         self.plan = {k: list(v) for k, v in plan.items()}
         self.submitted: list[str] = []
-        self.live: dict[int, object] = {}
+        self.tasks: list[list[str]] = []
+        self.live: dict[int, list] = {}
         self.most = 0
         self.cancelled: list[str] = []
         self.gets = 0
         self.interrupt_after = interrupt_after
         self.cancel_fails = cancel_fails
 
-    def submit(self, job):
-        ref = len(self.submitted)
-        self.submitted.append(job.job_id)
-        self.live[ref] = job
+    def submit(self, jobs):
+        ref = len(self.tasks)
+        self.tasks.append([j.job_id for j in jobs])
+        self.submitted += [j.job_id for j in jobs]
+        self.live[ref] = jobs
         self.most = max(self.most, len(self.live))
         return ref
 
-    def wait(self, refs, num_returns=1):
-        assert num_returns == 1 and refs
+    def wait(self, refs, num_returns=1, timeout=None):
+        assert num_returns == 1 and refs and timeout is not None
         if self.interrupt_after is not None and self.gets >= self.interrupt_after:
             raise KeyboardInterrupt
         return [refs[0]], refs[1:]
 
     def get(self, ref):
-        job = self.live.pop(ref)
+        jobs = self.live.pop(ref)
         self.gets += 1
-        what = self.plan.get(job.job_id, ["ok"]).pop(0) if self.plan.get(job.job_id) else "ok"
-        if what == "ok":
-            return execute_job(job)
-        raise getattr(Exceptions, what)(f"{what.lower()} says why\nmore lines")
+        whats = [self.plan[j.job_id].pop(0) if self.plan.get(j.job_id) else "ok" for j in jobs]
+        for what in whats:
+            if what != "ok":
+                raise getattr(Exceptions, what)(f"{what.lower()} says why\nmore lines")
+        return execute_batch(jobs)
 
     def cluster_resources(self):
         return {"CPU": self.cpus}
@@ -172,9 +196,14 @@ class FakeRay:
 
     def cancel(self, ref, force=False):
         assert force
-        self.cancelled.append(self.live[ref].job_id)
+        self.cancelled += [j.job_id for j in self.live[ref]]
         if self.cancel_fails:
             raise RuntimeError("cannot cancel")
+
+
+def rows_of(result) -> list[dict]:
+    """The runs rows of a task's result (its two tables)."""
+    return result[0].to_pylist()
 
 
 def fake_pool(fake, slots=2):

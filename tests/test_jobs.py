@@ -83,21 +83,57 @@ def test_a_jobs_own_failures_are_rows(kinds, monkeypatch):
     row, _ = execute_job(dataclasses.replace(job, method_kind="annealing"))
     assert row["error"] == "InputError: unknown method kind 'annealing'" and len(row["points"]) == 8
     assert row.get("best") is None and row["seconds"] >= 0 and row["job_id"] == job.job_id
-    # Nothing is stored that verify does not accept.
-    class No:
-        reason = "a face in three tets"
-
-        def __bool__(self):
-            return False
-
-    monkeypatch.setattr(J, "verify", lambda problem, tets: No())
-    row, gens = execute_job(job)
-    assert row["error"] == "AssertionError: invalid tetrahedralization: a face in three tets" and gens == []
     # An interrupt is not a failure.
     stop = dataclasses.replace(M.KINDS["ga"], run=lambda job, problem: (_ for _ in ()).throw(KeyboardInterrupt))
     monkeypatch.setitem(M.KINDS, "ga", stop)
     with pytest.raises(KeyboardInterrupt):
         execute_job(job)
+
+
+class _No:
+    reason = "a face in three tets"
+
+    def __bool__(self):
+        return False
+
+
+def test_nothing_is_stored_that_verify_did_not_accept(kinds, monkeypatch):
+    """Every kind's result passes verify once on its way to the store: a baseline's here, a search's
+    inside the search (the job does not check it again).  With a verify that rejects everything,
+    every job of every kind fails; with one that counts, each stored result was checked."""
+    import sys
+
+    from mintet import tetra
+
+    toml, _, _ = kinds
+    jobs = load_suite(toml).jobs()
+    real = tetra.verify
+    calls: list[str] = []
+
+    def patch(fn):
+        for mod in list(sys.modules.values()):
+            if getattr(mod, "__name__", "").startswith("mintet") and getattr(mod, "verify", None) in (real, counting, rejecting):
+                monkeypatch.setattr(mod, "verify", fn)
+
+    def counting(problem, tets):
+        calls.append(current)
+        return real(problem, tets)
+
+    def rejecting(problem, tets):
+        return _No()
+
+    patch(rejecting)
+    for job in jobs:
+        row, gens = execute_job(job)
+        assert row["status"] == "failed" and gens == [], job.job_id
+    J_row, _ = execute_job(jobs[0])  # a baseline: the job's own check
+    assert J_row["error"] == "AssertionError: invalid tetrahedralization: a face in three tets"
+    patch(counting)
+    for job in jobs:
+        current = job.method_kind
+        assert execute_job(job)[0]["status"] == "ok", job.job_id
+    assert calls.count("baseline") == 2  # one each: the job checks what the baseline built
+    assert set(calls) == set(M.KIND_NAMES)  # every kind, exact too, checks its result
 
 
 def test_one_line_errors():

@@ -37,14 +37,13 @@ import pyarrow.parquet as pq
 import pytest
 
 from mintet.errors import InputError
+from mintet.islands import parts as P
 from mintet.islands import runner as R
-from mintet.islands import store as S
 from mintet.islands.jobs import failed_row
 from mintet.islands.runner import ATTEMPTS, RunInterrupted, Summary, run_suite
 from mintet.islands.store import (
     TIMING_COLUMNS,
     Store,
-    part_name,
     read_generations,
     read_generations_table,
     read_manifest,
@@ -54,7 +53,7 @@ from mintet.islands.store import (
 from mintet.islands.suite import load_suite
 from mintet.problem import prepare
 from mintet.tetra import verify
-from suite_runs import JOBS, TINY, FakeRay, content, fake_session, run_local, write_suite
+from suite_runs import JOBS, TINY, FakeRay, content, fake_session, run_local, split_parts, write_suite
 
 BIN = Path(sys.executable).parent
 SMOKE_JOBS = len(load_suite("smoke").jobs())
@@ -141,7 +140,8 @@ def test_ray_matches_local(reference, ray_local, tmp_path, workers):
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["ctrl-c", "kill"])
 def test_interrupted_run_resumes_to_the_same_tables(reference, tmp_path, sig):
     out = tmp_path / "smoke"
-    proc = subprocess.Popen(_mintet("run", "smoke", "--executor", "local", "--out", str(out)),
+    # Each finished job committed at once (a part each), so the kill finds some stored.
+    proc = subprocess.Popen(_mintet("run", "smoke", "--executor", "local", "--out", str(out), "--batch-seconds", "0"),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_sigint_default)
     try:
         deadline = time.monotonic() + 60
@@ -209,17 +209,24 @@ def test_failing_jobs_are_recorded_and_the_rest_finish(tmp_path):
 def test_resume_moves_damaged_parts_aside_and_reruns_their_jobs(reference, tmp_path, capsys):
     out = tmp_path / "smoke"
     shutil.copytree(reference, out)
+    ids = [j.job_id for j in load_suite("smoke").jobs()]
+    part = dict(zip(ids, split_parts(out)))  # a part per job, as a run with tiny batches leaves them
     runs, gens = out / "runs", out / "generations"
-    truncated = runs / "sphere-n10-s0__ga_rp_random.parquet"
+    truncated = runs / part["sphere-n10-s0/ga_rp_random"]
     truncated.write_bytes(truncated.read_bytes()[: truncated.stat().st_size // 2])  # a cut-off write: no footer
-    bad_footer = gens / "sphere-n10-s1__islands.parquet"
+    bad_footer = gens / part["sphere-n10-s1/islands"]
     bad_footer.write_bytes(bad_footer.read_bytes()[:-8] + b"\0" * 8)
-    # A part under another job's name, a part of other columns, a part of no job at all.
-    shutil.copyfile(runs / "stacked-n10-s0__rp.parquet", runs / "stacked-n10-s0__op.parquet")
-    pq.write_table(pa.table({"job_id": ["bi-umbrella-n8-s0/pulling"], "best": [1]}), runs / "bi-umbrella-n8-s0__pulling.parquet")
-    shutil.copyfile(runs / "stacked-n10-s0__rp.parquet", runs / "stray.parquet")
+    # A second copy of a part, a part of other columns, a part without its generations, a job of no suite of ours.
+    copy = "~" + part["stacked-n10-s0/rp"]
+    for d in (runs, gens):
+        shutil.copyfile(d / part["stacked-n10-s0/rp"], d / copy)
+    pq.write_table(pa.table({"job_id": ["bi-umbrella-n8-s0/pulling"], "best": [1]}), runs / part["bi-umbrella-n8-s0/pulling"])
+    shutil.copyfile(runs / part["stacked-n10-s0/op"], runs / "stray.parquet")
+    foreign = pq.read_table(runs / part["stacked-n10-s0/pulling"])
+    pq.write_table(foreign.set_column(foreign.schema.get_field_index("job_id"), "job_id", pa.array(["sphere-n99-s0/zzz"])),
+                   runs / part["stacked-n10-s0/pulling"])
     # A part of an older layout, without a nullable column added since, is sound: kept, read with nulls.
-    older = runs / "sphere-n10-s0__rp.parquet"
+    older = runs / part["sphere-n10-s0/rp"]
     pq.write_table(pq.read_table(older).drop_columns(["lower_bound"]), older)
     with pytest.raises(InputError, match="corrupt part file|expected columns"):
         read_runs(out)  # the readers refuse the folder as it is
@@ -227,35 +234,39 @@ def test_resume_moves_damaged_parts_aside_and_reruns_their_jobs(reference, tmp_p
     summary = run_suite("smoke", out, executor="local")
     reasons = dict(d.split(": ", 1) for d in summary.damaged)
     assert reasons == {
-        "runs/sphere-n10-s0__ga_rp_random.parquet": reasons["runs/sphere-n10-s0__ga_rp_random.parquet"],
-        "generations/sphere-n10-s1__islands.parquet": reasons["generations/sphere-n10-s1__islands.parquet"],
-        "runs/stacked-n10-s0__op.parquet": "holds rows of stacked-n10-s0/rp, not of stacked-n10-s0/op",
-        "runs/bi-umbrella-n8-s0__pulling.parquet": reasons["runs/bi-umbrella-n8-s0__pulling.parquet"],
-        "runs/stray.parquet": "not a part of any job of this suite",
+        f"runs/{part['sphere-n10-s0/ga_rp_random']}": reasons[f"runs/{part['sphere-n10-s0/ga_rp_random']}"],
+        f"generations/{part['sphere-n10-s1/islands']}": reasons[f"generations/{part['sphere-n10-s1/islands']}"],
+        f"runs/{copy}": f"holds stacked-n10-s0/rp, already stored in {part['stacked-n10-s0/rp']}",
+        f"runs/{part['bi-umbrella-n8-s0/pulling']}": reasons[f"runs/{part['bi-umbrella-n8-s0/pulling']}"],
+        "runs/stray.parquet": "its generations part is missing",
+        f"runs/{part['stacked-n10-s0/pulling']}": "holds rows of sphere-n99-s0/zzz, not a job of this suite",
     }
-    assert reasons["runs/sphere-n10-s0__ga_rp_random.parquet"].startswith("unreadable")
-    assert reasons["generations/sphere-n10-s1__islands.parquet"].startswith("unreadable")
-    assert reasons["runs/bi-umbrella-n8-s0__pulling.parquet"].startswith("wrong schema (lacks suite, job_index")
-    # The four jobs are rerun, the rest kept; the folder ends as the undisturbed run.
+    assert reasons[f"runs/{part['sphere-n10-s0/ga_rp_random']}"].startswith("unreadable")
+    assert reasons[f"generations/{part['sphere-n10-s1/islands']}"].startswith("unreadable")
+    assert reasons[f"runs/{part['bi-umbrella-n8-s0/pulling']}"].startswith("wrong schema (lacks suite, job_index")
+    # The four jobs are rerun, the rest kept; the folder ends as the undisturbed run, compacted again.
     assert (summary.resumed, summary.ran, summary.failed) == (SMOKE_JOBS - 4, 4, 0)
     assert _content(out) == _content(reference)
+    assert len(list(runs.glob("*.parquet"))) == len(list(gens.glob("*.parquet"))) == 1
     err = capsys.readouterr().err
-    assert err.count("damaged part moved to") == 5 and "rerunning its job" in err
-    assert "5 damaged part files moved to" in summary.text() and "their jobs rerun" in summary.text()
-    # Both parts of each rerun job went aside, for a look at what happened.
+    assert err.count("damaged part moved to") == 6 and err.count("; rerunning its 1 job") == 4
+    assert "6 damaged part files moved to" in summary.text() and "their jobs rerun" in summary.text()
+    # Both files of each damaged part went aside, for a look at what happened.
     aside = Path(summary.damaged_dir)
     assert aside.parent == out / "damaged"
     assert sorted(p.relative_to(aside).as_posix() for p in aside.rglob("*.parquet")) == sorted(
-        [f"{k}/{j}.parquet" for j in ("sphere-n10-s0__ga_rp_random", "sphere-n10-s1__islands", "stacked-n10-s0__op",
-                                      "bi-umbrella-n8-s0__pulling") for k in ("runs", "generations")] + ["runs/stray.parquet"])
+        [f"{k}/{n}" for n in (part["sphere-n10-s0/ga_rp_random"], part["sphere-n10-s1/islands"], copy,
+                              part["bi-umbrella-n8-s0/pulling"], part["stacked-n10-s0/pulling"])
+         for k in ("runs", "generations")] + ["runs/stray.parquet"])
     assert read_manifest(out)["sessions"][-1]["damaged"] == summary.damaged
     again = run_suite("smoke", out, executor="local", progress=False)
     assert (again.ran, again.damaged) == (0, [])
 
 
 _LOSSY_CLUSTER = textwrap.dedent("""
-    # A head without CPUs and two 1-CPU nodes on loopback; once OUT holds a part
-    # and the first node is busy, that node is removed (SIGKILL, as a lost machine).
+    # A head without CPUs and two 1-CPU nodes on loopback; once OUT holds two parts (the
+    # first two tasks, of one job each, are done: every later task holds several) and the
+    # first node is busy, that node is removed (SIGKILL, as a lost machine).
     import logging, sys, time
     from pathlib import Path
     import ray
@@ -269,7 +280,7 @@ _LOSSY_CLUSTER = textwrap.dedent("""
     ray.init(address=cluster.address, logging_level=logging.ERROR, log_to_driver=False)
     print("ADDRESS", cluster.address, flush=True)
     deadline = time.monotonic() + 240
-    while not list((out / "runs").glob("*.parquet")) and time.monotonic() < deadline:
+    while len(list((out / "runs").glob("*.parquet"))) < 2 and time.monotonic() < deadline:
         time.sleep(0.05)
     while available_resources_per_node().get(nodes[0].node_id, {}).get("CPU", 0) > 0 and time.monotonic() < deadline:
         time.sleep(0.02)
@@ -284,20 +295,20 @@ _LOSSY_CLUSTER = textwrap.dedent("""
 @pytest.mark.ray
 @pytest.mark.cluster
 def test_a_suite_survives_a_lost_node(tmp_path):
-    """`mintet run --address` on a 3-node ray.cluster_utils.Cluster (loopback); a busy node is
-    removed mid-suite.  Its job is run again elsewhere, every job is stored once, and the
-    tables are those of an undisturbed in-process run."""
+    """A suite on a 3-node ray.cluster_utils.Cluster (loopback, joined by address); a node is removed
+    while it runs a task of several jobs.  Each of those jobs is run again elsewhere, every job is
+    stored once, and the tables are those of an undisturbed in-process run."""
     toml = tmp_path / "lossy.toml"
-    # Jobs of about a second (GA at n = 60), so the removed node is caught working.
+    # Jobs of about half a second (GA at n = 60), so the removed node is caught working.
     toml.write_text(textwrap.dedent("""
         seed = 11
         [ga]
-        generations = 6000
+        generations = 3000
         population = 40
         [[instances]]
         kind = "sphere"
         n = [60]
-        sets = 8
+        sets = 12
         [methods.ga_rp_random]
         kind = "ga"
     """))
@@ -320,8 +331,11 @@ def test_a_suite_survives_a_lost_node(tmp_path):
     try:
         address = said("ADDRESS")
         assert address.startswith("127.0.0.1:"), address
-        done = subprocess.run(_mintet("run", str(toml), "--address", address, "--workers", "2", "--out", str(out)),
-                              capture_output=True, text=True, timeout=300, env=env)
+        # Each task's result committed at once; after the first task tasks take all the work
+        # they may (a fair share of what is left: several jobs each).
+        driver = (f"from mintet.islands.runner import run_suite; print(run_suite({str(toml)!r}, {str(out)!r}, "
+                  f"executor='ray', address={address!r}, workers=2, batch_seconds=0, task_seconds=1e9).text())")
+        done = subprocess.run([sys.executable, "-c", driver], capture_output=True, text=True, timeout=300, env=env)
         said("REMOVED")
     finally:
         try:
@@ -331,10 +345,10 @@ def test_a_suite_survives_a_lost_node(tmp_path):
             cluster.wait()
     assert done.returncode == 0, done.stderr[-3000:]
     assert "Traceback" not in done.stderr
-    # What the user sees: a RETRY line for the lost job, and the summary says so.
+    # What the user sees: a RETRY line for each job of the lost task, and the summary says so.
     retry = [line for line in done.stderr.splitlines() if line.startswith("RETRY ")]
-    assert retry and all("(attempt 2 of 3) after a system failure: NodeDiedError" in line for line in retry), done.stderr[-3000:]
-    assert "8 of 8 jobs stored" in done.stdout and "none failed" in done.stdout, done.stdout
+    assert len(retry) >= 2 and all("(attempt 2 of 3) after a system failure: NodeDiedError" in line for line in retry), done.stderr[-3000:]
+    assert "12 of 12 jobs stored" in done.stdout and "none failed" in done.stdout, done.stdout
     assert f"{len(retry)} job{'s' if len(retry) > 1 else ''} lost to a system failure and run again" in done.stdout
     assert _content(out) == _content(undisturbed)
 
@@ -373,7 +387,7 @@ def ray_head(tmp_path_factory):
     The token is this fixture's own (RAY_AUTH_TOKEN), so ~/.ray/auth_token is
     neither read nor written; the dashboard (which serves `ray job submit`)
     is on, on 127.0.0.1 only, where ray[default] is installed.  Yields
-    (GCS address, dashboard address or None, the clients' environment).
+    (GCS address, dashboard address or None, the clients' environment, the head's temp folder).
     """
     ray_bin = BIN / "ray"
     if not ray_bin.exists():
@@ -403,7 +417,7 @@ def ray_head(tmp_path_factory):
         while "Ray runtime started" not in log.read_text() and head.poll() is None and time.monotonic() < deadline:
             time.sleep(0.2)
         assert head.poll() is None and "Ray runtime started" in log.read_text(), f"ray start failed:\n{log.read_text()[-2000:]}"
-        yield f"127.0.0.1:{port}", (f"http://127.0.0.1:{dash_port}" if dashboard else None), env
+        yield f"127.0.0.1:{port}", (f"http://127.0.0.1:{dash_port}" if dashboard else None), env, Path(temp_dir)
     finally:
         _stop_group(head)
         shutil.rmtree(temp_dir, ignore_errors=True)
@@ -415,7 +429,7 @@ def test_cli_joins_a_running_local_cluster(reference, ray_head, tmp_path):
     stores the reference tables; a rerun resumes with nothing to do; a client
     with the wrong token is refused in one line and stores nothing.
     """
-    address, _, env = ray_head
+    address, _, env, temp_dir = ray_head
     out = tmp_path / "cluster"
     cmd = _mintet("run", "smoke", "--address", address, "--workers", "2", "--out", str(out))
     # (Ctrl-C and resume are tested with the local executor and a private Ray above;
@@ -424,10 +438,18 @@ def test_cli_joins_a_running_local_cluster(reference, ray_head, tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]
     assert "Traceback" not in done.stderr
     assert f"{SMOKE_JOBS} of {SMOKE_JOBS} jobs stored" in done.stdout
-    # A rerun against the same cluster resumes: nothing left to do, nothing duplicated.
-    again = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
+    # A rerun that finds the cluster in RAY_ADDRESS (no --address) joins it too (its driver's log
+    # is the cluster's) and runs only what is missing: nothing duplicated.
+    store = Store(out)
+    store.scan()
+    store.drop([f"sphere-n10-s0/{m}" for m in ("ga_rp_random", "islands")])
+    drivers = lambda: len(list(temp_dir.rglob("python-core-driver-*")))  # noqa: E731
+    before = drivers()
+    again = subprocess.run(_mintet("run", "smoke", "--out", str(out)), capture_output=True, text=True, timeout=300,
+                           env={**env, "RAY_ADDRESS": address})
     assert again.returncode == 0, again.stderr[-2000:]
-    assert f"{SMOKE_JOBS} kept from an earlier run" in again.stdout
+    assert f"{SMOKE_JOBS - 2} kept from an earlier run" in again.stdout and "2 run now" in again.stdout
+    assert drivers() == before + 1
     assert _content(out) == _content(reference)
     # The cluster's token is what lets a client in.
     for bad in ({"RAY_AUTH_TOKEN": secrets.token_hex(32)}, {"RAY_AUTH_MODE": "disabled", "RAY_AUTH_TOKEN": ""}):
@@ -443,7 +465,7 @@ def test_cli_joins_a_running_local_cluster(reference, ray_head, tmp_path):
 @pytest.mark.ray
 def test_ray_job_submit_runs_a_suite_on_the_cluster(reference, ray_head, tmp_path):
     """README's `ray job submit ... -- mintet run SUITE --address auto` on the same cluster."""
-    _, dashboard, env = ray_head
+    _, dashboard, env, _ = ray_head
     if dashboard is None:
         pytest.skip(_job_cli_missing())
     out = tmp_path / "job"
@@ -522,7 +544,10 @@ def test_a_rerun_counts_every_stored_failure_and_retry_failed_reruns_exactly_tho
     assert first.failures[0][1] == "InputError: unknown mutation 'sideways'; choose from: random, ranking"
     # A job that succeeds on its own, stored as failed (as a lost worker leaves it).
     job = load_suite(toml).jobs()[1]
-    Store(out).write_job(failed_row(job, "WorkerCrashedError: gone (a system failure, 3 attempts)"), [])
+    store = Store(out)
+    store.scan()
+    assert store.drop([job.job_id]) == 1
+    store.write_job(failed_row(job, "WorkerCrashedError: gone (a system failure, 3 attempts)"), [])
     kept = run_local(toml, out)
     assert (kept.resumed, kept.ran, kept.failed, kept.retried_failed, kept.failures) == (6, 0, 3, 0, [])
     assert kept.text().endswith("3 failed. Failed jobs are kept as results; add --retry-failed to run them again.")
@@ -547,30 +572,29 @@ class _Crash(BaseException):
     """The process dying between two writes (nothing catches it)."""
 
 
-def test_a_crash_between_a_jobs_two_part_writes_reruns_that_job(tiny, tmp_path, monkeypatch):
+def test_a_crash_inside_a_commit_loses_only_that_batch(tiny, tmp_path, monkeypatch):
     toml, ref = tiny
     out = tmp_path / "out"
-    real = S._write_atomic
-    seen: list[str] = []
+    renamed: list[str] = []
 
-    def crash(table, path):
-        if path.name == part_name(JOBS[4]):
-            seen.append(path.parent.name)
-            if len(seen) == 2:
+    def crash(label):  # the fifth job's commit, between its two parts
+        if label.startswith("renamed"):
+            renamed.append(label.split()[1].split("/")[0])
+            if len(renamed) == 9:
                 raise _Crash
-        real(table, path)
 
-    monkeypatch.setattr(S, "_write_atomic", crash)
+    monkeypatch.setattr(P, "checkpoint", crash)
     with pytest.raises(_Crash):
-        run_local(toml, out)
-    monkeypatch.setattr(S, "_write_atomic", real)
-    assert seen == ["generations", "runs"]
-    # Committed: the four jobs before it.  Its generations part is there, ignored.
+        run_local(toml, out, batch_seconds=0)
+    monkeypatch.setattr(P, "checkpoint", None)
+    assert renamed == ["generations", "runs"] * 4 + ["generations"]
+    # Committed: the four jobs before it.  Its generations part is there, read by no reader.
     assert read_runs_table(out).column("job_id").to_pylist() == JOBS[:4]
-    assert (out / "generations" / part_name(JOBS[4])).is_file()
+    assert len(list((out / "generations").glob("*.parquet"))) == 5
     assert {r["job_id"] for r in read_generations_table(out).to_pylist()} == {JOBS[1]}
     s = run_local(toml, out)
-    assert (s.resumed, s.ran, s.damaged) == (4, 2, [])
+    assert (s.resumed, s.ran) == (4, 2) and [d.split(": ", 1)[1] for d in s.damaged] == [
+        "no runs part (a commit that did not finish)"]
     assert content(out) == content(ref)
 
 
@@ -695,8 +719,10 @@ def test_the_manifest_is_on_disk_before_the_first_job_runs(tiny, tmp_path, monke
     first = seen[0]
     assert len(seen) == 6 and len(first) == 1
     assert set(first[0]) == {"started", "executor", "address", "workers"}  # no "damaged": nothing was
-    assert set(read_manifest(out)["sessions"][0]) == {"started", "executor", "address", "workers", "interrupted",
-                                                       "ran", "failed", "retried", "finished"}
+    session = read_manifest(out)["sessions"][0]
+    assert set(session) == {"started", "executor", "address", "workers", "interrupted", "ran", "failed", "retried",
+                            "commits", "compacted", "finished"}
+    assert (session["commits"], session["compacted"]) == (1, 0)  # six fast jobs: one batch, nothing to merge
 
 
 def test_summary_times_and_workers(tiny, tmp_path):
@@ -728,9 +754,9 @@ def test_the_progress_a_suite_prints(tiny, tmp_path, monkeypatch):
     lines = err.getvalue().splitlines()
     assert lines[0].split()[2] == "1/6" and lines[0].split("  ")[-1] == JOBS[0]  # the first job, whenever it ends
     assert sum("FAILED sphere-n8-s" in x for x in lines) == 2 and lines[-1].split()[2] == "6/6"
-    # a cut-off part and a stray: both named, only the first reruns a job
+    # a cut-off part and a stray: both named, only the first reruns a job (the index knows it held one)
     store = Store(out)
-    p = store.runs / part_name(JOBS[1])
+    p = store.runs / split_parts(out)[1]
     p.write_bytes(p.read_bytes()[:40])
     (store.runs / "zzz.parquet").write_bytes(b"x")
     tty = _Tty()
@@ -739,8 +765,8 @@ def test_the_progress_a_suite_prints(tiny, tmp_path, monkeypatch):
     text = tty.getvalue()
     notes = [x for x in text.splitlines() if x.startswith("damaged part moved to ")]
     assert len(notes) == 2 and text.endswith("\n") and "\r" in text
-    assert notes[0].endswith("; rerunning its job") and f"runs/{part_name(JOBS[1])}: " in notes[0]
-    assert "runs/zzz.parquet: not a part of any job of this suite" in notes[1] and not notes[1].endswith("job")
+    assert notes[0].endswith("; rerunning its 1 job") and f"runs/{p.name}: unreadable (" in notes[0]
+    assert "runs/zzz.parquet: unreadable (" in notes[1] and not notes[1].endswith("job")
 
 
 def test_retries_are_announced(tiny, tmp_path, monkeypatch):
@@ -754,3 +780,109 @@ def test_retries_are_announced(tiny, tmp_path, monkeypatch):
     assert len(retry) == 1 and retry[0].startswith(
         f"RETRY {JOBS[1]} (attempt 2 of {ATTEMPTS}) after a system failure: WorkerCrashedError")
 
+
+
+# ---------------------------------------------------------------------------
+# SIGKILL at every durable step; two runs into one folder
+# ---------------------------------------------------------------------------
+
+# Two jobs, each committed on its own (batch_seconds=0), then merged: every kind of durable step.
+PAIR = TINY.replace("sets = 2", "sets = 1").replace('''[methods.bad]
+kind = "ga"
+mutation = "sideways"
+''', "")
+
+
+def _killed_at(k: int, run) -> None:
+    """Run ``run()`` in a forked child that SIGKILLs itself at the store's k-th durable step."""
+    pid = os.fork()
+    if pid == 0:  # the child: never returns
+        try:
+            count = [0]
+
+            def kill(label):
+                count[0] += 1
+                if count[0] == k:
+                    os.kill(os.getpid(), signal.SIGKILL)
+
+            P.checkpoint = kill
+            run()
+        finally:
+            os._exit(3)  # not killed: k was past the last step
+    _, status = os.waitpid(pid, 0)
+    assert os.WIFSIGNALED(status) and os.WTERMSIG(status) == signal.SIGKILL, f"step {k} not reached"
+
+
+def _steps(run) -> list[str]:
+    steps: list[str] = []
+    P.checkpoint = steps.append
+    try:
+        run()
+    finally:
+        P.checkpoint = None
+    return steps
+
+
+def test_a_run_killed_at_any_durable_step_resumes_to_the_same_tables(tmp_path):
+    """A SIGKILL between any two writes of a run (kill points injected at each durable step: every
+    temp file written, rename, folder sync, deletion, index and manifest write): the rerun stores every
+    job exactly once, and the folder ends as an undisturbed run's, its index agreeing with its parts."""
+    toml = write_suite(tmp_path, PAIR)
+    ref = tmp_path / "ref"
+    steps = _steps(lambda: run_local(toml, ref, batch_seconds=0))
+    assert sum(s.startswith("renamed runs/") for s in steps) == 3  # two batches and the merged part
+    kinds = {s.split()[0] for s in steps}
+    assert kinds == {"written", "renamed", "synced", "deleted"}
+    for k in range(1, len(steps) + 1):
+        out = tmp_path / f"k{k}"
+        _killed_at(k, lambda out=out: run_local(toml, out, batch_seconds=0))
+        s = run_local(toml, out)
+        assert s.resumed + s.ran == 2 and s.failed == 0, steps[k - 1]
+        assert content(out) == content(ref), steps[k - 1]  # (a job stored twice would not read)
+        listed, truth = Store(out).read_index(), Store(out).scan(use_index=False)
+        assert listed == truth.parts and truth.damaged == [] and truth.superseded == [], steps[k - 1]
+        assert len(list((out / "runs").glob("*.parquet"))) == 1, steps[k - 1]
+
+
+def test_a_resume_killed_while_it_repairs_resumes_again(tmp_path):
+    """The states a kill leaves that need repair -- an uncommitted generations part, a merge committed
+    but its sources not yet deleted -- and a second kill at every step of the repairing rerun."""
+    toml = write_suite(tmp_path, PAIR)
+    ref = tmp_path / "ref"
+    steps = _steps(lambda: run_local(toml, ref, batch_seconds=0))
+    for k in (steps.index(next(s for s in steps if s.startswith("renamed generations/"))) + 1,  # gens only
+              max(i for i, s in enumerate(steps) if s.startswith("synced runs/")) + 1):  # merge committed
+        broken = tmp_path / f"broken{k}"
+        _killed_at(k, lambda: run_local(toml, broken, batch_seconds=0))
+        probe = tmp_path / f"probe{k}"
+        shutil.copytree(broken, probe)
+        repair_steps = _steps(lambda: run_local(toml, probe))
+        assert any(s.startswith(("moved aside", "deleted")) for s in repair_steps)
+        for j in range(1, len(repair_steps) + 1):
+            out = tmp_path / f"k{k}-j{j}"
+            shutil.copytree(broken, out)
+            _killed_at(j, lambda out=out: run_local(toml, out))
+            run_local(toml, out)
+            assert content(out) == content(ref), (steps[k - 1], repair_steps[j - 1])
+            assert Store(out).read_index() == Store(out).scan(use_index=False).parts
+
+
+def test_two_runs_into_one_folder_never_store_a_job_twice(tiny, tmp_path):
+    toml, ref = tiny
+    out = tmp_path / "out"
+    store = Store(out)
+    with store.lock():  # another run holds the folder
+        with pytest.raises(InputError, match=f"^{str(out)!r} is in use by another mintet run or compact"):
+            run_local(toml, out)
+    # Two commands started together: one runs, the other is refused in one line (or runs after it).
+    cmd = _mintet("run", toml, "--executor", "local", "--out", str(out))
+    procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    results = [p.communicate(timeout=300) + (p.returncode,) for p in procs]
+    codes = sorted(r[2] for r in results)
+    assert codes in ([0, 0], [0, 2]), results
+    for out_text, err, code in results:
+        assert "Traceback" not in err
+        if code == 2:
+            assert err.strip().splitlines()[-1].startswith(f"mintet: error: {str(out)!r} is in use by another mintet run")
+    assert content(out) == content(ref)
+    assert len(read_runs_table(out)) == 6

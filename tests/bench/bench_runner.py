@@ -1,0 +1,284 @@
+"""The batch runner, old against new in one run: per-job overhead, Ray, files, resume and table times.
+
+    python tests/bench/bench_runner.py                       # old = main's code, 2000 jobs, 2 Ray workers
+    python tests/bench/bench_runner.py --huge 100000         # also the new code at 10^5 jobs
+    python tests/bench/bench_runner.py --old-rev HEAD~5 --skip-ray
+
+Suites (written to a scratch folder, like every result folder here):
+
+- ``small``: sphere n = 12, N/2 sets x {pulling baseline, local search of 200
+  flips}: each job's own work is about a millisecond, so what is left is the runner's;
+- ``medium``: sphere n = 30, N/2 sets x {local search of 8000 flips from rp and
+  from op}: jobs of some 20 ms, where 2 Ray workers should beat one process.
+
+Every measurement is a fresh interpreter running one command of one code
+version: ``new`` is this checkout (the running interpreter), ``old`` a
+scratch ``git worktree`` of ``--old-rev`` with this build's compiled core
+copied in, imported by an interpreter that cannot see this checkout (so its
+Ray workers run the old code too).  A run's *overhead per job* is its wall
+time minus the sum of its jobs' own ``seconds`` (which include building each
+point set), over the jobs; Ray's own start (``ray.init``) and stop
+(``ray.shutdown``) are timed inside the same run.  *Resume* is a rerun with
+nothing left to do, *table* is ``mintet table DIR``: both as the whole command
+and as the call inside it (after imports).  Nothing is written outside the
+scratch folder unless ``--out FILE`` is given (the printed report, as text).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+SMALL = """
+name = "small"
+seed = 1
+[[instances]]
+kind = "sphere"
+n = [12]
+sets = {sets}
+[methods.pulling]
+kind = "baseline"
+baseline = "pulling"
+report = "one"
+[methods.ls]
+kind = "local_search"
+init = "rp"
+flips = 200
+"""
+
+MEDIUM = """
+name = "medium"
+seed = 2
+[[instances]]
+kind = "sphere"
+n = [30]
+sets = {sets}
+[methods.ls_rp]
+kind = "local_search"
+init = "rp"
+flips = 8000
+[methods.ls_op]
+kind = "local_search"
+init = "op"
+flips = 8000
+"""
+
+# One run of a suite inside a fresh interpreter; Ray's start and stop timed where they happen.
+RUN = textwrap.dedent("""
+    import json, sys, time
+    t0 = time.perf_counter()
+    from mintet.islands.runner import run_suite
+    from mintet.islands.store import read_runs_table
+    imported = time.perf_counter() - t0
+    ray_s = {"init": 0.0, "shutdown": 0.0}
+    if sys.argv[3] == "ray":
+        import ray
+        def timed(name, fn):
+            def call(*a, **k):
+                t = time.perf_counter()
+                try:
+                    return fn(*a, **k)
+                finally:
+                    ray_s[name] += time.perf_counter() - t
+            return call
+        ray.init, ray.shutdown = timed("init", ray.init), timed("shutdown", ray.shutdown)
+    kw = dict(executor=sys.argv[3], progress=False, resume=sys.argv[5] == "resume")
+    if sys.argv[3] == "ray":
+        kw["workers"] = int(sys.argv[4])
+    t = time.perf_counter()
+    s = run_suite(sys.argv[1], sys.argv[2], **kw)
+    wall = time.perf_counter() - t
+    secs = sum(x or 0.0 for x in read_runs_table(sys.argv[2]).column("seconds").to_pylist()) if s.ran else 0.0
+    print(json.dumps(dict(wall=wall, job_seconds=secs, ran=s.ran, total=s.total, failed=s.failed, imported=imported,
+                          ray_init=ray_s["init"], ray_shutdown=ray_s["shutdown"])))
+""")
+
+# The table of a folder inside a fresh interpreter: imports, then the call `mintet table` makes.
+TABLE = textwrap.dedent("""
+    import json, sys, time
+    t0 = time.perf_counter()
+    from mintet.islands.frames import load_runs
+    from mintet.islands.tables import render, table
+    imported = time.perf_counter() - t0
+    t = time.perf_counter()
+    text = render(table(load_runs(sys.argv[1])))
+    print(json.dumps(dict(call=time.perf_counter() - t, imported=imported, lines=len(text.splitlines()))))
+""")
+
+
+class Code:
+    """One code version: how to start an interpreter that imports it."""
+
+    def __init__(self, name: str, python: str, env: dict[str, str]):
+        self.name, self.python, self.env = name, python, env
+
+    def run(self, *args: str, timeout: float = 7200) -> subprocess.CompletedProcess:
+        done = subprocess.run([self.python, *args], capture_output=True, text=True, env=self.env, timeout=timeout)
+        if done.returncode != 0:
+            raise SystemExit(f"{self.name}: {' '.join(args[:2])} failed:\n{done.stderr[-3000:]}")
+        return done
+
+    def json(self, script: str, *args: str) -> dict:
+        return json.loads(self.run("-c", script, *args).stdout.strip().splitlines()[-1])
+
+    def command(self, *args: str) -> float:
+        """Wall seconds of ``mintet ARGS`` as a user runs it (a fresh interpreter, imports included)."""
+        t = time.perf_counter()
+        self.run("-m", "mintet.cli.main", *args)
+        return time.perf_counter() - t
+
+
+def _old_code(rev: str, scratch: Path) -> Code:
+    """``rev`` checked out beside this one, with this build's compiled core, seen by an interpreter of its own."""
+    import mintet._core
+
+    tree = scratch / "old-tree"
+    subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), rev], check=True,
+                   capture_output=True)
+    shutil.copy(mintet._core.__file__, tree / "mintet")
+    for pkg in ("islands", "cli"):  # the installed layout: mintet.islands, mintet.cli
+        if not (tree / "mintet" / pkg).exists():
+            (tree / "mintet" / pkg).symlink_to(Path("..") / pkg)
+    # A virtual environment that sees this one's packages but not its editable mintet (nor do its Ray workers).
+    venv = scratch / "old-venv"
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
+    site = next(p for p in sys.path if p.endswith("site-packages") and Path(p).is_dir())
+    (next((venv / "lib").glob("python*")) / "site-packages" / "deps.pth").write_text(site + "\n")
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    return Code(f"old ({rev})", str(venv / "bin" / "python"), env)
+
+
+def _files(folder: Path) -> int:
+    return sum(1 for p in folder.rglob("*") if p.is_file())
+
+
+def _measure(code: Code, toml: Path, out: Path, executor: str, workers: int, resume_and_table: bool) -> dict:
+    r = code.json(RUN, str(toml), str(out), executor, str(workers), "fresh")
+    r["overhead_ms"] = 1e3 * (r["wall"] - r["job_seconds"]) / max(r["ran"], 1)
+    r["files"] = _files(out)
+    if resume_and_table:
+        r["resume_call"] = code.json(RUN, str(toml), str(out), "local", "1", "resume")["wall"]
+        r["resume_command"] = code.command("run", str(toml), "--out", str(out), "--executor", "local")
+        t = code.json(TABLE, str(out))
+        r["table_call"], r["table_imports"] = t["call"], t["imported"]
+        r["table_command"] = code.command("table", str(out))
+    return r
+
+
+def _load() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def _row(label: str, values: list, fmt: str) -> str:
+    cells = [("-" if v is None else format(v, fmt)) for v in values]
+    return f"{label:<44}" + "".join(f"{c:>16}" for c in cells)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--jobs", type=int, default=2000, help="jobs of the small and medium suites [2000]")
+    ap.add_argument("--huge", type=int, default=0, help="also the small suite at this many jobs (new code; e.g. 100000)")
+    ap.add_argument("--huge-old", action="store_true", help="run the old code at --huge jobs too (slow)")
+    ap.add_argument("--workers", type=int, default=2, help="Ray workers [2]")
+    ap.add_argument("--old-rev", default="main", help="the old code: a git revision of this repository [main]")
+    ap.add_argument("--skip-ray", action="store_true", help="in-process runs only")
+    ap.add_argument("--skip-old", action="store_true", help="the new code only")
+    ap.add_argument("--out", type=Path, help="also write the report to this file")
+    args = ap.parse_args(argv)
+
+    scratch = Path(tempfile.mkdtemp(prefix="bench-runner-"))
+    new = Code("new", sys.executable, dict(os.environ))
+    codes = [new]
+    lines: list[str] = []
+
+    def say(text: str = "") -> None:
+        print(text, flush=True)
+        lines.append(text)
+
+    try:
+        if not args.skip_old:
+            codes.insert(0, _old_code(args.old_rev, scratch))
+        say(f"bench_runner: {os.cpu_count()} cores; load at start {_load()}; scratch {scratch}")
+        names = [c.name for c in codes]
+        suites = {"small": SMALL, "medium": MEDIUM}
+        results: dict[tuple, dict] = {}
+        for suite, text in suites.items():
+            toml = scratch / f"{suite}.toml"
+            toml.write_text(text.format(sets=args.jobs // 2))
+            for code in codes:
+                for executor in ("local",) + (() if args.skip_ray else ("ray",)):
+                    out = scratch / f"{suite}-{code.name.split()[0]}-{executor}"
+                    load = _load()
+                    results[suite, code.name, executor] = r = _measure(code, toml, out, executor, args.workers,
+                                                                       suite == "small" and executor == "local")
+                    r["load"] = load
+                    print(f"  ... {suite} {code.name} {executor}: {r['wall']:.1f} s (load {load})", flush=True)
+        for suite in suites:
+            say()
+            say(f"{suite}: {args.jobs} jobs" + ("" if suite == "small" else f", Ray on {args.workers} workers vs in-process"))
+            say(_row("", [f"{n} {e}" for n in names for e in (("local",) + (() if args.skip_ray else ("ray",)))], "s"))
+            cols = [results[suite, n, e] for n in names for e in (("local",) + (() if args.skip_ray else ("ray",)))]
+            say(_row("wall (s)", [c["wall"] for c in cols], ".1f"))
+            say(_row("sum of the jobs' own seconds (s)", [c["job_seconds"] for c in cols], ".1f"))
+            say(_row("overhead per job (ms)", [c["overhead_ms"] for c in cols], ".2f"))
+            if not args.skip_ray:
+                say(_row("of it Ray's start + stop (s)", [c["ray_init"] + c["ray_shutdown"] if c["ray_init"] else None
+                                                          for c in cols], ".1f"))
+                for n in names:
+                    loc, ray = results[suite, n, "local"], results[suite, n, "ray"]
+                    say(f"  {n}: Ray / in-process wall = {ray['wall'] / loc['wall']:.2f}; without Ray's own start and stop "
+                        f"{(ray['wall'] - ray['ray_init'] - ray['ray_shutdown']) / loc['wall']:.2f}")
+            say(_row("files in the folder", [c["files"] for c in cols], "d"))
+            say(_row("load average (1 min) at the start", [float(c["load"].split()[0]) for c in cols], ".2f"))
+            if suite == "small":
+                loc = [results[suite, n, "local"] for n in names]
+                say(_row("resume, nothing to do: the call (s)", [c["resume_call"] for c in loc], ".3f"))
+                say(_row("resume, nothing to do: the command (s)", [c["resume_command"] for c in loc], ".2f"))
+                say(_row("mintet table: the call (s)", [c["table_call"] for c in loc], ".3f"))
+                say(_row("mintet table: the command (s)", [c["table_command"] for c in loc], ".2f"))
+                say(_row("  of it importing pandas, tables (s)", [c["table_imports"] for c in loc], ".2f"))
+        if args.huge:
+            toml = scratch / "huge.toml"
+            toml.write_text(SMALL.replace('name = "small"', 'name = "huge"').format(sets=args.huge // 2))
+            huge_codes = codes if args.huge_old else [new]
+            say()
+            say(f"small suite at {args.huge} jobs, in-process")
+            hres = []
+            for code in huge_codes:
+                load = _load()
+                r = _measure(code, toml, scratch / f"huge-{code.name.split()[0]}", "local", 1, True)
+                r["load"] = load
+                hres.append(r)
+            say(_row("", [c.name for c in huge_codes], "s"))
+            for label, key, fmt in (("wall (s)", "wall", ".1f"), ("sum of the jobs' own seconds (s)", "job_seconds", ".1f"),
+                                    ("overhead per job (ms)", "overhead_ms", ".2f"), ("files in the folder", "files", "d"),
+                                    ("resume, nothing to do: the call (s)", "resume_call", ".2f"),
+                                    ("resume, nothing to do: the command (s)", "resume_command", ".2f"),
+                                    ("mintet table: the call (s)", "table_call", ".2f"),
+                                    ("mintet table: the command (s)", "table_command", ".2f")):
+                say(_row(label, [r[key] for r in hres], fmt))
+            say(_row("load average (1 min) at the start", [float(r["load"].split()[0]) for r in hres], ".2f"))
+        say()
+        say(f"load at the end {_load()}")
+        if args.out:
+            args.out.write_text("\n".join(lines) + "\n")
+    finally:
+        if not args.skip_old and (scratch / "old-tree").exists():
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(scratch / "old-tree")],
+                           capture_output=True)
+        shutil.rmtree(scratch, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
