@@ -30,7 +30,7 @@ def table(folder: str, fmt: str, unit: str, baseline: str, check: bool) -> None:
     from mintet.islands.tables import render, table as make_table
     from mintet.islands.verification import verify_runs
 
-    runs = load_runs(folder)
+    runs = load_runs(folder, points=check)
     if check:
         problems = verify_runs(runs)
         if problems:

@@ -47,11 +47,15 @@ GENERATIONS_NEEDED = ("job_id", "n", "method", "island", "generation", "best", "
 _PROVEN_FROM = (None, "search", "optimal", "proven")
 
 
-def load_runs(out_dir) -> pd.DataFrame:
-    """The runs of a suite run folder (InputError, one line: no runs, corrupt part, wrong columns)."""
-    from .store import read_runs
+def load_runs(out_dir, points: bool = True) -> pd.DataFrame:
+    """The runs of a suite run folder (InputError, one line: no runs, corrupt part, wrong columns).
 
-    return checked(read_runs(out_dir), RUNS_NEEDED, f"runs in {str(out_dir)!r}")
+    ``points`` False leaves out the stored points and tets (all a table needs is the rest).
+    """
+    from .store import RUNS_SCHEMA, read_runs
+
+    columns = None if points else [c for c in RUNS_SCHEMA.names if c not in ("points", "tets")]
+    return checked(read_runs(out_dir, columns), RUNS_NEEDED, f"runs in {str(out_dir)!r}")
 
 
 def load_generations(out_dir) -> pd.DataFrame:

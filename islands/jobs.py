@@ -13,7 +13,8 @@ tables (what a Ray task sends back).
 The jobs of one point set follow each other in a suite's order, so the last
 few prepared point sets (hull, sign cache, compiled twin) are kept per
 process and shared by their jobs: a prepared set is a pure function of the
-job's instance keys, so sharing it changes nothing but the time.
+job's instance keys (a file's: its digest), so sharing it changes nothing but
+the time.
 """
 
 from __future__ import annotations
@@ -42,11 +43,11 @@ _CACHE_SIZE = 4
 
 def instance(job: Job) -> Problem:
     """The job's prepared point set (InputError if its points are no polyhedron), cached per process."""
-    key = (job.kind, job.n, tuple(job.points_entropy))
+    key = (job.instance_id, job.digest) if job.points is not None else (job.kind, job.n, tuple(job.points_entropy))
     hit = _CACHE.get(key)
     if hit is None:
         try:
-            hit = prepare(generate(job.kind, job.n, job.points_seed()))
+            hit = prepare(job.points if job.points is not None else generate(job.kind, job.n, job.points_seed()))
         except InputError as exc:
             hit = exc
         _CACHE[key] = hit

@@ -40,7 +40,7 @@ from .executors import ATTEMPTS, ray_pool, ray_session, run_local, run_ray
 from .jobs import execute_batch, execute_job, failed_batch
 from .progress import Progress
 from .store import BatchWriter, Store
-from .suite import Job, Suite, expand, load_suite
+from .suite import FILE_KIND, Job, Suite, expand, load_suite
 
 __all__ = ["run_suite", "Summary", "RunInterrupted", "EXECUTORS", "ATTEMPTS"]
 
@@ -180,6 +180,11 @@ def run_suite(
                            batch_seconds, task_seconds)
 
 
+def _file_digests(jobs: list[Job]) -> dict[str, str | None]:
+    """Each file instance's SHA-256 (None for a file that could not be read)."""
+    return {j.instance_id: j.digest for j in jobs if j.kind == FILE_KIND}
+
+
 def _new_manifest(suite: Suite, jobs: list[Job], notes: list[str], started: str) -> dict:
     return {
         "suite": suite.name,
@@ -214,12 +219,20 @@ def _run_locked(suite: Suite, jobs: list[Job], notes: list[str], store: Store, e
             f"{out_dir!r} holds results of a different suite definition ({old.get('suite')!r}); "
             "use another --out or --no-resume"
         )
+    files = _file_digests(jobs)
+    changed = [iid for iid, digest in files.items() if old is not None and old.get("files", {}).get(iid) != digest]
+    if changed:
+        raise InputError(f"{out_dir!r} holds results of {changed[0]} as it was before it changed"
+                         + (f" (and {len(changed) - 1} more files)" if len(changed) > 1 else "")
+                         + "; use another --out or --no-resume")
     if not resume:
         store.clear()
     store.prepare()
 
     started = datetime.now(timezone.utc).isoformat(timespec="seconds")
     manifest = old or _new_manifest(suite, jobs, notes, started)
+    if files:
+        manifest["files"] = files
     session = {"started": started, "executor": executor, "address": address, "workers": workers}
     manifest["sessions"].append(session)
     store.write_manifest(manifest)

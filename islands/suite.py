@@ -18,6 +18,9 @@ A suite (built-in name such as ``paper-table``, or a path to a TOML file)::
     # optimum = 0              # optional known optimum (internal edges): also the
     #                          # methods' stopping target unless they set one
 
+    [[instances]]              # or point sets read from files:
+    files = "pieces/*.stl"     # a path, a glob or a list of them, relative to the suite file
+
     [methods.ga_rp_random]     # name -> kind + parameters; table order = job order
     kind = "ga"                # ga | islands | memetic | baseline | local_search | exact
     init = "rp"
@@ -39,10 +42,24 @@ Jobs are ordered instance group, size, set, method; ids are
 ``<kind>-n<n>-s<set>/<method>``.  Seeds come from :func:`mintet.seeds.derive`
 with the keys (instance id) for the points and (instance id, method) for the
 method, so a job's result never depends on which other jobs run or where.
+
+A file instance (kind ``file``) is read with :func:`mintet.points.read_points`
+when the suite is expanded; its id is its path relative to the suite file
+(``pieces/a.stl``, jobs ``pieces/a.stl/<method>``), its n its number of
+points, and the job carries the points themselves (workers on other machines
+need not see the file).  A file that does not read is a failed job with the
+reader's one-line reason; points not in convex position fail their jobs with
+the point named.  Suites take a file's points as they are -- there is no
+``--hull`` for suites: a run stores and re-verifies exactly the points of each
+file, and quietly dropping some would tabulate another polyhedron than the
+file's -- so write the hull's corners of a piece before naming it in a suite.
+The manifest keeps each file's SHA-256, and resume refuses a file that changed.
 """
 
 from __future__ import annotations
 
+import glob
+import hashlib
 import json
 import re
 import tomllib
@@ -54,7 +71,7 @@ from pathlib import Path
 import numpy as np
 
 from mintet.errors import InputError
-from mintet.points import GENERATORS
+from mintet.points import GENERATORS, read_points
 from mintet.solids import SOLIDS, solid
 from mintet.seeds import derive
 
@@ -77,19 +94,22 @@ __all__ = [
 METHOD_KINDS = KIND_NAMES
 
 _TOP_KEYS = {"name", "description", "seed", "ga", "instances", "methods"}
-_INSTANCE_KEYS = {"kind", "n", "k", "sets", "seed", "optimum"}
+_INSTANCE_KEYS = {"kind", "n", "k", "sets", "seed", "optimum", "files"}
+FILE_KIND = "file"  # the kind of an instance read from a file
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
 
 
 @dataclass(frozen=True)
 class Instance:
-    """One group of point sets: a generator kind, sizes, number of sets, root seed."""
+    """One group of point sets: a generator kind, sizes, number of sets, root seed; or (kind "file")
+    the files it names, as (instance id, path) in order."""
 
     kind: str
     sizes: tuple[int, ...]
     sets: int
     seed: int
     optimum: int | None = None
+    files: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -141,7 +161,9 @@ class Job:
     method_kind: str
     params: dict  # resolved for n (or the raw parameters if they do not resolve); shared, never mutated
     root: int  # the instance group's root seed
-    error: str | None = None  # set when the parameters do not resolve: the job fails
+    error: str | None = None  # set when the parameters do not resolve (or the file does not read): the job fails
+    points: np.ndarray | None = None  # a file instance's points (None: generated from the seed)
+    digest: str | None = None  # a file instance's SHA-256 (of the file's bytes)
 
     @cached_property
     def points_entropy(self) -> list[int]:
@@ -187,7 +209,7 @@ def load_suite(name_or_path: str | Path) -> Suite:
             raise InputError(f"no such suite file {text_name!r}") from None
         except (OSError, UnicodeDecodeError) as exc:
             raise InputError(f"cannot read suite {text_name!r}: {getattr(exc, 'strerror', None) or exc}") from None
-        return parse_suite(text, source=text_name, default_name=path.stem)
+        return parse_suite(text, source=text_name, default_name=path.stem, base=path.parent)
     names = builtin_suites()
     if text_name not in names:
         raise InputError(f"unknown suite {text_name!r}: not a file; built-in suites: {', '.join(names)}")
@@ -195,8 +217,39 @@ def load_suite(name_or_path: str | Path) -> Suite:
     return parse_suite(text, source=f"builtin:{text_name}", default_name=text_name)
 
 
-def parse_suite(text: str, source: str = "<string>", default_name: str = "suite") -> Suite:
-    """Parse and validate suite TOML text (structure and names; values are checked per job)."""
+def _files(w: str, spec, base: Path) -> tuple[tuple[str, str], ...]:
+    """The (instance id, path) of each file a ``files`` key names: a path, a glob or a list of them, relative to ``base``.
+
+    A glob matching nothing is an error (a typo would otherwise be a suite of
+    no jobs); a plain path is taken as given, so a missing file is a failed job.
+    """
+    patterns = spec if isinstance(spec, list) else [spec]
+    if not patterns or not all(isinstance(p, str) and p for p in patterns):
+        raise InputError(f"{w}: files must be a path, a glob or a list of them (relative to the suite file)")
+    out: dict[str, str] = {}
+    for pattern in patterns:
+        full = Path(pattern) if Path(pattern).is_absolute() else base / pattern
+        if glob.has_magic(pattern):
+            found = sorted(glob.glob(str(full), recursive=True))
+            if not found:
+                raise InputError(f"{w}: files {pattern!r} matches no file (relative to {str(base)!r})")
+        else:
+            found = [str(full)]
+        for f in found:
+            path = Path(f)
+            try:
+                iid = path.resolve().relative_to(base.resolve()).as_posix()
+            except ValueError:
+                iid = path.resolve().as_posix()
+            out.setdefault(iid, str(path))
+    return tuple(out.items())
+
+
+def parse_suite(text: str, source: str = "<string>", default_name: str = "suite", base: Path | None = None) -> Suite:
+    """Parse and validate suite TOML text (structure and names; values are checked per job).
+
+    ``base``: the folder that ``files`` paths are relative to (the suite file's; default the working folder).
+    """
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -224,6 +277,17 @@ def parse_suite(text: str, source: str = "<string>", default_name: str = "suite"
         if not isinstance(inst, dict):
             raise InputError(f"{w} must be a table")
         _unknown(w, inst, _INSTANCE_KEYS)
+        iseed = _int(f"{w}: seed", inst.get("seed", seed), 0)
+        optimum = inst.get("optimum")
+        if optimum is not None:
+            optimum = _int(f"{w}: optimum", optimum, 0)
+        if "files" in inst:
+            extra = sorted(set(inst) & {"kind", "n", "k", "sets"})
+            if extra:
+                raise InputError(f"{w}: files = ... names its point sets itself; drop {extra[0]!r}")
+            files = _files(w, inst["files"], Path.cwd() if base is None else base)
+            instances.append(Instance(FILE_KIND, (), len(files), iseed, optimum, files))
+            continue
         kind = inst.get("kind")
         if kind not in GENERATORS and kind not in SOLIDS:
             raise InputError(f"{w}: unknown generator kind {kind!r}; choose from: {', '.join([*GENERATORS, *SOLIDS])}")
@@ -241,10 +305,6 @@ def parse_suite(text: str, source: str = "<string>", default_name: str = "suite"
         if "k" in inst:
             sizes = [k + 2 for k in sizes]
         sets = _int(f"{w}: sets", inst.get("sets", 1), 1)
-        iseed = _int(f"{w}: seed", inst.get("seed", seed), 0)
-        optimum = inst.get("optimum")
-        if optimum is not None:
-            optimum = _int(f"{w}: optimum", optimum, 0)
         instances.append(Instance(kind, tuple(sizes), sets, iseed, optimum))
 
     raw_methods = data.get("methods")
@@ -303,23 +363,44 @@ def expand(suite: Suite) -> tuple[list[Job], list[str]]:
     jobs: list[Job] = []
     seen: set[str] = set()
     resolved: dict[tuple, tuple[dict, str | None]] = {}  # (method, n, optimum) -> (params, error): one resolution each
+
+    def add(inst: Instance, iid: str, n: int, s: int, error: str | None = None, points=None, digest=None) -> None:
+        if iid in seen:
+            raise InputError(f"suite {suite.source!r}: instance {iid} appears twice (the same kind and size, or file, "
+                             "in two groups)")
+        seen.add(iid)
+        for m in methods:
+            if n > m.params.get("max_n", n):
+                continue
+            key = (m.name, n, inst.optimum)
+            if key not in resolved:
+                try:
+                    resolved[key] = (resolve_params(suite, m, n, inst.optimum), None)
+                except InputError as exc:
+                    resolved[key] = (dict(m.params), str(exc))
+            params, bad = resolved[key]
+            jobs.append(Job(len(jobs), f"{iid}/{m.name}", suite.name, iid, inst.kind, n, s, inst.optimum, m.name,
+                            m.kind, params, inst.seed, error or bad, points, digest))
+
     for inst in suite.instances:
+        for s, (iid, path) in enumerate(inst.files):
+            points, digest, error = read_file(path)
+            add(inst, iid, 0 if points is None else len(points), s, error, points, digest)
         for n in inst.sizes:
             for s in range(inst.sets):
-                iid = instance_id(inst.kind, n, s)
-                if iid in seen:
-                    raise InputError(f"suite {suite.source!r}: instance {iid} appears twice (same kind and size in two groups)")
-                seen.add(iid)
-                for m in methods:
-                    if n > m.params.get("max_n", n):
-                        continue
-                    key = (m.name, n, inst.optimum)
-                    if key not in resolved:
-                        try:
-                            resolved[key] = (resolve_params(suite, m, n, inst.optimum), None)
-                        except InputError as exc:
-                            resolved[key] = (dict(m.params), str(exc))
-                    params, error = resolved[key]
-                    jobs.append(Job(len(jobs), f"{iid}/{m.name}", suite.name, iid, inst.kind, n, s, inst.optimum, m.name,
-                                    m.kind, params, inst.seed, error))
+                add(inst, instance_id(inst.kind, n, s), n, s)
     return jobs, notes
+
+
+def read_file(path: str) -> tuple[np.ndarray | None, str | None, str | None]:
+    """(points, SHA-256 of the file, None), or (None, None or the digest, the one-line reason it does not read)."""
+    try:
+        digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError as exc:
+        return None, None, f"cannot read {path!r}: {exc.strerror or exc}"
+    try:
+        return read_points(path), digest, None
+    except InputError as exc:
+        return None, digest, str(exc)
+    except Exception as exc:  # a reader's own failure on an odd file is the job's, not the suite's
+        return None, digest, f"cannot read {path!r}: {type(exc).__name__}: {exc}".splitlines()[0]

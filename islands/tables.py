@@ -67,6 +67,7 @@ PAPER_COLUMNS: tuple[tuple[str, str], ...] = (
 #: Our extra columns (the optimum column comes last, from ``exact`` runs / declared optima).
 OUR_COLUMNS: tuple[tuple[str, str], ...] = (("islands", "islands"), ("local_search", "local search"))
 OPTIMUM = "optimum"
+FILE_KIND = "file"  # the kind of a suite's file instances (mintet.islands.suite.FILE_KIND)
 
 #: Chen, Hsieh and Wang's published table, mean over 10 sphere sets per n.
 #: The values are INTERNAL EDGES although the caption says tetrahedra
@@ -340,7 +341,7 @@ def method_table(runs: pd.DataFrame, unit: str = "edges", baseline: str = "suite
     methods = list(dict.fromkeys(str(m) for m in order["method"]))
     columns = ["sets"] + methods + [OPTIMUM]
     kinds = list(dict.fromkeys(str(k) for k in order["kind"]))
-    gaps_shown = False
+    gaps_shown = totals_shown = False
     index: list[tuple] = []
     data: list[list] = []
     for kind in kinds:
@@ -369,6 +370,11 @@ def method_table(runs: pd.DataFrame, unit: str = "edges", baseline: str = "suite
                 gaps_shown = True
                 index.append((kind, n, ROW_GAP))
                 data.append([gap.get(c) for c in columns])
+        if kind == FILE_KIND and len({int(n) for n in runs.loc[runs["kind"].astype(str) == kind, "n"].dropna()}) > 1:
+            # Pieces of a folder come in all sizes: their total is the row a user reads first.
+            totals_shown = True
+            index.append((kind, "all", ROW_MEAN))
+            data.append(_file_totals(runs, vals, kind, columns, optima, unit))
     table = pd.DataFrame(data, index=pd.MultiIndex.from_tuples(index, names=["kind", "n", "row"]), columns=columns, dtype=object)
     notes = []
     if (vals["method_kind"] == "baseline").any():
@@ -378,17 +384,39 @@ def method_table(runs: pd.DataFrame, unit: str = "edges", baseline: str = "suite
                      "/ sets with a known optimum.")
     if gaps_shown:
         notes.append(_GAP_NOTE)
+    if totals_shown:
+        notes.append("Row 'file all': the mean over every file of the suite (whatever its n), "
+                     "and in column sets the number of files.")
     notes += _failed_note(runs)
     table.attrs.update(suite=suite, unit=unit, baseline=baseline, layout="methods", notes=notes)
     return table
 
 
+def _file_totals(runs: pd.DataFrame, vals: pd.DataFrame, kind: str, columns: list[str], optima: dict[str, int],
+                 unit: str) -> list:
+    """The (file, all) row: each method's mean over all files (in ``unit``), the files, the mean optimum if known for all."""
+    row = dict.fromkeys(columns)
+    sets = runs.loc[runs["kind"].astype(str) == kind, ["instance_id", "n"]].drop_duplicates("instance_id")
+    row["sets"] = len(sets)
+    shift = {str(i): _shift(unit, int(n)) for i, n in zip(sets["instance_id"], sets["n"]) if not pd.isna(n)}
+    at = vals[vals["kind"] == kind]
+    for m, g in at.groupby("method"):
+        row[m] = float(np.mean([v + shift[i] for v, i in zip(g["value"], g["instance_id"])]))
+    known = [optima[i] + shift[i] for i in shift if i in optima]
+    if known and len(known) == len(shift):
+        row[OPTIMUM] = float(np.mean(known))
+    return [row[c] for c in columns]
+
+
 def is_paper_layout(runs: pd.DataFrame) -> bool:
-    """Whether the runs are the paper's experiment: sphere sets and some of the paper's columns."""
-    if "suite" in runs.columns and set(runs["suite"].astype(str)) == {"paper-table"}:
-        return True
+    """Whether the runs are the paper's experiment: sphere sets and every one of the paper's seven columns.
+
+    A suite that merely names a method ``pulling`` (or has a few of the paper's
+    methods) gets the table of its own methods (:func:`method_table`).
+    """
     kinds = set(runs["kind"].astype(str))
-    return kinds == {"sphere"} and bool(set(runs["method"].astype(str)) & {m for m, _ in PAPER_COLUMNS})
+    methods = set(runs["method"].astype(str))
+    return kinds == {"sphere"} and {m for m, _ in PAPER_COLUMNS} <= methods
 
 
 def table(runs: pd.DataFrame, unit: str = "edges", baseline: str = "suite") -> pd.DataFrame:

@@ -53,6 +53,7 @@ from mintet.islands.store import (
 from mintet.islands.suite import load_suite
 from mintet.problem import prepare
 from mintet.tetra import verify
+from report_rows import run_main
 from suite_runs import JOBS, TINY, FakeRay, content, fake_session, run_local, split_parts, write_suite
 
 BIN = Path(sys.executable).parent
@@ -886,3 +887,87 @@ def test_two_runs_into_one_folder_never_store_a_job_twice(tiny, tmp_path):
             assert err.strip().splitlines()[-1].startswith(f"mintet: error: {str(out)!r} is in use by another mintet run")
     assert content(out) == content(ref)
     assert len(read_runs_table(out)) == 6
+
+
+# ---------------------------------------------------------------------------
+# a suite over files
+# ---------------------------------------------------------------------------
+
+
+def test_a_folder_of_convex_pieces_runs_as_a_suite_and_resumes(tmp_path):
+    """20 convex pieces written by the test (OFF and CSV), one that is not in convex position and one that does
+    not read: the good ones are tetrahedralized and verified, the two bad ones are failed jobs with their reasons;
+    a rerun has nothing to do; a piece that changes afterwards is refused; the table shows the files."""
+    from mintet.points import generate, write_points
+    from mintet.solids import solid
+
+    pieces = tmp_path / "suite" / "pieces"
+    pieces.mkdir(parents=True)
+    shapes = [generate("sphere", n, seed) for seed, n in enumerate(range(6, 22))]
+    shapes += [solid(k) for k in ("cube", "octahedron", "cuboctahedron", "icosahedron")]
+    for i, shape in enumerate(shapes):
+        write_points(pieces / f"piece{i:02d}.{'off' if i % 2 else 'csv'}", shape)
+    hollow = np.vstack([generate("sphere", 12, 99), [[0.0, 0.0, 0.0]]])  # a point inside: not convex position
+    write_points(pieces / "zz-inside.csv", hollow, check=False)
+    (pieces / "zz-garbled.off").write_text("OFF\n3 0 0\n1 2\n")
+    toml = tmp_path / "suite" / "pieces.toml"
+    toml.write_text(textwrap.dedent("""
+        name = "pieces"
+        seed = 4
+        [[instances]]
+        files = "pieces/*"
+        [methods.pulling]
+        kind = "baseline"
+        baseline = "pulling"
+        report = "one"
+        [methods.ls]
+        kind = "local_search"
+        init = "rp"
+        flips = 100
+    """))
+    out = tmp_path / "out"
+    s = run_local(str(toml), out)
+    assert (s.total, s.ran, s.failed) == (44, 44, 4)
+    runs = read_runs(out).set_index("job_id")
+    assert set(runs.kind) == {"file"} and runs.loc["pieces/piece00.csv/pulling", "n"] == 6
+    assert "pieces/piece19.off/ls" in runs.index and runs.loc["pieces/piece17.off/pulling", "n"] == 6  # octahedron
+    for job in ("pieces/zz-inside.csv/pulling", "pieces/zz-inside.csv/ls"):
+        assert runs.loc[job, "status"] == "failed" and "convex position" in runs.loc[job, "error"]
+    assert runs.loc["pieces/zz-garbled.off/ls", "error"].startswith("InputError: ")
+    assert "\n" not in "".join(runs.error.dropna())
+    ok = runs[runs.status == "ok"]
+    for r in ok.itertuples():
+        assert verify(prepare(np.stack(r.points)), np.stack(r.tets)), r.Index
+    np.testing.assert_array_equal(np.stack(runs.loc["pieces/piece03.off/ls", "points"]), shapes[3])
+    # Resume: nothing to do.
+    again = run_local(str(toml), out)
+    assert (again.resumed, again.ran) == (44, 0)
+    # The table: the pieces by size, and all of them.
+    assert run_main(["table", str(out)]) == 0
+    # A piece that changed since: its stored results are of another polyhedron.
+    write_points(pieces / "piece00.csv", generate("sphere", 7, 123))
+    with pytest.raises(InputError, match="holds results of pieces/piece00.csv as it was before it changed"):
+        run_local(str(toml), out)
+
+
+def test_the_table_of_a_suite_over_files(tmp_path, capsys):
+    from mintet.points import generate, write_points
+
+    (tmp_path / "p").mkdir()
+    for i, n in enumerate((8, 8, 10)):
+        write_points(tmp_path / "p" / f"{i}.off", generate("sphere", n, i))
+    toml = write_suite(tmp_path, textwrap.dedent("""
+        [[instances]]
+        files = ["p/0.off", "p/1.off", "p/2.off"]
+        [methods.pulling]
+        kind = "baseline"
+        baseline = "pulling"
+        report = "one"
+    """), "files.toml")
+    run_local(toml, tmp_path / "out")
+    capsys.readouterr()
+    assert run_main(["table", str(tmp_path / "out")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "files: mean best per method, in internal edges (e); baselines: as each suite method reports"
+    assert [line.split("|")[1:4] for line in lines[4:7]] == [
+        [" file ", " 8   ", " mean "], ["      ", " 10  ", " mean "], ["      ", " all ", " mean "]]

@@ -130,3 +130,38 @@ def test_values_are_checked_per_job_and_a_bad_one_fails_only_its_jobs():
     assert by["sphere-n8-s0/typo"].error.startswith("bad parameter: ")
     assert by["sphere-n8-s0/ok"].error is None and by["sphere-n8-s0/ok"].params == {
         "baseline": "op", "report": "best", "population": 40}
+
+
+def test_file_instances_are_named_by_their_path_relative_to_the_suite(tmp_path, monkeypatch):
+    from mintet.points import generate, write_points
+
+    (tmp_path / "s" / "p" / "deep").mkdir(parents=True)
+    for name, n in (("p/a.off", 6), ("p/b.csv", 7), ("p/deep/c.off", 8)):
+        write_points(tmp_path / "s" / name, generate("sphere", n, n))
+    toml = tmp_path / "s" / "files.toml"
+    body = '[methods.m]\nkind="baseline"\nbaseline="pulling"\n'
+    toml.write_text('[[instances]]\nfiles = ["p/*.off", "p/**/c.off", "p/b.csv"]\noptimum = 3\n' + body)
+    monkeypatch.chdir(tmp_path)  # relative to the suite file, not to the working folder
+    jobs = load_suite(str(toml)).jobs()
+    assert [(j.job_id, j.kind, j.n, j.set, j.optimum) for j in jobs] == [
+        ("p/a.off/m", "file", 6, 0, 3), ("p/deep/c.off/m", "file", 8, 1, 3), ("p/b.csv/m", "file", 7, 2, 3)]
+    assert jobs[0].points.shape == (6, 3) and len(jobs[0].digest) == 64 and jobs[0].error is None
+    # Seeds from the instance id and the method, as for generated sets.
+    again = load_suite(str(toml)).jobs()
+    assert [(j.seed, j.method_seed) for j in again] == [(j.seed, j.method_seed) for j in jobs]
+    # A missing named file is a failed job; a glob matching nothing, or files with a generator, is an error.
+    toml.write_text('[[instances]]\nfiles = "p/none.off"\n' + body)
+    (job,) = load_suite(str(toml)).jobs()
+    assert job.n == 0 and job.error.startswith("cannot read ") and "p/none.off" in job.error
+    cases = {'files = "p/*.stl"': "files 'p/*.stl' matches no file (relative to",
+             'files = "p/a.off"\nkind = "sphere"': "files = ... names its point sets itself; drop 'kind'",
+             'files = []': "files must be a path, a glob or a list of them",
+             'files = 3': "files must be a path, a glob or a list of them"}
+    for spec, message in cases.items():
+        toml.write_text(f"[[instances]]\n{spec}\n" + body)
+        with pytest.raises(InputError) as e:
+            load_suite(str(toml))
+        assert message in str(e.value), spec
+    toml.write_text('[[instances]]\nfiles = "p/a.off"\n[[instances]]\nfiles = "p/*.off"\n' + body)
+    with pytest.raises(InputError, match="instance p/a.off appears twice"):
+        load_suite(str(toml)).jobs()

@@ -120,3 +120,35 @@ def test_table_command_and_its_errors(tmp_path, capsys):
         assert out == "" and len(err.strip().splitlines()) == 1 and msg in err, err
     done = subprocess.run([str(BIN), "table", str(broken)], capture_output=True, text=True)
     assert done.returncode == 2 and done.stderr.count("\n") == 1 and "corrupt part file" in done.stderr
+
+
+def test_the_papers_layout_is_for_the_papers_experiment_only():
+    """A suite of sphere sets that names a method `pulling` (but not the paper's seven columns) gets the table
+    of the methods it has, not ten columns of blanks."""
+    assert tables.is_paper_layout(synthetic())
+    rows = [row(10, s, m, b, b, b, index=i) for i, (s, m, b) in enumerate(
+        [(0, "pulling", 4), (0, "memetic", 2), (1, "pulling", 5), (1, "memetic", 3)])]
+    for r in rows:
+        r["suite"], r["method_kind"] = "mine", "baseline" if r["method"] == "pulling" else "memetic"
+    runs = pd.DataFrame(rows)
+    assert not tables.is_paper_layout(runs)
+    t = tables.table(runs)
+    assert t.attrs["layout"] == "methods" and list(t.columns) == ["sets", "pulling", "memetic", "optimum"]
+    assert (t.loc[("sphere", 10, "mean"), "pulling"], t.loc[("sphere", 10, "mean"), "memetic"]) == (4.5, 2.5)
+    assert "–" not in tables.render(t).splitlines()[4].split("|")[4:6]
+
+
+def test_a_table_of_files_has_their_total():
+    rows = [row(n, 0, m, b, kind="file", suite="pieces", index=i) for i, (n, m, b) in enumerate(
+        [(8, "pulling", 2), (8, "memetic", 1), (12, "pulling", 5), (12, "memetic", 3)])]
+    for r, iid in zip(rows, ["a.off", "a.off", "b.off", "b.off"]):
+        r["instance_id"], r["job_id"] = iid, f"{iid}/{r['method']}"
+        r["method_kind"] = "baseline" if r["method"] == "pulling" else "memetic"
+    runs = pd.DataFrame(rows)
+    e, t = tables.table(runs), tables.table(runs, unit="tets")
+    assert list(e.index) == [("file", 8, "mean"), ("file", 12, "mean"), ("file", "all", "mean")]
+    assert e.loc[("file", "all", "mean"), "sets"] == 2 and e.loc[("file", "all", "mean"), "pulling"] == 3.5
+    assert t.loc[("file", "all", "mean"), "memetic"] == ((1 + 5) + (3 + 9)) / 2  # each file's t = e + n - 3
+    assert "Row 'file all'" in tables.render(e)
+    one = pd.DataFrame(rows[:2])
+    assert list(tables.table(one).index) == [("file", 8, "mean")]  # one size: its row is the total
