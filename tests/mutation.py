@@ -115,13 +115,15 @@ MODULES = {
         path="islands/methods.py",
         targets=None,
         quick=["tests/test_jobs.py", "tests/test_suite.py"],
-        tests=["tests/test_jobs.py", "tests/test_suite.py", "tests/test_runner.py", "-m", "not ray", "-k", "not interrupted"],
+        tests=["tests/test_jobs.py", "tests/test_suite.py", "tests/test_resume.py", "tests/test_runner.py", "-m",
+               "not ray", "-k", "not interrupted"],
     ),
     "jobs": dict(
         path="islands/jobs.py",
         targets=None,
         quick=["tests/test_jobs.py"],
-        tests=["tests/test_jobs.py", "tests/test_runner.py", "tests/test_store.py", "-m", "not ray", "-k", "not interrupted"],
+        tests=["tests/test_jobs.py", "tests/test_resume.py", "tests/test_runner.py", "tests/test_store.py", "-m",
+               "not ray", "-k", "not interrupted"],
     ),
     "executors": dict(
         # Not ray_session / _init / _check_reachable: they need a Ray cluster per mutant
@@ -130,34 +132,35 @@ MODULES = {
         path="islands/executors.py",
         targets=("one_line", "ATTEMPTS", "SYSTEM_FAILURES", "ray_pool", "run_local", "system_failure", "run_ray"),
         quick=["tests/test_executors.py", "-m", "not ray"],
-        tests=["tests/test_executors.py", "tests/test_runner.py", "-m", "not ray", "-k", "not interrupted"],
+        tests=["tests/test_executors.py", "tests/test_resume.py", "tests/test_runner.py", "-m", "not ray", "-k",
+               "not interrupted"],
     ),
     "progress": dict(
         path="islands/progress.py",
         targets=None,
         quick=["tests/test_progress.py"],
-        tests=["tests/test_progress.py", "tests/test_runner.py", "-m", "not ray", "-k", "not interrupted"],
+        tests=["tests/test_progress.py", "tests/test_resume.py", "-m", "not ray"],
     ),
     "runner": dict(
         path="islands/runner.py",
         targets=None,
-        quick=["tests/test_runner.py", "-m", "not ray", "-k", "not interrupted and not reverifies and not damaged"],
+        quick=["tests/test_resume.py", "-m", "not ray"],
         # (test_runner's interrupted-run test runs `mintet run` in a subprocess: the real module, not the mutant.)
-        tests=["tests/test_runner.py", "-m", "not ray", "-k", "not interrupted"],
+        tests=["tests/test_resume.py", "tests/test_runner.py", "-m", "not ray", "-k", "not interrupted"],
     ),
     "store": dict(
         path="islands/store.py",
         targets=None,
         quick=["tests/test_store.py"],
-        tests=["tests/test_store.py", "tests/test_runner.py", "tests/test_tables.py", "-m", "not ray", "-k",
-               "not interrupted"],
+        tests=["tests/test_store.py", "tests/test_parts.py", "tests/test_resume.py", "tests/test_runner.py",
+               "tests/test_tables.py", "-m", "not ray", "-k", "not interrupted"],
     ),
     "parts": dict(
         path="islands/parts.py",
         targets=None,
-        quick=["tests/test_store.py"],
-        tests=["tests/test_store.py", "tests/test_runner.py", "tests/test_tables.py", "-m", "not ray", "-k",
-               "not interrupted"],
+        quick=["tests/test_parts.py", "tests/test_store.py"],
+        tests=["tests/test_parts.py", "tests/test_store.py", "tests/test_resume.py", "tests/test_runner.py",
+               "tests/test_tables.py", "-m", "not ray", "-k", "not interrupted"],
     ),
 }
 

@@ -8,15 +8,18 @@ the order of events fixed, so retries and Ctrl-C can be pinned exactly.
 
 from __future__ import annotations
 
+import shutil
 import textwrap
 from contextlib import contextmanager
 from types import SimpleNamespace
 
 import pyarrow.compute as pc
+import pytest
 
 from mintet.islands.jobs import execute_batch
 from mintet.islands.runner import run_suite
 from mintet.islands.store import TIMING_COLUMNS, Store, read_generations_table, read_runs_table
+from mintet.islands.suite import load_suite
 
 TINY = textwrap.dedent("""
     name = "tiny"
@@ -120,6 +123,81 @@ def split_parts(folder, reverse: bool = False) -> list[str]:
         names.append(store.commit(r, g).name)
     store.write_index()
     return names[::-1] if reverse else names
+
+
+# ---------------------------------------------------------------------------
+# a folder of the store's own tiny suite: two baselines (no generation rows) and a GA
+# (four generation rows) on each of two sets
+# ---------------------------------------------------------------------------
+
+GA0, GA1 = "sphere-n8-s0/ga", "sphere-n8-s1/ga"
+STORE_TINY = textwrap.dedent("""
+    name = "store_tiny"
+    seed = 5
+    [ga]
+    generations = 3
+    population = 4
+    [[instances]]
+    kind = "sphere"
+    n = [8]
+    sets = 2
+    [methods.pulling]
+    kind = "baseline"
+    baseline = "pulling"
+    report = "one"
+    [methods.ga]
+    kind = "ga"
+    [methods.rp]
+    kind = "baseline"
+    baseline = "rp"
+""")
+
+
+@pytest.fixture(scope="module")
+def store_tiny(tmp_path_factory):
+    """(suite path, a folder holding the whole suite run in-process: one part)."""
+    d = tmp_path_factory.mktemp("store_tiny")
+    toml = d / "store_tiny.toml"
+    toml.write_text(STORE_TINY)
+    out = d / "out"
+    assert run_suite(str(toml), out, executor="local", progress=False).ran == 6
+    return toml, out
+
+
+@pytest.fixture
+def folder(store_tiny, tmp_path):
+    out = tmp_path / "out"
+    shutil.copytree(store_tiny[1], out)
+    return out
+
+
+def jobs_of(store_tiny) -> list[str]:
+    return [j.job_id for j in load_suite(str(store_tiny[0])).jobs()]
+
+
+def runs_of(folder) -> list[str]:
+    return read_runs_table(folder).column("job_id").to_pylist()
+
+
+def gens_of(folder) -> list[str]:
+    return read_generations_table(folder).column("job_id").to_pylist()
+
+
+def content_of(folder):
+    return (read_runs_table(folder).drop_columns(["seconds"]).to_pylist(),
+            read_generations_table(folder).drop_columns(["seconds"]).to_pylist())
+
+
+def index_agrees_of(folder) -> None:
+    """The index lists exactly what reading every part finds: the same parts, stats, jobs and failures."""
+    store = Store(folder)
+    listed = store.read_index()
+    truth = Store(folder).scan(use_index=False)
+    assert listed == truth.parts and truth.damaged == [] and truth.superseded == []
+
+
+def damage_of(scan) -> dict[str, tuple[tuple, str]]:
+    return {f"{d.kind}/{d.path.name}": (d.jobs, d.reason) for d in scan.damaged}
 
 
 # ---------------------------------------------------------------------------

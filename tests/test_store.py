@@ -5,24 +5,21 @@ so a crash between the two leaves a batch that is simply not stored (its
 generations part moved aside on resume, its jobs rerun), never a runs row
 without its generation rows.  Store.scan counts a job as stored only when its
 part pair reads back sound (or the index says so of files it has seen as they
-are); each way a part can be unsound has its reason text pinned here, and so
-have what repair moves, what compaction replaces, and the index after every
-kind of damage.  tests/test_runner.py kills whole runs at every durable step;
+are); what repair moves, what compaction replaces and the index after every
+kind of damage are pinned here, each way a part can be unsound in
+tests/test_parts.py.  tests/test_runner.py kills whole runs at every durable step;
 this file calls the store directly, on the parts of one tiny suite run (its
 own: two baselines and a GA per set).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import errno
 import json
 import os
 import shutil
-import textwrap
 from pathlib import Path
 
-import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
@@ -31,92 +28,21 @@ from mintet.errors import InputError
 from mintet.islands import parts as P
 from mintet.islands import store as S
 from mintet.islands.jobs import execute_job, failed_row
-from mintet.islands.runner import run_suite
-from mintet.islands.store import GENERATIONS_SCHEMA, RUNS_SCHEMA, Damage, Store
+from mintet.islands.store import GENERATIONS_SCHEMA, RUNS_SCHEMA, Store
 from mintet.islands.suite import load_suite
-from suite_runs import split_parts
-
-# Two baselines (no generation rows) and a GA (four generation rows) on each of two sets.
-TINY = textwrap.dedent("""
-    name = "tiny"
-    seed = 5
-    [ga]
-    generations = 3
-    population = 4
-    [[instances]]
-    kind = "sphere"
-    n = [8]
-    sets = 2
-    [methods.pulling]
-    kind = "baseline"
-    baseline = "pulling"
-    report = "one"
-    [methods.ga]
-    kind = "ga"
-    [methods.rp]
-    kind = "baseline"
-    baseline = "rp"
-""")
-GA0, GA1 = "sphere-n8-s0/ga", "sphere-n8-s1/ga"
-
-
-@pytest.fixture(scope="module")
-def tiny(tmp_path_factory):
-    """(suite path, a folder holding the whole suite run in-process: one part)."""
-    d = tmp_path_factory.mktemp("tiny")
-    toml = d / "tiny.toml"
-    toml.write_text(TINY)
-    out = d / "out"
-    assert run_suite(str(toml), out, executor="local", progress=False).ran == 6
-    return toml, out
-
-
-@pytest.fixture
-def folder(tiny, tmp_path):
-    out = tmp_path / "out"
-    shutil.copytree(tiny[1], out)
-    return out
-
-
-def _jobs(tiny) -> list[str]:
-    return [j.job_id for j in load_suite(str(tiny[0])).jobs()]
-
-
-def _runs(folder) -> list[str]:
-    return S.read_runs_table(folder).column("job_id").to_pylist()
-
-
-def _gens(folder) -> list[str]:
-    return S.read_generations_table(folder).column("job_id").to_pylist()
-
-
-def _content(folder):
-    return (S.read_runs_table(folder).drop_columns(["seconds"]).to_pylist(),
-            S.read_generations_table(folder).drop_columns(["seconds"]).to_pylist())
-
-
-def _index_agrees(folder) -> None:
-    """The index lists exactly what reading every part finds: the same parts, stats, jobs and failures."""
-    store = Store(folder)
-    listed = store.read_index()
-    truth = Store(folder).scan(use_index=False)
-    assert listed == truth.parts and truth.damaged == [] and truth.superseded == []
-
-
-# ---------------------------------------------------------------------------
-# the commit order
-# ---------------------------------------------------------------------------
+from suite_runs import (GA0, GA1, content_of, damage_of, folder, gens_of, index_agrees_of, jobs_of,  # noqa: F401
+                        runs_of, split_parts, store_tiny)
 
 
 class _Crash(BaseException):
     """A crash between two writes (not an Exception: nothing may catch it)."""
 
 
-def test_a_crash_between_the_two_writes_leaves_no_half_committed_batch(tiny, folder, monkeypatch):
-    jobs = [j for j in load_suite(str(tiny[0])).jobs() if j.job_id in (GA0, GA1)]
+def test_a_crash_between_the_two_writes_leaves_no_half_committed_batch(store_tiny, folder, monkeypatch):
+    jobs = [j for j in load_suite(str(store_tiny[0])).jobs() if j.job_id in (GA0, GA1)]
     results = [execute_job(j) for j in jobs]
     store = Store(folder)
-    scan = store.scan(_jobs(tiny))
+    scan = store.scan(jobs_of(store_tiny))
     (name,) = scan.parts
     store._delete(name)  # an empty folder again
     store.scan()
@@ -137,7 +63,7 @@ def test_a_crash_between_the_two_writes_leaves_no_half_committed_batch(tiny, fol
     assert [s.split()[0] for s in steps] == ["written", "renamed", "synced"]
     assert len(list(store.generations.glob("*.parquet"))) == 1 and not list(store.runs.glob("*.parquet"))
     # So no job is stored; resume moves the uncommitted part aside, and no reader shows its rows.
-    scan = store.scan(_jobs(tiny))
+    scan = store.scan(jobs_of(store_tiny))
     assert scan.status == {} and [(d.kind, d.jobs, d.reason) for d in scan.damaged] == [
         ("generations", (), "no runs part (a commit that did not finish)")]
     with pytest.raises(InputError, match="no runs in"):
@@ -146,7 +72,7 @@ def test_a_crash_between_the_two_writes_leaves_no_half_committed_batch(tiny, fol
     assert [p.relative_to(aside).as_posix() for p in aside.rglob("*.parquet")] == [f"generations/{scan.damaged[0].path.name}"]
     # Written in full, the batch is stored, with its rows.
     store.commit(S.runs_table(rows), S.generations_table(gens))
-    assert store.scan(_jobs(tiny)).status == {GA0: "ok", GA1: "ok"} and _gens(folder).count(GA0) == 4
+    assert store.scan(jobs_of(store_tiny)).status == {GA0: "ok", GA1: "ok"} and gens_of(folder).count(GA0) == 4
 
 
 def test_a_commit_is_two_atomic_writes_each_synced(folder, monkeypatch):
@@ -160,55 +86,29 @@ def test_a_commit_is_two_atomic_writes_each_synced(folder, monkeypatch):
     assert store.parts[part.name] == part and part.jobs == () and part.runs == P.stat_of(store.runs / part.name)
 
 
-def test_an_atomic_write_that_fails_leaves_nothing(folder, monkeypatch):
-    store = Store(folder)
-    target = store.runs / "x.parquet"
-
-    def broken(table, fh):
-        fh.write(b"PAR1 half")
-        raise OSError("disk full")
-
-    monkeypatch.setattr(P.pq, "write_table", broken)
-    with pytest.raises(OSError, match="disk full"):
-        P.write_atomic(pa.table({"a": [1]}), target)
-    assert not target.exists() and not list(store.runs.glob(".*"))
-    monkeypatch.undo()
-    P.write_atomic(pa.table({"a": [1]}), target)
-    assert pq.read_table(target).column("a").to_pylist() == [1] and not list(store.runs.glob(".*"))
-
-
-def test_generations_parts_without_their_runs_part_are_never_read(tiny, folder):
+def test_generations_parts_without_their_runs_part_are_never_read(store_tiny, folder):
     names = split_parts(folder)
     store = Store(folder)
-    ga1 = names[_jobs(tiny).index(GA1)]
+    ga1 = names[jobs_of(store_tiny).index(GA1)]
     (store.runs / ga1).unlink()
-    shutil.copyfile(store.generations / names[_jobs(tiny).index(GA0)], store.generations / "zzz.parquet")
-    assert _gens(folder).count(GA0) == 4 and GA1 not in _gens(folder) and len(_gens(folder)) == 4
+    shutil.copyfile(store.generations / names[jobs_of(store_tiny).index(GA0)], store.generations / "zzz.parquet")
+    assert gens_of(folder).count(GA0) == 4 and GA1 not in gens_of(folder) and len(gens_of(folder)) == 4
     # The pandas reader says the same.
     assert set(S.read_generations(folder).job_id) == {GA0}
     # Resume: both are uncommitted generations parts, moved aside; GA1 is rerun.
-    scan = store.scan(_jobs(tiny))
+    scan = store.scan(jobs_of(store_tiny))
     assert GA1 not in scan.status and len(scan.status) == 5
     assert sorted((d.kind, d.path.name, d.reason) for d in scan.damaged) == sorted(
         [("generations", n, "no runs part (a commit that did not finish)") for n in (ga1, "zzz.parquet")])
 
 
-# ---------------------------------------------------------------------------
-# scan: every way a part can be unsound
-# ---------------------------------------------------------------------------
-
-
-def _damage(scan) -> dict[str, tuple[tuple, str]]:
-    return {f"{d.kind}/{d.path.name}": (d.jobs, d.reason) for d in scan.damaged}
-
-
-def test_a_sound_folder_scans_as_stored_with_each_jobs_status(tiny, folder):
+def test_a_sound_folder_scans_as_stored_with_each_jobs_status(store_tiny, folder):
     store = Store(folder)
-    jobs = _jobs(tiny)
+    jobs = jobs_of(store_tiny)
     scan = store.scan(jobs)
     assert scan.status == {j: "ok" for j in jobs} and scan.damaged == [] and scan.read == 0 and scan.fresh
     # A failed row is a stored result: its status is read back.
-    job = load_suite(str(tiny[0])).jobs()[0]
+    job = load_suite(str(store_tiny[0])).jobs()[0]
     shutil.rmtree(folder / "runs")
     shutil.rmtree(folder / "generations")
     store.prepare()
@@ -224,98 +124,32 @@ def test_a_sound_folder_scans_as_stored_with_each_jobs_status(tiny, folder):
     assert fresh.status == {} and fresh.damaged == [] and fresh.parts == {}
 
 
-def test_jobs_of_another_suite_and_jobs_stored_twice(tiny, folder):
+def test_jobs_of_another_suite_and_jobs_stored_twice(store_tiny, folder):
     store = Store(folder)
-    jobs = _jobs(tiny)
+    jobs = jobs_of(store_tiny)
     (name,) = store.scan(jobs).parts
     # Jobs not asked about: their part is damaged (all its jobs rerun).
     scan = store.scan(jobs[:1])
-    assert scan.status == {} and _damage(scan) == {f"runs/{name}": (tuple(jobs), f"holds rows of {jobs[1]}, not a job of this suite")}
+    assert scan.status == {} and damage_of(scan) == {f"runs/{name}": (tuple(jobs), f"holds rows of {jobs[1]}, not a job of this suite")}
     # The same part under a second, later name (a copy, a second run without the lock): the copy is damaged.
     later = name.replace("Z-", "Z-~", 1)
     for d in (store.runs, store.generations):
         shutil.copyfile(d / name, d / later)
     scan = store.scan(jobs)
     assert scan.status == {j: "ok" for j in jobs} and list(scan.parts) == [name]
-    assert _damage(scan) == {f"runs/{later}": (tuple(jobs), f"holds {jobs[0]}, already stored in {name}")}
+    assert damage_of(scan) == {f"runs/{later}": (tuple(jobs), f"holds {jobs[0]}, already stored in {name}")}
     with pytest.raises(InputError, match=f"^job {jobs[0]} is stored twice in .*: run the suite again"):
         S.read_runs_table(folder)
     store.repair(scan)
-    assert _runs(folder) == jobs
-    _index_agrees(folder)
+    assert runs_of(folder) == jobs
+    index_agrees_of(folder)
 
 
-def test_each_unsound_part_is_named_with_its_reason(tiny, folder):
-    names = dict(zip(_jobs(tiny), split_parts(folder)))
-    store = Store(folder)
-    jobs = _jobs(tiny)
-    r0 = store.runs / names[jobs[0]]
-    # runs: one job twice in a part.
-    two = pq.read_table(r0)
-    pq.write_table(pa.concat_tables([two, two]), r0)
-    # runs: a column of a type that does not cast (a list for an integer).
-    r2 = store.runs / names[jobs[2]]
-    t = pq.read_table(r2)
-    pq.write_table(t.set_column(t.schema.get_field_index("job_index"), "job_index", pa.array([[1]])), r2)
-    # runs: present, but its generations part is gone.
-    (store.generations / names[jobs[3]]).unlink()
-    # generations: the rows of another job (of another part).
-    g1, g4 = store.generations / names[jobs[1]], store.generations / names[jobs[4]]
-    t1, t4 = pq.read_table(g1), pq.read_table(g4)
-    assert t1.num_rows == t4.num_rows == 4
-    pq.write_table(t4, g1)
-    # generations: cut off.
-    g5 = store.generations / names[jobs[5]]
-    g5.write_bytes(g5.read_bytes()[:40])
-    scan = store.scan(jobs)
-    got = _damage(scan)
-    assert got.pop(f"runs/{names[jobs[0]]}") == ((jobs[0],), f"holds {jobs[0]} twice")
-    jobs_r2, reason = got.pop(f"runs/{names[jobs[2]]}")
-    assert jobs_r2 == (jobs[2],) and reason.startswith("wrong schema (") and "list" in reason  # (the index says)
-    assert got.pop(f"runs/{names[jobs[3]]}") == ((jobs[3],), "its generations part is missing")
-    assert got.pop(f"generations/{names[jobs[1]]}") == ((jobs[1],), f"holds generation rows of {jobs[4]}, a job its runs part lacks")
-    jobs_g5, reason = got.pop(f"generations/{names[jobs[5]]}")
-    assert jobs_g5 == (jobs[5],) and reason.startswith("unreadable (")
-    assert got == {} and scan.status == {jobs[4]: "ok"}
-    assert scan.damaged[0].text() == f"{scan.damaged[0].kind}/{scan.damaged[0].path.name}: {scan.damaged[0].reason}"
-    # Repair: both files of each damaged part go aside, the index then agrees with what is left.
-    aside = store.repair(scan, "STAMP")
-    assert aside == folder / "damaged" / "STAMP"
-    moved = sorted(p.relative_to(aside).as_posix() for p in aside.rglob("*.parquet"))
-    assert moved == sorted([f"{k}/{names[j]}" for j in (jobs[0], jobs[1], jobs[2], jobs[5]) for k in ("runs", "generations")]
-                           + [f"runs/{names[jobs[3]]}"])
-    assert _runs(folder) == [jobs[4]]
-    _index_agrees(folder)
-
-
-def test_parts_of_another_layout(tiny, folder):
-    """A nullable column missing (an older layout) reads as nulls; a required one missing is damage;
-    extra columns and another column order are read as the schema."""
-    names = dict(zip(_jobs(tiny), split_parts(folder)))
-    store = Store(folder)
-    jobs = _jobs(tiny)
-    r0, r1, r2 = (store.runs / names[j] for j in jobs[:3])
-    pq.write_table(pq.read_table(r0).drop_columns(["lower_bound", "optimum"]), r0)
-    pq.write_table(pq.read_table(r1).drop_columns(["status", "suite"]), r1)
-    t = pq.read_table(r2)
-    pq.write_table(t.select(list(reversed(t.column_names))).append_column("extra", pa.array([1])), r2)
-    scan = store.scan(jobs)
-    assert _damage(scan) == {f"runs/{names[jobs[1]]}": ((jobs[1],), "wrong schema (lacks suite, status)")}
-    assert scan.status[jobs[0]] == scan.status[jobs[2]] == "ok"
-    store._delete(names[jobs[1]])
-    runs = S.read_runs_table(folder)
-    assert runs.schema.equals(RUNS_SCHEMA, check_metadata=False)
-    assert runs.column("job_id").to_pylist() == [jobs[0]] + jobs[2:]
-    assert runs.column("lower_bound").null_count == runs.num_rows
-    with pytest.raises(ValueError, match="^lacks suite, instance_id, n, method, island, generation$"):
-        P.conformed(pa.table({"job_id": ["x"]}), GENERATIONS_SCHEMA)
-
-
-def test_a_folder_of_per_job_parts_resumes(tiny, folder):
+def test_a_folder_of_per_job_parts_resumes(store_tiny, folder):
     """The layout before batches: one part per job named after it, no index.  Its parts are parts like any."""
     names = split_parts(folder)
     store = Store(folder)
-    jobs = _jobs(tiny)
+    jobs = jobs_of(store_tiny)
     for job, name in zip(jobs, names):
         legacy = job.replace("/", "__") + ".parquet"
         for d in (store.runs, store.generations):
@@ -324,30 +158,25 @@ def test_a_folder_of_per_job_parts_resumes(tiny, folder):
     scan = store.scan(jobs)
     assert scan.status == {j: "ok" for j in jobs} and scan.damaged == [] and scan.read == 6
     store.repair(scan)
-    _index_agrees(folder)
+    index_agrees_of(folder)
     merged, part = store.compact()
     assert merged == 6 and list(store.parts) == [part.name] and part.jobs == tuple(jobs)
-    assert _runs(folder) == jobs
+    assert runs_of(folder) == jobs
 
 
-# ---------------------------------------------------------------------------
-# the index
-# ---------------------------------------------------------------------------
-
-
-def test_resume_reads_no_part_while_the_index_is_fresh(tiny, folder, monkeypatch):
+def test_resume_reads_no_part_while_the_index_is_fresh(store_tiny, folder, monkeypatch):
     split_parts(folder)
     opened = []
     real = P.pq.ParquetFile
     monkeypatch.setattr(P.pq, "ParquetFile", lambda path, *a, **k: opened.append(Path(path).name) or real(path, *a, **k))
     store = Store(folder)
-    scan = store.scan(_jobs(tiny))
+    scan = store.scan(jobs_of(store_tiny))
     assert len(scan.status) == 6 and scan.fresh and scan.read == 0 and opened == []
     # A part rewritten in place (other size or time) is read again; the others are still trusted.
     p = store.runs / next(iter(scan.parts))
     pq.write_table(pq.read_table(p), p)
     os.utime(p, ns=(1, 1))
-    scan = store.scan(_jobs(tiny))
+    scan = store.scan(jobs_of(store_tiny))
     assert scan.read == 1 and opened == [p.name, p.name] and len(scan.status) == 6 and not scan.fresh
 
 
@@ -367,132 +196,118 @@ DAMAGE = {
 
 
 @pytest.mark.parametrize("damage", list(DAMAGE))
-def test_the_index_agrees_with_the_parts_after_every_kind_of_damage(tiny, folder, damage):
+def test_the_index_agrees_with_the_parts_after_every_kind_of_damage(store_tiny, folder, damage):
     names = split_parts(folder)
     store = Store(folder)
     DAMAGE[damage](store, names)
-    scan = store.scan(_jobs(tiny))
+    scan = store.scan(jobs_of(store_tiny))
     store.repair(scan)
-    _index_agrees(folder)
+    index_agrees_of(folder)
     # And it is what the next scan trusts: nothing read, the same jobs stored.
-    again = Store(folder).scan(_jobs(tiny))
+    again = Store(folder).scan(jobs_of(store_tiny))
     assert again.fresh and again.read == 0 and again.status == scan.status
-    assert set(_runs(folder)) == set(scan.status)
+    assert set(runs_of(folder)) == set(scan.status)
 
 
-def test_an_index_that_does_not_read_is_rebuilt_from_the_parts(tiny, folder):
+def test_an_index_that_does_not_read_is_rebuilt_from_the_parts(store_tiny, folder):
     store = Store(folder)
     store.index_path.write_text("[1, 2]")
     assert store.read_index() is None
-    scan = store.scan(_jobs(tiny))
+    scan = store.scan(jobs_of(store_tiny))
     assert scan.read == 1 and len(scan.status) == 6 and not scan.fresh
     store.repair(scan)
     assert json.loads(store.index_path.read_text())["format"] == S.INDEX_FORMAT
-    _index_agrees(folder)
+    index_agrees_of(folder)
 
 
-# ---------------------------------------------------------------------------
-# compaction
-# ---------------------------------------------------------------------------
-
-
-def test_compaction_merges_the_small_parts_into_one_and_is_idempotent(tiny, folder, capsys):
-    before = _content(folder)
+def test_compaction_merges_the_small_parts_into_one_and_is_idempotent(store_tiny, folder, capsys):
+    before = content_of(folder)
     names = split_parts(folder)
     store = Store(folder)
-    store.scan(_jobs(tiny))
+    store.scan(jobs_of(store_tiny))
     merged, part = store.compact()
     assert merged == 6 and list(store.parts) == [part.name] and part.supersedes == tuple(sorted(names))
-    assert part.jobs == tuple(_jobs(tiny))  # job order
+    assert part.jobs == tuple(jobs_of(store_tiny))  # job order
     assert sorted(p.name for p in store.runs.iterdir()) == sorted(p.name for p in store.generations.iterdir()) == [part.name]
-    assert _content(folder) == before
-    _index_agrees(folder)
+    assert content_of(folder) == before
+    index_agrees_of(folder)
     assert store.compact() == (0, None)
     # The command: the same, under the lock, with a one-line account.
     assert S.compact_folder(folder) == f"{folder}: nothing to compact (1 part, 6 jobs)"
     split_parts(folder)
     assert S.compact_folder(folder) == f"{folder}: 6 parts merged into 1; 1 part hold 6 jobs"
-    assert _content(folder) == before
+    assert content_of(folder) == before
     # A big part is left as it is; only the small ones are merged.
-    store.scan(_jobs(tiny))
+    store.scan(jobs_of(store_tiny))
     assert store.compact(small=1) == (0, None)
     with pytest.raises(InputError, match="not a suite run folder"):
         S.compact_folder(folder / "runs")
 
 
-def test_a_compaction_stopped_at_any_step_leaves_the_same_tables(tiny, folder, monkeypatch):
+def _compaction_stopped(monkeypatch, folder, jobs, stop) -> None:
+    """Compact ``folder``, crashing at the first durable step for which ``stop(label)`` is true."""
+
+    def crash(label):
+        if stop(label):
+            raise _Crash
+
+    monkeypatch.setattr(P, "checkpoint", crash)
+    store = Store(folder)
+    store.scan(jobs)
+    with pytest.raises(_Crash):
+        store.compact()
+    monkeypatch.setattr(P, "checkpoint", None)
+
+
+def test_a_compaction_stopped_at_any_step_leaves_the_same_tables(store_tiny, folder, monkeypatch):
     """Kill points at every durable step of a compaction: wherever it stops, the readers see every job once,
     a scan finds the same stored jobs and no damage but the uncommitted part, and compacting again finishes it."""
-    before = _content(folder)
+    before = content_of(folder)
     names = split_parts(folder)
     pristine = folder.parent / "pristine"
     shutil.copytree(folder, pristine)
     steps: list[str] = []
     monkeypatch.setattr(P, "checkpoint", steps.append)
     store = Store(folder)
-    store.scan(_jobs(tiny))
+    store.scan(jobs_of(store_tiny))
     store.compact()
     monkeypatch.setattr(P, "checkpoint", None)
     assert len(steps) == 6 + 2 * len(names) + 1  # two atomic writes, each synced; the deletions; the index
     for k in range(1, len(steps) + 1):
         shutil.rmtree(folder)
         shutil.copytree(pristine, folder)
-        seen = []
-
-        def stop_at_k(label, seen=seen, k=k):
-            seen.append(label)
-            if len(seen) == k:
-                raise _Crash
-
-        monkeypatch.setattr(P, "checkpoint", stop_at_k)
-        store = Store(folder)
-        store.scan(_jobs(tiny))
-        with pytest.raises(_Crash):
-            store.compact()
-        monkeypatch.setattr(P, "checkpoint", None)
+        seen: list[str] = []
+        _compaction_stopped(monkeypatch, folder, jobs_of(store_tiny), lambda label: seen.append(label) or len(seen) == k)
         where = steps[k - 1]
-        assert _content(folder) == before, where
-        scan = Store(folder).scan(_jobs(tiny))
-        assert scan.status == {j: "ok" for j in _jobs(tiny)}, where
+        assert content_of(folder) == before, where
+        scan = Store(folder).scan(jobs_of(store_tiny))
+        assert scan.status == {j: "ok" for j in jobs_of(store_tiny)}, where
         # Steps 2-4: the merged generations part is there, its runs part (the commit) not yet.
         assert [d.reason for d in scan.damaged] == ["no runs part (a commit that did not finish)"] * (2 <= k <= 4), where
         # From step 5 on the merged part is committed: the parts it replaces are garbage until the last is deleted.
         assert bool(scan.superseded) == (5 <= k < len(steps) - 1), where
         assert len(scan.parts) == (len(names) if k < 5 else 1), where
         S.compact_folder(folder)
-        assert _content(folder) == before, steps[k - 1]
-        assert len(Store(folder).scan(_jobs(tiny)).parts) == 1, steps[k - 1]
+        assert content_of(folder) == before, steps[k - 1]
+        assert len(Store(folder).scan(jobs_of(store_tiny)).parts) == 1, steps[k - 1]
 
 
-def test_readers_skip_the_parts_a_committed_compaction_replaces(tiny, folder, monkeypatch):
-    before = _content(folder)
+def test_readers_skip_the_parts_a_committed_compaction_replaces(store_tiny, folder, monkeypatch):
+    before = content_of(folder)
     names = split_parts(folder)
 
-    def stop_before_the_deletions(label):
-        if label == "synced runs/":  # the merged part is committed, nothing deleted yet
-            raise _Crash
-
-    monkeypatch.setattr(P, "checkpoint", stop_before_the_deletions)
-    store = Store(folder)
-    store.scan(_jobs(tiny))
-    with pytest.raises(_Crash):
-        store.compact()
-    monkeypatch.setattr(P, "checkpoint", None)
-    assert len(list(store.runs.glob("*.parquet"))) == len(names) + 1
-    assert _content(folder) == before
-    scan = Store(folder).scan(_jobs(tiny))
+    # The merged part is committed, nothing deleted yet.
+    _compaction_stopped(monkeypatch, folder, jobs_of(store_tiny), lambda label: label == "synced runs/")
+    assert len(list((folder / "runs").glob("*.parquet"))) == len(names) + 1
+    assert content_of(folder) == before
+    scan = Store(folder).scan(jobs_of(store_tiny))
     assert scan.superseded == sorted(names) and scan.damaged == [] and len(scan.parts) == 1
     Store(folder).repair(scan)
     assert len(list((folder / "runs").glob("*.parquet"))) == 1
-    _index_agrees(folder)
+    index_agrees_of(folder)
 
 
-# ---------------------------------------------------------------------------
-# batches
-# ---------------------------------------------------------------------------
-
-
-def test_the_batch_writer_commits_when_old_long_or_big_enough(tiny, folder, monkeypatch):
+def test_the_batch_writer_commits_when_old_long_or_big_enough(store_tiny, folder, monkeypatch):
     store = Store(folder)
     store.scan()
     rows = S.read_runs_table(folder).to_pylist()
@@ -518,24 +333,6 @@ def test_the_batch_writer_commits_when_old_long_or_big_enough(tiny, folder, monk
     assert w.due()
 
 
-def test_arrays_and_lists_make_the_same_tables(tiny, folder):
-    rows = S.read_runs_table(folder).to_pylist()
-    as_arrays = [dict(r, points=np.array(r["points"]), tets=np.array(r["tets"], dtype=np.int64)) for r in rows]
-    as_arrays[0] = dict(as_arrays[0], points=[], tets=np.zeros((0, 4), dtype=np.int64))
-    lists = [dict(r) for r in rows]
-    lists[0] = dict(lists[0], points=[], tets=[])
-    slow = pa.Table.from_pylist(lists, RUNS_SCHEMA)
-    assert S.runs_table(as_arrays).equals(slow) and S.runs_table(lists).equals(slow)
-    ragged = [dict(lists[1], points=[[1.0, 2.0, 3.0], [4.0]])]
-    assert S.runs_table(ragged).column("points").to_pylist() == [[[1.0, 2.0, 3.0], [4.0]]]
-    assert S.runs_table([]).num_rows == 0
-
-
-# ---------------------------------------------------------------------------
-# the folder: lock, layout, clear, manifest
-# ---------------------------------------------------------------------------
-
-
 def test_the_lock_keeps_a_second_writer_out(folder):
     a, b = Store(folder), Store(folder)
     with a.lock():
@@ -554,7 +351,7 @@ def test_prepare_clear_and_the_manifest(folder, tmp_path):
     (store.runs / ".x.parquet.abc.tmp").write_bytes(b"half")
     (store.runs / "notes.txt").write_text("mine")
     (folder / "damaged").mkdir()
-    assert store.read_manifest()["suite"] == "tiny"
+    assert store.read_manifest()["suite"] == "store_tiny"
     store.clear()
     assert sorted(p.name for p in store.runs.iterdir()) == ["notes.txt"]
     assert list(store.generations.iterdir()) == [] and (folder / "damaged").is_dir()
@@ -576,23 +373,11 @@ def test_prepare_clear_and_the_manifest(folder, tmp_path):
     Store(tmp_path / "never").clear()  # nothing there: nothing to do
 
 
-def test_part_names_are_fresh_and_ordered_in_time():
-    names = [P.new_name() for _ in range(50)]
-    stamps = [n.split("-")[0] for n in names]
-    assert len(set(names)) == 50 and stamps == sorted(stamps)
-    assert all(n.endswith(".parquet") and not n.startswith(".") for n in names)
-
-
-# ---------------------------------------------------------------------------
-# the readers
-# ---------------------------------------------------------------------------
-
-
-def test_readers_give_job_order_then_island_then_generation(tiny, folder):
-    jobs = _jobs(tiny)
+def test_readers_give_job_order_then_island_then_generation(store_tiny, folder):
+    jobs = jobs_of(store_tiny)
     names = split_parts(folder, reverse=True)  # part names against the job order
     assert names == sorted(names, reverse=True)
-    assert _runs(folder) == jobs  # job order, not the part files' order
+    assert runs_of(folder) == jobs  # job order, not the part files' order
     store = Store(folder)
     g = store.generations / names[jobs.index(GA0)]
     t = pq.read_table(g)
@@ -615,11 +400,11 @@ def test_readers_of_chosen_columns(folder):
     assert list(df.columns) == ["job_index", "job_id", "best"] and str(df.best.dtype) == "Int32"
 
 
-def test_readers_without_generations_and_with_failed_rows(tiny, folder):
+def test_readers_without_generations_and_with_failed_rows(store_tiny, folder):
     store = Store(folder)
     (name,) = store.scan().parts
     store._delete(name)
-    job = load_suite(str(tiny[0])).jobs()[0]
+    job = load_suite(str(store_tiny[0])).jobs()[0]
     store.write_job(failed_row(job, "ValueError: no"), [])
     gens = S.read_generations_table(folder)
     assert gens.num_rows == 0 and gens.schema.equals(GENERATIONS_SCHEMA)
@@ -647,58 +432,11 @@ def test_readers_refuse_what_they_cannot_read(folder, tmp_path):
     assert len(S.read_runs(folder)) == 6
 
 
-def test_readers_of_a_folder_whose_generations_were_deleted(tiny, folder):
+def test_readers_of_a_folder_whose_generations_were_deleted(store_tiny, folder):
     shutil.rmtree(folder / "generations")
     gens = S.read_generations_table(folder)
     assert gens.num_rows == 0 and gens.schema.equals(GENERATIONS_SCHEMA)
-    assert len(_runs(folder)) == 6
-
-
-# ---------------------------------------------------------------------------
-# required columns, durability, error texts
-# ---------------------------------------------------------------------------
-
-RUNS_REQUIRED = ["suite", "job_index", "job_id", "instance_id", "kind", "n", "set", "method", "method_kind",
-                 "params", "seed", "method_seed"]
-
-
-@pytest.mark.parametrize("column", RUNS_REQUIRED)
-def test_a_runs_part_without_a_key_column_is_not_trusted(tiny, folder, column):
-    """Only columns added after the first release may be missing (they read as nulls); a part that lacks
-    one of the columns every runs row has is damaged, and its jobs are rerun."""
-    store = Store(folder)
-    (name,) = store.scan().parts
-    p = store.runs / name
-    pq.write_table(pq.read_table(p).drop_columns([column]), p)
-    scan = store.scan(_jobs(tiny))
-    assert scan.status == {}
-    assert [d.text() for d in scan.damaged] == [f"runs/{name}: wrong schema (lacks {column})"]
-
-
-@pytest.mark.parametrize("column", ["suite", "job_id", "instance_id", "n", "method", "island", "generation"])
-def test_a_generations_part_without_a_key_column_is_not_trusted(tiny, folder, column):
-    store = Store(folder)
-    (name,) = store.scan().parts
-    p = store.generations / name
-    pq.write_table(pq.read_table(p).drop_columns([column]), p)
-    scan = store.scan(_jobs(tiny))
-    assert scan.status == {}
-    assert [d.text() for d in scan.damaged] == [f"generations/{name}: wrong schema (lacks {column})"]
-
-
-def test_a_part_is_on_disk_before_it_gets_its_name(folder, monkeypatch):
-    """flush, then fsync, then rename: after a power cut a part under its final name is whole."""
-    target = Store(folder).runs / "x.parquet"
-    synced = []
-    real = P.os.fsync
-
-    def spy(fd):
-        synced.append(os.fstat(fd).st_size)
-        real(fd)
-
-    monkeypatch.setattr(P.os, "fsync", spy)
-    P.write_atomic(pa.table({"a": list(range(100))}), target)
-    assert synced == [target.stat().st_size] and synced[0] > 0
+    assert len(runs_of(folder)) == 6
 
 
 def test_a_write_that_cannot_open_its_temp_file_raises_that_error(folder, monkeypatch):
@@ -755,20 +493,9 @@ def test_the_error_lines_name_the_cause_only(folder, tmp_path):
     assert str(e.value) == f"cannot read {str(folder / 'manifest.json')!r}: Expecting property name enclosed in double quotes"
 
 
-def test_first_line_of_an_error():
-    assert P.first_line(ValueError("first\nsecond\n")) == "first"
-    assert P.first_line(ValueError("  \n")) == "ValueError"
-    assert P.first_line(KeyError()) == "KeyError"
-
-
-def test_a_damage_record_is_a_value():
-    d = Damage("runs", Path("runs/x.parquet"), (), "stray")
-    with pytest.raises(dataclasses.FrozenInstanceError):
-        d.reason = "fine"  # type: ignore[misc]
-
-
 def test_the_manifest_is_written_for_reading(folder):
     """One key per line in the order the runner gives them (suite first), a newline at the end."""
     store = Store(folder)
     store.write_manifest({"suite": "x", "jobs": 2, "a": [1]})
     assert store.manifest_path.read_text() == '{\n "suite": "x",\n "jobs": 2,\n "a": [\n  1\n ]\n}\n'
+

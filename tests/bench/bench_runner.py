@@ -1,6 +1,6 @@
 """The batch runner, old against new in one run: per-job overhead, Ray, files, resume and table times.
 
-    python tests/bench/bench_runner.py                       # old = main's code, 2000 jobs, 2 Ray workers
+    python tests/bench/bench_runner.py                       # old = the merge base with main, 2000 jobs, 2 Ray workers
     python tests/bench/bench_runner.py --huge 100000         # also the new code at 10^5 jobs
     python tests/bench/bench_runner.py --old-rev HEAD~5 --skip-ray
 
@@ -13,8 +13,8 @@ Suites (written to a scratch folder, like every result folder here):
 
 Every measurement is a fresh interpreter running one command of one code
 version: ``new`` is this checkout (the running interpreter), ``old`` a
-scratch ``git worktree`` of ``--old-rev`` with this build's compiled core
-copied in, imported by an interpreter that cannot see this checkout (so its
+scratch ``git worktree`` of ``--old-rev`` (default: where this branch left
+main) with this build's compiled core copied in, imported by an interpreter that cannot see this checkout (so its
 Ray workers run the old code too).  A run's *overhead per job* is its wall
 time minus the sum of its jobs' own ``seconds`` (which include building each
 point set), over the jobs; Ray's own start (``ray.init``) and stop
@@ -123,9 +123,12 @@ class Code:
         self.name, self.python, self.env = name, python, env
 
     def run(self, *args: str, timeout: float = 7200) -> subprocess.CompletedProcess:
-        done = subprocess.run([self.python, *args], capture_output=True, text=True, env=self.env, timeout=timeout)
+        # Not from the repository's folder: '' first on sys.path would import this checkout's mintet.
+        done = subprocess.run([self.python, *args], capture_output=True, text=True, env=self.env, timeout=timeout,
+                              cwd=tempfile.gettempdir())
         if done.returncode != 0:
-            raise SystemExit(f"{self.name}: {' '.join(args[:2])} failed:\n{done.stderr[-3000:]}")
+            what = "a script" if args[0] == "-c" else " ".join(args[:3])
+            raise SystemExit(f"{self.name}: {what} failed:\n{done.stderr[-3000:]}")
         return done
 
     def json(self, script: str, *args: str) -> dict:
@@ -190,7 +193,8 @@ def main(argv=None) -> int:
     ap.add_argument("--huge", type=int, default=0, help="also the small suite at this many jobs (new code; e.g. 100000)")
     ap.add_argument("--huge-old", action="store_true", help="run the old code at --huge jobs too (slow)")
     ap.add_argument("--workers", type=int, default=2, help="Ray workers [2]")
-    ap.add_argument("--old-rev", default="main", help="the old code: a git revision of this repository [main]")
+    ap.add_argument("--old-rev", default=None,
+                    help="the old code: a git revision of this repository [the merge base of HEAD and main]")
     ap.add_argument("--skip-ray", action="store_true", help="in-process runs only")
     ap.add_argument("--skip-old", action="store_true", help="the new code only")
     ap.add_argument("--out", type=Path, help="also write the report to this file")
@@ -207,7 +211,9 @@ def main(argv=None) -> int:
 
     try:
         if not args.skip_old:
-            codes.insert(0, _old_code(args.old_rev, scratch))
+            rev = args.old_rev or subprocess.run(["git", "-C", str(ROOT), "merge-base", "HEAD", "main"], check=True,
+                                                 capture_output=True, text=True).stdout.strip()[:12]
+            codes.insert(0, _old_code(rev, scratch))
         say(f"bench_runner: {os.cpu_count()} cores; load at start {_load()}; scratch {scratch}")
         names = [c.name for c in codes]
         suites = {"small": SMALL, "medium": MEDIUM}
