@@ -16,7 +16,8 @@ import click
 @click.option("--executor", type=click.Choice(["ray", "local"]), default="ray", show_default=True,
               help="ray: Ray tasks; local: one job after another in this process")
 @click.option("--address", default=None,
-              help="join a running Ray cluster (auto, HOST:PORT or ray://HOST:PORT) instead of starting one")
+              help="join a running Ray cluster (auto, HOST:PORT or ray://HOST:PORT) instead of starting one  "
+                   "[default: $RAY_ADDRESS if set]")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="jobs at once (Ray)  [default: the machine's or cluster's CPUs]")
 @click.option("--resume/--no-resume", default=True, show_default=True,

@@ -431,6 +431,10 @@ class BatchWriter:
         return part
 
 
+def _count(k: int, noun: str) -> str:
+    return f"{k} {noun}{'s' if k != 1 else ''}"
+
+
 def compact_folder(out_dir) -> str:
     """``mintet compact DIR``: merge the folder's small sound parts into one; a one-line account.
 
@@ -452,11 +456,13 @@ def compact_folder(out_dir) -> str:
         if not merged and not scan.fresh:
             store.write_index()
     jobs = sum(len(p.jobs) for p in store.parts.values())
-    text = (f"{out_dir}: {merged} parts merged into 1; {len(store.parts)} part{'s' if len(store.parts) != 1 else ''} "
-            f"hold {jobs} jobs" if merged else f"{out_dir}: nothing to compact ({before} part{'s' if before != 1 else ''}, "
-            f"{jobs} jobs)")
+    left = len(store.parts)
+    if merged:
+        text = f"{out_dir}: {merged} parts merged into 1; {_count(left, 'part')} now hold{'s' if left == 1 else ''} {jobs} jobs"
+    else:
+        text = f"{out_dir}: nothing to compact ({_count(before, 'part')}, {jobs} jobs)"
     if scan.damaged:
-        text += (f"; {len(scan.damaged)} damaged part{'s' if len(scan.damaged) != 1 else ''} left as found "
+        text += (f"; {_count(len(scan.damaged), 'damaged part')} left as found "
                  "(mintet run moves them aside and reruns their jobs)")
     return text
 

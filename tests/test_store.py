@@ -235,13 +235,18 @@ def test_compaction_merges_the_small_parts_into_one_and_is_idempotent(store_tiny
     # The command: the same, under the lock, with a one-line account.
     assert S.compact_folder(folder) == f"{folder}: nothing to compact (1 part, 6 jobs)"
     split_parts(folder)
-    assert S.compact_folder(folder) == f"{folder}: 6 parts merged into 1; 1 part hold 6 jobs"
+    assert S.compact_folder(folder) == f"{folder}: 6 parts merged into 1; 1 part now holds 6 jobs"
     assert content_of(folder) == before
     # A big part is left as it is; only the small ones are merged.
     store.scan(jobs_of(store_tiny))
     assert store.compact(small=1) == (0, None)
     with pytest.raises(InputError, match="not a suite run folder"):
         S.compact_folder(folder / "runs")
+    # Damaged parts are left for `mintet run` to deal with; the sound ones are merged.
+    names = split_parts(folder)
+    (folder / "runs" / names[0]).write_bytes(b"PAR1")
+    assert S.compact_folder(folder) == (f"{folder}: 5 parts merged into 1; 1 part now holds 5 jobs; 1 damaged part left "
+                                        "as found (mintet run moves them aside and reruns their jobs)")
 
 
 def _compaction_stopped(monkeypatch, folder, jobs, stop) -> None:

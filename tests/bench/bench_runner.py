@@ -3,6 +3,7 @@
     python tests/bench/bench_runner.py                       # old = the merge base with main, 2000 jobs, 2 Ray workers
     python tests/bench/bench_runner.py --huge 100000         # also the new code at 10^5 jobs
     python tests/bench/bench_runner.py --old-rev HEAD~5 --skip-ray
+    python tests/bench/bench_runner.py --ray-lock /tmp/mintet-ray.lock   # a shared machine: one Ray at a time
 
 Suites (written to a scratch folder, like every result folder here):
 
@@ -27,6 +28,8 @@ scratch folder unless ``--out FILE`` is given (the printed report, as text).
 from __future__ import annotations
 
 import argparse
+import contextlib
+import fcntl
 import json
 import os
 import shutil
@@ -165,8 +168,24 @@ def _files(folder: Path) -> int:
     return sum(1 for p in folder.rglob("*") if p.is_file())
 
 
-def _measure(code: Code, toml: Path, out: Path, executor: str, workers: int, resume_and_table: bool) -> dict:
-    r = code.json(RUN, str(toml), str(out), executor, str(workers), "fresh")
+@contextlib.contextmanager
+def _holding(lock: Path | None):
+    """``lock`` held (flock) for the block: a shared machine runs one Ray at a time."""
+    if lock is None:
+        yield
+        return
+    with open(lock, "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def _measure(code: Code, toml: Path, out: Path, executor: str, workers: int, resume_and_table: bool,
+             lock: Path | None = None) -> dict:
+    with _holding(lock if executor == "ray" else None):
+        r = code.json(RUN, str(toml), str(out), executor, str(workers), "fresh")
     r["overhead_ms"] = 1e3 * (r["wall"] - r["job_seconds"]) / max(r["ran"], 1)
     r["files"] = _files(out)
     if resume_and_table:
@@ -198,6 +217,7 @@ def main(argv=None) -> int:
     ap.add_argument("--skip-ray", action="store_true", help="in-process runs only")
     ap.add_argument("--skip-old", action="store_true", help="the new code only")
     ap.add_argument("--out", type=Path, help="also write the report to this file")
+    ap.add_argument("--ray-lock", type=Path, help="hold this file's flock around every Ray run (a shared machine)")
     args = ap.parse_args(argv)
 
     scratch = Path(tempfile.mkdtemp(prefix="bench-runner-"))
@@ -226,7 +246,8 @@ def main(argv=None) -> int:
                     out = scratch / f"{suite}-{code.name.split()[0]}-{executor}"
                     load = _load()
                     results[suite, code.name, executor] = r = _measure(code, toml, out, executor, args.workers,
-                                                                       suite == "small" and executor == "local")
+                                                                       suite == "small" and executor == "local",
+                                                                       args.ray_lock)
                     r["load"] = load
                     print(f"  ... {suite} {code.name} {executor}: {r['wall']:.1f} s (load {load})", flush=True)
         for suite in suites:
