@@ -30,6 +30,7 @@ import pytest
 from mintet.errors import InputError
 from mintet.islands import parts as P
 from mintet.islands import runner as R
+from mintet.islands import store as S
 from mintet.islands.jobs import failed_row
 from mintet.islands.runner import ATTEMPTS, RunInterrupted, Summary, run_suite
 from mintet.islands.store import Store, read_generations_table, read_manifest, read_runs_table
@@ -179,6 +180,28 @@ def test_ctrl_c_keeps_the_finished_jobs_and_a_rerun_finishes(tiny, tmp_path, mon
     monkeypatch.setattr(R, "execute_job", real)
     again = run_local(toml, out)
     assert (again.resumed, again.ran, again.interrupted) == (3, 3, False)
+    assert content(out) == content(ref)
+
+
+def test_resume_after_compaction_skips_exactly_the_stored_jobs(tiny, tmp_path, monkeypatch):
+    """A run interrupted after four jobs, committed a job at a time (four parts), then `mintet compact`:
+    the rerun finds exactly those four, in one part the index names, and runs the other two."""
+    toml, ref = tiny
+    out = tmp_path / "out"
+    real = R.execute_job
+    monkeypatch.setattr(R, "execute_job", lambda job: (_ for _ in ()).throw(KeyboardInterrupt) if job.job_id == JOBS[4]
+                        else real(job))
+    with pytest.raises(RunInterrupted):
+        run_local(toml, out, batch_seconds=0)
+    monkeypatch.setattr(R, "execute_job", real)
+    assert len(list((out / "runs").glob("*.parquet"))) == 4
+    assert S.compact_folder(out) == f"{out}: 4 parts merged into 1; 1 part now holds 4 jobs"
+    (part,) = Store(out).read_index().values()
+    assert part.jobs == tuple(JOBS[:4]) and part.failed == {JOBS[2]} and len(part.supersedes) == 4
+    ran = []
+    monkeypatch.setattr(R, "execute_job", lambda job: ran.append(job.job_id) or real(job))
+    again = run_local(toml, out)
+    assert (again.resumed, again.ran, ran) == (4, 2, JOBS[4:])
     assert content(out) == content(ref)
 
 
