@@ -21,7 +21,9 @@ time minus the sum of its jobs' own ``seconds`` (which include building each
 point set), over the jobs; Ray's own start (``ray.init``) and stop
 (``ray.shutdown``) are timed inside the same run.  *Resume* is a rerun with
 nothing left to do, *table* is ``mintet table DIR``: both as the whole command
-and as the call inside it (after imports).  Nothing is written outside the
+and as the call inside it (after imports).  *A private Ray* is
+``ray_session(workers=W)`` alone: its start, a first round of W tasks, its
+stop, in each code version (the median of ``--ray-starts``).  Nothing is written outside the
 scratch folder unless ``--out FILE`` is given (the printed report, as text).
 """
 
@@ -116,6 +118,24 @@ TABLE = textwrap.dedent("""
     t = time.perf_counter()
     text = render(table(load_runs(sys.argv[1])))
     print(json.dumps(dict(call=time.perf_counter() - t, imported=imported, lines=len(text.splitlines()))))
+""")
+
+
+# Ray's own start and stop as a command pays them: ray_session(workers=W), a first round of W tasks, the stop.
+RAY_START = textwrap.dedent("""
+    import json, sys, time
+    from mintet.islands.executors import ray_session
+    w = int(sys.argv[1])
+    t = time.perf_counter()
+    with ray_session(workers=w) as ray:
+        start = time.perf_counter() - t
+        f = ray.remote(lambda: 1)
+        t = time.perf_counter()
+        ray.get([f.remote() for _ in range(w)])
+        first = time.perf_counter() - t
+        t = time.perf_counter()
+    stop = time.perf_counter() - t
+    print(json.dumps(dict(start=start, first=first, stop=stop)))
 """)
 
 
@@ -217,6 +237,7 @@ def main(argv=None) -> int:
     ap.add_argument("--skip-ray", action="store_true", help="in-process runs only")
     ap.add_argument("--skip-old", action="store_true", help="the new code only")
     ap.add_argument("--out", type=Path, help="also write the report to this file")
+    ap.add_argument("--ray-starts", type=int, default=3, help="private Ray starts timed per code version [3]")
     ap.add_argument("--ray-lock", type=Path, help="hold this file's flock around every Ray run (a shared machine)")
     args = ap.parse_args(argv)
 
@@ -274,6 +295,20 @@ def main(argv=None) -> int:
                 say(_row("mintet table: the call (s)", [c["table_call"] for c in loc], ".3f"))
                 say(_row("mintet table: the command (s)", [c["table_command"] for c in loc], ".2f"))
                 say(_row("  of it importing pandas, tables (s)", [c["table_imports"] for c in loc], ".2f"))
+        if not args.skip_ray and args.ray_starts:
+            starts = {}
+            for code in codes:
+                runs = []
+                for _ in range(args.ray_starts):
+                    with _holding(args.ray_lock):
+                        runs.append(code.json(RAY_START, str(args.workers)) | {"load": os.getloadavg()[0]})
+                starts[code.name] = runs
+            say()
+            say(f"a private Ray of {args.workers} workers (ray_session), median of {args.ray_starts} starts")
+            say(_row("", names, "s"))
+            for label, key in (("start (s)", "start"), ("first round of tasks (s)", "first"), ("stop (s)", "stop"),
+                               ("load average (1 min) at the start", "load")):
+                say(_row(label, [sorted(r[key] for r in starts[n])[len(starts[n]) // 2] for n in names], ".2f"))
         if args.huge:
             toml = scratch / "huge.toml"
             toml.write_text(SMALL.replace('name = "small"', 'name = "huge"').format(sets=args.huge // 2))
