@@ -495,9 +495,13 @@ def test_ray_job_submit_runs_a_suite_on_the_cluster(reference, ray_head, tmp_pat
 
 
 def test_a_folder_of_convex_pieces_runs_as_a_suite_and_resumes(tmp_path):
-    """20 convex pieces written by the test (OFF and CSV), one that is not in convex position and one that does
+    """20 convex pieces written by the test (binary STL by meshio, each triangle's corners repeated; OFF; CSV), one
+    that is not in convex position and one that does
     not read: the good ones are tetrahedralized and verified, the two bad ones are failed jobs with their reasons;
     a rerun has nothing to do; a piece that changes afterwards is refused; the table shows the files."""
+    import meshio
+    from scipy.spatial import ConvexHull
+
     from mintet.points import generate, write_points
     from mintet.solids import solid
 
@@ -506,7 +510,11 @@ def test_a_folder_of_convex_pieces_runs_as_a_suite_and_resumes(tmp_path):
     shapes = [generate("sphere", n, seed) for seed, n in enumerate(range(6, 22))]
     shapes += [solid(k) for k in ("cube", "octahedron", "cuboctahedron", "icosahedron")]
     for i, shape in enumerate(shapes):
-        write_points(pieces / f"piece{i:02d}.{'off' if i % 2 else 'csv'}", shape)
+        if i % 3:
+            write_points(pieces / f"piece{i:02d}.{'off' if i % 3 == 1 else 'csv'}", shape)
+        else:
+            hull = ConvexHull(shape).simplices
+            meshio.write(pieces / f"piece{i:02d}.stl", meshio.Mesh(shape, [("triangle", hull)]), binary=True)
     hollow = np.vstack([generate("sphere", 12, 99), [[0.0, 0.0, 0.0]]])  # a point inside: not convex position
     write_points(pieces / "zz-inside.csv", hollow, check=False)
     (pieces / "zz-garbled.off").write_text("OFF\n3 0 0\n1 2\n")
@@ -529,8 +537,8 @@ def test_a_folder_of_convex_pieces_runs_as_a_suite_and_resumes(tmp_path):
     s = run_local(str(toml), out)
     assert (s.total, s.ran, s.failed) == (44, 44, 4)
     runs = read_runs(out).set_index("job_id")
-    assert set(runs.kind) == {"file"} and runs.loc["pieces/piece00.csv/pulling", "n"] == 6
-    assert "pieces/piece19.off/ls" in runs.index and runs.loc["pieces/piece17.off/pulling", "n"] == 6  # octahedron
+    assert set(runs.kind) == {"file"} and runs.loc["pieces/piece00.stl/pulling", "n"] == 6
+    assert "pieces/piece19.off/ls" in runs.index and runs.loc["pieces/piece17.csv/pulling", "n"] == 6  # octahedron
     for job in ("pieces/zz-inside.csv/pulling", "pieces/zz-inside.csv/ls"):
         assert runs.loc[job, "status"] == "failed" and "convex position" in runs.loc[job, "error"]
     assert runs.loc["pieces/zz-garbled.off/ls", "error"].startswith("InputError: ")
@@ -538,15 +546,19 @@ def test_a_folder_of_convex_pieces_runs_as_a_suite_and_resumes(tmp_path):
     ok = runs[runs.status == "ok"]
     for r in ok.itertuples():
         assert verify(prepare(np.stack(r.points)), np.stack(r.tets)), r.Index
-    np.testing.assert_array_equal(np.stack(runs.loc["pieces/piece03.off/ls", "points"]), shapes[3])
+    np.testing.assert_array_equal(np.stack(runs.loc["pieces/piece04.off/ls", "points"]), shapes[4])
+    # A binary STL's corners, each stored once per triangle (in float32), are its points once each, as stored.
+    stl = np.stack(runs.loc["pieces/piece03.stl/ls", "points"])
+    np.testing.assert_array_equal(np.unique(stl, axis=0), np.unique(shapes[3].astype(np.float32), axis=0))
+    assert len(stl) == len(shapes[3])
     # Resume: nothing to do.
     again = run_local(str(toml), out)
     assert (again.resumed, again.ran) == (44, 0)
     # The table: the pieces by size, and all of them.
     assert run_main(["table", str(out)]) == 0
     # A piece that changed since: its stored results are of another polyhedron.
-    write_points(pieces / "piece00.csv", generate("sphere", 7, 123))
-    with pytest.raises(InputError, match="holds results of pieces/piece00.csv as it was before it changed"):
+    write_points(pieces / "piece01.off", generate("sphere", 8, 123))
+    with pytest.raises(InputError, match="holds results of pieces/piece01.off as it was before it changed"):
         run_local(str(toml), out)
 
 
