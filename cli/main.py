@@ -277,8 +277,9 @@ def solve(points, method, seconds, islands, workers, prove, init, mutation, popu
                                     **inp.mapping(), **cert), compact=bool(cert))
 
 
-from mintet.cli.run import run as _run  # noqa: E402
+from mintet.cli.run import compact as _compact, run as _run  # noqa: E402
 cli.add_command(_run)
+cli.add_command(_compact)
 
 from mintet.cli.analysis import table as _table, plot as _plot, show as _show  # noqa: E402
 for _c in (_table, _plot, _show): cli.add_command(_c)

@@ -13,7 +13,7 @@ mutated line) and the kill rate per module.
 
 Python modules: the reference engine (mintet/tetra.py's verify, flips,
 crossover), the certificate check (mintet/certificate.py, the certificate
-pricing of mintet/exact/pricing.py) and the batch runner (islands/*.py, six entries
+pricing of mintet/exact/pricing.py) and the batch runner (islands/*.py, seven entries
 below).  Each mutant changes one AST node of the module -- a
 comparison operator, and/or, a dropped ``not``, an ``if`` test forced to True
 or False, an integer constant +-1, an arithmetic operator, a dropped call
@@ -115,13 +115,15 @@ MODULES = {
         path="islands/methods.py",
         targets=None,
         quick=["tests/test_jobs.py", "tests/test_suite.py"],
-        tests=["tests/test_jobs.py", "tests/test_suite.py", "tests/test_runner.py", "-m", "not ray", "-k", "not interrupted"],
+        tests=["tests/test_jobs.py", "tests/test_suite.py", "tests/test_resume.py", "tests/test_runner.py", "-m",
+               "not ray", "-k", "not interrupted"],
     ),
     "jobs": dict(
         path="islands/jobs.py",
         targets=None,
         quick=["tests/test_jobs.py"],
-        tests=["tests/test_jobs.py", "tests/test_runner.py", "tests/test_store.py", "-m", "not ray", "-k", "not interrupted"],
+        tests=["tests/test_jobs.py", "tests/test_resume.py", "tests/test_runner.py", "tests/test_store.py", "-m",
+               "not ray", "-k", "not interrupted"],
     ),
     "executors": dict(
         # Not ray_session / _init / _check_reachable: they need a Ray cluster per mutant
@@ -130,27 +132,35 @@ MODULES = {
         path="islands/executors.py",
         targets=("one_line", "ATTEMPTS", "SYSTEM_FAILURES", "ray_pool", "run_local", "system_failure", "run_ray"),
         quick=["tests/test_executors.py", "-m", "not ray"],
-        tests=["tests/test_executors.py", "tests/test_runner.py", "-m", "not ray", "-k", "not interrupted"],
+        tests=["tests/test_executors.py", "tests/test_resume.py", "tests/test_runner.py", "-m", "not ray", "-k",
+               "not interrupted"],
     ),
     "progress": dict(
         path="islands/progress.py",
         targets=None,
         quick=["tests/test_progress.py"],
-        tests=["tests/test_progress.py", "tests/test_runner.py", "-m", "not ray", "-k", "not interrupted"],
+        tests=["tests/test_progress.py", "tests/test_resume.py", "-m", "not ray"],
     ),
     "runner": dict(
         path="islands/runner.py",
         targets=None,
-        quick=["tests/test_runner.py", "-m", "not ray", "-k", "not interrupted and not reverifies and not damaged"],
+        quick=["tests/test_resume.py", "-m", "not ray"],
         # (test_runner's interrupted-run test runs `mintet run` in a subprocess: the real module, not the mutant.)
-        tests=["tests/test_runner.py", "-m", "not ray", "-k", "not interrupted"],
+        tests=["tests/test_resume.py", "tests/test_runner.py", "-m", "not ray", "-k", "not interrupted"],
     ),
     "store": dict(
         path="islands/store.py",
         targets=None,
-        quick=["tests/test_store.py", "tests/test_runner.py", "-m", "not ray", "-k", "not interrupted and not reverifies"],
-        tests=["tests/test_store.py", "tests/test_runner.py", "tests/test_tables.py", "-m", "not ray", "-k",
-               "not interrupted"],
+        quick=["tests/test_store.py"],
+        tests=["tests/test_store.py", "tests/test_parts.py", "tests/test_resume.py", "tests/test_runner.py",
+               "tests/test_tables.py", "-m", "not ray", "-k", "not interrupted"],
+    ),
+    "parts": dict(
+        path="islands/parts.py",
+        targets=None,
+        quick=["tests/test_parts.py", "tests/test_store.py"],
+        tests=["tests/test_parts.py", "tests/test_store.py", "tests/test_resume.py", "tests/test_runner.py",
+               "tests/test_tables.py", "-m", "not ray", "-k", "not interrupted"],
     ),
 }
 
