@@ -58,13 +58,14 @@ def gen(kind: str, n: int | None, seed: int, perturb: float | None, out: str) ->
 def baseline(points: str, method: str, seed: int, out: str | None) -> None:
     """Tetrahedralize POINTS by one classical method and report its size."""
     from mintet.initializers import baseline as run_baseline
+    from mintet.reference.verify import verify as certify
     from mintet.results import result_dict, write_json
 
     problem = _load(points)
     t0 = time.perf_counter()
     T = run_baseline(problem, method, seed)
     dt = time.perf_counter() - t0
-    verdict = T.verify()
+    verdict = certify(problem, T.tet_array())
     if not verdict:  # never report an unverified tetrahedralization
         raise InputError(f"{method} produced an invalid tetrahedralization: {verdict.reason}")
     note = "  (on cospherical points Delaunay's count is a round-off artefact)" if method == "delaunay" else ""
@@ -86,7 +87,7 @@ def verify(points: str, result: str) -> None:
     """
     from mintet.certificate import check
     from mintet.results import read_result_file
-    from mintet.tetra import edge_count, verify as certify
+    from mintet.reference.verify import edge_count, verify as certify
 
     problem = _load(points)
     tets, data = read_result_file(result, problem)
@@ -110,6 +111,10 @@ def verify(points: str, result: str) -> None:
                        f"{float(c.bound):.6f}); gap {t - c.lower_bound} to this result, not proven optimal")
     elif e == 0:
         click.echo(f"optimal: no internal edge, so t = n - 3 = {t}, the least possible")
+
+
+# The GA options' defaults are GAConfig's (read from the compiled GAParams), not restated here.
+_GA_DEFAULT = "mintet.ga.GAConfig's"
 
 
 class _Progress:
@@ -146,13 +151,13 @@ class _Progress:
               help="check optimality with the exact solver (auto: n <= 40)")
 @click.option("--init", type=click.Choice(["rp", "op", "pulling", "islands"]), default="rp", show_default=True,
               help="ga / local-search: the initializer (islands: the same as --method islands)")
-@click.option("--mutation", type=click.Choice(["random", "ranking"]), default="random", show_default=True)
+@click.option("--mutation", type=click.Choice(["random", "ranking"]), show_default=_GA_DEFAULT)
 @click.option("--population", type=click.IntRange(min=1), help="ga: population size [40 if n <= 15, else 50]")
 @click.option("--generations", type=click.IntRange(min=0), help="ga: generation budget [20 n]")
-@click.option("--crossover-rate", type=click.FloatRange(0, 1), default=0.05, show_default=True)
-@click.option("--elitism", type=click.IntRange(min=0), default=1, show_default=True)
-@click.option("--mutation-rate", type=click.FloatRange(0, 1), default=0.7, show_default=True)
-@click.option("--flip-rate", type=click.FloatRange(0, 1), default=0.5, show_default=True, help="P(3-2 flip) per mutation")
+@click.option("--crossover-rate", type=click.FloatRange(0, 1), show_default=_GA_DEFAULT)
+@click.option("--elitism", type=click.IntRange(min=0), show_default=_GA_DEFAULT)
+@click.option("--mutation-rate", type=click.FloatRange(0, 1), show_default=_GA_DEFAULT)
+@click.option("--flip-rate", type=click.FloatRange(0, 1), show_default=_GA_DEFAULT, help="P(3-2 flip) per mutation")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False), help="result JSON")
 def solve(points, method, seconds, islands, workers, prove, init, mutation, population, generations, crossover_rate,
@@ -165,8 +170,9 @@ def solve(points, method, seconds, islands, workers, prove, init, mutation, popu
     if init == "islands":
         method, init = "islands", "rp"
     problem = _load(points)
-    ga = GAConfig(generations=generations, population=population, crossover_rate=crossover_rate, elitism=elitism,
-                  mutation_rate=mutation_rate, flip_rate=flip_rate, mutation=mutation, init=init)
+    given = dict(generations=generations, population=population, crossover_rate=crossover_rate, elitism=elitism,
+                 mutation_rate=mutation_rate, flip_rate=flip_rate, mutation=mutation)
+    ga = GAConfig(init=init, **{k: v for k, v in given.items() if v is not None})
     ga.resolved(problem.n)  # validates before anything runs
     n = problem.n
 

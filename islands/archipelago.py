@@ -2,22 +2,22 @@
 
 An epoch: every island evolves ``interval`` generations (in parallel under
 Ray), then each island's ``migrants`` best are collected in island order and
-delivered along the topology: destinations in island order, each receiving the
-migrants of its sources in source order, accepted by fair replacement (a
-migrant only replaces the worst non-elite chromosome, and only if strictly
-better).  Migrants accepted at a boundary show as ``migrants_in`` in the
+delivered along the topology (:mod:`.topology`, drawn for each epoch):
+destinations in island order, each receiving the migrants of its sources in
+source order, admitted by the replacement policy (:mod:`.migration`; fair
+replacement by default: a migrant only replaces the worst non-elite
+chromosome, and only if strictly better).  Migrants accepted at a boundary show as ``migrants_in`` in the
 receiver's first row of the next epoch.  The run ends when the per-island
 budget is spent or, at the end of an epoch, when any island has reached the
 target; an island that reaches it stops at once, the others finish the epoch.
 
 Island i draws from child i of the run's SeedSequence (``spawn_key + (i,)``),
-and every exchange is plain data in a fixed order, so both executors give the
-same result, timings aside.
+the topology from child k, and every exchange is plain data in a fixed order,
+so both executors give the same result, timings aside.
 
-Default interval, 10: at n = 30 a generation of a 17-chromosome island takes
-1-4 ms and an epoch costs one Ray round trip (immigrate, evolve and emigrate
-are one call, 1-3 ms measured on 2 busy cores): 10 generations put 10-40 ms
-of work against it at n = 30, and far more for larger n, while giving 2n
+Default interval, 10: an epoch costs one Ray round trip (immigrate, evolve
+and emigrate are one call), so 10 generations put several times that round
+trip of work against it at n = 30, and far more for larger n, while giving 2n
 exchanges in the paper's 20n-generation budget: frequent enough for a good
 pulling chromosome to reach every island of a 3-ring within two epochs, rare
 enough (m migrants per epoch, never over an elite) that the islands keep some
@@ -32,15 +32,17 @@ from typing import Callable
 
 import numpy as np
 
-from mintet.engine import resolve_engine
+from mintet import _core
+from mintet.chromosome import chromosome
 from mintet.errors import InputError
 from mintet.ga import GAConfig
 from mintet.memetic import MemeticConfig
 from mintet.problem import prepare
-from mintet.tetra import Tetrahedralization, verify
+from mintet.reference.verify import verify
 
 from .island import Island, remote_island
-from .topology import random_edges, sources, topology_edges
+from .migration import FairReplace, SelectBest
+from .topology import Topology, sources, topology
 
 __all__ = [
     "IslandSpec",
@@ -61,7 +63,7 @@ class IslandSpec:
     """One island: its initializer, its mutation, and optionally its own population size."""
 
     init: str
-    mutation: str = "random"
+    mutation: str = GAConfig.mutation
     population: int | None = None
 
 
@@ -82,20 +84,22 @@ class ArchipelagoConfig:
     """
 
     islands: tuple[IslandSpec, ...] = (IslandSpec("rp"), IslandSpec("op"), IslandSpec("pulling"))
-    topology: str | tuple = "ring"  # "ring" | "complete" | "random" | "none" | explicit (src, dst) edges
+    topology: str | tuple | Topology = "ring"  # a name of topology.TOPOLOGIES, (src, dst) edges, or a Topology
     interval: int = 10  # generations per epoch (see the module docstring)
-    migrants: int = 1  # emigrants per island per epoch
-    generations: int | None = None  # per-island budget; None -> 20 n (ga) or the memetic default
-    population: int | None = None  # ga: total, split over the islands; None -> 40 if n <= 15 else 50
+    migrants: int = 1  # emigrants per island per epoch (the default selection: SelectBest(migrants))
+    generations: int | None = None  # per-island budget; None -> the GA's (GAConfig.sized) or the memetic default
+    population: int | None = None  # ga: total, split over the islands; None -> one GA run's
     ga: GAConfig = GAConfig()
     target: int | None = 0  # stop once any island's best has at most this many internal edges
     algorithm: str = "ga"
     memetic: MemeticConfig = MemeticConfig()
+    selection: SelectBest | None = None  # None: SelectBest(migrants)
+    replacement: FairReplace | None = None  # None: FairReplace protecting the GA's elite / the memetic best
 
     def __post_init__(self):
         # Lists become tuples so the config stays hashable and comparable.
         object.__setattr__(self, "islands", tuple(self.islands))
-        if not isinstance(self.topology, str):
+        if not isinstance(self.topology, (str, Topology)):
             object.__setattr__(self, "topology", tuple(tuple(e) for e in self.topology))
         if not self.islands:
             raise InputError("an archipelago needs at least one island")
@@ -108,14 +112,14 @@ class ArchipelagoConfig:
             raise InputError(f"migrants must be >= 0, got {self.migrants}")
         if self.algorithm not in ALGORITHMS:
             raise InputError(f"unknown island algorithm {self.algorithm!r}; choose from: {', '.join(ALGORITHMS)}")
-        topology_edges(self.topology, len(self.islands))  # validates
+        topology(self.topology, len(self.islands))  # validates
 
 
 @dataclass
 class ArchipelagoResult:
     """The best tetrahedralization over all islands and how the run got there."""
 
-    best: Tetrahedralization
+    best: _core.Tetra
     internal_edges: int
     tetrahedra: int
     best_generation: int  # first generation (of the best island) at which the best was held
@@ -159,9 +163,9 @@ def island_configs(config: ArchipelagoConfig, n: int) -> tuple[list, list[int]]:
             offsets.append(used.get(spec.init, 0))
             used[spec.init] = used.get(spec.init, 0) + c.population
         return configs, offsets
-    total = config.population if config.population is not None else (40 if n <= 15 else 50)
+    sizes = replace(config.ga, population=config.population, generations=config.generations).sized(n)
+    total, generations = sizes.population, sizes.generations
     base, extra = divmod(total, k)
-    generations = 20 * n if config.generations is None else config.generations
     configs, offsets, used = [], [], {}
     for i, spec in enumerate(config.islands):
         size = spec.population if spec.population is not None else base + (i < extra)
@@ -184,9 +188,10 @@ def island_configs(config: ArchipelagoConfig, n: int) -> tuple[list, list[int]]:
 class _Local:
     """The islands as objects in this process."""
 
-    def __init__(self, points, configs, seeds, offsets, engine):
+    def __init__(self, points, configs, seeds, offsets, policies):
         self.islands = [
-            Island(points, c, s, index=i, offset=o, engine=engine) for i, (c, s, o) in enumerate(zip(configs, seeds, offsets))
+            Island(points, c, s, index=i, offset=o, **policies[i])
+            for i, (c, s, o) in enumerate(zip(configs, seeds, offsets))
         ]
 
     def call(self, method: str, args: list[tuple]) -> list:
@@ -199,7 +204,7 @@ class _Local:
 class _Ray:
     """The islands as one Ray actor each; a call runs on all of them in parallel."""
 
-    def __init__(self, points, configs, seeds, offsets, engine, workers=None):
+    def __init__(self, points, configs, seeds, offsets, policies, workers=None):
         import ray
 
         self.ray = ray
@@ -212,7 +217,8 @@ class _Ray:
             cls = remote_island()
             ref = ray.put(points)
             self.actors = [
-                cls.remote(ref, c, s, index=i, offset=o, engine=engine) for i, (c, s, o) in enumerate(zip(configs, seeds, offsets))
+                cls.remote(ref, c, s, index=i, offset=o, **policies[i])
+                for i, (c, s, o) in enumerate(zip(configs, seeds, offsets))
             ]
         except BaseException:
             self.close()
@@ -229,13 +235,22 @@ class _Ray:
             self.ray.shutdown()
 
 
+def _policies(config: ArchipelagoConfig, configs: list) -> list[dict]:
+    """Each island's selection and replacement policies (the defaults follow its algorithm's elite)."""
+    selection = config.selection or SelectBest(config.migrants)
+    return [
+        dict(selection=selection,
+             replacement=config.replacement or FairReplace(1 if isinstance(c, MemeticConfig) else c.elitism))
+        for c in configs
+    ]
+
+
 def run_archipelago(
     points,
     config: ArchipelagoConfig = ArchipelagoConfig(),
     seed: int | np.random.SeedSequence = 0,
     executor: str = "local",
     on_generation: Callable[[dict], None] | None = None,
-    engine: str | None = None,
     deadline: float | None = None,
     workers: int | None = None,
 ) -> ArchipelagoResult:
@@ -245,24 +260,21 @@ def run_archipelago(
     running Ray, or starts and afterwards stops a local one with 2 CPUs).
     ``on_generation`` gets every row of ``history``, in its order: generation 0
     of each island, then per epoch island by island.  Everything but timings
-    is the same under both executors for the same seed.  ``engine`` (see
-    :mod:`mintet.engine`) is resolved here and passed to every island.
+    is the same under both executors for the same seed.
     ``deadline`` (a time.monotonic() value) ends the run at the first epoch
     boundary after it: an anytime budget, so the result then depends on speed.
     ``workers``: the CPUs of the local Ray started for executor "ray" (default 2).
     """
     if executor not in EXECUTORS:
         raise InputError(f"unknown executor {executor!r}; choose from: {', '.join(EXECUTORS)}")
-    engine = resolve_engine(engine)
     t0 = time.perf_counter()
     problem = prepare(points)
     n, k = problem.n, len(config.islands)
     configs, offsets = island_configs(config, n)
     generations = configs[0].generations
-    random_topology = config.topology == "random"
-    inbound = None if random_topology else sources(topology_edges(config.topology, k), k)
+    links = topology(config.topology, k)
     seeds = [island_seed(seed, i) for i in range(k)]
-    # The random topology's draws come from child k of the run's seed (islands use 0..k-1).
+    # The topology's draws (a random one's) come from child k of the run's seed (islands use 0..k-1).
     topology_rng = np.random.default_rng(island_seed(seed, k))
     target = config.target
     history: list[dict] = []
@@ -281,26 +293,27 @@ def run_archipelago(
         # Islands stop themselves at the target; a row shows when any did.
         return target is not None and any(b <= target for b in best_seen)
 
+    policies = _policies(config, configs)
     if executor == "ray":
-        pool = _Ray(problem.points, configs, seeds, offsets, engine, workers)
+        pool = _Ray(problem.points, configs, seeds, offsets, policies, workers)
     else:
-        pool = _Local(problem.points, configs, seeds, offsets, engine)
+        pool = _Local(problem.points, configs, seeds, offsets, policies)
     try:
         record(pool.call("initial", [()] * k))
-        gen = 0
+        gen = epoch = 0
         out: list[list] = [[] for _ in range(k)]  # each island's emigrants from the last epoch
         while gen < generations and not reached():
             if deadline is not None and time.monotonic() >= deadline:
                 break
             step = min(config.interval, generations - gen)
-            if random_topology:
-                inbound = sources(random_edges(topology_rng, k), k)
+            inbound = sources(links.edges(epoch, topology_rng), k)
             incoming = [[t for s in inbound[i] for t in out[s]] for i in range(k)]
-            results = pool.call("epoch", [(incoming[i], step, config.migrants) for i in range(k)])
+            results = pool.call("epoch", [(incoming[i], step) for i in range(k)])
             for rows, _ in results:
                 record(rows)
             out = [emigrants for _, emigrants in results]
             gen += step
+            epoch += 1
             if not any(rows for rows, _ in results):
                 break  # every island has stopped (target, budget or convergence)
         reports = pool.call("report", [()] * k)
@@ -312,7 +325,7 @@ def run_archipelago(
         if not v:
             raise AssertionError(f"island {r['island']} returned an invalid tetrahedralization: {v.reason}")
     top = min(reports, key=lambda r: (r["best"], r["best_generation"], r["island"]))
-    best = Tetrahedralization(problem, top["tets"])
+    best = chromosome(problem, top["tets"])
     return ArchipelagoResult(
         best=best,
         internal_edges=best.internal_edges,

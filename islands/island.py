@@ -1,12 +1,13 @@
-"""One island: a GA population that evolves k generations, hands out elites, takes migrants.
+"""One island: an algorithm and its population, evolved k generations at a time, trading migrants.
 
-:class:`Island` is plain Python; :func:`remote_island` wraps it as a Ray actor
-class.  Everything that crosses an island boundary is plain data (points, a
-GAConfig, a seed, stat dicts, tet lists), so the same object behaves
-identically in-process and as an actor.  Migrants always travel as tet lists
-and are rebuilt on arrival, also in-process: a rebuilt chromosome has its
-candidate sets in canonical order, a copy keeps its history's order, and the
-two would draw different flips from the same random numbers.
+:class:`Island` is plain Python around compiled objects; :func:`remote_island`
+wraps it as a Ray actor class.  Everything that crosses an island boundary is
+plain data (points, a config, a seed, policies, stat dicts, tet lists), so the
+same object behaves identically in-process and as an actor.  Migrants always
+travel as tet lists and are rebuilt on arrival, also in-process: a rebuilt
+chromosome has its candidate sets in canonical order, a copy keeps its
+history's order, and the two would draw different flips from the same random
+numbers.
 """
 
 from __future__ import annotations
@@ -16,11 +17,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mintet.engine import chromosome, resolve_engine
-from mintet.ga import GAConfig, initial_population, make_population
-from mintet.memetic import MemeticConfig, MemeticPopulation
+from mintet import _core
+from mintet.chromosome import chromosome, core_rng
+from mintet.ga import GAConfig
+from mintet.initializers import initial_population
+from mintet.memetic import MemeticConfig, memetic_population
 from mintet.problem import prepare
 from mintet.rngs import Stream
+
+from .migration import FairReplace, SelectBest
 
 if TYPE_CHECKING:  # Ray is imported only when an actor class is asked for
     from ray.actor import ActorClass
@@ -51,30 +56,34 @@ class Island:
     """A population of one algorithm on one point set, driven from outside.
 
     ``config`` is a GAConfig (the paper's GA) or a MemeticConfig (the memetic
-    algorithm); it is resolved for n points (init, mutation, population, generations
-    and target are all taken from it); ``seed`` (int or SeedSequence) is the
-    island's whole randomness; ``offset`` starts the op/pulling cycle elsewhere
-    so that two islands with the same initializer do not start identical;
-    ``engine`` (see :mod:`mintet.engine`) is resolved by the caller, so that
-    actors do not depend on their own environment.
+    algorithm); it is resolved for n points (init, mutation, population,
+    generations and target are all taken from it); ``seed`` (int or
+    SeedSequence) is the island's whole randomness; ``offset`` starts the
+    op/pulling cycle elsewhere so that two islands with the same initializer do
+    not start identical.  ``selection`` picks the emigrants (default: the best
+    one); ``replacement`` admits migrants (default: fair replacement that
+    protects the GA's elite, or the memetic population's best).
     """
 
     def __init__(self, points, config: GAConfig | MemeticConfig, seed, *, index: int = 0, offset: int = 0,
-                 engine: str | None = None):
+                 selection: SelectBest | None = None, replacement: FairReplace | None = None):
         t0 = time.perf_counter()
         self.index = index
-        self.engine = resolve_engine(engine)
         self.problem = prepare(points)
-        self.config = config.resolved(self.problem.n)
+        self.config = cfg = config.resolved(self.problem.n)
         stream = Stream(np.random.default_rng(seed))
-        members = initial_population(self.problem, self.config.init, self.config.population, stream, offset, self.engine)
-        if isinstance(self.config, MemeticConfig):
-            self.population = MemeticPopulation(self.problem, self.config, stream, members, engine=self.engine)
+        if isinstance(cfg, MemeticConfig):
+            self.algorithm, self.population = memetic_population(self.problem, cfg, stream, offset=offset)
+            protect = 1
         else:
-            self.population = make_population(self.problem, self.config, stream, members, engine=self.engine)
+            members = initial_population(self.problem, cfg.init, cfg.population, stream, offset)
+            self.population = _core.Population(members, core_rng(stream.rng))
+            self.algorithm = _core.GA(cfg.params())
+            protect = cfg.elitism
+        self.selection = selection or SelectBest()
+        self.replacement = replacement or FairReplace(protect)
         self._arrived = 0  # migrants accepted since the last generation: reported in the next row
-        zero = dict(flips_23=0, flips_32=0, crossovers=0)
-        self._initial = self._row(self.population.stats(**zero), time.perf_counter() - t0)
+        self._initial = self._row(self.population.stats(), time.perf_counter() - t0)
 
     def _row(self, stats: dict, seconds: float) -> dict:
         row = {"island": self.index, "init": self.config.init, "mutation": self.config.mutation}
@@ -89,39 +98,38 @@ class Island:
         return dict(self._initial)
 
     def evolve(self, k: int) -> list[dict]:
-        """Run up to k generations (fewer once done or out of budget); one row per generation.
+        """Run up to k generations (fewer once done, out of budget or converged); one row per generation.
 
         A row's ``migrants_in`` counts the migrants accepted just before that generation.
         """
-        rows = []
-        pop = self.population
-        for _ in range(k):
-            if self.done() or pop.generation >= self.config.generations or self.converged():
-                break
-            t0 = time.perf_counter()
-            stats = pop.step()
-            rows.append(self._row(stats, time.perf_counter() - t0))
+        rows: list[dict] = []
+        last = [time.perf_counter()]
+
+        def row(stats: dict) -> None:
+            now = time.perf_counter()
+            rows.append(self._row(stats, now - last[0]))
+            last[0] = now
+
+        self.algorithm.evolve(self.population, k, row)
         return rows
 
-    def emigrants(self, m: int) -> list[TetList]:
-        """Tet lists of the m best current chromosomes, best first."""
-        return [T.tet_array().tolist() for T in self.population.emigrants(m)]
+    def emigrants(self, m: int | None = None) -> list[TetList]:
+        """Tet lists of the chromosomes the selection policy picks (or the m best), best first."""
+        policy = self.selection if m is None else SelectBest(m)
+        return [T.tet_array().tolist() for T in policy.select(self.population)]
 
     def immigrate(self, tet_lists: list[TetList]) -> int:
-        """Offer migrants (in the given order) to fair replacement; returns how many entered.
-
-        Each migrant replaces the current worst non-elite chromosome only if strictly better.
-        """
-        migrants = [chromosome(self.problem, tets, self.engine) for tets in tet_lists]
-        accepted = self.population.immigrate(migrants)
+        """Offer migrants (in the given order) to the replacement policy; returns how many entered."""
+        migrants = [chromosome(self.problem, tets) for tets in tet_lists]
+        accepted = self.replacement.replace(self.population, migrants)
         self._arrived += accepted
         return accepted
 
-    def epoch(self, tet_lists: list[TetList], k: int, m: int) -> tuple[list[dict], list[TetList]]:
-        """immigrate(tet_lists), evolve(k), emigrants(m): one epoch in one call (one Ray round trip)."""
+    def epoch(self, tet_lists: list[TetList], k: int) -> tuple[list[dict], list[TetList]]:
+        """immigrate(tet_lists), evolve(k), emigrants(): one epoch in one call (one Ray round trip)."""
         self.immigrate(tet_lists)
         rows = self.evolve(k)
-        return rows, self.emigrants(m)
+        return rows, self.emigrants()
 
     def best(self) -> tuple[int, TetList]:
         """(internal edges, tets) of the best chromosome this island has ever held."""
@@ -143,12 +151,7 @@ class Island:
 
     def done(self) -> bool:
         """Has the island's best reached the target?"""
-        return self.population.done()
-
-    def converged(self) -> bool:
-        """Has the island stopped improving (memetic islands only)?"""
-        conv = getattr(self.population, "converged", None)
-        return bool(conv and conv())
+        return self.algorithm.done(self.population)
 
 
 def remote_island(**options) -> ActorClass:

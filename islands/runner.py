@@ -43,7 +43,7 @@ from mintet.initializers import baseline
 from mintet.points import generate
 from mintet.problem import Problem, prepare
 from mintet.rngs import Stream
-from mintet.tetra import verify
+from mintet.reference.verify import verify
 
 from .store import Store
 from .suite import Job, Suite, expand, load_suite
@@ -132,14 +132,13 @@ class _Clock:
 
 
 def one_baseline(problem: Problem, method: str, seed: int):
-    # Compiled chromosomes: the same tets as the Python engine's, built faster.
-    return baseline(problem, method, seed, engine="cpp")
+    return baseline(problem, method, seed)
 
 
 def _population_best(problem: Problem, init: str, size: int, seed: int):
     # The stream is the one the GA with this seed starts from, so member 0 is
     # the one-draw baseline and the best can only be better.
-    members = initial_population(problem, init, size, Stream(np.random.default_rng(seed)), engine="cpp")
+    members = initial_population(problem, init, size, Stream(np.random.default_rng(seed)))
     return min(members, key=lambda T: T.internal_edges)
 
 

@@ -23,21 +23,20 @@ import time
 from dataclasses import dataclass, field, replace
 from typing import Callable
 
+from mintet import _core
 from mintet.errors import InputError
 from mintet.ga import GAConfig, evolve
 from mintet.initializers import pulling
 from mintet.localsearch import ga_flip_budget, local_search
 from mintet.memetic import MemeticConfig
 from mintet.problem import prepare
-from mintet.tetra import Tetrahedralization
 
 from .archipelago import ArchipelagoConfig, IslandSpec, run_archipelago
 
 __all__ = ["solve", "Solved", "METHODS", "PROVE_MAX_N"]
 
 METHODS = ("memetic", "islands", "ga", "local-search")
-# "auto" proves results up to this n: the exact solver certifies n = 30 in about
-# a second and n = 50 in tens of seconds on this project's 2-core machine.
+# "auto" proves results up to this n, where the exact solver is quick (its times are in results/).
 PROVE_MAX_N = 40
 _INITS = ("pulling",)  # the islands' initializer: pulling from different apexes (the cycle continues)
 # Memetic islands share this many members in all (at least one each): K islands
@@ -50,7 +49,7 @@ TOTAL_POPULATION = 12
 class Solved:
     """What :func:`solve` found, and what is known about it."""
 
-    best: Tetrahedralization
+    best: _core.Tetra  # or the exact solver's result, when the proof found a better one
     method: str
     seconds: float
     initial_best: int

@@ -1,54 +1,112 @@
-"""Migration topologies: who sends migrants to whom, as directed (src, dst) edges.
+"""Migration topologies: who sends migrants to whom in each epoch, as directed (src, dst) edges.
 
-An edge list is normalised to a sorted tuple of distinct pairs, so that the
-delivery order (destinations in island order, each receiving its sources in
-island order) is a function of the topology alone.
+A topology is an object over k islands with ``edges(epoch, rng)``: the sorted
+tuple of distinct (src, dst) pairs of that epoch, so that the delivery order
+(destinations in island order, each receiving its sources in island order) is
+a function of the topology, the epoch and the draws alone.  :class:`Random`
+draws from ``rng`` (the archipelago's own generator); the others ignore both.
+
+Example::
+
+    >>> Ring(3).edges(0, None)
+    ((0, 1), (1, 2), (2, 0))
+    >>> sources(Ring(3).edges(0, None), 3)
+    [(2,), (0,), (1,)]
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from mintet.errors import InputError
 
-__all__ = ["TOPOLOGIES", "Edges", "topology_edges", "random_edges", "sources"]
-
-TOPOLOGIES = ("ring", "complete", "random", "none")
+__all__ = ["TOPOLOGIES", "Edges", "Topology", "Ring", "Complete", "Random", "Unconnected", "Explicit",
+           "topology", "sources"]
 
 Edges = tuple[tuple[int, int], ...]
 
 
-def topology_edges(topology: str | tuple | list, k: int) -> Edges:
-    """The directed edges of ``topology`` on k islands, sorted.
+@dataclass(frozen=True)
+class Topology:
+    """k islands and no edges (the base of the named topologies)."""
 
-    "ring": i -> i+1 (mod k); "complete": every ordered pair; "none": no edges;
-    "random": drawn anew every epoch (:func:`random_edges`; here, for
-    validation, the complete graph it draws from); or an explicit collection
-    of (src, dst) pairs, validated (indices in 0..k-1, no self-loops;
-    duplicates collapse).
-    """
-    if isinstance(topology, str):
-        if topology == "random":
-            topology = "complete"
-        if topology == "ring":
-            pairs = {(i, (i + 1) % k) for i in range(k)} if k > 1 else set()
-        elif topology == "complete":
-            pairs = {(i, j) for i in range(k) for j in range(k) if i != j}
-        elif topology == "none":
-            pairs = set()
-        else:
-            raise InputError(f"unknown topology {topology!r}; choose from: {', '.join(TOPOLOGIES)}, or give (src, dst) edges")
-        return tuple(sorted(pairs))
-    pairs = set()
-    for edge in topology:
-        try:
-            src, dst = (int(v) for v in edge)
-        except (TypeError, ValueError):
-            raise InputError(f"a topology edge must be a pair of island indices, got {edge!r}") from None
-        if not (0 <= src < k and 0 <= dst < k):
-            raise InputError(f"topology edge {(src, dst)} refers to an island outside 0..{k - 1}")
-        if src == dst:
-            raise InputError(f"topology edge {(src, dst)} is a self-loop")
-        pairs.add((src, dst))
-    return tuple(sorted(pairs))
+    k: int
+
+    def edges(self, epoch: int, rng) -> Edges:
+        return ()
+
+
+class Unconnected(Topology):
+    """No migration: independent islands."""
+
+
+class Ring(Topology):
+    """i -> i + 1 (mod k)."""
+
+    def edges(self, epoch: int, rng) -> Edges:
+        return tuple(sorted({(i, (i + 1) % self.k) for i in range(self.k)})) if self.k > 1 else ()
+
+
+class Complete(Topology):
+    """Every ordered pair of distinct islands."""
+
+    def edges(self, epoch: int, rng) -> Edges:
+        return tuple((i, j) for i in range(self.k) for j in range(self.k) if i != j)
+
+
+class Random(Topology):
+    """Drawn anew every epoch: every island sends to one other island, uniformly (one draw per island)."""
+
+    def edges(self, epoch: int, rng) -> Edges:
+        k = self.k
+        if k < 2:
+            return ()
+        return tuple(sorted((i, (i + 1 + int(rng.integers(0, k - 1))) % k) for i in range(k)))
+
+
+@dataclass(frozen=True)
+class Explicit(Topology):
+    """A fixed collection of (src, dst) pairs, validated (indices in 0..k-1, no self-loops; duplicates collapse)."""
+
+    pairs: Edges = ()
+
+    def __post_init__(self):
+        out = set()
+        for edge in self.pairs:
+            try:
+                src, dst = (int(v) for v in edge)
+            except (TypeError, ValueError):
+                raise InputError(f"a topology edge must be a pair of island indices, got {edge!r}") from None
+            if not (0 <= src < self.k and 0 <= dst < self.k):
+                raise InputError(f"topology edge {(src, dst)} refers to an island outside 0..{self.k - 1}")
+            if src == dst:
+                raise InputError(f"topology edge {(src, dst)} is a self-loop")
+            out.add((src, dst))
+        object.__setattr__(self, "pairs", tuple(sorted(out)))
+
+    def edges(self, epoch: int, rng) -> Edges:
+        return self.pairs
+
+
+# The names a suite or ArchipelagoConfig may give.
+TOPOLOGIES = {"ring": Ring, "complete": Complete, "random": Random, "none": Unconnected}
+
+
+def topology(spec, k: int) -> Topology:
+    """The topology on k islands that ``spec`` names: a name of TOPOLOGIES, (src, dst) pairs, or a Topology."""
+    if isinstance(spec, Topology):
+        if spec.k != k:
+            raise InputError(f"the topology is for {spec.k} islands, the archipelago has {k}")
+        return spec
+    if isinstance(spec, str):
+        if spec not in TOPOLOGIES:
+            raise InputError(f"unknown topology {spec!r}; choose from: {', '.join(TOPOLOGIES)}, or give (src, dst) edges")
+        return TOPOLOGIES[spec](k)
+    try:
+        pairs = tuple(spec)
+    except TypeError:
+        raise InputError(f"a topology is a name or a list of (src, dst) edges, got {spec!r}") from None
+    return Explicit(k, pairs)
 
 
 def sources(edges: Edges, k: int) -> list[tuple[int, ...]]:
@@ -57,10 +115,3 @@ def sources(edges: Edges, k: int) -> list[tuple[int, ...]]:
     for src, dst in edges:
         out[dst].append(src)
     return [tuple(sorted(s)) for s in out]
-
-
-def random_edges(rng, k: int) -> Edges:
-    """One epoch of the random topology: every island sends to one other island, uniformly."""
-    if k < 2:
-        return ()
-    return tuple(sorted((i, (i + 1 + int(rng.integers(0, k - 1))) % k) for i in range(k)))

@@ -49,7 +49,7 @@ def verify_runs(runs: pd.DataFrame) -> list[str]:
     proven exact one.  Failed rows carry no result and are not checked.
     """
     from mintet.problem import prepare
-    from mintet.tetra import verify
+    from mintet.reference.verify import verify
 
     checked(runs, ("job_id", "instance_id", "n", "status", "best", "tetrahedra", "points", "tets"), "runs")
     problems: list[str] = []

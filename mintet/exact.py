@@ -117,7 +117,8 @@ from .errors import InputError
 from .initializers import pulling, random_peeling
 from .predicates import orient3d_signs, plane_signs
 from .problem import Problem, prepare
-from .tetra import Tetrahedralization, verify
+from .reference.tetra import Tetrahedralization
+from .reference.verify import verify
 
 __all__ = [
     "ExactResult",
@@ -788,6 +789,7 @@ def _best_seed(problem: Problem, rng_seed: int = 0, peelings: int = 8, searches:
     if problem.n > 12:
         flips = flips_per_point * problem.n
         cands += [local_search(problem, flips, init="pulling", seed=k).best for k in range(searches)]
+    cands = [Tetrahedralization(problem, T.tet_array()) for T in cands]  # compiled chromosomes -> tet sets
     best = min(cands, key=lambda T: (T.tetrahedra, sorted(T.tets)))
     # Columns: the best few (not all n pullings: a lean master LP solves faster).
     cands.sort(key=lambda T: T.tetrahedra)

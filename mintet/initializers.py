@@ -13,17 +13,19 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._core import Tetra
+from .chromosome import chromosome, placing_tets
 from .errors import InputError
-from .hull import beneath_beyond
 from .problem import Problem
+from .reference.placing import max_degree_vertex, pulling_tets, triangulate_polygon
+from .reference.verify import verify
 from .rngs import Stream
-from .tetra import Tetrahedralization, verify
 
 __all__ = [
     "placing",
-    "placing_tets",
     "random_order",
     "random_peeling",
+    "axis_order",
     "ordered_peeling",
     "pulling",
     "pulling_tets",
@@ -31,24 +33,22 @@ __all__ = [
     "max_degree_vertex",
     "pulling_order",
     "delaunay",
+    "initial_population",
     "AXIS_ORDERS",
     "BASELINES",
+    "INITS",
     "baseline",
 ]
 
 # The orders ordered peeling cycles through: (axis, descending).
 AXIS_ORDERS = [("x", False), ("y", False), ("z", False), ("x", True), ("y", True), ("z", True)]
+# The initializers of a population.
+INITS = ("rp", "op", "pulling")
 
 
-def placing_tets(problem: Problem, order) -> list[tuple[int, int, int, int]]:
-    """The tets of the placing triangulation of the points inserted in ``order``."""
-    tets, _ = beneath_beyond(problem.points, order)
-    return tets
-
-
-def placing(problem: Problem, order) -> Tetrahedralization:
+def placing(problem: Problem, order) -> Tetra:
     """The placing triangulation of the points inserted in ``order``."""
-    return Tetrahedralization(problem, placing_tets(problem, order))
+    return chromosome(problem, placing_tets(problem, order))
 
 
 def random_order(problem: Problem, stream: Stream | np.random.Generator) -> np.ndarray:
@@ -57,7 +57,7 @@ def random_order(problem: Problem, stream: Stream | np.random.Generator) -> np.n
     return rng.permutation(problem.n)
 
 
-def random_peeling(problem: Problem, stream: Stream | np.random.Generator) -> Tetrahedralization:
+def random_peeling(problem: Problem, stream: Stream | np.random.Generator) -> Tetra:
     """Placing in a uniformly random order (drawn from ``stream``)."""
     return placing(problem, random_order(problem, stream))
 
@@ -71,16 +71,11 @@ def axis_order(points: np.ndarray, axis: str = "x", descending: bool = False) ->
     return np.lexsort([np.arange(len(points))] + keys)
 
 
-def ordered_peeling(problem: Problem, axis: str = "x", descending: bool = False) -> Tetrahedralization:
+def ordered_peeling(problem: Problem, axis: str = "x", descending: bool = False) -> Tetra:
     """Placing in the order of one coordinate (the paper's ordered peeling)."""
     if axis not in ("x", "y", "z"):
         raise InputError(f"unknown axis {axis!r}; choose x, y or z")
     return placing(problem, axis_order(problem.points, axis, descending))
-
-
-def max_degree_vertex(problem: Problem) -> int:
-    """A hull vertex of maximum degree (the lowest index among ties)."""
-    return int(np.argmax(problem.hull.degree))
 
 
 def pulling_order(problem: Problem) -> list[int]:
@@ -89,48 +84,15 @@ def pulling_order(problem: Problem) -> list[int]:
     return sorted(range(problem.n), key=lambda v: (-int(deg[v]), v))
 
 
-def triangulate_polygon(poly: tuple, stream: Stream | None = None) -> list[tuple[int, int, int]]:
-    """Triangles of a convex polygon: a fan from its first corner, or random diagonal splits."""
-    if stream is None:
-        return [(poly[0], poly[i], poly[i + 1]) for i in range(1, len(poly) - 1)]
-    out = []
-    stack = [tuple(poly)]
-    while stack:
-        p = stack.pop()
-        if len(p) == 3:
-            out.append(p)
-            continue
-        j = 1 + int(stream.random() * (len(p) - 2))  # the corner joined to edge (p[0], p[-1])
-        out.append((p[0], p[j], p[-1]))
-        if j > 1:
-            stack.append(p[: j + 1])
-        if j < len(p) - 2:
-            stack.append(p[j:])
-    return out
-
-
-def pulling_tets(problem: Problem, apex: int | None = None, stream: Stream | None = None) -> list[tuple[int, int, int, int]]:
-    """The tets of the pulling from ``apex`` (see :func:`pulling`)."""
-    v = max_degree_vertex(problem) if apex is None else int(apex)
-    if not 0 <= v < problem.n:
-        raise InputError(f"pulling apex {v} is not a point index (0..{problem.n - 1})")
-    return [
-        (a, b, c, v)
-        for poly in problem.hull.polygons
-        if v not in poly
-        for a, b, c in triangulate_polygon(poly, stream)
-    ]
-
-
-def pulling(problem: Problem, apex: int | None = None, stream: Stream | None = None) -> Tetrahedralization:
+def pulling(problem: Problem, apex: int | None = None, stream: Stream | None = None) -> Tetra:
     """Cone from ``apex`` (default: a maximum-degree vertex) to every facet not containing it.
 
     Polygonal facets are triangulated by a fan, or at random when ``stream`` is given.
     """
-    return Tetrahedralization(problem, pulling_tets(problem, apex, stream))
+    return chromosome(problem, pulling_tets(problem, apex, stream))
 
 
-def delaunay(problem: Problem) -> Tetrahedralization:
+def delaunay(problem: Problem) -> Tetra:
     """scipy's (Qhull's) Delaunay tetrahedralization, reported only if it passes ``verify``.
 
     On (nearly) cospherical points, such as the sphere sets, every tetrahedralization
@@ -146,25 +108,59 @@ def delaunay(problem: Problem) -> Tetrahedralization:
     verdict = verify(problem, simplices)
     if not verdict:
         raise InputError(f"scipy's Delaunay output fails the exact certificate: {verdict.reason}")
-    return Tetrahedralization(problem, simplices)
+    return chromosome(problem, simplices)
+
+
+def initial_population(problem: Problem, init: str, size: int, stream: Stream, offset: int = 0) -> list[Tetra]:
+    """``size`` compiled chromosomes from one initializer.
+
+    rp: a fresh random order each; op: cycling through the axis orders (x, y, z,
+    ascending then descending); pulling: cycling through the vertices by
+    decreasing hull degree.  ``offset`` starts the cycle elsewhere (islands).
+    Duplicates are kept (as one shared object); the statistics count distinct
+    chromosomes.
+    """
+    out: list[Tetra] = []
+    cache: dict = {}
+    apexes = pulling_order(problem) if init == "pulling" else None
+    for i in range(size):
+        if init == "rp":
+            T = random_peeling(problem, stream)
+        elif init == "op":
+            key = AXIS_ORDERS[(i + offset) % len(AXIS_ORDERS)]
+            if key not in cache:
+                cache[key] = ordered_peeling(problem, *key)
+            T = cache[key]
+        elif init == "pulling":
+            key = apexes[(i + offset) % len(apexes)]
+            if problem.hull.degenerate:
+                # A fresh random triangulation of the polygonal facets per chromosome,
+                # so the population does not start with one frozen choice.
+                T = pulling(problem, key, stream)
+            else:
+                if key not in cache:
+                    cache[key] = pulling(problem, key)
+                T = cache[key]
+        else:
+            raise InputError(f"unknown initializer {init!r}; choose from: {', '.join(INITS)}")
+        out.append(T)
+    return out
 
 
 BASELINES = ("rp", "op", "pulling", "delaunay")
 
 
-def baseline(problem: Problem, method: str, seed=0, engine: str = "python"):
+def baseline(problem: Problem, method: str, seed=0) -> Tetra:
     """One baseline tetrahedralization by name: rp (seeded), op (x order), pulling, delaunay.
 
-    ``engine`` "cpp" builds rp / op / pulling as compiled chromosomes (the same
-    tets; the suites' runner only needs their counts); Delaunay is always Python's.
-    """
-    if engine == "cpp" and method in ("rp", "op", "pulling"):
-        from .engine import chromosome, placing_tets
+    Example::
 
-        if method == "pulling":
-            return chromosome(problem, pulling_tets(problem), "cpp")
-        order = random_order(problem, np.random.default_rng(seed)) if method == "rp" else axis_order(problem.points, "x")
-        return chromosome(problem, placing_tets(problem, order, "cpp"), "cpp")
+        >>> from mintet.problem import prepare
+        >>> from mintet.points import sphere
+        >>> pr = prepare(sphere(20, 0))
+        >>> baseline(pr, "pulling").tetrahedra == 2 * pr.n - 4 - int(pr.hull.degree.max())
+        True
+    """
     if method == "rp":
         return random_peeling(problem, np.random.default_rng(seed))
     if method == "op":

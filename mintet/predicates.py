@@ -11,6 +11,7 @@ exact binary values.  No epsilon ever decides a sign.
 from __future__ import annotations
 
 from fractions import Fraction
+from itertools import chain, combinations, islice
 from math import lcm
 
 import numpy as np
@@ -20,6 +21,7 @@ __all__ = [
     "orient3d_exact",
     "orient3d_signs",
     "plane_signs",
+    "has_coplanar_quadruple",
     "SignCache",
     "exact_coordinates",
     "det6_exact",
@@ -114,6 +116,21 @@ def orient3d_signs(points: np.ndarray, quads: np.ndarray) -> np.ndarray:
         q = quads[i]
         out[i] = orient3d_exact(P[q[0]], P[q[1]], P[q[2]], P[q[3]])
     return out
+
+
+def has_coplanar_quadruple(points: np.ndarray, chunk: int = 65536) -> bool:
+    """Are some four of ``points`` coplanar?  Exact, over all C(n, 4) quadruples, in chunks.
+
+    The pure-Python twin of ``mintet._core.Problem.has_coplanar_quadruple`` (which
+    the tool uses; this one is for running without the extension).
+    """
+    quads = combinations(range(len(points)), 4)
+    while True:
+        block = np.fromiter(chain.from_iterable(islice(quads, chunk)), dtype=np.int64).reshape(-1, 4)
+        if len(block) == 0:
+            return False
+        if (orient3d_signs(points, block) == 0).any():
+            return True
 
 
 def plane_signs(points: np.ndarray, tris: np.ndarray, idx: np.ndarray | None = None) -> np.ndarray:

@@ -6,7 +6,7 @@ import numpy as np
 
 from .hull import Hull, convex_hull
 from .points import check_points
-from .predicates import SignCache
+from .predicates import SignCache, has_coplanar_quadruple
 
 __all__ = ["Problem", "prepare"]
 
@@ -29,7 +29,7 @@ class Problem:
         """Polygonal facets, or (for n <= COPLANAR_SCAN_MAX_N) four coplanar points anywhere.
 
         Only degenerate problems keep 2-2 / 4-4 flip candidates (tracking them
-        cost 18-39% of flip throughput in measurements at n = 30 and 300).  Above the scan limit a
+        costs flip throughput).  Above the scan limit a
         simplicial hull is not scanned, so coplanar quadruples inside go
         without 4-4 flips; results stay valid (flips test strict crossings,
         crossover's regions are valid on any input).
@@ -59,7 +59,9 @@ def prepare(points) -> Problem:
 
 
 def _has_coplanar_quadruple(P: np.ndarray) -> bool:
-    """Are some four points coplanar (exact)?  The compiled scan: 10-20x numpy's at n = 30-60."""
-    from . import _core
-
+    """Are some four points coplanar (exact)?  The compiled scan; the numpy one without the extension."""
+    try:
+        from . import _core
+    except ImportError:  # the reference kernels run without the extension
+        return has_coplanar_quadruple(P)
     return _core.Problem(np.ascontiguousarray(P, dtype=np.float64), [], [], [], False).has_coplanar_quadruple()

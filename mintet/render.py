@@ -53,7 +53,7 @@ def show(points, tets, path, mesh=None) -> dict:
     InputError for invalid points or tets that are not (t, 4) indices into them.
     """
     from mintet.problem import prepare
-    from mintet.tetra import as_tet_array, verify
+    from mintet.reference.verify import as_tet_array, verify
 
     if mesh is not None:
         _mesh_format(mesh)  # a bad extension fails before anything is drawn

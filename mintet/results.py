@@ -11,7 +11,8 @@ import numpy as np
 
 from .errors import InputError
 from .problem import Problem
-from .tetra import Tetrahedralization, as_tet_array
+from .reference.tetra import Tetrahedralization
+from .reference.verify import as_tet_array
 
 __all__ = ["result_dict", "write_json", "load_json", "read_result", "read_result_file"]
 

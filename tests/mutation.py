@@ -2,17 +2,17 @@
 
     python tests/mutation.py                    # every Python module below
     python tests/mutation.py flips -j 2         # one module, two mutants at a time
-    python tests/mutation.py tetra --list       # the mutants only, no test runs
+    python tests/mutation.py verify --list      # the mutants only, no test runs
     python tests/mutation.py crossover --only 17,42 -v
     python tests/mutation.py core --sample 60   # the compiled core: 60 sampled C++ mutants
 
 Run it before changing a module below (or the compiled core that mirrors the
-reference engine) and after adding tests; it is not part of CI (a full run
+reference kernels) and after adding tests; it is not part of CI (a full run
 takes tens of minutes).  It prints each surviving mutant (line, operator, the
 mutated line) and the kill rate per module.
 
-Python modules: the reference engine (mintet/tetra.py's verify, flips,
-crossover), the certificate check (mintet/certificate.py, the certificate
+Python modules: the reference kernels (mintet/reference/verify.py,
+flips.py, crossover.py), the certificate check (mintet/certificate.py, the certificate
 parts of mintet/exact.py) and the batch runner (islands/runner.py,
 islands/store.py).  Each mutant changes one AST node of the module -- a
 comparison operator, and/or, a dropped ``not``, an ``if`` test forced to True
@@ -69,28 +69,27 @@ ROOT = Path(__file__).resolve().parent.parent
 # Per module: its file, the functions (or classes, or "Class.method"; None: the whole module)
 # mutated, the pin file that kills most mutants quickly, and the test selection that must kill them.
 MODULES = {
-    "tetra": dict(
-        path="mintet/tetra.py",
+    "verify": dict(
+        path="mintet/reference/verify.py",
         targets=("verify", "_verify", "as_tet_array", "Verdict"),
-        quick=["tests/test_verify_reasons.py"],
-        tests=["tests/test_verify_reasons.py", "tests/test_engine.py", "-k", "verify or flat_tet"],
+        quick=["tests/test_verify.py"],
+        tests=["tests/test_verify.py", "tests/test_hull.py", "-k", "verify"],
     ),
     "flips": dict(
-        path="mintet/flips.py",
+        path="mintet/reference/flips.py",
         targets=None,  # every function
-        quick=["tests/test_flip_pins.py"],
+        quick=["tests/test_flips.py"],
         tests=[
-            "tests/test_flip_pins.py",
-            "tests/test_engine.py", "tests/test_degenerate.py", "-k",
+            "tests/test_flips.py", "tests/test_flips_core.py", "tests/test_degenerate.py", "-k",
             "flip or choose or mutate or refresh or bipyramid or copy or walks or square or octahedron",
         ],
     ),
     "crossover": dict(
-        path="mintet/crossover.py",
+        path="mintet/reference/crossover.py",
         targets=None,
-        quick=["tests/test_crossover_pins.py"],
+        quick=["tests/test_crossover.py"],
         tests=[
-            "tests/test_crossover_pins.py", "tests/test_ga.py", "tests/test_degenerate.py",
+            "tests/test_crossover.py", "tests/test_crossover_core.py", "tests/test_degenerate.py",
             "-k", "crossover or component or overlap",
         ],
     ),
@@ -407,8 +406,10 @@ def _batch(module: str, todo: list, tests: list[str], tmp: str, timeout: float, 
 # the compiled core
 # ---------------------------------------------------------------------------
 
-CORE_FILES = ("tetra.cpp", "crossover.cpp", "search.cpp", "predicates.cpp")
-CORE_TESTS = ["tests/test_core.py", "tests/test_memetic.py"]
+CORE_FILES = ("tetra.cpp", "crossover.cpp", "mutation.cpp", "population.cpp", "ga.cpp", "anneal.cpp", "memetic.cpp",
+              "localsearch.cpp", "predicates.cpp")
+CORE_TESTS = ["tests/test_core.py", "tests/test_flips_core.py", "tests/test_crossover_core.py", "tests/test_ga.py",
+              "tests/test_memetic.py"]
 
 # One operator between spaces (the sources' style: templates and includes have none), longest first.
 _CPP_BINARY = re.compile(r"(?<= )(<=|>=|==|!=|&&|\|\||\+=|-=|<|>|\+|-)(?= )")
@@ -553,7 +554,8 @@ def core_main(args) -> int:
             dest.parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(p, dest)
     t0 = time.perf_counter()
-    configure = ["-S", str(src), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release", f"-DPython_EXECUTABLE={sys.executable}"]
+    configure = ["-S", str(src), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release", f"-DPython_EXECUTABLE={sys.executable}",
+                 "-DMINTET_STUBS=OFF"]
     if shutil.which("ninja"):
         configure += ["-G", "Ninja"] if not (build / "CMakeCache.txt").exists() else []
     if not _cmake(configure, log) or not _cmake(["--build", str(build), "-j", "1"], log):

@@ -1,7 +1,7 @@
 """The paper's crossover region by its definition: the overlap-graph component (the tests' oracle).
 
-mintet.crossover.component finds the region by face lookups alone; this is the
-definition it is checked against (tests/test_ga.py, tests/test_crossover_pins.py):
+mintet.reference.crossover.component finds the region by face lookups alone; this is the
+definition it is checked against (tests/test_crossover.py and tests/test_crossover_core.py):
 put the tets of T1 \\ T2 and T2 \\ T1 in a bipartite graph, joined where their
 interiors overlap, and take the component of the seeds.  Two tets on points in
 convex general position overlap exactly when they lie on one side of a shared
@@ -9,18 +9,18 @@ face, their dihedral wedges around a shared edge overlap, or an edge of one
 crosses the interior of a triangle of the other (a (2,3) Radon partition: one
 cached predicate, mintet.predicates.SignCache.crosses).  The shortcuts (shared
 face, shared edge, bounding boxes, skipped edge-triangle pairs that share a
-vertex) only save predicate calls; tests/test_crossover_pins.py checks
+vertex) only save predicate calls; tests/test_crossover.py checks
 ``_overlap`` against an exact separating-axis test on every pair of 4-subsets.
 Kept out of the package because the tool never runs it (it was the crossover
-of round 1: 0.60 s against the face closure's 0.20 s in a GA run at n = 30).
+of round 1, slower than the face closure).
 """
 
 from __future__ import annotations
 
 from collections import deque
 
-from mintet.crossover import RegionTooLarge
-from mintet.tetra import Tetrahedralization
+from mintet.reference.crossover import RegionTooLarge
+from mintet.reference.tetra import Tetrahedralization
 
 _EDGES = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
 _TRIS = ((0, 1, 2), (0, 1, 3), (0, 2, 3), (1, 2, 3))

@@ -2,7 +2,7 @@
 
 Kept verbatim (only renamed imports) as the test oracle of the new exact local
 hull check (tests/test_hull.py) and as the "old" column of
-tests/bench_prepare.py.  Not collected by pytest.  The all-pairs check here is
+tests/bench/bench_prepare.py.  Not collected by pytest.  The all-pairs check here is
 quadratic in time and memory: every hull facet is tested against every point.
 """
 
@@ -14,11 +14,12 @@ from itertools import combinations
 import numpy as np
 
 from mintet.errors import InputError
-from mintet.hull import Hull, beneath_beyond, edge_code, face_code
+from mintet.hull import Hull, edge_code, face_code
+from mintet.points import check_points
 from mintet.predicates import _det_int, orient3d, orient3d_signs, plane_signs
 from mintet.problem import Problem
-from mintet.points import check_points
-from mintet.tetra import Verdict, as_tet_array
+from mintet.reference.placing import beneath_beyond
+from mintet.reference.verify import Verdict, as_tet_array
 
 
 def prepare(points) -> Problem:

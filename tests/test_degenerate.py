@@ -1,16 +1,23 @@
-"""Degenerate polyhedra: polygonal facets, coplanar interior quadruples, 2-2 and 4-4 flips."""
+"""Degenerate polyhedra: polygonal facets, coplanar interior quadruples, 2-2 and 4-4 flips.
+
+(Initializers, flips and crossover on degenerate solids are also among the
+subjects' own tests: tests/test_initializers.py, tests/test_flips.py,
+tests/test_crossover.py.)
+"""
 
 import itertools
 
 import numpy as np
 import pytest
 
-from mintet import flips
+import cases
 from mintet.errors import InputError
 from mintet.ga import GAConfig, evolve
-from mintet.initializers import ordered_peeling, pulling, random_peeling
 from mintet.points import generate
 from mintet.problem import prepare
+from mintet.reference import flips
+from mintet.reference.crossover import crossover
+from mintet.reference.verify import verify
 from mintet.rngs import Stream
 
 SOLIDS = [
@@ -32,31 +39,12 @@ def _neutral_sets(T):
     return set(T.c22.items), set(T.c44.items)
 
 
-@pytest.mark.parametrize("kind,n", SOLIDS)
-def test_initializers_verify_on_solids(kind, n):
-    pb = prepare(generate(kind, n))
-    assert pb.hull.degenerate or pb.degenerate
-    s = Stream(np.random.default_rng(0))
-    for T in [pulling(pb, v, s) for v in range(pb.n)] + [random_peeling(pb, np.random.default_rng(k)) for k in range(5)] + [
-        ordered_peeling(pb, a) for a in "xyz"
-    ]:
-        v = T.verify()
-        assert v, v.reason
-        assert T.tetrahedra == T.internal_edges + pb.n - 3
-
-
-def test_pulling_counts_polygon_triangles():
-    pb = prepare(generate("cube"))
-    # Pulling from a cube corner cones to the 3 squares not containing it: 3 * 2 tets.
-    assert all(pulling(pb, v).tetrahedra == 6 for v in range(8))
-
-
 @pytest.mark.parametrize("kind,n", SOLIDS + [("cube-perturbed", None)])
 def test_random_walks_keep_validity_and_candidate_sets(kind, n):
     X = generate("cube", None, 3, perturb=1e-3) if kind == "cube-perturbed" else generate(kind, n)
     pb = prepare(X)
     s = Stream(np.random.default_rng(7))
-    T = pulling(pb, 0, s)
+    T = cases.pulling(pb, 0, s)
     flips.ensure_candidates(T)
     seen = set()
     for _ in range(150):
@@ -79,7 +67,7 @@ def test_random_walks_keep_validity_and_candidate_sets(kind, n):
 def test_square_pyramid_only_move_is_a_2_2_flip():
     X = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0.5, 0.5, 1]], float)
     pb = prepare(X)
-    T = pulling(pb, 4)
+    T = cases.pulling(pb, 4)
     flips.ensure_candidates(T)
     assert len(T.c23) == 0 and len(T.c32) == 0
     assert len(T.c22) == 1 and len(T.c44) == 0
@@ -93,7 +81,7 @@ def test_square_pyramid_only_move_is_a_2_2_flip():
 
 def test_octahedron_only_move_is_a_4_4_flip():
     pb = prepare(generate("octahedron"))
-    T = pulling(pb, 0)
+    T = cases.pulling(pb, 0)
     flips.ensure_candidates(T)
     assert T.internal_edges == 1
     assert len(T.c23) == 0 and len(T.c32) == 0 and len(T.c22) == 0
@@ -112,27 +100,8 @@ def test_ga_reaches_the_known_minima(kind, n, minimum):
     pb = prepare(generate(kind, n))
     results = [evolve(pb, GAConfig(), seed=seed) for seed in range(5)]
     for r in results:
-        assert r.best.verify() and r.tetrahedra >= minimum
+        assert verify(pb, r.best.tet_array()) and r.tetrahedra >= minimum
     assert sum(r.tetrahedra == minimum for r in results) >= 4
-
-
-@pytest.mark.parametrize("kind,n", [("cuboctahedron", None), ("prism", 10), ("rhombic-dodecahedron", None),
-                                    ("truncated-octahedron", None), ("bi-umbrella", 8)])
-def test_crossover_children_always_verify_on_degenerate_input(kind, n):
-    from mintet.crossover import crossover
-
-    pb = prepare(generate(kind, n))
-    s = Stream(np.random.default_rng(2))
-    pool = [pulling(pb, v, s) for v in range(0, pb.n, 2)] + [random_peeling(pb, np.random.default_rng(k)) for k in range(3)]
-    for T in pool:  # walks with every kind of flip, so the parents' polygons are triangulated differently
-        for _ in range(40):
-            flips.mutate(T, s)
-    effective = 0
-    for a, b in itertools.combinations(pool, 2):
-        x = crossover(a, b, s)
-        assert x.child1.verify() and x.child2.verify()
-        effective += x.effective
-    assert effective > 0
 
 
 def _rings(rings: int = 16, seed: int = 5) -> np.ndarray:
@@ -148,14 +117,12 @@ def _rings(rings: int = 16, seed: int = 5) -> np.ndarray:
 def test_crossover_children_verify_with_unscanned_coplanar_points():
     # n = 66 > the coplanarity scan's limit: the hull is simplicial, the rings are
     # coplanar inside, and Problem takes it for general position (no 4-4 flips).
-    from mintet.crossover import crossover
-
     pb = prepare(_rings())
     assert pb.n > pb.COPLANAR_SCAN_MAX_N and not pb.hull.degenerate and not pb.degenerate
     r = evolve(pb, GAConfig(generations=60, crossover_rate=0.5, check="all"), seed=3)
-    assert r.best.verify()
+    assert verify(pb, r.best.tet_array())
     s = Stream(np.random.default_rng(4))
-    pool = [pulling(pb, v, s) for v in range(0, pb.n, 11)]
+    pool = [cases.pulling(pb, v, s) for v in range(0, pb.n, 11)]
     for a, b in itertools.combinations(pool, 2):
         x = crossover(a, b, s)
         assert x.child1.verify() and x.child2.verify()

@@ -23,7 +23,7 @@ from mintet.initializers import pulling
 from mintet.points import bi_umbrella, sphere, stacked, write_points
 from mintet.problem import prepare
 from mintet.solids import solid
-from mintet.tetra import verify
+from mintet.reference.verify import verify
 
 PROVEN = STATUSES[:2]  # ("certified", "optimal")
 
@@ -226,7 +226,7 @@ def test_a_seed_is_used_and_a_bad_seed_is_refused(monkeypatch):
     T, worst = pulls[0], pulls[-1]
     assert T.tetrahedra < worst.tetrahedra
     # The seed joins the default incumbents: better than them, it is the incumbent.
-    monkeypatch.setattr(X, "_best_seed", lambda problem, *a, **k: (worst, sorted(worst.tets)))
+    monkeypatch.setattr(X, "_best_seed", lambda problem, *a, **k: (worst, sorted(map(tuple, worst.tet_array().tolist()))))
     r = solve_exact(pb, seed_tets=T.tet_array())
     _check(pb, r)
     assert r.seed_tetrahedra == T.tetrahedra

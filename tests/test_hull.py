@@ -37,11 +37,11 @@ import prepare_oracle as old
 from mintet import hull as H
 from mintet import initializers as I
 from mintet.errors import InputError
-from mintet.points import check_points, generate, sphere, stacked
-from mintet.predicates import exact_coordinates, orient3d_signs
+from mintet.points import check_points, generate, sphere
+from mintet.predicates import exact_coordinates
 from mintet.problem import prepare
+from mintet.reference.verify import edge_count, verify
 from mintet.solids import SOLIDS
-from mintet.tetra import edge_count, verify
 
 SLOW_OK = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 
@@ -470,9 +470,9 @@ def test_exact_coordinates_match_the_former_construction(rows):
 
 
 def _tets_and_corruptions(pr, rng):
-    base = [sorted(t) for t in I.pulling(pr).tets]
+    base = [sorted(t) for t in I.pulling(pr).tet_array().tolist()]
     yield base
-    yield [sorted(t) for t in I.random_peeling(pr, rng).tets]
+    yield [sorted(t) for t in I.random_peeling(pr, rng).tet_array().tolist()]
     yield base[1:]  # a gap
     yield base + [base[0]]  # a face shared three times
     yield base + [[0, 0, 1, 2]]
@@ -481,7 +481,7 @@ def _tets_and_corruptions(pr, rng):
     yield base[:-1] + [[t0[0], t0[1], t0[2], (t0[3] + 1) % pr.n]]
     yield base + [list(rng.choice(pr.n, 4, replace=False))]
     # a duplicate covering: the pulling cone from two different apexes
-    yield base + [sorted(t) for t in I.pulling(pr, 1).tets]
+    yield base + [sorted(t) for t in I.pulling(pr, 1).tet_array().tolist()]
 
 
 @pytest.mark.parametrize("kind,n", [("sphere", 12), ("sphere", 60), ("stacked", 30), ("cube", None),
@@ -502,8 +502,8 @@ def test_verify_verdicts_identical_to_former(kind, n):
 
 def test_verify_overlap_and_volume_reasons_identical():
     pr = prepare(sphere(20, 4))
-    T = [sorted(t) for t in I.pulling(pr, 0).tets]
-    U = [sorted(t) for t in I.pulling(pr, 5).tets]
+    T = [sorted(t) for t in I.pulling(pr, 0).tet_array().tolist()]
+    U = [sorted(t) for t in I.pulling(pr, 5).tet_array().tolist()]
     for tets in (T + U, [T[0], T[0][:3] + [T[1][3]]], T[:2] + T[:2]):
         new, was = verify(pr, tets), old.verify(pr, tets)
         assert (new.ok, new.reason) == (was.ok, was.reason)

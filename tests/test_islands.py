@@ -1,4 +1,4 @@
-"""Tests of the island model: topology, fair replacement, migration, stopping, seeds, executors.
+"""Tests of the island model: topologies, migration policies, migration, stopping, seeds, executors.
 
 The executor tests compare whole histories and tets, so any dependence on
 scheduling, process or object identity makes them fail; the migration test
@@ -20,13 +20,17 @@ from mintet.islands.archipelago import (
     island_seed,
     run_archipelago,
 )
-from mintet.islands.island import ROW_COLUMNS, Island
-from mintet.islands.topology import sources, topology_edges
+from mintet import _core
 from mintet.errors import InputError
 from mintet.ga import GAConfig
+from mintet.initializers import initial_population
+from mintet.islands.island import ROW_COLUMNS, Island
+from mintet.islands.migration import FairReplace, SelectBest
+from mintet.islands.topology import TOPOLOGIES, Complete, Explicit, Random, Ring, Unconnected, sources, topology
 from mintet.points import sphere, stacked
 from mintet.problem import prepare
-from mintet.tetra import verify
+from mintet.reference.verify import verify
+from mintet.rngs import Stream
 
 SMALL = ArchipelagoConfig(interval=5, generations=20, target=None)
 
@@ -63,28 +67,50 @@ def sphere12():
 
 
 def test_ring_complete_none_edges():
-    assert topology_edges("ring", 3) == ((0, 1), (1, 2), (2, 0))
-    assert topology_edges("ring", 2) == ((0, 1), (1, 0))
-    assert topology_edges("ring", 1) == ()
-    assert topology_edges("complete", 3) == ((0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1))
-    assert topology_edges("none", 4) == ()
+    assert Ring(3).edges(0, None) == ((0, 1), (1, 2), (2, 0))
+    assert Ring(2).edges(5, None) == ((0, 1), (1, 0))
+    assert Ring(1).edges(0, None) == ()
+    assert Complete(3).edges(0, None) == ((0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1))
+    assert Unconnected(4).edges(0, None) == ()
+    assert [topology(name, 3) for name in ("ring", "complete", "random", "none")] == [
+        Ring(3), Complete(3), Random(3), Unconnected(3)]
+    assert tuple(TOPOLOGIES) == ("ring", "complete", "random", "none")
+    assert Ring(3) != Complete(3) and topology(Ring(3), 3) == Ring(3)
+    with pytest.raises(InputError, match="for 4 islands"):
+        topology(Ring(4), 3)
 
 
 def test_explicit_edges_are_normalised_and_validated():
-    assert topology_edges([(2, 0), [0, 1], (2, 0)], 3) == ((0, 1), (2, 0))
-    for bad in ([(0, 0)], [(0, 3)], [(-1, 0)], [(0, 1, 2)], ["ab"]):
+    assert topology([(2, 0), [0, 1], (2, 0)], 3).edges(7, None) == ((0, 1), (2, 0))
+    assert Explicit(3, ((1, 2),)).edges(0, None) == ((1, 2),)
+    for bad in ([(0, 3)], [(1, 1)], [(0,)], [("a", 1)], [(-1, 0)]):
         with pytest.raises(InputError):
-            topology_edges(bad, 3)
-    with pytest.raises(InputError):
-        topology_edges("star", 3)
-    with pytest.raises(InputError):
-        ArchipelagoConfig(topology=((0, 5),))
+            topology(bad, 3)
+    with pytest.raises(InputError, match="unknown topology 'star'"):
+        topology("star", 3)
+    with pytest.raises(InputError, match="a name or a list"):
+        topology(5, 3)
 
 
 def test_sources_per_destination_in_source_order():
-    assert sources(topology_edges("ring", 3), 3) == [(2,), (0,), (1,)]
-    assert sources(topology_edges("complete", 3), 3) == [(1, 2), (0, 2), (0, 1)]
-    assert sources(topology_edges([(2, 1), (0, 1)], 3), 3) == [(), (0, 2), ()]
+    assert sources(topology("ring", 3).edges(0, None), 3) == [(2,), (0,), (1,)]
+    assert sources(topology("complete", 3).edges(0, None), 3) == [(1, 2), (0, 2), (0, 1)]
+    assert sources(topology([(2, 1), (0, 1)], 3).edges(0, None), 3) == [(), (0, 2), ()]
+
+
+def test_random_topology_edges():
+    rng = np.random.default_rng(0)
+    for k in (2, 3, 5, 8):
+        seen = set()
+        for epoch in range(20):
+            edges = Random(k).edges(epoch, rng)
+            assert len(edges) == k and all(s != d and 0 <= d < k for s, d in edges)
+            assert sorted(s for s, _ in edges) == list(range(k))
+            seen.add(edges)
+        assert len(seen) > 1 or k == 2  # drawn anew every epoch
+    assert Random(1).edges(0, rng) == ()
+    a, b = np.random.default_rng(4), np.random.default_rng(4)
+    assert [Random(5).edges(e, a) for e in range(3)] == [Random(5).edges(e, b) for e in range(3)]
 
 
 # ---------------------------------------------------------------------------
@@ -180,14 +206,14 @@ def test_fair_replacement_never_replaces_an_elite_nor_accepts_worse_or_equal(sph
     offered = donor.emigrants(6)
     pop = isl.population
     before_members = list(pop.members)
-    before_fit = pop.fitness()
+    before_fit = list(pop.fit)
     elites = pop.ranking()[:elitism]
     offered_fit = [len(t) - (12 - 3) for t in offered]  # t = e + n - 3
     want_fit, want_accepted = _reference_fair_replacement(before_fit, elitism, offered_fit)
 
     accepted = isl.immigrate(offered)
 
-    after_fit = pop.fitness()
+    after_fit = list(pop.fit)
     assert accepted == want_accepted and after_fit == want_fit
     for i in elites:
         assert pop.members[i] is before_members[i]
@@ -202,7 +228,7 @@ def test_fair_replacement_never_replaces_an_elite_nor_accepts_worse_or_equal(sph
 def test_equal_and_worse_migrants_are_refused(sphere12):
     isl = Island(sphere12, GAConfig(init="rp", population=6, elitism=1, target=None), 5)
     pop = isl.population
-    fit = pop.fitness()
+    fit = list(pop.fit)
     worst = max(range(len(fit)), key=lambda i: (fit[i], i))
     same = pop.members[worst].tet_array().tolist()
     members = list(pop.members)
@@ -216,9 +242,42 @@ def test_better_migrants_fill_all_but_the_elite(sphere12):
     pop = isl.population
     elites = [pop.members[i] for i in pop.ranking()[:2]]
     offered = donor.emigrants(12)
-    assert max(len(t) for t in offered) - 9 < min(pop.fitness())  # every migrant beats every member
+    assert max(len(t) for t in offered) - 9 < min(pop.fit)  # every migrant beats every member
     assert isl.immigrate(offered) == 4
     assert all(any(m is e for m in pop.members) for e in elites)
+
+
+def test_select_best_is_the_ranking_head_and_fair_replace_protects_the_elite(sphere12):
+    isl = Island(sphere12, GAConfig(init="rp", population=8, target=None), 3)
+    pop = isl.population
+    order = pop.ranking()
+    assert [T.zkey for T in SelectBest(3).select(pop)] == [pop.members[i].zkey for i in order[:3]]
+    assert SelectBest(0).select(pop) == [] and len(SelectBest(20).select(pop)) == 8
+    migrants = initial_population(isl.problem, "pulling", 8, Stream(np.random.default_rng(4)))
+    for protect in (0, 3, 8):
+        target = _core.Population(initial_population(isl.problem, "rp", 8, Stream(np.random.default_rng(3))),
+                                  pop.rng.copy())
+        fit = list(target.fit)
+        want_fit, want = _reference_fair_replacement(fit, protect, [m.internal_edges for m in migrants])
+        assert FairReplace(protect).replace(target, migrants) == want and list(target.fit) == want_fit
+        assert target.migrants_in == want and target.best_ever.internal_edges == min(target.fit + [min(fit)])
+    with pytest.raises(InputError):
+        SelectBest(-1)
+    with pytest.raises(InputError):
+        FairReplace(-1)
+
+
+def test_policies_and_topologies_are_objects_of_the_config(sphere12):
+    """A Topology object and explicit policies give the run their names and defaults give."""
+    base = run_archipelago(sphere12, SMALL, seed=2)
+    same = run_archipelago(sphere12, replace(SMALL, topology=Ring(3), selection=SelectBest(1), replacement=FairReplace(1)),
+                           seed=2)
+    assert _comparable(same) == _comparable(base)
+    two = run_archipelago(sphere12, replace(SMALL, migrants=2), seed=2)
+    also = run_archipelago(sphere12, replace(SMALL, selection=SelectBest(2)), seed=2)
+    assert _comparable(two) == _comparable(also) != _comparable(base)
+    closed = run_archipelago(sphere12, replace(SMALL, replacement=FairReplace(10**6)), seed=2)
+    assert closed.migrants_in == [0, 0, 0]  # every member protected: nothing enters
 
 
 # ---------------------------------------------------------------------------
@@ -255,7 +314,7 @@ def test_migration_reaches_the_receiver_at_the_first_boundary():
 def test_reaching_the_target_stops_every_island_at_the_epoch_end(seed):
     interval, budget = 5, 300
     r = run_archipelago(stacked(12, seed), ArchipelagoConfig(interval=interval, generations=budget, target=0), seed=seed)
-    assert r.internal_edges == 0 and r.tetrahedra == 12 - 3 and r.best.verify()
+    assert r.internal_edges == 0 and r.tetrahedra == 12 - 3 and verify(prepare(stacked(12, seed)), r.best.tet_array())
     g0 = min(h["generation"] for h in r.history if h["best"] == 0)
     end = math.ceil(g0 / interval) * interval
     assert r.generations == end < budget
@@ -298,7 +357,7 @@ def test_history_callback_and_every_island_best_verifies(sphere12):
     for i, (edges, tets) in enumerate(zip(r.per_island_best, r.per_island_tets)):
         assert verify(problem, tets)
         assert edges == len(tets) - (12 - 3) == min(h["best"] for h in r.history if h["island"] == i)
-    assert r.best.verify() and r.internal_edges == min(r.per_island_best)
+    assert verify(problem, r.best.tet_array()) and r.internal_edges == min(r.per_island_best)
     assert r.best.tet_array().tolist() == r.per_island_tets[r.best_island]
     assert r.initial_best == min(h["best"] for h in r.history[:3])
 
@@ -318,10 +377,9 @@ def ray_cluster():
 
 
 @pytest.mark.ray
-@pytest.mark.parametrize("engine", ["cpp", "python"])
-def test_ray_executor_matches_local(ray_cluster, sphere12, engine):
-    local = run_archipelago(sphere12, SMALL, seed=21, executor="local", engine=engine)
-    remote = run_archipelago(sphere12, SMALL, seed=21, executor="ray", engine=engine)
+def test_ray_executor_matches_local(ray_cluster, sphere12):
+    local = run_archipelago(sphere12, SMALL, seed=21, executor="local")
+    remote = run_archipelago(sphere12, SMALL, seed=21, executor="ray")
     assert ray_cluster.is_initialized()  # it used the running Ray and left it running
     assert _comparable(remote) == _comparable(local)
     assert sum(local.migrants_in) > 0  # migration happened, so the comparison covers it

@@ -1,117 +1,131 @@
-"""The memetic algorithm and memetic islands: validity, determinism, the pulling guarantee, both engines."""
+"""The memetic algorithm (mintet._core.Memetic, Anneal) and memetic islands: validity, determinism, the pulling guarantee."""
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 import pytest
 
-from mintet.islands.archipelago import ArchipelagoConfig, IslandSpec, run_archipelago
-from mintet.islands.topology import random_edges, topology_edges
-from mintet.engine import chromosome, core, core_rng
+from cases import assert_valid_compiled, cpp, rng, tets_of
+from mintet import _core
 from mintet.errors import InputError
+from mintet.ga import core_params
 from mintet.initializers import pulling, random_peeling
-from mintet.memetic import MemeticConfig, MemeticPopulation, anneal, memetic
+from mintet.islands.archipelago import ArchipelagoConfig, IslandSpec, run_archipelago
+from mintet.islands.migration import FairReplace
+from mintet.memetic import MemeticConfig, memetic, memetic_population
 from mintet.points import generate, sphere, stacked
 from mintet.problem import prepare
 from mintet.rngs import Stream
-from mintet.tetra import verify
 
 SMALL = MemeticConfig(population=3, improve=400, generations=6, patience=4, restart=2)
 
 
-def _stream(seed: int) -> Stream:
-    return Stream(np.random.default_rng(seed))
+def anneal(steps: int, t_hot: float, t_cold: float, target: int) -> _core.Anneal:
+    return _core.Anneal(core_params(_core.AnnealParams, steps=steps, t_hot=t_hot, t_cold=t_cold, target=target))
 
 
-@pytest.mark.parametrize("engine", ["cpp", "python"])
 @pytest.mark.parametrize("kind,n", [("sphere", 25), ("stacked", 30), ("cube", None), ("cuboctahedron", None)])
-def test_anneal_never_ends_worse_and_stays_valid(engine, kind, n):
+def test_anneal_never_ends_worse_and_stays_valid(kind, n):
     pr = prepare(generate(kind, n, 2))
-    start = random_peeling(pr, np.random.default_rng(1)).tets
-    T = chromosome(pr, start, engine)
+    T = random_peeling(pr, np.random.default_rng(1))
     e0 = T.internal_edges
-    if engine == "cpp":
-        best, at, steps = core().anneal(T, core_rng(np.random.default_rng(3)), 3000, 0.8, 0.1, -1)
-        assert steps == 3000 and 0 <= at <= steps
-        assert T.internal_edges == e0  # the compiled anneal walks a copy
-    else:
-        best, n23, n32 = anneal(T, _stream(3), 3000, 0.8, 0.1, None)
-        # (2-2 and 4-4 flips, on the polygonal solids, change no internal-edge count.)
-        assert n23 + n32 <= 3000 and n32 - n23 == e0 - T.internal_edges
+    best, at, steps = anneal(3000, 0.8, 0.1, -1).walk(T, rng(3))
+    assert steps == 3000 and 0 <= at <= steps
+    assert T.internal_edges == e0  # the walk runs on a copy
     assert best.internal_edges <= e0
-    v = verify(pr, best.tet_array())
-    assert v.ok, v.reason
+    assert_valid_compiled(pr, best)
 
 
-@pytest.mark.parametrize("engine", ["cpp", "python"])
-def test_anneal_stops_at_the_target(engine):
-    pr = prepare(stacked(40 if engine == "cpp" else 16, 1))
-    T = chromosome(pr, pulling(pr).tets, engine)
-    if engine == "cpp":
-        best, at, steps = core().anneal(T, core_rng(np.random.default_rng(0)), 10**6, 1.0, 0.1, 0)
-        assert best.internal_edges == 0 and steps == at < 10**6
-    else:
-        best, _, _ = anneal(T, _stream(0), 10**6, 1.0, 0.1, 0)
-        assert best.internal_edges == 0
+def test_anneal_stops_at_the_target_and_improves_a_population():
+    pr = prepare(stacked(40, 1))
+    best, at, steps = anneal(10**6, 1.0, 0.1, 0).walk(pulling(pr), rng(0))
+    assert best.internal_edges == 0 and steps == at < 10**6
+    pop = _core.Population([random_peeling(pr, np.random.default_rng(s)) for s in range(3)], rng(1))
+    before = list(pop.fit)
+    row = anneal(2000, 0.6, 0.08, -1).evolve(pop)
+    assert all(a <= b for a, b in zip(pop.fit, before)) and row["best"] == min(pop.fit) == pop.best_ever.internal_edges
+    # Each chain ends no better than the best state it kept (a simplicial hull: no neutral flips).
+    assert row["flips_32"] - row["flips_23"] <= sum(before) - sum(pop.fit) and row["flips_32"] + row["flips_23"] <= 6000
+    with pytest.raises(ValueError, match="temperatures"):
+        anneal(10, 0.0, 0.1, 0)
 
 
-@pytest.mark.parametrize("engine", ["cpp", "python"])
-def test_memetic_is_deterministic_valid_and_never_worse_than_its_start(engine):
+def test_the_defaults_are_the_compiled_struct_and_improve_is_sized_in_one_place():
+    p = _core.MemeticParams()
+    c = MemeticConfig()
+    for name in ("population", "generations", "t_hot", "t_cold", "crossover_rate", "restart", "restart_hot",
+                 "patience", "target"):
+        assert getattr(c, name) == getattr(p, name), name
+    assert c.improve is None and p.improve < 0 and p.region_limit == _core.REGION_LIMIT
+    sizes = (5, 30, 80, 1000)
+    assert [p.for_n(n).improve for n in sizes] == [MemeticConfig().resolved(n).improve for n in sizes] == [
+        1000, 3600, 24000, 300000]
+    assert MemeticConfig(improve=7).resolved(1000).improve == 7
+
+
+def test_memetic_config_is_validated():
+    for bad in (dict(population=0), dict(t_hot=0.0), dict(crossover_rate=2.0), dict(init="x"), dict(improve=-1),
+                dict(patience=-1), dict(restart_hot=-1.0)):
+        with pytest.raises(InputError):
+            MemeticConfig(**bad).resolved(10)
+
+
+def test_memetic_is_deterministic_valid_and_never_worse_than_its_start():
     P = sphere(16, 4)
-    cfg = SMALL if engine == "cpp" else MemeticConfig(population=2, improve=200, generations=3, patience=3, restart=2)
-    a = memetic(P, cfg, seed=9, engine=engine)
-    b = memetic(P, cfg, seed=9, engine=engine)
-    assert sorted(a.best.tets) == sorted(b.best.tets) and a.history == b.history
-    assert a.best.verify().ok
+    a = memetic(P, SMALL, seed=9)
+    b = memetic(P, SMALL, seed=9)
+    assert tets_of(a.best) == tets_of(b.best) and a.history == b.history
+    assert_valid_compiled(prepare(P), a.best)
     bests = [h["best"] for h in a.history]
     assert bests[0] == a.initial_best  # so the next two lines say: never worse than its start
     assert bests == sorted(bests, reverse=True)  # the best member is never replaced
     assert bests[-1] == a.internal_edges
 
 
-def test_memetic_members_stay_valid_and_distinct_with_check_all():
+def test_patience_and_the_deadline_end_a_run():
+    P = sphere(20, 3)
+    r = memetic(P, MemeticConfig(population=3, improve=300, generations=500, patience=5, restart=0, target=None),
+                seed=1)
+    tail = [h["best"] for h in r.history][-6:]
+    assert r.generations < 500 and len(set(tail)) == 1  # five generations without a new best, then it stopped
+    late = memetic(P, SMALL, seed=1, deadline=time.monotonic() - 1)
+    assert late.generations == 0 and len(late.history) == 1
+    rows = []
+    memetic(P, MemeticConfig(population=2, improve=200, generations=10**6, patience=10**6, target=None), seed=2,
+            deadline=time.monotonic() + 0.3, callback=rows.append)
+    assert 1 < len(rows) < 10**6
+
+
+def test_memetic_members_stay_valid_and_distinct():
     pr = prepare(sphere(20, 5))
-    cfg = MemeticConfig(population=4, improve=500, generations=8, patience=8, restart=3, check="all",
-                        target=None)
-    pop = MemeticPopulation(pr, cfg, _stream(2), engine="cpp")
+    cfg = MemeticConfig(population=4, improve=500, generations=8, patience=8, restart=3, target=None).resolved(20)
+    algorithm, pop = memetic_population(pr, cfg, Stream(np.random.default_rng(2)))
     best = pop.best_ever.internal_edges
     for _ in range(8):
-        s = pop.step()
+        s = algorithm.step(pop)
         assert s["best"] == min(pop.fit) and s["distinct"] == len({m.zkey for m in pop.members})
         assert pop.best_ever.internal_edges <= best  # the best member is never replaced
         best = pop.best_ever.internal_edges
+        for T in pop.members:
+            assert_valid_compiled(pr, T)
+    assert pop.restarts >= 1 and pop.generation == 8
 
 
 def test_memetic_immigration_replaces_only_the_worst_and_only_if_better():
     pr = prepare(sphere(20, 6))
-    members = [chromosome(pr, random_peeling(pr, np.random.default_rng(s)).tets, "cpp") for s in range(4)]
-    cfg = MemeticConfig(population=4, improve=1, generations=0, target=None)
-    pop = MemeticPopulation(pr, cfg, _stream(0), members, engine="cpp")
+    members = [random_peeling(pr, np.random.default_rng(s)) for s in range(4)]
+    pop = _core.Population(members, rng(0))
     fit = list(pop.fit)
     worst = max(fit)
-    bad = chromosome(pr, random_peeling(pr, np.random.default_rng(99)).tets, "cpp")
-    good = chromosome(pr, pulling(pr).tets, "cpp")
+    bad = random_peeling(pr, np.random.default_rng(99))
+    good = pulling(pr)
     assert good.internal_edges < worst
-    got = pop.immigrate([bad] if bad.internal_edges >= worst else []) + pop.immigrate([good])
-    assert got >= 1 and min(pop.fit) <= min(fit) and good.internal_edges in pop.fit
-
-
-def test_memetic_config_is_validated():
-    for bad in (dict(population=0), dict(t_hot=0.0), dict(crossover_rate=2.0), dict(init="x"), dict(improve=-1)):
-        with pytest.raises(InputError):
-            MemeticConfig(**bad).resolved(10)
-    assert [MemeticConfig().resolved(n).improve for n in (5, 30, 80, 1000)] == [1000, 3600, 24000, 300000]
-
-
-def test_random_topology_edges():
-    rng = np.random.default_rng(0)
-    for k in (2, 3, 5, 8):
-        for _ in range(20):
-            edges = random_edges(rng, k)
-            assert len(edges) == k and all(s != d and 0 <= d < k for s, d in edges)
-            assert sorted(s for s, _ in edges) == list(range(k))
-    assert random_edges(rng, 1) == ()
-    assert topology_edges("random", 3) == topology_edges("complete", 3)
+    policy = FairReplace(protect=1)
+    got = policy.replace(pop, [bad] if bad.internal_edges >= worst else []) + policy.replace(pop, [good])
+    assert got == 1 and pop.fit[fit.index(worst) if fit.count(worst) == 1 else 3] == good.internal_edges
+    assert min(pop.fit) <= min(fit) and pop.migrants_in == 1
 
 
 def memetic_islands(**over) -> ArchipelagoConfig:
@@ -127,7 +141,7 @@ def test_memetic_islands_same_seed_same_result(topology):
     b = run_archipelago(P, memetic_islands(topology=topology), seed=4)
     strip = lambda r: [{k: v for k, v in row.items() if k != "seconds"} for row in r.history]
     assert strip(a) == strip(b) and a.per_island_tets == b.per_island_tets
-    assert a.best.verify().ok
+    assert_valid_compiled(prepare(P), a.best)
     pull = pulling(prepare(P)).internal_edges
     assert a.internal_edges <= pull  # the max-degree pulling is in island 0's initial population
 
@@ -137,3 +151,12 @@ def test_memetic_islands_reach_known_optima():
     assert r.internal_edges == 0  # stacked polytopes: no internal edge
     r = run_archipelago(generate("cube", None), memetic_islands(), seed=1)
     assert r.tetrahedra == 5
+
+
+def test_a_migrant_built_from_tets_is_a_fresh_chromosome():
+    """Migrants travel as tet lists and are rebuilt: the rebuilt chromosome has canonical candidate sets."""
+    pr = prepare(sphere(14, 1))
+    T = pulling(pr)
+    T.walk(rng(0), 20)
+    U = cpp(pr, T.tet_array())
+    assert tets_of(U) == tets_of(T) and sorted(U.c23().tolist()) == U.c23().tolist()

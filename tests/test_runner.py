@@ -38,7 +38,7 @@ from mintet.islands.store import (
 from mintet.islands.suite import builtin_suites, expand, load_suite, parse_suite
 from mintet.errors import InputError
 from mintet.problem import prepare
-from mintet.tetra import verify
+from mintet.reference.verify import verify
 
 BIN = Path(sys.executable).parent
 SMOKE_JOBS = len(load_suite("smoke").jobs())

@@ -648,8 +648,7 @@ def test_a_baselines_best_is_the_best_of_the_gas_first_population(kinds):
     rp = runs["rp"]
     problem = prepare(np.array(rp["points"]))
     p = json.loads(rp["params"])
-    members = R.initial_population(problem, "rp", p["population"], R.Stream(np.random.default_rng(rp["method_seed"])),
-                                   engine="cpp")
+    members = R.initial_population(problem, "rp", p["population"], R.Stream(np.random.default_rng(rp["method_seed"])))
     sizes = [T.internal_edges for T in members]
     assert min(sizes) < max(sizes)  # so the best is a choice
     assert (rp["baseline_one"], rp["baseline_best"], rp["best"]) == (sizes[0], min(sizes), min(sizes))

@@ -7,13 +7,14 @@ import json
 import pytest
 
 from mintet.cli.main import main
-from mintet.islands.solve import solve
-from mintet.islands.suite import builtin_suites, load_suite
 from mintet.errors import InputError
 from mintet.initializers import pulling
+from mintet.islands.solve import solve
+from mintet.islands.suite import builtin_suites, load_suite
 from mintet.memetic import MemeticConfig
 from mintet.points import generate, sphere, write_points
 from mintet.problem import prepare
+from mintet.reference.verify import verify
 
 TINY = MemeticConfig(population=2, improve=50, generations=1, patience=1)
 
@@ -34,7 +35,7 @@ def test_default_solve_is_never_worse_than_the_max_degree_pulling_on_every_suite
         seen.add(iid)
         pr = prepare(generate(kind, n, pseed))
         r = solve(pr, prove="no", memetic=TINY)
-        assert r.best.verify().ok
+        assert verify(pr, r.best.tet_array()).ok
         assert r.best.internal_edges <= pulling(pr).internal_edges == r.pulling, iid
     assert len(seen) > 50
 
@@ -100,5 +101,5 @@ def test_solve_on_ray_workers_matches_in_process():
     local = solve(pr, prove="no", memetic=MemeticConfig(population=2, improve=300, generations=4, patience=4))
     remote = solve(pr, prove="no", workers=2, memetic=MemeticConfig(population=2, improve=300, generations=4,
                                                                     patience=4))
-    assert sorted(local.best.tets) == sorted(remote.best.tets)
+    assert local.best.tet_array().tolist() == remote.best.tet_array().tolist()
     assert local.details["per_island_best"] == remote.details["per_island_best"]

@@ -20,7 +20,7 @@ from mintet.exact import solve_exact
 from mintet.points import sphere
 from mintet.problem import prepare
 from mintet.solids import solid
-from mintet.tetra import verify
+from mintet.reference.verify import verify
 
 _TOOL = shutil.which("topcom-points2mintriang") or shutil.which("points2mintriang")
 pytestmark = pytest.mark.skipif(

@@ -25,15 +25,36 @@ execute_process(
   OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
 find_package(nanobind CONFIG REQUIRED)
 
+# One source per line: a new part adds its file here and its bind_* call in binding.cpp.
 nanobind_add_module(_core NB_STATIC
   binding.cpp
+  binding_geometry.cpp
+  binding_tetra.cpp
+  binding_search.cpp
   predicates.cpp
   problem.cpp
   tetra.cpp
   crossover.cpp
   initial.cpp
-  search.cpp)
+  mutation.cpp
+  population.cpp
+  ga.cpp
+  anneal.cpp
+  memetic.cpp
+  localsearch.cpp)
 # No -ffast-math or FMA contraction: the float filter's error bound assumes
 # IEEE round-to-nearest evaluation of exactly the written expression.
 target_compile_options(_core PRIVATE -O2 -ffp-contract=off)
 install(TARGETS _core LIBRARY DESTINATION mintet)
+
+# The type stub mintet/_core.pyi, generated from the built module by nanobind's stubgen
+# and installed beside it (tests/mutation.py turns it off: its mutants need no stubs).
+option(MINTET_STUBS "generate and install the _core.pyi type stub" ON)
+if(MINTET_STUBS)
+  nanobind_add_stub(_core_stub
+    MODULE _core
+    OUTPUT _core.pyi
+    PYTHON_PATH $<TARGET_FILE_DIR:_core>
+    DEPENDS _core)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/_core.pyi DESTINATION mintet)
+endif()

@@ -1,4 +1,5 @@
-// SUB crossover (the paper's common sub-boundary) by face closure; see mintet/crossover.py.
+// SUB crossover (the paper's common sub-boundary) by face closure; the oracle is
+// mintet/reference/crossover.py (the same regions, and the same children from the same draws).
 #pragma once
 
 #include <memory>
@@ -15,7 +16,7 @@ struct Region {
 };
 
 // The smallest regions C1 of T1 \ T2 (holding `seeds`) and C2 of T2 \ T1 with one
-// oriented boundary, by the three forced moves of mintet.crossover.component.
+// oriented boundary, by the three forced moves of mintet.reference.crossover.component.
 // Stops with too_large once they hold more than `limit` tets (limit < 0: none).
 Region component(const Tetra& t1, const Tetra& t2, const std::vector<Tet>& seeds, int limit);
 
@@ -34,6 +35,6 @@ std::shared_ptr<Tetra> plain_clone(const Tetra& t, void* ctx);
 Crossed crossover(const std::shared_ptr<const Tetra>& t1, const std::shared_ptr<const Tetra>& t2, Rng& rng, int limit,
                   Cloner clone = plain_clone, void* ctx = nullptr);
 
-constexpr int kRegionLimit = 400;  // as mintet.crossover.REGION_LIMIT
+constexpr int kRegionLimit = 400;  // exported as REGION_LIMIT (tested equal to the reference's)
 
 }  // namespace mintet

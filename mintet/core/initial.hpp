@@ -1,5 +1,5 @@
 // The placing (beneath-beyond) triangulation: random and ordered peeling's
-// initial chromosomes, the same tets as mintet.hull.beneath_beyond.
+// initial chromosomes, the same tets as mintet.reference.placing.beneath_beyond.
 #pragma once
 
 #include <vector>

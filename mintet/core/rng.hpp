@@ -1,4 +1,4 @@
-// The compiled engine's random numbers: xoshiro256** (Blackman and Vigna),
+// The core's random numbers: xoshiro256** (Blackman and Vigna),
 // seeded with four 64-bit words that the Python side draws from the job's
 // numpy SeedSequence, so a run is a pure function of its seed.
 #pragma once
@@ -27,7 +27,7 @@ class Rng {
 
   // Uniform in [0, 1), 53 random bits.
   double random() { return double(next() >> 11) * 0x1.0p-53; }
-  // Uniform in [0, k) for k >= 1 (floor(u k), as the Python engine draws).
+  // Uniform in [0, k) for k >= 1 (floor(u k), as the reference kernels draw).
   int64_t below(int64_t k) {
     int64_t r = int64_t(random() * double(k));
     return r < k ? r : k - 1;  // u k can round up to k

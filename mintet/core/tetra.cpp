@@ -328,8 +328,8 @@ bool Tetra::split44(int u, int w, int x0, CandN* out) const {
   int lk[4];
   if (link(u, w, x0, lk, 4) != 4) return false;
   // The two diagonals of the link cycle, the one through the smallest vertex
-  // first (the reference engine's order: when both are coplanar with uw and
-  // both flips are legal, the two engines then make the same one).
+  // first (the reference kernels' order: when both are coplanar with uw and
+  // both flips are legal, the two kernels then make the same one).
   int m = int(std::min_element(lk, lk + 4) - lk) % 2;
   for (int i : {m, 1 - m}) {
     int b = lk[i], d = lk[i + 2];

@@ -1,6 +1,6 @@
 // A tetrahedralization of one Problem's points, with incremental flip candidates.
 //
-// Flat data only (the design of mintet/tetra.py, in arrays):
+// Flat data only (the design of mintet/reference/tetra.py, in arrays):
 //   faces: triangle code -> the apexes of its one or two tets (and its slot in c23);
 //   edges: edge code -> its link size (the number of faces on it) and its candidate slots;
 //   degree: vertex degree in the edge graph; ntets, zkey (XOR fingerprint of the tet set).

@@ -1,6 +1,6 @@
 """Benchmark of preparation and verification on sphere points: the local hull check against the former all-pairs one.
 
-    python tests/bench_prepare.py [--sizes 1000 10000 100000] [--old-max 10000] [--repeat 3] [--seed 1]
+    python tests/bench/bench_prepare.py [--sizes 1000 10000 100000] [--old-max 10000] [--repeat 3] [--seed 1]
 
 For each n: wall time and peak memory of prepare() (check_points, Qhull, the
 exact certificate, polygons, exact volume), and of verify() on the pulling
@@ -31,7 +31,8 @@ import sys
 import time
 import tracemalloc
 
-HERE = os.path.dirname(os.path.abspath(__file__))
+# tests/, where prepare_oracle.py is
+HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def _measure(impl: str, what: str, n: int, seed: int, repeat: int) -> dict:
@@ -44,7 +45,7 @@ def _measure(impl: str, what: str, n: int, seed: int, repeat: int) -> dict:
 
     if impl == "new":
         from mintet.problem import prepare
-        from mintet.tetra import verify
+        from mintet.reference.verify import verify
     else:
         from prepare_oracle import prepare, verify  # type: ignore[no-redef]
     from mintet.problem import prepare as new_prepare

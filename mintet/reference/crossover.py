@@ -1,4 +1,4 @@
-"""Crossover by swapping a common sub-boundary region (the paper's SUB), found exactly.
+"""The reference crossover: swapping a common sub-boundary region (the paper's SUB), found exactly.
 
 Put the tets of T1 \\ T2 and T2 \\ T1 in a bipartite graph, joined where their
 interiors overlap.  A connected component covers the same region in both
@@ -12,13 +12,30 @@ docstring).  That is the overlap component in general position, and on
 degenerate input -- where a region's boundary may be triangulated
 differently in the two parents -- it still gives valid children or none.
 
-:func:`tests/overlap_oracle.overlap_component` is the paper's definition, kept
-with the tests as the reference that :func:`component` is checked against: two
-tets on points in convex general position overlap exactly when an edge of one
-crosses the interior of a triangle of the other (a (2,3) Radon partition), one
-cached predicate, :meth:`mintet.predicates.SignCache.crosses`.  (Measured in a
-GA run at n = 30, paper settings: 0.60 s of crossover with the overlap search,
-0.20 s with the face closure; same children.)
+``overlap_component`` in tests/overlap_oracle.py is the paper's definition,
+kept with the tests as the reference that :func:`component` is checked against:
+two tets on points in convex general position overlap exactly when an edge of
+one crosses the interior of a triangle of the other (a (2,3) Radon partition),
+one cached predicate, :meth:`mintet.predicates.SignCache.crosses`.  The face
+closure gives the same children with far fewer tests.
+
+The compiled ``mintet._core.crossover`` draws the same number in the same way
+(a uniform index into the sorted candidate edges): with a ``mintet._core.Rng``
+in the same state, :func:`crossover` gives the same children.
+
+Example::
+
+    >>> import numpy as np
+    >>> from mintet.problem import prepare
+    >>> from mintet.points import sphere
+    >>> from mintet.reference.placing import placing_tets, pulling_tets
+    >>> from mintet.rngs import Stream
+    >>> pr = prepare(sphere(12, 0))
+    >>> A = Tetrahedralization(pr, placing_tets(pr, range(12)))
+    >>> B = Tetrahedralization(pr, pulling_tets(pr))
+    >>> x = crossover(A, B, Stream(np.random.default_rng(0)))
+    >>> bool(x.child1.verify()) and bool(x.child2.verify())
+    True
 """
 
 from __future__ import annotations
@@ -29,7 +46,6 @@ from dataclasses import dataclass
 from itertools import combinations
 
 from .flips import refresh_tets
-from .rngs import Stream
 from .tetra import Tetrahedralization
 
 __all__ = ["component", "crossover", "Crossed", "RegionTooLarge", "REGION_LIMIT"]
@@ -52,7 +68,7 @@ def component(T1: Tetrahedralization, T2: Tetrahedralization, seeds: list, limit
     fixed point every interior boundary face of C1 is one of C2 with the same
     side and vice versa, and on every facet C1 and C2 cover the same area, so
     swapping C1 and C2 gives valid children on any input.  In general
-    position this is the overlap-graph component (test_ga checks it against
+    position this is the overlap-graph component (the crossover tests check it against
     ``overlap_component`` of tests/overlap_oracle.py).  Raises RegionTooLarge
     once it holds more than ``limit`` tets (None: no limit).
     """
@@ -171,14 +187,16 @@ def _swap(T: Tetrahedralization, out: set, into: set) -> Tetrahedralization:
 # its size times the local degree in overlap tests; at n ~ 1000 whole-difference
 # regions of thousands of tets made crossover 80% of a run (profiled), and such
 # a swap exchanges most of the two parents anyway (the paper's "no SUB" case).
+# The compiled core's value is mintet._core.REGION_LIMIT (a test checks that they are equal).
 REGION_LIMIT = 400
 
 
-def crossover(T1: Tetrahedralization, T2: Tetrahedralization, stream: Stream, limit: int | None = REGION_LIMIT) -> Crossed:
+def crossover(T1: Tetrahedralization, T2: Tetrahedralization, stream, limit: int | None = REGION_LIMIT) -> Crossed:
     """SUB crossover of two tetrahedralizations of the same points.
 
     Picks a random internal edge of T1 absent from T2 (or of T2 absent from T1
-    when T1 has none), grows its component and swaps it.  Parents are unchanged.
+    when T1 has none; one ``stream.random()`` draw), grows its component and
+    swaps it.  Parents are unchanged.
     A component that is the whole difference, or larger than ``limit`` tets,
     gives copies of the parents (no swap).
     """

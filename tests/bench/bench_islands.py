@@ -1,7 +1,7 @@
 """Islands at a fixed wall-clock budget: best internal edges against the number of islands.
 
-    python tests/bench_islands.py [--islands 1 2 4 8] [--seconds 40] [--seeds 2] [--workers 2]
-                                  [--sphere 500] [--stacked 5000] [--out results/islands-vs-workers]
+    python tests/bench/bench_islands.py [--islands 1 2 4 8] [--seconds 40] [--seeds 2] [--workers 2]
+                                        [--sphere 500] [--stacked 5000] [--out results/islands-vs-workers]
 
 Memetic islands (mintet solve's default search) on Ray actors with --workers
 CPUs, anytime (``solve --time``): each run records every improvement with its
@@ -10,8 +10,8 @@ wall time, so one run of --seconds gives the quality at every smaller budget
 Instances: sphere n = --sphere (seed 1): best internal edges at 1/4, 1/2 and
 all of the budget; stacked n = --stacked (seed 0), whose optimum 0 every run
 reaches: the wall time to reach it.  Means over seeds, against the number of islands.
-Writes ``islands.png`` and ``islands.md`` (the numbers) to --out and prints
-the table.  Timings, so figures, not tests; the machine's load changes them.
+Prints the table; with --out also writes ``islands.png`` and ``islands.md``
+(the numbers) there.  Timings, so figures, not tests; the machine's load changes them.
 """
 
 from __future__ import annotations
@@ -28,7 +28,6 @@ from mintet.points import sphere, stacked
 from mintet.problem import prepare
 
 
-
 def best_at(trace: list[tuple[float, int]], t: float, start: int) -> int:
     """The best count reached by wall time t (``start`` before the first report)."""
     seen = [e for s, e in trace if s <= t]
@@ -43,7 +42,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--sphere", type=int, default=500)
     ap.add_argument("--stacked", type=int, default=5000)
-    ap.add_argument("--out", default="results/islands-vs-workers")
+    ap.add_argument("--out", help="folder for islands.png and islands.md (default: print only)")
     args = ap.parse_args()
     INSTANCES = ((f"sphere n = {args.sphere}", lambda: sphere(args.sphere, 1)),
                  (f"stacked n = {args.stacked}", lambda: stacked(args.stacked, 0)))
@@ -69,8 +68,6 @@ def main() -> None:
                       f"(pulling {r.pulling}) in {r.seconds:.1f} s", flush=True)
     ray.shutdown()
     load1 = os.getloadavg()[0]
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     lines = [f"Best internal edges (mean over {args.seeds} seeds) of memetic islands on {args.workers} Ray workers "
              f"at a wall-clock budget, against the number of islands; load average {load0:.1f} -> {load1:.1f}.", "",
              "| instance | measure | " + " | ".join(f"{k} islands" for k in args.islands) + " |",
@@ -81,6 +78,7 @@ def main() -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(INSTANCES), figsize=(5 * len(INSTANCES), 3.8))
+
     def mean(label, k, key):
         return float(np.mean([v for (l, k2, _, f2, v) in rows if l == label and k2 == k and f2 == key]))
 
@@ -106,8 +104,11 @@ def main() -> None:
         ax.grid(alpha=0.3)
     fig.suptitle(f"memetic islands on {args.workers} Ray workers: quality at a fixed wall-clock budget")
     fig.tight_layout()
-    fig.savefig(out / "islands.png", dpi=120)
-    (out / "islands.md").write_text("\n".join(lines) + "\n")
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        fig.savefig(out / "islands.png", dpi=120)
+        (out / "islands.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
 

@@ -1,38 +1,47 @@
-"""Engine benchmark: random-flip throughput and chromosome cost, both engines side by side.
+"""Kernel benchmark: random-flip throughput and chromosome cost, the reference kernels beside the compiled core.
 
-    python tests/bench_engine.py [--sizes 30 300 3000 10000] [--warmup 20000]
-                                 [--python-flips 20000] [--cpp-flips 1000000] [--seed 0]
+    python tests/bench/bench_engine.py [--sizes 30 300 3000 10000] [--warmup 20000]
+                                       [--python-flips 20000] [--cpp-flips 1000000] [--seed 0]
 
 For each n (sphere points): the same random-peeling tetrahedralization is
-loaded into both engines, walked --warmup flips (mutate: random choice,
+loaded into both kernels, walked --warmup flips (mutate: random choice,
 p32 = 0.5) so that candidate orders are not canonical, then timed over a
-block of flips -- the Python engine calling flips.mutate per flip, the
-compiled one in one call (Tetra.walk, no Python between flips).  Also: one
-chromosome's copy time and its memory (Python: tracemalloc over building it;
-compiled: the bytes of its tables), and a final exact verify of both walks.
-Plain text; not collected by pytest (figures, never timed tests).
+block of flips -- the reference (mintet.reference.flips) calling mutate per
+flip, the compiled one in one call (Tetra.walk, no Python between flips).
+Also: one chromosome's copy time and its memory (reference: tracemalloc over
+building it; compiled: the bytes of its tables), and a final exact verify of
+both walks.  The machine's load is printed before and after.  Plain text;
+not collected by pytest (figures, never timed tests).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 import tracemalloc
 
 import numpy as np
 
-from mintet import flips
-from mintet.engine import chromosome, core_rng, placing_tets
+from mintet.chromosome import chromosome, core_rng, placing_tets
 from mintet.points import sphere
 from mintet.problem import prepare
+from mintet.reference import flips
+from mintet.reference.tetra import Tetrahedralization
+from mintet.reference.verify import verify
 from mintet.rngs import Stream
-from mintet.tetra import verify
+
+
+def reference(pr, tets) -> Tetrahedralization:
+    T = Tetrahedralization(pr, tets)
+    flips.ensure_candidates(T)
+    return T
 
 
 def python_rate(pr, tets, warmup: int, count: int, seed: int):
-    chromosome(pr, tets, "python")  # the problem's shared sign caches fill once, outside the measure
+    reference(pr, tets)  # the problem's shared sign caches fill once, outside the measure
     tracemalloc.start()
-    T = chromosome(pr, tets, "python")
+    T = reference(pr, tets)
     mem = tracemalloc.get_traced_memory()[0]
     tracemalloc.stop()
     s = Stream(np.random.default_rng(seed))
@@ -49,7 +58,7 @@ def python_rate(pr, tets, warmup: int, count: int, seed: int):
 
 
 def cpp_rate(pr, tets, warmup: int, count: int, seed: int):
-    C = chromosome(pr, tets, "cpp")
+    C = chromosome(pr, tets)
     r = core_rng(np.random.default_rng(seed))
     C.walk(r, warmup)
     t0 = time.perf_counter()
@@ -74,8 +83,9 @@ def main() -> None:
 
     cols = [("n", 6), ("python flips/s", 15), ("cpp flips/s", 13), ("ratio", 7), ("python copy ms", 15),
             ("cpp copy ms", 12), ("python KiB", 11), ("cpp KiB", 9), ("e start", 8), ("verified", 9)]
+    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}  ({os.cpu_count()} cpus)")
     print(f"sphere points, seed {args.seed}; mutate(random, p32=0.5) after {args.warmup} warm-up flips;")
-    print(f"python: {args.python_flips} flips, one call each; cpp: {args.cpp_flips} flips in one call")
+    print(f"python (reference): {args.python_flips} flips, one call each; cpp: {args.cpp_flips} flips in one call")
     header = " ".join(f"{name:>{w}}" for name, w in cols)
     print(header)
     print("-" * len(header))
@@ -83,7 +93,7 @@ def main() -> None:
     for n in args.sizes:
         pr = prepare(sphere(n, args.seed))
         order = np.random.default_rng(args.seed).permutation(n)
-        tets = placing_tets(pr, order, "cpp")  # the same tets as the Python placing (tested)
+        tets = placing_tets(pr, order)  # the same tets as the reference placing (tested)
         py, py_copy, py_mem, T = python_rate(pr, tets, args.warmup, args.python_flips, args.seed + 1)
         cc, cc_copy, cc_mem, C = cpp_rate(pr, tets, args.warmup, args.cpp_flips, args.seed + 1)
         rates["python"][n], rates["cpp"][n] = py, cc
@@ -95,6 +105,7 @@ def main() -> None:
     if lo != hi:
         for eng in ("python", "cpp"):
             print(f"{eng}: flips/s at n={hi} / at n={lo}: {rates[eng][hi] / rates[eng][lo]:.2f}")
+    print(f"load average after:  {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""2-3 and 3-2 flips with incrementally kept candidate sets.
+"""The reference flips: 2-3, 3-2 (and 2-2, 4-4) with incrementally kept candidate sets, and mutation.
 
 - 2-3: interior face abc with tets abcd, abce, where segment de crosses the
   interior of triangle abc (orient(d,e,a,b), orient(d,e,b,c), orient(d,e,c,a)
@@ -17,14 +17,31 @@ of the edge it removes (vertex degrees in the current edge graph).  The ranked
 choice takes a candidate of maximal score for 2-3 (minimal for 3-2), uniformly
 at random among ties: new edges join hubs, removed edges join low-degree
 vertices, which pushes towards pulling-like (star) structures.
+
+:func:`mutate` is the oracle of the compiled mutation: given the same draws
+(a ``mintet._core.Rng`` in the same state) and candidate sets in the same
+order, it makes the same flip.
+
+Example::
+
+    >>> from mintet.problem import prepare
+    >>> from mintet.points import sphere
+    >>> from mintet.reference.placing import pulling_tets
+    >>> from mintet.reference.tetra import Tetrahedralization
+    >>> pr = prepare(sphere(12, 0))
+    >>> T = Tetrahedralization(pr, pulling_tets(pr))
+    >>> ensure_candidates(T)
+    >>> e = T.internal_edges
+    >>> flip23(T, T.c23.items[0])
+    >>> T.internal_edges == e + 1 and bool(T.verify())
+    True
 """
 
 from __future__ import annotations
 
 from itertools import combinations
 
-from .rngs import Stream
-from .hull import face_code
+from ..hull import face_code
 from .tetra import IndexedSet, Tetrahedralization
 
 __all__ = [
@@ -39,8 +56,8 @@ __all__ = [
     "choose_random",
     "choose_ranked",
     "mutate",
+    "P_NEUTRAL",
 ]
-
 
 
 def legal23(T: Tetrahedralization, fc: int) -> bool:
@@ -379,13 +396,13 @@ def flip32(T: Tetrahedralization, ec: int) -> None:
         _check_neutral(T, combinations(sorted((a, b, c, d, e)), 2))
 
 
-def choose_random(cands: IndexedSet, stream: Stream) -> int:
+def choose_random(cands: IndexedSet, stream) -> int:
     """A uniformly random member of a non-empty candidate set."""
     items = cands.items
     return items[int(stream.random() * len(items))]
 
 
-def choose_ranked(T: Tetrahedralization, kind: str, stream: Stream) -> int:
+def choose_ranked(T: Tetrahedralization, kind: str, stream) -> int:
     """The degree-ranked choice (see the module docstring) among T's candidates of ``kind``."""
     deg = T.degree
     n = T.problem.n
@@ -415,15 +432,17 @@ def choose_ranked(T: Tetrahedralization, kind: str, stream: Stream) -> int:
 
 # On degenerate problems, the share of mutations spent on count-neutral 2-2 / 4-4
 # flips (when any is legal): they re-triangulate coplanar polygons, which 2-3 and
-# 3-2 flips can never do.
+# 3-2 flips can never do.  The compiled core's value is mintet._core.P_NEUTRAL
+# (a test checks that they are equal).
 P_NEUTRAL = 0.3
 
 
-def mutate(T: Tetrahedralization, stream: Stream, p32: float = 0.5, ranking: bool = False) -> str | None:
+def mutate(T: Tetrahedralization, stream, p32: float = 0.5, ranking: bool = False) -> str | None:
     """One flip: 3-2 with probability p32, else 2-3; the other kind if the chosen has none.
 
     On degenerate problems a share P_NEUTRAL goes to 2-2 / 4-4 flips.
-    Returns "32", "23", "22", "44" or None (no legal flip at all).
+    Returns "32", "23", "22", "44" or None (no legal flip at all).  ``stream``:
+    anything with ``random()`` in [0, 1), drawn from in the compiled mutation's order.
     """
     ensure_candidates(T)
     neutral = T.c22 is not None and (len(T.c22) + len(T.c44)) > 0

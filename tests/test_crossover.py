@@ -1,10 +1,15 @@
-"""Crossover pinned: the region cap at exactly 400 / 401 tets, the whole-difference and role-swap paths, exact children.
+"""The reference crossover: SUB regions by face closure, against the overlap definition and the cap.
 
-The two capped cases are pairs of random peelings whose differences split
-into two components, the larger of exactly 400 and 401 tets (found by a
-search over seeds; the sizes are asserted, so a change in the initializers
-shows up here as a changed size, not as a silent loss of the case).  A stub
-stream makes crossover pick an edge of the component wanted.
+The face closure (:func:`mintet.reference.crossover.component`) is the
+overlap-graph component of tests/overlap_oracle.py in general position, and
+on degenerate input still swaps into valid children; children conserve the
+parents' tets (as a multiset) and verify; the region cap is pinned at exactly
+400 / 401 tets -- pairs of random peelings whose differences split into two
+components, the larger of exactly 400 and 401 tets (found by a search over
+seeds; the sizes are asserted, so a change in the initializers shows up as a
+changed size, not as a silent loss of the case).  A stub stream makes
+crossover pick an edge of the component wanted.  The compiled crossover is
+compared with this one in tests/test_crossover_core.py.
 """
 
 from __future__ import annotations
@@ -16,13 +21,16 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from mintet import flips as F
-from mintet import initializers as I
-from mintet.crossover import REGION_LIMIT, RegionTooLarge, component, crossover
+import cases
 from mintet.points import generate, sphere
+from mintet.predicates import det6_exact
 from mintet.problem import prepare
+from mintet.reference import flips as F
+from mintet.reference.crossover import REGION_LIMIT, RegionTooLarge, component, crossover
+from mintet.reference.tetra import Tetrahedralization
+from mintet.reference.verify import verify
 from mintet.rngs import Stream
-from mintet.tetra import Tetrahedralization, verify
+from overlap_oracle import _EDGES, _TRIS, _overlap, overlap, overlap_component
 
 
 class Stub:
@@ -36,7 +44,7 @@ class Stub:
 def peelings(n: int, seed: int):
     pr = prepare(sphere(n, n))
     rng = np.random.default_rng(seed)
-    return I.random_peeling(pr, rng), I.random_peeling(pr, rng)
+    return cases.random_peeling(pr, rng), cases.random_peeling(pr, rng)
 
 
 def components(A, B) -> list[tuple[set, set]]:
@@ -129,7 +137,7 @@ def test_roles_swap_when_the_first_parent_has_no_edge_of_its_own():
     """T1 = T2 after two separate 3-2 flips: the edge is taken from T2; child1 still descends from T1."""
     pr = prepare(sphere(24, 5))
     n = pr.n
-    T2 = I.random_peeling(pr, np.random.default_rng(1))
+    T2 = cases.random_peeling(pr, np.random.default_rng(1))
     F.ensure_candidates(T2)
     T1 = T2.copy()
     used: set = set()
@@ -159,8 +167,8 @@ def test_children_are_the_parents_with_one_component_exchanged(n, seed, walk):
     pr = prepare(sphere(n, seed))
     rng = np.random.default_rng(seed)
     s = Stream(rng)
-    A = I.random_peeling(pr, rng)
-    B = I.pulling(pr, seed % n) if seed % 2 else I.random_peeling(pr, rng)
+    A = cases.random_peeling(pr, rng)
+    B = cases.pulling(pr, seed % n) if seed % 2 else cases.random_peeling(pr, rng)
     for T in (A, B):
         F.ensure_candidates(T)
         for _ in range(walk):
@@ -198,7 +206,7 @@ def _partition_checks(A, B):
 def test_every_component_on_degenerate_input_swaps_into_valid_children(kind, k):
     pr = prepare(generate(kind, k))
     s = Stream(np.random.default_rng(0))
-    pool = [I.pulling(pr, v, s) for v in range(0, pr.n, 3)] + [I.random_peeling(pr, np.random.default_rng(j)) for j in range(3)]
+    pool = [cases.pulling(pr, v, s) for v in range(0, pr.n, 3)] + [cases.random_peeling(pr, np.random.default_rng(j)) for j in range(3)]
     for T in pool:
         F.ensure_candidates(T)
         for _ in range(15):
@@ -217,8 +225,6 @@ def test_every_component_in_general_position_swaps_into_valid_children():
 
 def test_the_overlap_memo_answers_every_pair_as_computed_afresh():
     """overlap() caches by a pair key; over every pair of tets on 7 points no two pairs may share a key."""
-    from overlap_oracle import _overlap, overlap
-
     pr = prepare(sphere(7, 2))
     tets = list(itertools.combinations(range(7), 4))
     pairs = list(itertools.combinations(tets, 2))
@@ -248,8 +254,6 @@ def test_facet_triangles_join_the_region_on_the_cube():
 
 
 def test_the_reference_component_honours_the_same_limit():
-    from overlap_oracle import overlap_component
-
     A, B = peelings(30, 3)
     C1, C2 = component(A, B, [min(A.tets - B.tets)])
     size = len(C1) + len(C2)
@@ -295,8 +299,6 @@ def test_overlap_agrees_with_an_exact_separating_axis_test_on_every_pair(n, seed
     """_overlap's three cases (a shared face, a shared edge, no shared vertex: the bounding boxes, then
     edge-triangle crossings) against an independent exact oracle, on every pair of 4-subsets."""
     from mintet.certificate import _exact_ints
-    from overlap_oracle import _overlap, overlap
-
     pr = prepare(sphere(n, seed))
     P = _exact_ints(np.asarray(pr.points, dtype=np.float64))
     tets = list(itertools.combinations(range(n), 4))
@@ -308,3 +310,133 @@ def test_overlap_agrees_with_an_exact_separating_axis_test_on_every_pair(n, seed
     # every case of the predicate met both ways (a shared vertex and no shared vertex included)
     for k in (0, 1, 2, 3) if n >= 8 else (1, 2, 3):  # two disjoint 4-subsets need 8 points
         assert seen[k, True] and seen[k, False], seen
+
+
+# ---------------------------------------------------------------------------
+# against the overlap definition
+# ---------------------------------------------------------------------------
+
+
+def _walk(T, stream, k):
+    T = T.copy()
+    for _ in range(k):
+        F.mutate(T, stream)
+    return T
+
+
+def _parents(n, seed):
+    pb = prepare(sphere(n, seed))
+    rng = np.random.default_rng(seed)
+    s = Stream(rng)
+    pool = [cases.random_peeling(pb, rng), cases.ordered_peeling(pb, "y"), cases.pulling(pb)]
+    a = _walk(pool[int(rng.integers(3))], s, int(rng.integers(0, 30)))
+    b = _walk(pool[int(rng.integers(3))], s, int(rng.integers(0, 30)))
+    return pb, a, b, s
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(6, 24), seed=st.integers(0, 10_000))
+def test_crossover_children_verify_and_conserve_tets(n, seed):
+    pb, a, b, s = _parents(n, seed)
+    before_a, before_b = set(a.tets), set(b.tets)
+    x = crossover(a, b, s)
+    assert a.tets == before_a and b.tets == before_b  # parents untouched
+    for child in (x.child1, x.child2):
+        v = child.verify()
+        assert v, v.reason
+        assert child.tetrahedra == child.internal_edges + n - 3
+        c23, c32 = F.recompute_candidates(child)
+        F.ensure_candidates(child)  # kept if the parent kept them, else built now
+        assert set(child.c23.items) == c23 and set(child.c32.items) == c32
+    # The multiset union of the children equals that of the parents.
+    assert Counter(x.child1.tets) + Counter(x.child2.tets) == Counter(a.tets) + Counter(b.tets)
+    if x.effective:
+        assert x.child1.tets not in (a.tets, b.tets) and x.child2.tets not in (a.tets, b.tets)
+
+
+def test_component_is_closed_under_overlap():
+    pb, a, b, s = _parents(16, 7)
+    D1, D2 = a.tets - b.tets, b.tets - a.tets
+    seeds = sorted(D1)[:1]
+    C1, C2 = component(a, b, seeds)
+    # No tet outside the component overlaps a tet inside it (brute force over all pairs).
+    for t in D2 - C2:
+        assert not any(overlap(pb.signs, u, t) for u in C1)
+    for t in D1 - C1:
+        assert not any(overlap(pb.signs, u, t) for u in C2)
+    # Both sides of a component cover the same volume (exactly).
+    ints = pb.hull.exact_ints
+    assert sum(map(abs, det6_exact(ints, sorted(C1)))) == sum(map(abs, det6_exact(ints, sorted(C2))))
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(6, 26), seed=st.integers(0, 10_000))
+def test_the_face_closure_is_the_overlap_component_in_general_position(n, seed):
+    pb, a, b, s = _parents(n, seed)
+    D1 = sorted(a.tets - b.tets)
+    if not D1:
+        return
+    rng = np.random.default_rng(seed)
+    for k in rng.choice(len(D1), min(3, len(D1)), replace=False):
+        assert component(a, b, [D1[k]]) == overlap_component(a, b, [D1[k]])
+
+
+def test_overlap_matches_a_geometric_witness():
+    pb = prepare(sphere(12, 3))
+    rng = np.random.default_rng(0)
+    T1 = cases.random_peeling(pb, rng)
+    T2 = cases.pulling(pb, 5)
+    P = pb.points
+    for s in sorted(T1.tets - T2.tets)[:6]:
+        for t in sorted(T2.tets - T1.tets):
+            # A random interior point of s inside t proves overlap; never seen when overlap() is False.
+            w = rng.dirichlet(np.ones(4), size=300)
+            q = w @ P[list(s)]
+            A = np.c_[P[list(t)], np.ones(4)].T
+            bary = np.linalg.solve(A, np.c_[q, np.ones(len(q))].T).T
+            inside = (bary > 1e-9).all(axis=1).any()
+            if inside:
+                assert overlap(pb.signs, s, t)
+
+
+def test_overlap_shortcuts_agree_with_the_radon_test_on_all_pairs():
+    """Shared-face and shared-edge shortcuts give the same answer as the (2,3) crossing test."""
+    pb = prepare(sphere(9, 3))
+    sg = pb.signs
+
+    def radon(s, t):
+        for u, v in ((s, t), (t, s)):
+            for i, j in _EDGES:
+                d, e = u[i], u[j]
+                for a, b, c in _TRIS:
+                    tri = (v[a], v[b], v[c])
+                    if d not in tri and e not in tri and sg.crosses(*tri, d, e):
+                        return True
+        return False
+
+    tets = list(itertools.combinations(range(9), 4))
+    kinds = Counter()
+    for s, t in itertools.combinations(tets, 2):
+        r = radon(s, t)
+        assert _overlap(sg, s, t) == r, (s, t)
+        kinds[(len(set(s) & set(t)), r)] += 1
+    # every shortcut pattern occurs both overlapping and not, so each branch is exercised
+    for k in (1, 2, 3):
+        assert kinds[(k, True)] > 0 and kinds[(k, False)] > 0
+
+
+@pytest.mark.parametrize("kind,n", [("cuboctahedron", None), ("prism", 10), ("rhombic-dodecahedron", None),
+                                    ("truncated-octahedron", None), ("bi-umbrella", 8)])
+def test_crossover_children_always_verify_on_degenerate_input(kind, n):
+    pb = prepare(generate(kind, n))
+    s = Stream(np.random.default_rng(2))
+    pool = [cases.pulling(pb, v, s) for v in range(0, pb.n, 2)] + [cases.random_peeling(pb, np.random.default_rng(k)) for k in range(3)]
+    for T in pool:  # walks with every kind of flip, so the parents' polygons are triangulated differently
+        for _ in range(40):
+            F.mutate(T, s)
+    effective = 0
+    for a, b in itertools.combinations(pool, 2):
+        x = crossover(a, b, s)
+        assert x.child1.verify() and x.child2.verify()
+        effective += x.effective
+    assert effective > 0

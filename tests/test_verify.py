@@ -1,4 +1,6 @@
-"""verify() pinned check by check: for each rejection path an input that reaches it first, and its exact reason.
+"""The exact certificate (mintet.reference.verify): rejections of broken inputs, and each check pinned by its reason.
+
+Pinned check by check: for each rejection path an input that reaches it first, and its exact reason.
 
 verify returns at the first failing check, in this order: empty, shape / dtype,
 index range, repeated vertex, degenerate tet, a face in more than two tets, a
@@ -27,11 +29,16 @@ import itertools
 import numpy as np
 import pytest
 
-from mintet import initializers as I
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+import cases
+from cases import SLOW_OK, assert_candidates_fresh, assert_valid, problem_of, problems, seeds, stream
 from mintet.points import generate, sphere
 from mintet.predicates import orient3d_signs
 from mintet.problem import Problem, prepare
-from mintet.tetra import Verdict, as_tet_array, verify
+from mintet.reference import flips as F
+from mintet.reference.verify import Verdict, as_tet_array, edge_count, verify
 
 CUBE_EVEN = [(0, 3, 5, 6), (0, 1, 3, 5), (0, 2, 3, 6), (0, 4, 5, 6), (3, 5, 6, 7)]  # central tet on the even corners
 CUBE_ODD = [(1, 2, 4, 7), (0, 1, 2, 4), (1, 2, 3, 7), (1, 4, 5, 7), (2, 4, 6, 7)]  # central tet on the odd corners
@@ -40,7 +47,7 @@ CUBE_ODD = [(1, 2, 4, 7), (0, 1, 2, 4), (1, 2, 3, 7), (1, 4, 5, 7), (2, 4, 6, 7)
 @pytest.fixture(scope="module")
 def s12():
     pr = prepare(sphere(12, 0))
-    return pr, sorted(I.pulling(pr, 0).tets)
+    return pr, sorted(cases.pulling(pr, 0).tets)
 
 
 def reason(pr, tets) -> str:
@@ -57,7 +64,7 @@ def test_valid_inputs_are_accepted_in_any_form(s12):
         assert v.ok is True and bool(v) and v.reason == ""
     # Degenerate hulls: both 5-tet and a 6-tet tetrahedralization of the cube.
     cube = prepare(generate("cube"))
-    for tets in (CUBE_EVEN, CUBE_ODD, sorted(I.pulling(cube, 0).tets)):
+    for tets in (CUBE_EVEN, CUBE_ODD, sorted(cases.pulling(cube, 0).tets)):
         assert verify(cube, tets).ok
 
 
@@ -230,7 +237,7 @@ def test_same_side_reason_for_each_sign_and_place(sign, places):
     names another face (or none) in one of these cases.
     """
     pr = prepare(sphere(16, 3))
-    T = I.pulling(pr, 0)
+    T = cases.pulling(pr, 0)
     pocket, folded = _pocket(pr, T, sign, places)
     r = reason(pr, sorted(T.tets) + pocket)
     assert r == f"the two tets on face {list(folded[0][0])} lie on the same side of it (they overlap)"
@@ -262,7 +269,7 @@ def test_same_side_reason_at_the_last_place(case, mirror):
     """A fold whose first same-side face is bcd (place 3) or abd twice in its tets: pockets never give these."""
     n, seed, a, b, c, u, w, places = case
     X = sphere(n, seed)
-    tets = I.random_peeling(prepare(X), np.random.default_rng(seed)).tets
+    tets = cases.random_peeling(prepare(X), np.random.default_rng(seed)).tets
     star = {tuple(sorted(t)) for t in ((w, a, b, c), (u, w, a, b), (u, w, a, c), (u, w, b, c))}
     assert tuple(sorted((u, a, b, c))) in tets and not star & tets
     bad = sorted((tets - {tuple(sorted((u, a, b, c)))}) | star)
@@ -278,3 +285,159 @@ def test_volume_reason_with_a_hull_volume_off_by_one(s12):
     assert reason(Problem(pr.points, hull), tets) == \
         "the tets' total volume differs from the hull's (exact): they cover it more than once"
     assert verify(Problem(pr.points, dataclasses.replace(pr.hull)), tets).ok
+
+
+# ---------------------------------------------------------------------------
+# broken inputs are rejected
+# ---------------------------------------------------------------------------
+
+
+def _rejected(pr, tets) -> str:
+    v = verify(pr, tets)
+    assert not v.ok and not bool(v)
+    assert isinstance(v.reason, str) and v.reason
+    return v.reason
+
+
+@settings(database=None, max_examples=30, **SLOW_OK)
+@given(pr=problems(), seed=seeds, data=st.data())
+def test_verify_rejects_gap_and_duplicate(pr, seed, data):
+    T = cases.start(pr, data.draw(st.integers(0, 2)), seed)
+    tets = sorted(T.tets)
+    i = data.draw(st.integers(0, len(tets) - 1))
+    assert verify(pr, tets).ok
+    _rejected(pr, tets[:i] + tets[i + 1 :])  # a gap
+    _rejected(pr, tets + [tets[i]])  # a duplicate
+    perm = list(tets[i])
+    data.draw(st.randoms(use_true_random=False)).shuffle(perm)
+    _rejected(pr, tets + [tuple(perm)])  # a duplicate written in another vertex order
+    if len(tets) > 1:
+        j = data.draw(st.integers(0, len(tets) - 1))
+        assume(i != j)
+        # replace one tet by another: duplicated tet j, and a gap where tet i was
+        _rejected(pr, tets[:i] + [tets[j]] + tets[i + 1 :])
+
+
+@settings(database=None, max_examples=30, **SLOW_OK)
+@given(pr=problems(), seed=seeds, data=st.data())
+def test_verify_rejects_overlaps(pr, seed, data):
+    n = pr.n
+    T = cases.random_peeling(pr, np.random.default_rng(seed))
+    F.ensure_candidates(T)
+    cands = sorted(T.c23.items)
+    assume(cands)
+    fc = data.draw(st.sampled_from(cands))
+    d, e = T.faces[fc]
+    a, r = divmod(fc, n * n)
+    b, c = divmod(r, n)
+    two = [tuple(sorted(x)) for x in ((a, b, c, d), (a, b, c, e))]
+    three = [tuple(sorted(x)) for x in ((a, b, d, e), (b, c, d, e), (a, c, d, e))]
+    base = sorted(T.tets)
+    rest = [t for t in base if t not in two]
+    assert verify(pr, rest + three).ok  # the flip itself is fine
+    _rejected(pr, rest + two + three)  # both configurations of the flip: covered twice
+    for t in three:  # one extra tet overlapping the 2-configuration
+        _rejected(pr, base + [t])
+    # the 3-configuration with one of the 2-configuration's tets: overlap and a gap
+    _rejected(pr, rest + three[:2] + two[:1])
+    # two tetrahedralizations of the whole hull at once
+    other = sorted(cases.pulling(pr).tets)
+    if set(other) != set(base):
+        _rejected(pr, base + [t for t in other if t not in T.tets])
+
+
+def _octahedron_points(scale=(1.0, 1.0, 1.0, 1.0, 1.0, 1.0)):
+    r1, r2, r3, r4, h1, h2 = scale
+    # 0..3: the square (coplanar, z = 0, not a facet), 4/5: apexes
+    return np.array([[r1, 0, 0], [0, r2, 0], [-r3, 0, 0], [0, -r4, 0], [0, 0, h1], [0, 0, -h2]], dtype=float)
+
+
+@settings(database=None, max_examples=25, deadline=None)
+@given(scale=st.tuples(*[st.integers(1, 50).map(float)] * 6))
+def test_verify_rejects_flat_tet(scale):
+    pr = prepare(_octahedron_points(scale))  # four coplanar points, but not on a facet: accepted
+    good = [(0, 1, 2, 4), (0, 2, 3, 4), (0, 1, 2, 5), (0, 2, 3, 5)]
+    assert verify(pr, good).ok
+    assert verify(pr, [(0, 1, 3, 4), (1, 2, 3, 4), (0, 1, 3, 5), (1, 2, 3, 5)]).ok
+    flat = (0, 1, 2, 3)
+    reason = _rejected(pr, good + [flat])
+    assert "degenerate" in reason or "coplanar" in reason
+    _rejected(pr, [flat] + good[1:])  # a flat tet in place of a real one
+    # the axis tetrahedralization (4 tets around edge 4-5) is valid too; a flat tet added to it is not
+    axis = [(0, 1, 4, 5), (1, 2, 4, 5), (2, 3, 4, 5), (0, 3, 4, 5)]
+    assert verify(pr, axis).ok
+    _rejected(pr, axis + [flat])
+    # repeated index
+    assert "repeat" in _rejected(pr, good[:-1] + [(0, 0, 3, 5)])
+    # initializers on this set (a non-facet coplanar quadruple) still verify, and flips never go flat
+    s = stream(0)
+    for T in (cases.pulling(pr, 4), cases.pulling(pr, 0), cases.random_peeling(pr, np.random.default_rng(1)), cases.ordered_peeling(pr)):
+        assert_valid(T)
+        F.ensure_candidates(T)
+        for _ in range(10):
+            if F.mutate(T, s) is None:
+                break
+            assert_valid(T)
+            assert_candidates_fresh(T)
+
+
+def test_verify_rejects_index_and_shape_errors():
+    pr = problem_of("sphere", 12, 0)
+    tets = sorted(cases.pulling(pr).tets)
+    n = pr.n
+    assert verify(pr, tets).ok
+    assert verify(pr, np.array(tets)).ok
+    assert verify(pr, np.array(tets, dtype=np.int32)).ok
+    assert verify(pr, [list(t) for t in reversed(tets)]).ok  # order does not matter
+    assert verify(pr, [t[::-1] for t in tets]).ok  # nor the vertex order within a tet
+    for bad in (n, n + 5, -1):
+        broken = [list(t) for t in tets]
+        broken[3][2] = bad
+        assert "index" in _rejected(pr, broken)
+    _rejected(pr, [])
+    _rejected(pr, np.zeros((0, 4), dtype=np.int64))
+    assert "shape" in _rejected(pr, [t[:3] for t in tets])
+    assert "shape" in _rejected(pr, list(tets[0]))
+    assert "shape" in _rejected(pr, [[list(t)] for t in tets])
+    assert "shape" in _rejected(pr, [list(t) + [0] for t in tets])
+
+
+def test_verify_rejects_ragged_and_non_integer_tets():
+    pr = problem_of("sphere", 12, 0)
+    tets = [list(t) for t in sorted(cases.pulling(pr).tets)]
+    ragged = tets[:-1] + [tets[-1][:3]]
+    _rejected(pr, ragged)
+    _rejected(pr, np.array(tets, dtype=float) + 0.25)  # fractional indices must not be truncated
+    _rejected(pr, [[str(v) for v in t] for t in tets])
+    _rejected(pr, np.ones((len(tets), 4), dtype=bool))
+    v = verify(pr, np.array(tets, dtype=float))  # integral floats: either answer, but a Verdict, no crash
+    assert isinstance(v.ok, bool)
+
+
+def test_verify_survives_non_sequences():
+    """verify promises a Verdict for any input; a missing tets list must not crash it."""
+    pr = problem_of("sphere", 12, 0)
+    for bad in (None, 5, 2.5):
+        try:
+            v = verify(pr, bad)
+        except (TypeError, ValueError) as exc:
+            pytest.fail(f"verify({bad!r}) raised {type(exc).__name__}: {exc}")
+        assert not v.ok and v.reason
+
+
+def test_verify_rejects_tets_of_another_point_set():
+    pr = problem_of("sphere", 30, 0)
+    other = problem_of("sphere", 30, 1)
+    T = cases.random_peeling(other, np.random.default_rng(0))
+    assert T.verify().ok
+    _rejected(pr, sorted(T.tets))
+
+
+def test_edge_count_counts_distinct_edges():
+    pr = problem_of("sphere", 12, 0)
+    T = cases.pulling(pr)
+    tets = sorted(T.tets)
+    assert edge_count(tets) == len(T.links) == T.internal_edges + pr.hull_edges
+    assert edge_count([t[::-1] for t in tets] + tets[:3]) == len(T.links)  # order and repeats do not count
+    assert edge_count(np.zeros((0, 4), dtype=np.int64)) == 0
+    assert edge_count([(0, 1, 2, 3)]) == 6 and edge_count([(0, 1, 2, 3), (0, 1, 2, 4)]) == 9

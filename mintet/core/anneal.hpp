@@ -1,0 +1,45 @@
+// Simulated annealing on the internal-edge count, as a rejection-free chain: each
+// step makes one flip, a 3-2 (or count-neutral 2-2 / 4-4) with weight 1 and a 2-3
+// with weight exp(-1 / temperature); the temperature falls geometrically from
+// t_hot to t_cold over `steps`.  The memetic algorithm improves its children so.
+#pragma once
+
+#include <cstdint>
+
+#include "crossover.hpp"
+#include "population.hpp"
+
+namespace mintet {
+
+// The temperatures of the memetic algorithm's anneals (MemeticParams starts from them too).
+constexpr double kTHot = 0.6;
+constexpr double kTCold = 0.08;
+
+struct AnnealParams {
+  int64_t steps = 0;
+  double t_hot = kTHot, t_cold = kTCold;
+  int64_t target = 0;  // stop once the chain holds at most this many internal edges; < 0: never
+};
+
+struct AnnealResult {
+  TetraPtr best;
+  int64_t best_at = 0;  // step at which the best was first held
+  int64_t steps = 0;
+  int64_t flips_23 = 0, flips_32 = 0;
+};
+
+class Anneal {
+ public:
+  explicit Anneal(const AnnealParams& p);
+
+  // One chain from `cur`, which is walked in place; the best state seen is
+  // returned (possibly `cur` itself).  Copies are made by `clone`.
+  AnnealResult walk(TetraPtr cur, Rng& rng, Cloner clone = plain_clone, void* ctx = nullptr) const;
+  // Anneal a copy of every member once, in order, from the population's generator:
+  // a population of local optima.  Returns the row of the population after it.
+  GenStats evolve(Population& pop) const;
+
+  AnnealParams params;
+};
+
+}  // namespace mintet

@@ -1,0 +1,85 @@
+#include "ga.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "mutation.hpp"
+
+namespace mintet {
+
+GAParams GAParams::for_n(int n) const {
+  GAParams p = *this;
+  if (p.generations < 0) p.generations = 20 * int64_t(n);
+  if (p.population < 0) p.population = n <= 15 ? 40 : 50;
+  return p;
+}
+
+GA::GA(const GAParams& p) : params(p) {
+  if (p.elitism < 0) throw std::invalid_argument("elitism must be >= 0");
+  for (double r : {p.crossover_rate, p.mutation_rate, p.flip_rate})
+    if (!(r >= 0.0 && r <= 1.0)) throw std::invalid_argument("rates must be in [0, 1]");
+}
+
+GenStats GA::step(Population& pop) const {
+  const size_t size = pop.size();
+  const std::vector<size_t> order = pop.ranking();
+  std::vector<TetraPtr> next;
+  next.reserve(size);
+  for (size_t i = 0; i < size_t(params.elitism) && i < size; ++i) next.push_back(pop.members[order[i]]);
+  // Roulette wheel: weight worst - e + 1, so the worst keeps weight 1.
+  const std::vector<int64_t>& fit = pop.fit;
+  const int64_t worst = *std::max_element(fit.begin(), fit.end());
+  std::vector<double> cum(size);
+  double total = 0;
+  for (size_t i = 0; i < size; ++i) {
+    total += double(worst - fit[i] + 1);
+    cum[i] = total;
+  }
+  Rng& rng = pop.rng;
+  auto pick = [&]() {
+    double u = rng.random() * total;
+    size_t i = size_t(std::upper_bound(cum.begin(), cum.end(), u) - cum.begin());
+    return std::min(i, size - 1);
+  };
+  int64_t n23 = 0, n32 = 0, attempts = 0, effective = 0;
+  while (next.size() < size) {
+    TetraPtr p1 = pop.members[pick()];
+    TetraPtr p2 = pop.members[pick()];
+    TetraPtr kids[2];
+    bool fresh;
+    if (rng.random() < params.crossover_rate) {
+      ++attempts;
+      Crossed x = crossover(p1, p2, rng, int(params.region_limit), Population::clone_into, &pop);
+      effective += x.effective;
+      kids[0] = x.child1;
+      kids[1] = x.child2;
+      fresh = true;
+    } else {
+      kids[0] = p1;
+      kids[1] = p2;
+      fresh = false;
+    }
+    for (int k = 0; k < 2 && next.size() < size; ++k) {
+      TetraPtr t = kids[k];
+      if (rng.random() < params.mutation_rate) {
+        if (!fresh) t = pop.clone(*t);
+        FlipKind kind = mutate(*t, rng, params.flip_rate, params.ranking);
+        n23 += kind == k23;
+        n32 += kind == k32;
+      }
+      next.push_back(std::move(t));
+    }
+  }
+  pop.replace_all(std::move(next));
+  ++pop.generation;
+  pop.note_best();
+  return pop.stats(n23, n32, effective, attempts);
+}
+
+std::vector<GenStats> GA::evolve(Population& pop, int64_t generations, const Observer& observe) const {
+  const int64_t budget = params.for_n(pop.n()).generations;
+  return run_generations(
+      generations, [&] { return !done(pop) && pop.generation < budget; }, [&] { return step(pop); }, observe);
+}
+
+}  // namespace mintet
