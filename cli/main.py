@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import sys
 import time
+from dataclasses import dataclass
 
 import click
 
@@ -23,11 +24,50 @@ def cli() -> None:
     """Minimum tetrahedralizations of convex polyhedra (exact geometry, GA, Ray islands)."""
 
 
-def _load(points_path: str):
-    from mintet.points import read_points
+@dataclass(frozen=True)
+class _Input:
+    """The problem a command works on and, after ``--hull`` dropped points, how it maps to the input."""
+
+    problem: object  # mintet.problem.Problem
+    points: object = None  # the input's points (only when corners is set)
+    corners: object = None  # the input's indices of problem.points, or None when they are the input
+
+    def mapping(self) -> dict:
+        """result_dict's and read_result_file's keywords: results hold the input's points and indices."""
+        return {} if self.corners is None else {"corners": self.corners, "points": self.points}
+
+
+def _note(text: str) -> None:
+    click.echo(f"mintet: note: {text}", err=True)
+
+
+def _load(points_path: str, hull: bool = False) -> _Input:
+    """Read POINTS (saying what was merged); with ``hull`` keep only the corners of their hull."""
+    from mintet.formats import load
     from mintet.problem import prepare
 
-    return prepare(read_points(points_path))
+    pf = load(points_path)
+    if pf.note:
+        _note(f"{points_path}: {pf.note}")
+    if not hull:
+        try:
+            return _Input(prepare(pf.points))
+        except InputError as exc:  # convex position is all that is left to fail here
+            raise InputError(f"{exc}; --hull takes the corners of their hull instead") from None
+    from mintet.corners import hull_corners
+
+    P = pf.points
+    corners = hull_corners(P)
+    if len(corners) == len(P):
+        return _Input(prepare(P))
+    dropped = len(P) - len(corners)
+    _note(f"--hull: dropped {dropped} of {len(P)} points (inside the hull or on it without being a corner); "
+          f"the result keeps the input's points and indices")
+    return _Input(prepare(P[corners]), P, corners)
+
+
+_HULL = click.option("--hull", is_flag=True,
+                     help="take the corners of the points' hull (drop points inside it); indices stay the input's")
 
 
 @cli.command()
@@ -55,13 +95,15 @@ def gen(kind: str, n: int | None, seed: int, perturb: float | None, out: str) ->
 @click.option("--method", type=click.Choice(["rp", "op", "pulling", "delaunay"]), default="pulling", show_default=True)
 @click.option("--seed", type=int, default=0, show_default=True, help="seed of random peeling")
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False), help="result JSON")
-def baseline(points: str, method: str, seed: int, out: str | None) -> None:
+@_HULL
+def baseline(points: str, method: str, seed: int, out: str | None, hull: bool) -> None:
     """Tetrahedralize POINTS by one classical method and report its size."""
     from mintet.initializers import baseline as run_baseline
     from mintet.reference.verify import verify as certify
     from mintet.results import result_dict, write_json
 
-    problem = _load(points)
+    inp = _load(points, hull)
+    problem = inp.problem
     t0 = time.perf_counter()
     T = run_baseline(problem, method, seed)
     dt = time.perf_counter() - t0
@@ -71,26 +113,30 @@ def baseline(points: str, method: str, seed: int, out: str | None) -> None:
     note = "  (on cospherical points Delaunay's count is a round-off artefact)" if method == "delaunay" else ""
     click.echo(f"{method}: n={problem.n}  tetrahedra={T.tetrahedra}  internal_edges={T.internal_edges}  ({dt:.3f} s, verified){note}")
     if out:
-        write_json(out, result_dict(T, method, seed if method == "rp" else None, seconds=dt))
+        write_json(out, result_dict(T, method, seed if method == "rp" else None, seconds=dt, **inp.mapping()))
 
 
 @cli.command()
 @click.argument("points", type=click.Path(dir_okay=False))
 @click.argument("result", type=click.Path(dir_okay=False))
-def verify(points: str, result: str) -> None:
+@_HULL
+def verify(points: str, result: str, hull: bool) -> None:
     """Check RESULT.json against POINTS with the exact certificate (exit 1 if invalid).
 
     When RESULT.json carries an LP-dual certificate (``mintet exact``), its
-    lower bound is re-derived independently by an exact scan over every
-    4-subset (:mod:`mintet.certificate`); a certificate that does not check
-    exits 1 too.
+    lower bound is re-derived by the compiled exact scan over every 4-subset
+    (rows parsed and checked by :mod:`mintet.certificate`, whose own scan is
+    the independent reference); a certificate that does not check exits 1 too.
+    ``--hull`` checks a result of ``solve --hull`` against the corners of
+    POINTS' hull, computed again.
     """
     from mintet.certificate import check
     from mintet.results import read_result_file
     from mintet.reference.verify import edge_count, verify as certify
 
-    problem = _load(points)
-    tets, data = read_result_file(result, problem)
+    inp = _load(points, hull)
+    problem = inp.problem
+    tets, data = read_result_file(result, problem, **inp.mapping())
     verdict = certify(problem, tets)
     if not verdict:
         click.echo(f"invalid: {verdict.reason}", err=True)
@@ -99,7 +145,11 @@ def verify(points: str, result: str) -> None:
     e = edge_count(tets) - problem.hull_edges
     click.echo(f"valid: {t} tetrahedra, {e} internal edges (n={problem.n})")
     if "certificate" in data:
-        c = check(problem.points, data["certificate"], t)
+        from pathlib import Path
+
+        from mintet.exact.pricing import certificate_bound  # the compiled scan; mintet.certificate's is the reference
+
+        c = check(problem.points, data["certificate"], t, base=Path(result).parent, bound_of=certificate_bound)
         if not c.ok:
             click.echo(f"certificate does not check: {c.reason}", err=True)
             sys.exit(EXIT_INVALID)
@@ -160,8 +210,12 @@ class _Progress:
 @click.option("--flip-rate", type=click.FloatRange(0, 1), show_default=_GA_DEFAULT, help="P(3-2 flip) per mutation")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False), help="result JSON")
+@click.option("--bound/--no-bound", "bound", default=None,
+              help="prove a lower bound (exact LP dual) beside the search within --time and print the gap "
+                   "[default: on for n > 40 when --time is given]")
+@_HULL
 def solve(points, method, seconds, islands, workers, prove, init, mutation, population, generations, crossover_rate,
-          elitism, mutation_rate, flip_rate, seed, out) -> None:
+          elitism, mutation_rate, flip_rate, seed, out, bound, hull) -> None:
     """Find a tetrahedralization of POINTS with few tetrahedra (never worse than the max-degree pulling by default)."""
     from mintet.islands.solve import solve as run_solve
     from mintet.ga import GAConfig
@@ -169,7 +223,8 @@ def solve(points, method, seconds, islands, workers, prove, init, mutation, popu
 
     if init == "islands":
         method, init = "islands", "rp"
-    problem = _load(points)
+    inp = _load(points, hull)
+    problem = inp.problem
     given = dict(generations=generations, population=population, crossover_rate=crossover_rate, elitism=elitism,
                  mutation_rate=mutation_rate, flip_rate=flip_rate, mutation=mutation)
     ga = GAConfig(init=init, **{k: v for k, v in given.items() if v is not None})
@@ -180,7 +235,25 @@ def solve(points, method, seconds, islands, workers, prove, init, mutation, popu
         if seconds is not None:
             click.echo(f"{t:8.2f} s  best {e} internal edges ({e + n - 3} tetrahedra)  [island {island}]")
 
-    r = run_solve(problem, method, seed, seconds, islands, workers, ga, prove, on_improvement=improved)
+    from mintet.cli.exact import bound_lines, start_bound, write_bound_certificate  # --bound (mintet.exact.bound)
+
+    bounder = start_bound(problem, bound, seconds, workers)
+    try:
+        r = run_solve(problem, method, seed, seconds, islands, workers, ga, prove, on_improvement=improved,
+                      bound=bounder)
+    except KeyboardInterrupt:
+        if bounder is None:
+            raise
+        report = bounder.finish(None, grace=0)  # the bound's own best tets and the bound so far
+        for line in bound_lines(report, len(bounder.tets)):
+            click.echo(line)
+        if out:
+            from mintet.reference.tetra import Tetrahedralization
+
+            write_json(out, result_dict(Tetrahedralization(problem, bounder.tets), "bound", seed, interrupted=True,
+                                        bound=report, **inp.mapping(),
+                                        **write_bound_certificate(out, bounder, report)), compact=True)
+        sys.exit(130)
     e, t = r.best.internal_edges, r.best.tetrahedra
     click.echo(f"{method}: n={n}  tetrahedra={t}  internal_edges={e}  ({r.seconds:.2f} s, seed {seed}, verified)")
     click.echo(f"initial best {r.initial_best + n - 3} tetrahedra; max-degree pulling {r.pulling + n - 3}")
@@ -190,13 +263,18 @@ def solve(points, method, seconds, islands, workers, prove, init, mutation, popu
     elif r.proven is False:
         click.echo(f"not proven: the exact solver's lower bound is {r.lower_bound} tetrahedra "
                    f"(gap {t - r.lower_bound})")
-    else:
+    elif bounder is None:
         click.echo("not proven optimal (no proof attempted; --prove yes runs the exact solver)")
+    if bounder is not None:
+        for line in bound_lines(r.details["bound"], t):
+            click.echo(line)
     if out:
+        cert = write_bound_certificate(out, bounder, r.details.get("bound"))
         write_json(out, result_dict(r.best, method, seed, seconds=r.seconds, initial_best=r.initial_best,
                                     pulling=r.pulling, proven=r.proven, lower_bound=r.lower_bound,
                                     generations=r.generations, **{k: v for k, v in r.details.items()
-                                                                   if k != "config"}, config=r.details.get("config")))
+                                                                   if k != "config"}, config=r.details.get("config"),
+                                    **inp.mapping(), **cert), compact=bool(cert))
 
 
 from mintet.cli.run import run as _run  # noqa: E402

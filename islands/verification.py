@@ -2,7 +2,7 @@
 
 Every ok row of ``runs/`` holds the instance's points and the best
 tetrahedralization itself; :func:`verify_runs` re-derives each stored figure
-from them with the exact certificate (:func:`mintet.tetra.verify`), so a
+from them with the exact certificate (:func:`mintet.reference.verify.verify`), so a
 table built from the folder can be trusted without rerunning anything.
 """
 
@@ -41,7 +41,7 @@ def verify_runs(runs: pd.DataFrame) -> list[str]:
     """Re-check every ok run from the stored data alone; the problems found (empty: all good).
 
     For each ok row: the stored points are a valid point set of ``n`` points;
-    the stored tets pass the exact certificate (:func:`mintet.tetra.verify`);
+    the stored tets pass the exact certificate (:func:`mintet.reference.verify.verify`);
     ``tetrahedra`` = len(tets); ``best`` = t - n + 3 and equals the internal
     edges counted directly (tet edges minus hull edges); a baseline's ``best``
     is the figure ``best_from`` names and ``baseline_best`` <= ``baseline_one``;

@@ -18,9 +18,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = {"mintet": ROOT / "mintet", "mintet.islands": ROOT / "islands", "mintet.cli": ROOT / "cli"}
 MAX_LINES = 700
-# Modules still being split on their own branches (the exact solver, the runner): drop them from
-# this set as those land.
-NOT_YET_SPLIT = {"mintet/exact.py", "islands/runner.py"}
+EXTENSIONS = {"mintet._core"}  # compiled: no source to walk
+# Edges left out of the circle check, each a lazy re-export that is still to be untangled:
+# mintet.points offers the readers of mintet.formats, which builds on mintet.points.
+PENDING_EDGES = {("mintet.points", "mintet.formats")}
 
 
 def modules() -> dict[str, Path]:
@@ -59,8 +60,12 @@ def imports(name: str, path: Path, known: set[str]) -> set[str]:
             if node.level:
                 up = package.split(".")[: len(package.split(".")) - node.level + 1]
                 base = ".".join(up + ([node.module] if node.module else []))
-            found.add(base)
-            found.update(f"{base}.{a.name}" for a in node.names)
+            subs = {f"{base}.{a.name}" for a in node.names}
+            # "from pkg import submodule" needs pkg only as every submodule import does (it is
+            # initialised first): the edge goes to the submodule, and to pkg for any other name.
+            found.update(subs)
+            if not subs <= known | EXTENSIONS:
+                found.add(base)
         for child in ast.iter_child_nodes(node):
             visit(child)
 
@@ -76,6 +81,9 @@ def graph() -> dict[str, set[str]]:
 
 def test_there_is_no_import_circle():
     g = graph()
+    for src, dst in PENDING_EDGES:
+        assert dst in g[src], f"{src} no longer imports {dst}: drop it from PENDING_EDGES"
+        g[src] = g[src] - {dst}
     state: dict[str, int] = {}
     stack: list[str] = []
 
@@ -100,23 +108,25 @@ def test_there_is_no_import_circle():
 
 
 def test_the_layers_point_up():
-    """The geometry never imports the island model or the command line; the island model never the CLI;
-    the reference kernels never import the tool above them (searches, initializers, chromosomes)."""
+    """The geometry never imports the island model or the command line; the island model and the library
+    calls (mintet.api) never the CLI; the reference kernels never import the tool above them (searches,
+    initializers, chromosomes, the exact solver)."""
     g = graph()
-    tool = {"mintet.ga", "mintet.memetic", "mintet.localsearch", "mintet.initializers", "mintet.chromosome",
-            "mintet.exact"}
+    tool = {"mintet.ga", "mintet.memetic", "mintet.localsearch", "mintet.initializers", "mintet.chromosome"}
     for m, deps in g.items():
-        if not m.startswith(("mintet.islands", "mintet.cli")):
+        if m == "mintet.api":
+            assert not {d for d in deps if d.startswith("mintet.cli")}, m
+        elif not m.startswith(("mintet.islands", "mintet.cli")):
             assert not {d for d in deps if d.startswith(("mintet.islands", "mintet.cli"))}, m
         if m.startswith("mintet.islands"):
             assert not {d for d in deps if d.startswith("mintet.cli")}, m
         if m.startswith("mintet.reference"):
-            assert not deps & tool, m
+            assert not deps & tool and not {d for d in deps if d.startswith("mintet.exact")}, m
 
 
 def test_no_module_is_over_700_lines():
     long = {str(p.relative_to(ROOT)): n for p in modules().values() if (n := len(p.read_text().splitlines())) > MAX_LINES}
-    assert set(long) <= NOT_YET_SPLIT, long
+    assert not long, long
 
 
 def test_no_search_loop_in_python():

@@ -41,7 +41,8 @@ nanobind_add_module(_core NB_STATIC
   ga.cpp
   anneal.cpp
   memetic.cpp
-  localsearch.cpp)
+  localsearch.cpp
+  pricing.cpp binding_pricing.cpp)
 # No -ffast-math or FMA contraction: the float filter's error bound assumes
 # IEEE round-to-nearest evaluation of exactly the written expression.
 target_compile_options(_core PRIVATE -O2 -ffp-contract=off)

@@ -1,0 +1,173 @@
+"""The LP master: the model's equality rows over a set of columns, solved by HiGHS.
+
+A master holds the rows its columns touch plus every facet and cell row
+(row ids: :func:`build`).  The
+master is solved by HiGHS's first-order PDLP through ``highspy`` (HiGHS's
+IPX, HiPO and simplex were far slower on these degenerate LPs); ``linprog``'s
+interior point is the fallback when highspy is unavailable.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.optimize import OptimizeWarning, linprog
+
+from .model import Model
+from .pricing import Dual
+
+__all__ = ["FULL_COLUMNS", "PDLP_TOLERANCE", "LPResult", "build", "solve_master", "dual_of"]
+
+# Columns above which "auto" runs column generation instead of one master with
+# every column: stabilised column generation wins from n ~ 30 on (n = 50: 6 s vs
+# 25 s; n = 80: 28 s vs 180 s), the single master is simpler for tiny sets.
+FULL_COLUMNS = 20_000
+PDLP_TOLERANCE = 1e-4
+
+
+@dataclass
+class LPResult:
+    status: str  # "optimal", "time limit" or "failed"
+    x: np.ndarray | None  # primal values of the master's columns
+    y: np.ndarray | None  # dual per master row
+    rows: np.ndarray  # global row ids of the master's rows (see build)
+    objective: float
+
+
+def build(M: Model, g: np.ndarray):
+    """The equality rows of the model restricted to columns g, in CSC arrays.
+
+    Rows are numbered globally (1 + the rank of a triangle, 1 + C(n, 3) + the
+    index of a polygon edge's cell row; see :class:`~mintet.exact.model.Model`)
+    and compressed to the rows the columns touch plus every facet and cell
+    row.  A tet on a polygon triangle counts once in each of that triangle's
+    polygon-edge cell rows instead.  Returns (column ids, indptr, indices,
+    data, rhs, global row ids).
+    """
+    g = np.asarray(g, dtype=np.int64)
+    Q = M.quads(g)
+    k = len(g)
+    col = np.arange(k, dtype=np.int64)
+    s = M.signs(g).astype(np.float64)
+    T = M.T
+    R, C, V = [], [], []
+    for tri, val in ((Q[:, [0, 1, 2]], s), (Q[:, [0, 1, 3]], -s), (Q[:, [0, 2, 3]], s), (Q[:, [1, 2, 3]], -s)):
+        ti = M.triangle_rank(tri)
+        at = np.searchsorted(M.ptri_rank, ti)
+        pm = (at < len(M.ptri_rank)) & (M.ptri_rank[np.minimum(at, len(M.ptri_rank) - 1)] == ti) \
+            if len(M.ptri_rank) else np.zeros(k, dtype=bool)
+        R.append(1 + ti[~pm])
+        C.append(col[~pm])
+        V.append(val[~pm])
+        for j in range(3):
+            cr = M.ptri_cells[at[pm], j]
+            m = cr < M.n_cells
+            R.append(1 + T + cr[m])
+            C.append(col[pm][m])
+            V.append(np.ones(int(m.sum())))
+    R_, C_, V_ = np.concatenate(R), np.concatenate(C), np.concatenate(V)
+    hull_rows = 1 + M.hull_rank
+    cell_rows = 1 + T + np.arange(M.n_cells, dtype=np.int64)
+    rows = np.unique(np.concatenate([R_, hull_rows, cell_rows]))
+    rhs = np.zeros(len(rows))
+    rhs[np.searchsorted(rows, hull_rows)] = M.hull_sign
+    rhs[np.searchsorted(rows, cell_rows)] = 1.0
+    A = sp.csc_matrix((V_, (np.searchsorted(rows, R_), C_)), shape=(len(rows), k))
+    A.sort_indices()
+    return g, A.indptr.astype(np.int32), A.indices.astype(np.int32), A.data.astype(np.float64), rhs, rows
+
+
+def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float):
+    """PDLP through HiGHS's own Python binding (highspy); None if highspy is unavailable or refuses the model.
+
+    ``scipy.optimize.linprog`` offers HiGHS's simplex and interior point but not
+    its first-order PDLP solver, which is by far the fastest on these
+    degenerate LPs (n = 50: all 230k columns in seconds; dual simplex > 5 min).
+    """
+    try:
+        import highspy as h
+    except ImportError:  # linprog's interior point is the fallback
+        return None
+    k = len(indptr) - 1
+    m = len(rhs)
+    H = h.Highs()
+    H.setOptionValue("output_flag", False)
+    H.setOptionValue("solver", "pdlp")
+    # No presolve: it finds nothing to remove here, costs seconds, and at a time
+    # limit it leaves no dual (the un-presolved PDLP iterate's dual is usable).
+    H.setOptionValue("presolve", "off")
+    for opt in ("pdlp_optimality_tolerance", "primal_feasibility_tolerance", "dual_feasibility_tolerance"):
+        H.setOptionValue(opt, float(tol))
+    if time_left is not None:
+        H.setOptionValue("time_limit", max(float(time_left), 1e-3))
+    lp = h.HighsLp()
+    lp.num_col_ = k
+    lp.num_row_ = m
+    lp.col_cost_ = np.ones(k)
+    lp.col_lower_ = np.zeros(k)
+    lp.col_upper_ = np.ones(k)  # valid for tetrahedralizations; keeps the LP bounded
+    lp.row_lower_ = rhs
+    lp.row_upper_ = rhs
+    lp.a_matrix_.format_ = h.MatrixFormat.kColwise
+    lp.a_matrix_.start_ = indptr
+    lp.a_matrix_.index_ = indices
+    lp.a_matrix_.value_ = data
+    lp.a_matrix_.num_col_ = k
+    lp.a_matrix_.num_row_ = m
+    if H.passModel(lp) == h.HighsStatus.kError:
+        return None
+    H.run()
+    st = H.getModelStatus()
+    sol = H.getSolution()
+    status = {h.HighsModelStatus.kOptimal: "optimal", h.HighsModelStatus.kTimeLimit: "time limit"}.get(
+        st, H.modelStatusToString(st))
+    # Any dual is usable: the bound is recomputed exactly from it, whatever its quality.
+    y = np.asarray(sol.row_dual) if sol.dual_valid else None
+    x = np.asarray(sol.col_value) if sol.value_valid else None
+    obj = float(H.getObjectiveValue()) if x is not None else float("nan")
+    return status, x, y, obj
+
+
+def solve_master(M: Model, g: np.ndarray, deadline: float | None,
+                 tol: float = PDLP_TOLERANCE) -> tuple[np.ndarray, LPResult]:
+    """min sum x over the columns g, x in [0, 1], the model's equalities; PDLP (to ``tol``) or linprog."""
+    g, indptr, indices, data, rhs, rows = build(M, g)
+    time_left = None if deadline is None else deadline - time.perf_counter()
+    res = _highs_pdlp(indptr, indices, data, rhs, time_left, tol)
+    if res is None:
+        # Public fallback: linprog's interior point without crossover (central duals;
+        # run_crossover is a HiGHS option linprog hands over verbatim, with a warning).
+        A = sp.csc_matrix((data, indices, indptr), shape=(len(rhs), len(g)))
+        opts: dict = {"run_crossover": "off"}
+        if time_left is not None:
+            opts["time_limit"] = max(float(time_left), 1e-3)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", OptimizeWarning)
+            r = linprog(np.ones(len(g)), A_eq=A, b_eq=rhs, bounds=(0, 1), method="highs-ipm", options=opts)
+        status = "optimal" if r.status == 0 else ("time limit" if r.status == 1 else "failed")
+        y = None if r.x is None else np.asarray(r.eqlin.marginals)
+        res = (status, r.x, y, float(r.fun) if r.x is not None else float("nan"))
+    status, x, y, obj = res
+    return g, LPResult(status, x, y, rows, obj)
+
+
+def dual_of(M: Model, lp: LPResult, base: Dual | None = None) -> Dual:
+    """The master's dual as a :class:`~mintet.exact.pricing.Dual`; rows outside the master keep ``base``'s values."""
+    T = M.T
+    rows, yv = lp.rows, np.asarray(lp.y)
+    tm = (rows >= 1) & (rows <= T)
+    r, y = rows[tm] - 1, yv[tm]
+    if base is not None and len(base.rows):
+        out = ~np.isin(base.rows, r)
+        r = np.concatenate([r, base.rows[out]])
+        y = np.concatenate([y, base.y[out]])
+        order = np.argsort(r, kind="stable")
+        r, y = r[order], y[order]
+    z = np.zeros(M.n_cells)
+    cm = rows > T
+    z[rows[cm] - 1 - T] = yv[cm]
+    return Dual(r, y, z)

@@ -1,0 +1,276 @@
+"""Pricing: exact reduced costs of all C(n, 4) columns for a dual, and the Lagrangian bound they give.
+
+A dual lives on the rows it uses: :class:`Dual` holds float values on sorted
+triangle ranks (every other triangle row has dual 0) and one value per cell
+row.  :func:`round_dual` makes it exact, integers over 2**bits
+(:class:`ExactDual`); :func:`price` folds the cell duals onto the facets'
+triangles and runs the compiled scan (``mintet._core.price``: orientation
+signs on the fly, exact integer reduced costs, threads, sound pruning; see
+mintet/core/pricing.hpp), in this process or split by first vertex over
+Ray workers (:mod:`mintet.exact.distributed`).  It returns the exact bound
+y.b + sum_s min(0, d_s) -- the bound of
+:func:`mintet.certificate.lagrangian_bound` --, the most negative new
+columns and the columns below a threshold (reduced-cost fixing).
+:func:`certificate_of` writes the dual as a
+:class:`mintet.certificate.Certificate` (README "Certificates").
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from .. import certificate as C
+from .model import Model
+
+__all__ = ["Dual", "ExactDual", "Priced", "round_dual", "effective", "price", "price_many", "certificate_of",
+           "certificate_bound",
+           "default_threads", "blocks"]
+
+_I64 = np.iinfo(np.int64)
+
+
+@dataclass(frozen=True, eq=False)
+class Dual:
+    """A float dual: ``y`` on the triangle ranks ``rows`` (sorted, no repeats; 0 elsewhere), ``z`` per cell row."""
+
+    rows: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+
+    def scaled(self, theta: float) -> "Dual":
+        return Dual(self.rows, theta * self.y, theta * self.z)
+
+    def toward(self, other: "Dual", lam: float) -> "Dual":
+        """self + lam (other - self), on the union of both supports."""
+        rows = np.union1d(self.rows, other.rows)
+        a = np.zeros(len(rows))
+        b = np.zeros(len(rows))
+        a[np.searchsorted(rows, self.rows)] = self.y
+        b[np.searchsorted(rows, other.rows)] = other.y
+        return Dual(rows, a + lam * (b - a), self.z + lam * (other.z - self.z))
+
+
+@dataclass(frozen=True, eq=False)
+class ExactDual:
+    """An exact dual: integers ``Y`` on ``rows`` and ``Z`` per cell row, over the denominator 2**bits
+    (or over ``denominator`` when given: a certificate's may be any positive integer)."""
+
+    rows: np.ndarray
+    Y: np.ndarray
+    Z: np.ndarray
+    bits: int
+    denominator: int | None = None
+
+    @property
+    def one(self) -> int:
+        return self.denominator if self.denominator is not None else 1 << self.bits
+
+
+@dataclass(frozen=True, eq=False)
+class Priced:
+    """What :func:`price` found: 2**bits times the bound (``numerator``), the candidates, the selection."""
+
+    dual: ExactDual
+    numerator: int
+    best: np.ndarray  # sorted columns: the k most negative new ones
+    below: np.ndarray  # sorted columns with D <= threshold
+    columns: int  # non-degenerate columns whose reduced cost was computed (the rest were pruned)
+
+    @property
+    def bound(self) -> Fraction:
+        return Fraction(self.numerator, self.dual.one)
+
+
+def default_threads() -> int:
+    """The cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def round_dual(d: Dual) -> ExactDual:
+    """Dyadic rounding (Y, Z) / 2**bits of a float dual, with bits as large as exactness allows.
+
+    Non-finite entries become 0 and huge ones are clipped: any dual gives a
+    valid bound, so this only keeps the exact evaluation in range (|Y|, |Z|
+    <= 2**40 / 4 after rounding; the scan is exact up to 2**60).
+    """
+    def clean(v):
+        return np.clip(np.nan_to_num(v, nan=0.0, posinf=0.0, neginf=0.0), -(2.0**36), 2.0**36)
+
+    y, z = clean(d.y), clean(d.z)
+    m = max(float(np.abs(y).max(initial=0.0)), float(np.abs(z).max(initial=0.0)))
+    bits = int(min(40, max(0, math.floor(40 - math.log2(4.0 * m + 1.0)))))
+    Y = np.rint(y * float(1 << bits)).astype(np.int64)
+    Z = np.rint(z * float(1 << bits)).astype(np.int64)
+    keep = Y != 0
+    return ExactDual(d.rows[keep], Y[keep], Z, bits)
+
+
+def effective(M: Model, e: ExactDual) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, W): Y with each polygonal-facet triangle t set to h_t * (sum of its polygon edges' cell duals).
+
+    A cell row's dual enters the reduced cost of every tet on one of its
+    triangles with coefficient 1 = A[t, s] h_t, so this folds the cell rows
+    into the triangle-indexed scan (a polygon triangle's own entry, which is
+    no row, is replaced).  Exact integers in, exact integers out.
+    """
+    if not M.n_cells:
+        return e.rows, e.Y
+    Zp = np.concatenate([np.asarray(e.Z, dtype=np.int64), np.zeros(1, dtype=np.int64)])
+    keep = ~np.isin(e.rows, M.ptri_rank)
+    rows = np.concatenate([e.rows[keep], M.ptri_rank])
+    W = np.concatenate([e.Y[keep], M.ptri_sign * Zp[M.ptri_cells].sum(axis=1)])
+    order = np.argsort(rows, kind="stable")
+    return rows[order], W[order]
+
+
+def blocks(M: Model, k: int) -> list[tuple[int, int]]:
+    """k ranges [lo, hi) of first vertices with about equal numbers of columns (a split of the scan)."""
+    n = M.n
+    work = np.diff(M.t4)  # columns with first vertex a
+    cum = np.cumsum(work)
+    cuts = [0] + [int(np.searchsorted(cum, cum[-1] * i / k)) + 1 for i in range(1, k)] + [n]
+    cuts = sorted(set(min(max(c, 0), n) for c in cuts))
+    return [(lo, hi) for lo, hi in zip(cuts[:-1], cuts[1:]) if lo < hi]
+
+
+def price(M: Model, e: ExactDual, present: np.ndarray | None = None, k_best: int = 0, tol: int = 0,
+          threshold: int | None = None, *, threads: int | None = None, prune: bool = True,
+          executor=None) -> Priced:
+    """Price every column at the exact dual e: the bound, the k_best most negative columns with
+    D < -tol not in ``present`` (sorted), and every column with D <= ``threshold``.
+
+    D = 2**bits * d_s is exact; ties between equal D are broken by column
+    index, so the answer does not depend on the threads or the split.
+    ``executor`` (a :class:`mintet.exact.distributed.RayPricing`) spreads the
+    scan over Ray workers: the same answer.
+    """
+    return price_many(M, [e], present, [k_best], [tol], threshold, threads=threads, prune=prune,
+                      executor=executor)[0]
+
+
+def price_many(M: Model, duals: list[ExactDual], present: np.ndarray | None = None, k_best=None, tol=None,
+               threshold: int | None = None, *, threads: int | None = None, prune: bool = True,
+               executor=None) -> list[Priced]:
+    """:func:`price` for several duals in one pass over the columns (each sign is computed once).
+
+    ``k_best`` and ``tol`` are per dual (default 0); ``threshold`` selects for the first dual only.
+    """
+    m = len(duals)
+    k_best = [0] * m if k_best is None else [int(k) for k in k_best]
+    tol = [0] * m if tol is None else [int(t) for t in tol]
+    folded = [effective(M, e) for e in duals]
+    rows = [np.ascontiguousarray(r, dtype=np.int64) for r, _ in folded]
+    W = [np.ascontiguousarray(w, dtype=np.int64) for _, w in folded]
+    present = np.zeros(0, dtype=np.int64) if present is None else np.ascontiguousarray(present, dtype=np.int64)
+    if threshold is not None:
+        threshold = int(min(max(threshold, _I64.min), _I64.max))
+    args = dict(ones=[e.one for e in duals], k_best=k_best, tol=tol, threshold=threshold, prune=prune)
+    if executor is not None:
+        parts = executor.scan(M, rows, W, present, args)
+    else:
+        from .. import _core
+
+        parts = [_core.price_many(M.points, rows, W, present=present, threads=threads or default_threads(), **args)]
+    below = np.sort(np.concatenate([np.asarray(p["below"], dtype=np.int64) for p in parts]))
+    columns = sum(int(p["columns"]) for p in parts)
+    out = []
+    for j, e in enumerate(duals):
+        neg = sum((int(p["neg_hi"][j]) << 64) + int(p["neg_lo"][j]) for p in parts)
+        best = np.concatenate([np.asarray(p["best"][j], dtype=np.int64) for p in parts])
+        if len(parts) > 1 and len(best) > k_best[j]:
+            cost = np.concatenate([np.asarray(p["best_cost"][j], dtype=np.int64) for p in parts])
+            best = best[np.lexsort((best, cost))[:k_best[j]]]  # by D, then by column
+        r, w = rows[j], W[j]
+        at = np.minimum(np.searchsorted(r, M.hull_rank), max(len(r) - 1, 0))
+        on = (r[at] == M.hull_rank) if len(r) else np.zeros(len(M.hull_rank), dtype=bool)
+        rhs = int(np.sum(M.hull_sign[on] * w[at[on]]))  # |rhs| < 2**40 * 2n: exact in int64
+        numerator = rhs + int(np.asarray(e.Z, dtype=np.int64).sum()) + neg
+        out.append(Priced(e, numerator, np.sort(best), below if j == 0 else below[:0], columns))
+    return out
+
+
+def reduced_costs(M: Model, e: ExactDual, g: np.ndarray) -> np.ndarray:
+    """D = one * d_s of the columns g at the exact dual e (int64, exact; int64 max for coplanar 4-subsets)."""
+    rows, W = effective(M, e)
+    Q = M.quads(g)
+    v = np.zeros(len(Q), dtype=np.int64)
+    for cols, sign in (([0, 1, 2], 1), ([0, 1, 3], -1), ([0, 2, 3], 1), ([1, 2, 3], -1)):
+        r = M.triangle_rank(Q[:, cols])
+        at = np.minimum(np.searchsorted(rows, r), max(len(rows) - 1, 0))
+        w = np.where(rows[at] == r, W[at], 0) if len(rows) else np.zeros(len(r), dtype=np.int64)
+        v += sign * w
+    s = M.signs(g).astype(np.int64)
+    return np.where(s != 0, e.one - s * v, _I64.max)
+
+
+def certificate_of(M: Model, e: ExactDual, bound: Fraction) -> C.Certificate:
+    """The :class:`mintet.certificate.Certificate` of the exact dual e whose bound is ``bound``.
+
+    Only the rows with a nonzero dual are listed; the triangles of polygonal
+    facets are no rows (their cell rows stand for them).
+    """
+    keep = (e.Y != 0) & ~np.isin(e.rows, M.ptri_rank)
+    tris = M.triangles(e.rows[keep])
+    cells = [(F, (min(u, w), max(u, w)), int(z))
+             for (u, w), F, z in zip(M.cell_edges, M.cell_facets, np.asarray(e.Z).tolist()) if z]
+    return C.Certificate(1 << int(e.bits), [tuple(t) for t in tris.tolist()], e.Y[keep].tolist(),
+                         cells, bound, math.ceil(bound))
+
+
+_SCAN_LIMIT = 1 << 60  # the compiled scan's exactness range for numerators and the denominator
+
+
+def certificate_bound(points, cert: C.Certificate) -> Fraction:
+    """The Lagrangian bound of a certificate on ``points`` by the compiled scan (the fast side of
+    ``mintet verify``; :func:`mintet.certificate.lagrangian_bound` is the independent reference).
+
+    The rows are checked against mintet's own hull: CertificateError (with the
+    reference checker's reasons) for a triangle outside the points or inside a
+    polygonal facet, a cell row of a facet or edge the hull does not have, or
+    points the model does not cover.  Numerators beyond 2**60 take the
+    reference scan (exact either way).
+    """
+    from ..errors import InputError
+    from ..problem import prepare
+    from .model import check_supported, model
+
+    D = int(cert.denominator)
+    big = max([D] + [abs(int(y)) for y in cert.triangle_duals] + [abs(int(z)) for _, _, z in cert.cell_rows])
+    if big > _SCAN_LIMIT:
+        return C.lagrangian_bound(points, cert)
+    try:
+        problem = prepare(points)
+        check_supported(problem)
+    except InputError as exc:
+        raise C.CertificateError(f"the points do not fit the model: {exc}") from None
+    M = model(problem)
+    n = M.n
+    tris = np.asarray(cert.triangles, dtype=np.int64).reshape(-1, 3)
+    bad = np.flatnonzero((tris[:, 0] < 0) | (tris[:, 2] >= n))
+    if len(bad):
+        raise C.CertificateError(f"triangle {tris[bad[0]].tolist()} refers to a point outside 0..{n - 1}")
+    ranks = M.triangle_rank(tris)
+    inside = np.flatnonzero(np.isin(ranks, M.ptri_rank))
+    if len(inside):
+        raise C.CertificateError(f"triangle {tris[inside[0]].tolist()} lies in a polygonal hull facet, whose tets "
+                                 f"are counted by its edge rows, not by triangle rows")
+    where = {(F, (min(u, w), max(u, w))): i for i, ((u, w), F) in enumerate(zip(M.cell_edges, M.cell_facets))}
+    facets = {F for F, _ in where}
+    Z = np.zeros(M.n_cells, dtype=np.int64)
+    for F, (u, w), z in cert.cell_rows:
+        if F not in facets:
+            raise C.CertificateError(f"{list(F)} is not a polygonal hull facet of these points")
+        if (F, (u, w)) not in where:
+            raise C.CertificateError(f"[{u}, {w}] is not an edge of the facet {list(F)}")
+        Z[where[F, (u, w)]] = z
+    order = np.argsort(ranks)
+    e = ExactDual(ranks[order], np.asarray(cert.triangle_duals, dtype=np.int64).reshape(-1)[order], Z, 0, D)
+    return price(M, e).bound
