@@ -300,6 +300,31 @@ def test_core_orient_explicit_example_goes_through_the_fallback():
     assert cp.orient(2, 1, 0, 3) == -1 and cp.exact_calls == 1  # memoised by sorted quadruple
 
 
+def _float_orient(a, b, c, d) -> int:
+    """The sign the core's float determinant (orient_det, Shewchuk's expression) gives, no error bound."""
+    (ax, ay, az), (bx, by, bz), (cx, cy, cz), (dx, dy, dz) = ([float(v) for v in p] for p in (a, b, c, d))
+    adx, ady, adz, bdx, bdy, bdz = ax - dx, ay - dy, az - dz, bx - dx, by - dy, bz - dz
+    cdx, cdy, cdz = cx - dx, cy - dy, cz - dz
+    det = adx * (bdy * cdz - bdz * cdy) + bdx * (cdy * adz - cdz * ady) + cdx * (ady * bdz - adz * bdy)
+    return (det < 0) - (det > 0)  # det[a-d, b-d, c-d] = -det[b-a, c-a, d-a]
+
+
+def test_core_orient_is_exact_when_the_static_filter_under_or_overflows():
+    """Extents so small (2^-290) or a box so large (a corner at 1e120) that the set's static bound
+    is 0: the core must then fall back to the per-quadruple filter and exact arithmetic."""
+    far = np.array([[1e120, 1e120, 1e120]])
+    wrong = {"tiny": 0, "huge": 0}
+    for a, b, c, d in nearly_coplanar_cases(777, 200):
+        quad = np.array([a, b, c, d], dtype=float)
+        tiny = np.ldexp(quad, -290)  # a power of two: the exact and the float signs do not change
+        for kind, P in (("tiny", tiny), ("huge", np.vstack([quad, far]))):
+            ex = orient3d_exact(*(tuple(map(float, p)) for p in P[:4]))
+            wrong[kind] += _float_orient(*P[:4]) == -ex != 0
+            cp = _core.Problem(np.ascontiguousarray(P), [], [], [], False)
+            assert cp.orient(0, 1, 2, 3) == ex and cp.orient(1, 0, 2, 3) == -ex
+    assert min(wrong.values()) >= 5, wrong  # cases where accepting the float sign would be wrong
+
+
 @settings(database=None, max_examples=200, deadline=None)
 @given(
     st.lists(st.floats(allow_nan=False, allow_infinity=False, width=64), min_size=12, max_size=12),

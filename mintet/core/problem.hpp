@@ -44,10 +44,13 @@ class Problem {
   // Exact orientation sign of four point indices (filter, then the memoised exact value).
   int orient(int a, int b, int c, int d) const {
     // A static filter first (one bound for the whole point set), then the
-    // per-quadruple filter, then exact arithmetic.
-    const double det = orient_det(p(a), p(b), p(c), p(d));
-    if (det > static_bound_) return -1;
-    if (-det > static_bound_) return 1;
+    // per-quadruple filter, then exact arithmetic.  A static bound of 0 means
+    // the set's extents under- or overflow the analysis: it certifies nothing.
+    if (static_bound_ > 0.0) {
+      const double det = orient_det(p(a), p(b), p(c), p(d));
+      if (det > static_bound_) return -1;
+      if (-det > static_bound_) return 1;
+    }
     int s = orient_filtered(p(a), p(b), p(c), p(d));
     return s != 0 ? s : orient_slow(a, b, c, d);
   }
