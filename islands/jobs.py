@@ -28,7 +28,7 @@ import pyarrow as pa
 from mintet.errors import InputError
 from mintet.points import generate
 from mintet.problem import Problem, prepare
-from mintet.tetra import verify
+from mintet.reference.verify import verify
 
 from .executors import one_line
 from .methods import KINDS

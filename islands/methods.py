@@ -18,7 +18,7 @@ entry in :data:`KINDS`.
 A run returns an :class:`Outcome`: the best tetrahedralization, the runs
 fields of its kind and its history rows (island, init, seconds and the
 search's statistics per generation).  ``verified`` says whether the run
-returns only results that :func:`mintet.tetra.verify` accepted (the searches
+returns only results that :func:`mintet.reference.verify.verify` accepted (the searches
 verify their best themselves); for the others the job verifies, so every
 stored result is verified exactly once.
 """
@@ -144,7 +144,7 @@ def _archipelago_common(kind: str, p: dict, islands: list[dict], interval: int, 
 
 def one_baseline(problem: "Problem", method: str, seed: int):
     """One draw of a baseline (RP seeded, x-ordered OP, max-degree pulling) as a compiled chromosome."""
-    return baseline(problem, method, seed, engine="cpp")
+    return baseline(problem, method, seed)
 
 
 def _search_fields(res, baseline_one: int) -> dict:
@@ -276,7 +276,7 @@ def _resolve_baseline(suite_ga: dict, p: dict, n: int, optimum: int | None) -> d
 def _population_best(problem: "Problem", init: str, size: int, seed: int):
     # The stream is the one the GA with this seed starts from, so member 0 is
     # the one-draw baseline and the best can only be better.
-    members = initial_population(problem, init, size, Stream(np.random.default_rng(seed)), engine="cpp")
+    members = initial_population(problem, init, size, Stream(np.random.default_rng(seed)))
     return min(members, key=lambda T: T.internal_edges)
 
 

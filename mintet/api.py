@@ -20,7 +20,7 @@ from mintet.errors import InputError
 from mintet.formats import read_points
 
 if TYPE_CHECKING:
-    from mintet.tetra import Verdict
+    from mintet.reference.verify import Verdict
 
 __all__ = ["tetrahedralize", "TetrahedralizeResult", "load_points", "verify"]
 
@@ -170,6 +170,6 @@ def verify(points: ArrayLike, tets: ArrayLike) -> "Verdict":
     (False, 'face [1, 2, 4] bounds one tet but is not a hull facet (a gap)')
     """
     from mintet.problem import prepare
-    from mintet.tetra import verify as exact_verify
+    from mintet.reference.verify import verify as exact_verify
 
     return exact_verify(prepare(points), tets)

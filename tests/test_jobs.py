@@ -103,7 +103,7 @@ def test_nothing_is_stored_that_verify_did_not_accept(kinds, monkeypatch):
     every job of every kind fails; with one that counts, each stored result was checked."""
     import sys
 
-    from mintet import tetra
+    from mintet.reference import verify as tetra
 
     toml, _, _ = kinds
     jobs = load_suite(toml).jobs()
@@ -168,8 +168,7 @@ def test_a_baselines_best_is_the_best_of_the_gas_first_population(kinds):
     rp = runs["rp"]
     problem = prepare(np.array(rp["points"]))
     p = json.loads(rp["params"])
-    members = initial_population(problem, "rp", p["population"], Stream(np.random.default_rng(rp["method_seed"])),
-                                 engine="cpp")
+    members = initial_population(problem, "rp", p["population"], Stream(np.random.default_rng(rp["method_seed"])))
     sizes = [T.internal_edges for T in members]
     assert min(sizes) < max(sizes)  # so the best is a choice
     assert (rp["baseline_one"], rp["baseline_best"], rp["best"]) == (sizes[0], min(sizes), min(sizes))

@@ -41,7 +41,7 @@ from mintet.islands.store import (
 )
 from mintet.islands.suite import load_suite
 from mintet.problem import prepare
-from mintet.tetra import verify
+from mintet.reference.verify import verify
 from report_rows import run_main
 from suite_runs import run_local, split_parts, write_suite
 

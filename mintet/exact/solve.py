@@ -50,7 +50,8 @@ import numpy as np
 from ..certificate import Certificate
 from ..errors import InputError
 from ..problem import prepare
-from ..tetra import Tetrahedralization, verify
+from ..reference.tetra import Tetrahedralization
+from ..reference.verify import verify
 from . import pricing
 from .pricing import Dual, ExactDual, Priced
 from .incumbent import best_seed
@@ -142,7 +143,7 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                 threads: int | None = None, executor=None, on_bound=None) -> ExactResult:
     """A minimum tetrahedralization by integer programming, with an honest status.
 
-    Contract: the returned ``tets`` always pass :func:`~mintet.tetra.verify`;
+    Contract: the returned ``tets`` always pass :func:`~mintet.reference.verify.verify`;
     ``status`` is "certified" only when an exact argument (the LP-dual bound
     of ``certificate``, or Euler's t >= n - 3) proves them optimal,
     "optimal" only when HiGHS proved it (tets still verified exactly),
