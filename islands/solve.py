@@ -60,6 +60,15 @@ class Solved:
     details: dict = field(default_factory=dict)
 
 
+def _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchronous):
+    if asynchronous:
+        from .asynchronous import run_async
+
+        return run_async(problem, cfg, seed, on_generation=watch, deadline=deadline, workers=workers)
+    return run_archipelago(problem, cfg, seed, executor=executor, on_generation=watch, deadline=deadline,
+                           workers=workers)
+
+
 def _specs(k: int, mutation: str) -> tuple[IslandSpec, ...]:
     if k < 1:
         raise InputError(f"islands must be at least 1, got {k}")
@@ -78,6 +87,7 @@ def solve(
     on_improvement: Callable[[float, int, int], None] | None = None,
     memetic: MemeticConfig | None = None,
     bound=None,
+    asynchronous: bool = False,
 ) -> Solved:
     """Run ``method`` on ``points``; the result is verified, compared with pulling and, if cheap, proven.
 
@@ -86,6 +96,9 @@ def solve(
     the islands' specs.  ``prove``: "auto" (n <= PROVE_MAX_N), "yes", "no".
     ``on_improvement(seconds, internal_edges, island)`` sees each new best.
     ``memetic`` overrides the memetic islands' settings (default: MemeticConfig()).
+    ``asynchronous``: memetic and islands run as the asynchronous archipelago
+    on Ray (:mod:`mintet.islands.asynchronous`: no barrier between islands, so
+    the same seed does not give the same result; the result is still verified).
     ``bound``: a :class:`mintet.exact.bound.Bounder` started beside the search;
     its report (lower bound, gap) lands in ``details["bound"]``.
     """
@@ -95,6 +108,8 @@ def solve(
         raise InputError(f"prove must be auto, yes or no, got {prove!r}")
     if workers < 1:
         raise InputError(f"workers must be at least 1, got {workers}")
+    if asynchronous and method not in ("memetic", "islands"):
+        raise InputError(f"the asynchronous archipelago runs the island methods (memetic, islands), not {method}")
     if islands < 1:
         raise InputError(f"islands must be at least 1, got {islands}")
     if seconds is not None and not seconds > 0:
@@ -119,15 +134,13 @@ def solve(
             mem = replace(mem, generations=10**9, patience=10**9)
         cfg = ArchipelagoConfig(islands=_specs(islands, ga.mutation), topology="ring", interval=2, migrants=1,
                                 generations=mem.generations, target=0, algorithm="memetic", memetic=mem)
-        r = run_archipelago(problem, cfg, seed, executor=executor, on_generation=watch, deadline=deadline,
-                            workers=workers)
+        r = _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchronous)
         details.update(islands=islands, per_island_best=r.per_island_best, best_island=r.best_island)
     elif method == "islands":
         gens = ga.resolved(n).generations if seconds is None else 10**9
         cfg = ArchipelagoConfig(islands=_specs(islands, ga.mutation), generations=gens,
                                 population=ga.population, ga=ga, target=ga.target)
-        r = run_archipelago(problem, cfg, seed, executor=executor, on_generation=watch, deadline=deadline,
-                            workers=workers)
+        r = _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchronous)
         details.update(islands=islands, per_island_best=r.per_island_best, best_island=r.best_island)
     elif method == "ga":
         r = evolve(problem, ga, seed, callback=watch)

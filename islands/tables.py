@@ -5,7 +5,7 @@ Functions over the runs DataFrame of :mod:`mintet.islands.store` (read with
 or CSV.  No click: ``cli/analysis.py`` parses, calls one function, prints.
 
 Units.  The stored ``best`` is always internal edges e.  A table can be shown
-in edges or in tetrahedra, t = e + n - 3 (DESIGN.md "Facts"), and its title
+in edges or in tetrahedra, t = e + n - 3 (Euler; README "What it does"), and its title
 says which.  The paper's published table is internal edges (its caption says
 tetrahedra; its n = 10 values are below the minimum n - 3 = 7 tetrahedra), so
 its values are converted like ours.
@@ -14,7 +14,7 @@ Baselines.  A baseline run stores both figures: ``baseline_one`` (one draw:
 one random peeling, the x-ordered peeling, the max-degree pulling) and
 ``baseline_best`` (the best chromosome of a GA-sized initial population).
 ``baseline="suite"`` (the default) shows whatever each method's ``report``
-setting put in ``best`` -- in paper-table the reading of DESIGN.md: RP the best
+setting put in ``best`` -- in paper-table our reading of the paper: RP the best
 of the population, OP and pulling one draw; ``"best"`` the best of the
 population everywhere, ``"one"`` one draw everywhere.
 The other figure is always shown on its own row, and the title names the
@@ -71,7 +71,7 @@ FILE_KIND = "file"  # the kind of a suite's file instances (mintet.islands.suite
 
 #: Chen, Hsieh and Wang's published table, mean over 10 sphere sets per n.
 #: The values are INTERNAL EDGES although the caption says tetrahedra
-#: (DESIGN.md "Facts").  Order as PAPER_COLUMNS.
+#: (README "What it does").  Order as PAPER_COLUMNS.
 PAPER_TABLE: dict[int, tuple[float, ...]] = {
     10: (4.1, 2.5, 2.5, 7.2, 2.5, 2.8, 2.5),
     15: (12.1, 6.8, 6.7, 18.3, 7.0, 7.1, 6.8),
