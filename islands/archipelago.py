@@ -319,6 +319,11 @@ def run_archipelago(
     finally:
         pool.close()
 
+    return gather(problem, reports, history, t0)
+
+
+def gather(problem, reports: list[dict], history: list[dict], t0: float) -> ArchipelagoResult:
+    """The run's result from the islands' final reports: every island's best verified, the best island's kept."""
     for r in reports:
         v = verify(problem, np.asarray(r["tets"], dtype=np.int64))
         if not v:

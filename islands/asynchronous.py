@@ -28,11 +28,9 @@ from typing import Callable
 
 import numpy as np
 
-from mintet.chromosome import chromosome
 from mintet.problem import prepare
-from mintet.reference.verify import verify
 
-from .archipelago import ArchipelagoConfig, ArchipelagoResult, _policies, island_configs, island_seed
+from .archipelago import ArchipelagoConfig, ArchipelagoResult, _policies, gather, island_configs, island_seed
 from .island import Island
 from .topology import sources, topology
 
@@ -170,23 +168,4 @@ def run_async(
             for a in [*actors, board]:
                 ray.kill(a)
 
-    for r in reports:
-        v = verify(problem, np.asarray(r["tets"], dtype=np.int64))
-        if not v:
-            raise AssertionError(f"island {r['island']} returned an invalid tetrahedralization: {v.reason}")
-    top = min(reports, key=lambda r: (r["best"], r["best_generation"], r["island"]))
-    best = chromosome(problem, top["tets"])
-    return ArchipelagoResult(
-        best=best,
-        internal_edges=best.internal_edges,
-        tetrahedra=best.tetrahedra,
-        best_generation=top["best_generation"],
-        best_island=top["island"],
-        generations=max(r["generation"] for r in reports),
-        initial_best=min(row["best"] for row in history if row["generation"] == 0),
-        seconds=time.perf_counter() - t0,
-        history=history,
-        per_island_best=[r["best"] for r in reports],
-        per_island_tets=[r["tets"] for r in reports],
-        migrants_in=[r["migrants_in"] for r in reports],
-    )
+    return gather(problem, reports, history, t0)
