@@ -20,7 +20,7 @@ without it.
 
 from __future__ import annotations
 
-import logging
+from contextlib import ExitStack
 
 import numpy as np
 
@@ -41,7 +41,8 @@ def _price_block(points, rows, W, present, args: dict, lo: int, hi: int) -> dict
 
 class RayPricing:
     """Runs pricing scans as Ray tasks: on the Ray already running in this process, on the cluster
-    at ``address``, or on a local Ray of ``workers`` CPUs that it starts (and stops on close).
+    at ``address``, or on a local Ray of ``workers`` CPUs that it starts (and stops on close) --
+    all through :func:`mintet.islands.executors.ray_session`.
 
     ``tasks`` (default 4 per CPU) is the number of blocks a scan is split into.
     Raises InputError with one line when Ray cannot be started or joined.
@@ -49,28 +50,18 @@ class RayPricing:
 
     def __init__(self, address: str | None = None, workers: int | None = None, tasks: int | None = None):
         try:
-            import ray
+            import ray  # noqa: F401 -- only to say what is missing in one line
         except ImportError:
             raise InputError("distributed pricing needs Ray (pip install ray)") from None
-        self.ray = ray
-        self.owned = False
-        if not ray.is_initialized():
-            quiet = dict(logging_level=logging.WARNING, log_to_driver=False)
-            try:
-                if address is None:
-                    # "local": a fresh instance, never some other Ray running on this machine.
-                    ray.init(address="local", num_cpus=workers or 2, include_dashboard=False, **quiet)
-                else:
-                    ray.init(address=address, **quiet)
-            except Exception as exc:  # noqa: BLE001 -- Ray's errors are many; each becomes one line
-                where = f"the Ray cluster at {address!r}" if address else "a local Ray"
-                msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-                raise InputError(f"cannot start or join {where}: {msg}") from None
-            self.owned = True
-        cpus = int(ray.cluster_resources().get("CPU", 1))
+        from mintet.islands.executors import ray_session
+
+        # The one way mintet starts or joins Ray (and leaves a running one alone).
+        self._session = ExitStack()
+        self.ray = self._session.enter_context(ray_session(address, workers))
+        cpus = int(self.ray.cluster_resources().get("CPU", 1))
         self.workers = max(1, min(workers, cpus) if workers else cpus)
         self.tasks = tasks or 4 * self.workers
-        self._remote = ray.remote(num_cpus=1, max_retries=2)(_price_block)
+        self._remote = self.ray.remote(num_cpus=1, max_retries=2)(_price_block)
 
     def scan(self, M: Model, rows: list, W: list, present: np.ndarray, args: dict) -> list[dict]:
         """The compiled scan's answer (``_core.price_many``) for each block of first vertices (merged by the caller)."""
@@ -80,9 +71,8 @@ class RayPricing:
         return ray.get(futures)
 
     def close(self) -> None:
-        if self.owned:
-            self.ray.shutdown()
-            self.owned = False
+        """Stops the Ray this object started (a joined or already running one stays up)."""
+        self._session.close()
 
     def __enter__(self) -> "RayPricing":
         return self
