@@ -5,6 +5,7 @@ the scan on Ray workers, and solver runs with the bound's history.
     python tests/bench/bench_exact.py ray --n 300 --workers 2                # in-process vs Ray tasks
     python tests/bench/bench_exact.py solve --n 150 200 --seeds 1201 --time-limit 600
     python tests/bench/bench_exact.py solve --n 500 --bound-only --time-limit 1800
+    python tests/bench/bench_exact.py solve --n 500 --bound-only --time-limit 900 --history results/exact-scale/history.csv
 
 Every row carries os.getloadavg() (the machine is shared: figures at a load
 above the core count are inflated) and the process's CPU seconds.  OLD is
@@ -12,7 +13,8 @@ above the core count are inflated) and the process's CPU seconds.  OLD is
 sign byte per 4-subset, built first, then numpy passes); it is skipped above
 n = 200, where it would not fit.  The duals are random (dense: every triangle
 row, |y| ~ 0.3, as an LP dual of these masters; sparse: 2 % of the rows),
-exactly rounded to 2**-30.  Writes nothing.
+exactly rounded to 2**-30.  Writes nothing, unless ``solve --history FILE``
+is given: the bound's history (one row per rise of the bound) is appended there.
 """
 
 from __future__ import annotations
@@ -39,6 +41,15 @@ def _dual(Mo, rng, density: float, bits: int = 30) -> pricing.ExactDual:
     rows = np.flatnonzero(rng.random(Mo.T) < density)
     Y = np.rint(rng.normal(size=len(rows)) * 0.3 * (1 << bits)).astype(np.int64)
     return pricing.ExactDual(rows, Y, np.zeros(Mo.n_cells, dtype=np.int64), bits)
+
+
+def _append(path: str, row: str) -> None:
+    """One row of the bound's history, written at once (a killed run keeps what it had)."""
+    new = not os.path.exists(path)
+    with open(path, "a") as f:
+        if new:
+            f.write("n,seed,seconds,bound,incumbent,load1\n")
+        f.write(row + "\n")
 
 
 def bench_pricing(a) -> None:
@@ -111,6 +122,8 @@ def bench_solve(a) -> None:
                 def rose(t, b, tets, n=n, s=s):
                     print(f"#history n={n} seed={s} t={t:.1f}s bound={float(b):.4f} incumbent={tets} load={_load()}",
                           flush=True)
+                    if a.history:
+                        _append(a.history, f"{n},{s},{t:.1f},{float(b):.4f},{tets},{_load()}")
 
                 r = solve_exact(sphere(n, s), time_limit=a.time_limit, verbose=a.verbose, bound_only=a.bound_only,
                                 threads=a.threads, executor=pool, on_bound=rose)
@@ -137,6 +150,7 @@ def main() -> None:
     ap.add_argument("--bound-only", action="store_true", help="solve: the anytime bound only (no MIP)")
     ap.add_argument("--no-old", action="store_true", help="pricing: skip the numpy scan")
     ap.add_argument("--verbose", action="store_true")
+    ap.add_argument("--history", metavar="FILE", help="solve: append the bound's history (CSV) to FILE")
     a = ap.parse_args()
     if a.what == "ray":
         a.workers = a.workers or 2
