@@ -247,6 +247,32 @@ def test_column_generation_agrees_with_the_full_master(points):
     assert cg.tetrahedra == full.tetrahedra
 
 
+def test_a_warm_started_master_reaches_the_cold_optimum():
+    """PDLP from a start (the master's own solution, placed by column and row id) solves the same LP."""
+    pb = prepare(sphere(16, 2))
+    Mo = M.model(pb)
+    g = Mo.all_columns()
+    g = g[Mo.signs(g) != 0]
+    gk, cold = LP.solve_master(Mo, g, None)
+    # A start over other ids: every other column and row of the solution, plus ids the master lacks.
+    start = LP.Start(np.append(gk[::2], Mo.N + 5), np.append(cold.x[::2], 1.0),
+                     np.append(cold.rows[::2], 10**9), np.append(cold.y[::2], 3.0))
+    _, warm = LP.solve_master(Mo, g, None, start=start)
+    assert warm.status == cold.status == "optimal"
+    assert abs(warm.objective - cold.objective) < 1e-2
+    placed = LP._placed(np.array([1, 4, 7, 9]), np.array([4, 9, 11]), np.array([0.5, 2.0, 3.0]))
+    assert placed.tolist() == [0.0, 0.5, 0.0, 2.0]
+
+
+def test_warm_and_cold_column_generation_agree():
+    pb = prepare(sphere(18, 5))
+    warm = solve_exact(pb, columns="cg")
+    cold = solve_exact(pb, columns="cg", warm=False)
+    _check(pb, warm)
+    _check(pb, cold)
+    assert warm.tetrahedra == cold.tetrahedra and warm.status == cold.status == "certified"
+
+
 @pytest.mark.parametrize("points", [sphere(12, 4), solid("cuboctahedron")], ids=["sphere", "cuboctahedron"])
 def test_the_public_linprog_fallback_gives_the_same_answer(monkeypatch, points):
     pb = prepare(points)

@@ -20,7 +20,7 @@ from scipy.optimize import OptimizeWarning, linprog
 from .model import Model
 from .pricing import Dual
 
-__all__ = ["FULL_COLUMNS", "PDLP_TOLERANCE", "LPResult", "build", "solve_master", "dual_of"]
+__all__ = ["FULL_COLUMNS", "PDLP_TOLERANCE", "LPResult", "Start", "build", "solve_master", "dual_of", "start_of"]
 
 # Columns above which "auto" runs column generation instead of one master with
 # every column: stabilised column generation wins from n ~ 30 on (n = 50: 6 s vs
@@ -36,6 +36,34 @@ class LPResult:
     y: np.ndarray | None  # dual per master row
     rows: np.ndarray  # global row ids of the master's rows (see build)
     objective: float
+
+
+@dataclass
+class Start:
+    """A starting point for PDLP in global ids: primal values of columns ``cols``, duals of rows ``rows``
+    (column and row ids as :func:`build` numbers them; the others start at 0)."""
+
+    cols: np.ndarray
+    x: np.ndarray
+    rows: np.ndarray
+    y: np.ndarray
+
+
+def start_of(g: np.ndarray, lp: LPResult) -> Start | None:
+    """The master's solution (columns ``g``) as the next master's :class:`Start`; None without one."""
+    if lp.x is None or lp.y is None:
+        return None
+    return Start(np.asarray(g), np.asarray(lp.x), np.asarray(lp.rows), np.asarray(lp.y))
+
+
+def _placed(ids: np.ndarray, at: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """values (on sorted ``at``) placed on the sorted ``ids``; 0 where an id is not in ``at``."""
+    out = np.zeros(len(ids))
+    if len(at):
+        j = np.minimum(np.searchsorted(at, ids), len(at) - 1)
+        hit = at[j] == ids
+        out[hit] = values[j[hit]]
+    return out
 
 
 def build(M: Model, g: np.ndarray):
@@ -81,12 +109,15 @@ def build(M: Model, g: np.ndarray):
     return g, A.indptr.astype(np.int32), A.indices.astype(np.int32), A.data.astype(np.float64), rhs, rows
 
 
-def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float):
+def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float, start=None):
     """PDLP through HiGHS's own Python binding (highspy); None if highspy is unavailable or refuses the model.
 
     ``scipy.optimize.linprog`` offers HiGHS's simplex and interior point but not
     its first-order PDLP solver, which is by far the fastest on these
     degenerate LPs (n = 50: all 230k columns in seconds; dual simplex > 5 min).
+    ``start`` (x, y) is PDLP's first iterate (HiGHS takes it through
+    ``setSolution``): column generation's next master starts from the last
+    one's solution and needs a fraction of the iterations.
     """
     try:
         import highspy as h
@@ -120,6 +151,13 @@ def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float)
     lp.a_matrix_.num_row_ = m
     if H.passModel(lp) == h.HighsStatus.kError:
         return None
+    if start is not None:
+        sol0 = h.HighsSolution()
+        sol0.col_value, sol0.row_dual = start
+        sol0.col_dual = np.zeros(k)
+        sol0.row_value = np.zeros(m)
+        sol0.value_valid = sol0.dual_valid = True
+        H.setSolution(sol0)  # a refused start only costs the cold start
     H.run()
     st = H.getModelStatus()
     sol = H.getSolution()
@@ -133,11 +171,13 @@ def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float)
 
 
 def solve_master(M: Model, g: np.ndarray, deadline: float | None,
-                 tol: float = PDLP_TOLERANCE) -> tuple[np.ndarray, LPResult]:
-    """min sum x over the columns g, x in [0, 1], the model's equalities; PDLP (to ``tol``) or linprog."""
+                 tol: float = PDLP_TOLERANCE, start: Start | None = None) -> tuple[np.ndarray, LPResult]:
+    """min sum x over the columns g, x in [0, 1], the model's equalities; PDLP (to ``tol``, from ``start``
+    when given) or linprog."""
     g, indptr, indices, data, rhs, rows = build(M, g)
     time_left = None if deadline is None else deadline - time.perf_counter()
-    res = _highs_pdlp(indptr, indices, data, rhs, time_left, tol)
+    x0 = None if start is None else (_placed(g, start.cols, start.x), _placed(rows, start.rows, start.y))
+    res = _highs_pdlp(indptr, indices, data, rhs, time_left, tol, x0)
     if res is None:
         # Public fallback: linprog's interior point without crossover (central duals;
         # run_crossover is a HiGHS option linprog hands over verbatim, with a warning).

@@ -47,12 +47,19 @@ class Dual:
 
     def toward(self, other: "Dual", lam: float) -> "Dual":
         """self + lam (other - self), on the union of both supports."""
-        rows = np.union1d(self.rows, other.rows)
-        a = np.zeros(len(rows))
-        b = np.zeros(len(rows))
-        a[np.searchsorted(rows, self.rows)] = self.y
-        b[np.searchsorted(rows, other.rows)] = other.y
-        return Dual(rows, a + lam * (b - a), self.z + lam * (other.z - self.z))
+        return self.segment(other, (lam,))[0]
+
+    def segment(self, other: "Dual", lams) -> list["Dual"]:
+        """[self.toward(other, lam) for lam in lams], the union of the supports formed once."""
+        if np.array_equal(self.rows, other.rows):
+            rows, a, b = self.rows, self.y, other.y
+        else:
+            rows = np.union1d(self.rows, other.rows)
+            a = np.zeros(len(rows))
+            b = np.zeros(len(rows))
+            a[np.searchsorted(rows, self.rows)] = self.y
+            b[np.searchsorted(rows, other.rows)] = other.y
+        return [Dual(rows, a + lam * (b - a), self.z + lam * (other.z - self.z)) for lam in lams]
 
 
 @dataclass(frozen=True, eq=False)

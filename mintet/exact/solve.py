@@ -54,7 +54,7 @@ from ..tetra import Tetrahedralization, verify
 from . import pricing
 from .pricing import Dual, ExactDual, Priced
 from .incumbent import best_seed
-from .lp import FULL_COLUMNS, PDLP_TOLERANCE, dual_of, solve_master
+from .lp import FULL_COLUMNS, PDLP_TOLERANCE, Start, dual_of, solve_master
 from .mip import solve_mip
 from .model import check_supported, model
 
@@ -139,7 +139,7 @@ class ExactResult:
 
 def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None, *,
                 columns: str = "auto", verbose: bool = False, bound_only: bool = False,
-                threads: int | None = None, executor=None, on_bound=None) -> ExactResult:
+                threads: int | None = None, executor=None, on_bound=None, warm: bool = True) -> ExactResult:
     """A minimum tetrahedralization by integer programming, with an honest status.
 
     Contract: the returned ``tets`` always pass :func:`~mintet.tetra.verify`;
@@ -164,6 +164,8 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     the process's cores) and ``executor`` (a
     :class:`mintet.exact.distributed.RayPricing`) run the pricing scan;
     ``on_bound(seconds, bound, tetrahedra)`` is called at each rise of the bound.
+    ``warm``: start each column-generation master from the last one's
+    solution (False: cold starts, the old path, kept for benchmarks).
     Polygonal hull facets and coplanar interior quadruples are modelled
     exactly (see the module docstring).  Raises InputError for invalid points,
     an invalid ``seed_tets`` or more than MAX_POINTS points.
@@ -280,7 +282,7 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
 
         Returns (bound at the dual, its candidates, the best scaling, [(bound, dual) of the others], the
         centre's candidates)."""
-        duals = [dual.scaled(theta) for theta in _THETAS] + [centre.toward(dual, lam) for lam in lams]
+        duals = [dual.scaled(theta) for theta in _THETAS] + (centre.segment(dual, lams) if lams else [])
         ks = [k] + [0] * (len(duals) - 1)
         if centre is not None:
             duals.append(centre)
@@ -336,12 +338,16 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
             mip_next = 0
             k_add = int(min(100_000, 3 * n * n))
             tol = _EARLY_TOLERANCE
+            # Once the master grows little (the fine tolerance), PDLP starts from the last master's
+            # primal and the centre's dual: such a round costs a fraction of a cold solve.  While
+            # it still grows much the centre is poor and a cold start does better.
+            start: Start | None = None
             while not certified():
                 rem = remaining()
                 if rem is not None and rem <= 0:
                     break
                 t0 = time.perf_counter()
-                gk, lp = solve_master(M, g, deadline, tol)
+                gk, lp = solve_master(M, g, deadline, tol, start if warm and tol == PDLP_TOLERANCE else None)
                 timings["master"] = timings.get("master", 0.0) + time.perf_counter() - t0
                 rounds += 1
                 master_cols = len(gk)
@@ -402,6 +408,11 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                         g = gk[~far]
                         log(f"dropped {int(far.sum())} columns")
                 g = np.union1d(g, cand)
+                if lp.x is not None:
+                    # From the master's primal and the centre's dual: a master's own dual, fed
+                    # back, let PDLP stop early on ever worse duals (bounds falling each round).
+                    start = Start(gk, lp.x, np.concatenate([1 + ybar.rows, 1 + M.T + np.arange(M.n_cells)]),
+                                  np.concatenate([ybar.y, ybar.z]))
     except KeyboardInterrupt:
         interrupted = True
     timings["lp"] = time.perf_counter() - t_lp

@@ -4,6 +4,7 @@ the scan on Ray workers, and solver runs with the bound's history.
     python tests/bench/bench_exact.py pricing --n 100 150 200 300            # OLD and NEW side by side
     python tests/bench/bench_exact.py ray --n 300 --workers 2                # in-process vs Ray tasks
     python tests/bench/bench_exact.py solve --n 150 200 --seeds 1201 --time-limit 600
+    python tests/bench/bench_exact.py solve --n 100 --starts cold warm   # OLD (cold masters) vs NEW (warm)
     python tests/bench/bench_exact.py solve --n 500 --bound-only --time-limit 1800
     python tests/bench/bench_exact.py solve --n 500 --bound-only --time-limit 900 --history results/exact-scale/history.csv
 
@@ -112,27 +113,26 @@ def bench_solve(a) -> None:
     from mintet.exact.distributed import RayPricing
 
     pool = RayPricing(workers=a.workers) if a.workers else None
-    print("n,seed,status,tetrahedra,lower_bound,gap,gap_pct,lp_bound,seconds,seed_s,master_s,pricing_s,mip_s,rounds,"
+    print("n,seed,start,status,tetrahedra,lower_bound,gap,gap_pct,lp_bound,seconds,seed_s,master_s,pricing_s,mip_s,rounds,"
           "master_columns,cpu_s,load1")
     try:
-        for n in a.n:
-            for s in a.seeds:
-                t0, c0 = time.perf_counter(), time.process_time()
+        for n, s, start in ((n, s, st) for n in a.n for s in a.seeds for st in a.starts):
+            t0, c0 = time.perf_counter(), time.process_time()
 
-                def rose(t, b, tets, n=n, s=s):
-                    print(f"#history n={n} seed={s} t={t:.1f}s bound={float(b):.4f} incumbent={tets} load={_load()}",
-                          flush=True)
-                    if a.history:
-                        _append(a.history, f"{n},{s},{t:.1f},{float(b):.4f},{tets},{_load()}")
+            def rose(t, b, tets, n=n, s=s):
+                print(f"#history n={n} seed={s} t={t:.1f}s bound={float(b):.4f} incumbent={tets} load={_load()}",
+                      flush=True)
+                if a.history:
+                    _append(a.history, f"{n},{s},{t:.1f},{float(b):.4f},{tets},{_load()}")
 
-                r = solve_exact(sphere(n, s), time_limit=a.time_limit, verbose=a.verbose, bound_only=a.bound_only,
-                                threads=a.threads, executor=pool, on_bound=rose)
-                tm = r.timings
-                gap = r.tetrahedra - r.lower_bound
-                print(f"{n},{s},{r.status},{r.tetrahedra},{r.lower_bound},{gap},{100 * gap / r.lower_bound:.2f},"
-                      f"{r.lp_bound:.4f},{time.perf_counter() - t0:.1f},{tm.get('seed', 0):.1f},"
-                      f"{tm.get('master', 0):.1f},{tm.get('pricing', 0):.1f},{tm.get('mip', 0):.1f},{r.lp_rounds},"
-                      f"{r.columns},{time.process_time() - c0:.1f},{_load()}", flush=True)
+            r = solve_exact(sphere(n, s), time_limit=a.time_limit, verbose=a.verbose, bound_only=a.bound_only,
+                            threads=a.threads, executor=pool, on_bound=rose, warm=start == "warm")
+            tm = r.timings
+            gap = r.tetrahedra - r.lower_bound
+            print(f"{n},{s},{start},{r.status},{r.tetrahedra},{r.lower_bound},{gap},{100 * gap / r.lower_bound:.2f},"
+                  f"{r.lp_bound:.4f},{time.perf_counter() - t0:.1f},{tm.get('seed', 0):.1f},"
+                  f"{tm.get('master', 0):.1f},{tm.get('pricing', 0):.1f},{tm.get('mip', 0):.1f},{r.lp_rounds},"
+                  f"{r.columns},{time.process_time() - c0:.1f},{_load()}", flush=True)
     finally:
         if pool is not None:
             pool.close()
@@ -150,6 +150,8 @@ def main() -> None:
     ap.add_argument("--bound-only", action="store_true", help="solve: the anytime bound only (no MIP)")
     ap.add_argument("--no-old", action="store_true", help="pricing: skip the numpy scan")
     ap.add_argument("--verbose", action="store_true")
+    ap.add_argument("--starts", nargs="+", choices=["cold", "warm"], default=["warm"],
+                    help="solve: PDLP's masters from scratch (cold, the old path) and/or from the last one (warm)")
     ap.add_argument("--history", metavar="FILE", help="solve: append the bound's history (CSV) to FILE")
     a = ap.parse_args()
     if a.what == "ray":
