@@ -71,7 +71,8 @@ _LAMBDAS = (0.7, 0.5, 0.3, 0.15)
 _MIP_MAX = 300_000
 # A master optimum below t - 1 + this (PDLP's objective is accurate to ~1e-3 here)
 # means the incumbent t cannot be certified: search the master for a better one,
-# for at most this many seconds, and again after five more rounds if it fails.
+# for at most this many seconds, and again after five more rounds if it fails
+# (next round if the search had too many columns to start).
 _NOT_CERTIFIABLE = 0.02
 _INCUMBENT_MIP_SECONDS = 60.0
 # PDLP's tolerance in the rounds that add more than _EARLY_GROWTH times the master's
@@ -378,13 +379,15 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                         and (remaining() is None or remaining() > 0)):
                     U = best_T.tetrahedra - 1
                     cols = np.union1d(near_columns(U, cap=True), x_support)
-                    found = False
+                    retry = True  # too many nearly tight columns yet: the next round's dual has fewer
                     if len(cols) <= _MIP_MAX:
                         cap = time.perf_counter() + _INCUMBENT_MIP_SECONDS
                         st, tets, _ = solve_mip(M, cols, U, cap if deadline is None else min(deadline, cap))
-                        found = accept(tets)
+                        retry = accept(tets)
                         log(f"incumbent mip: {len(cols)} columns -> {st}, incumbent {best_T.tetrahedra}")
-                    mip_next = rounds + (1 if found else 5)
+                    else:
+                        log(f"incumbent mip: {len(cols)} nearly tight columns, more than {_MIP_MAX}; next round")
+                    mip_next = rounds + (1 if retry else 5)
                 if len(cand) == 0 and tol > PDLP_TOLERANCE:
                     tol = PDLP_TOLERANCE  # converged to the loose tolerance: once more at the final one
                     continue
@@ -420,7 +423,8 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                 lp_integral=bool(lp_integral), lp_rounds=rounds, interrupted=interrupted)
     if certified():
         return result("certified", **info)
-    if state["fix"] is None or bound_only or interrupted:
+    out_of_time = remaining() is not None and remaining() <= 0  # no scan for a MIP that cannot run
+    if state["fix"] is None or bound_only or interrupted or out_of_time:
         return result("time limit", **info)
 
     # -- MIP over the columns that can appear in a better solution ---------------
