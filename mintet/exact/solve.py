@@ -439,8 +439,9 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     try:
         # Stage A: the nearly tight columns (and the LP's support) -- a small MIP that
         # usually finds an optimal tetrahedralization, certified if it meets the bound.
-        U = best_T.tetrahedra - 1
-        near = np.union1d(near_columns(U, cap=True), x_support)
+        U = U_A = best_T.tetrahedra - 1
+        tight = near_columns(U, cap=True)
+        near = np.union1d(tight, x_support)
         if 0 < len(near) <= _MIP_MAX and (remaining() is None or remaining() > 0):
             st, tets, _ = solve_mip(M, near, U, deadline)
             accept(tets)
@@ -450,9 +451,17 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
             return result("certified", mip_columns=len(near), mip_status="A", **info)
         # Stage B: every column that can appear in a better solution.
         U = best_T.tetrahedra - 1
-        sel = near_columns(U, cap=False)
-        mip_cols = len(sel)
-        if mip_cols > _MIP_MAX:
+        if U == U_A and len(tight) > _MIP_MAX:
+            # Stage B's columns include stage A's (same U, a threshold at least as high): too many
+            # already, so no scan (at n = 300 it would hold all C(n, 4) of them: 8 GB).
+            sel, mip_cols = None, len(tight)
+            mip_status = f"skipped (more than {mip_cols} columns)"
+        else:
+            sel = near_columns(U, cap=False)
+            mip_cols = len(sel)
+        if sel is None:
+            pass
+        elif mip_cols > _MIP_MAX:
             mip_status = f"skipped ({mip_cols} columns)"
         elif remaining() is None or remaining() > 0:
             st, tets, dual = solve_mip(M, sel, U, deadline)
