@@ -354,6 +354,8 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                 master_cols = len(gk)
                 if lp.y is None:
                     break
+                if M.N > _COUNT_COLUMNS and remaining() is not None and remaining() <= 0:
+                    break  # a scan cannot be stopped, and over this many columns it would overrun the limit
                 t0 = time.perf_counter()
                 y = dual_of(M, lp, ybar)
                 b, cand, theta, others, cand_bar = price(y, g, k_add, ybar, _LAMBDAS if ybar is not None else ())
