@@ -55,7 +55,7 @@ from ..reference.verify import verify
 from . import pricing
 from .pricing import Dual, ExactDual, Priced
 from .incumbent import best_seed
-from .lp import FULL_COLUMNS, PDLP_TOLERANCE, dual_of, solve_master
+from .lp import FULL_COLUMNS, PDLP_TOLERANCE, Start, dual_of, solve_master
 from .mip import solve_mip
 from .model import check_supported, model
 
@@ -72,7 +72,8 @@ _LAMBDAS = (0.7, 0.5, 0.3, 0.15)
 _MIP_MAX = 300_000
 # A master optimum below t - 1 + this (PDLP's objective is accurate to ~1e-3 here)
 # means the incumbent t cannot be certified: search the master for a better one,
-# for at most this many seconds, and again after five more rounds if it fails.
+# for at most this many seconds, and again after five more rounds if it fails
+# (next round if the search had too many columns to start).
 _NOT_CERTIFIABLE = 0.02
 _INCUMBENT_MIP_SECONDS = 60.0
 # PDLP's tolerance in the rounds that add more than _EARLY_GROWTH times the master's
@@ -140,7 +141,7 @@ class ExactResult:
 
 def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None, *,
                 columns: str = "auto", verbose: bool = False, bound_only: bool = False,
-                threads: int | None = None, executor=None, on_bound=None) -> ExactResult:
+                threads: int | None = None, executor=None, on_bound=None, warm: bool = True) -> ExactResult:
     """A minimum tetrahedralization by integer programming, with an honest status.
 
     Contract: the returned ``tets`` always pass :func:`~mintet.reference.verify.verify`;
@@ -165,6 +166,8 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     the process's cores) and ``executor`` (a
     :class:`mintet.exact.distributed.RayPricing`) run the pricing scan;
     ``on_bound(seconds, bound, tetrahedra)`` is called at each rise of the bound.
+    ``warm``: start each column-generation master from the last one's
+    solution (False: cold starts, the old path, kept for benchmarks).
     Polygonal hull facets and coplanar interior quadruples are modelled
     exactly (see the module docstring).  Raises InputError for invalid points,
     an invalid ``seed_tets`` or more than MAX_POINTS points.
@@ -281,7 +284,7 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
 
         Returns (bound at the dual, its candidates, the best scaling, [(bound, dual) of the others], the
         centre's candidates)."""
-        duals = [dual.scaled(theta) for theta in _THETAS] + [centre.toward(dual, lam) for lam in lams]
+        duals = [dual.scaled(theta) for theta in _THETAS] + (centre.segment(dual, lams) if lams else [])
         ks = [k] + [0] * (len(duals) - 1)
         if centre is not None:
             duals.append(centre)
@@ -337,17 +340,23 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
             mip_next = 0
             k_add = int(min(100_000, 3 * n * n))
             tol = _EARLY_TOLERANCE
+            # Once the master grows little (the fine tolerance), PDLP starts from the last master's
+            # primal and the centre's dual: such a round costs a fraction of a cold solve.  While
+            # it still grows much the centre is poor and a cold start does better.
+            start: Start | None = None
             while not certified():
                 rem = remaining()
                 if rem is not None and rem <= 0:
                     break
                 t0 = time.perf_counter()
-                gk, lp = solve_master(M, g, deadline, tol)
+                gk, lp = solve_master(M, g, deadline, tol, start if warm and tol == PDLP_TOLERANCE else None)
                 timings["master"] = timings.get("master", 0.0) + time.perf_counter() - t0
                 rounds += 1
                 master_cols = len(gk)
                 if lp.y is None:
                     break
+                if M.N > _COUNT_COLUMNS and remaining() is not None and remaining() <= 0:
+                    break  # a scan cannot be stopped, and over this many columns it would overrun the limit
                 t0 = time.perf_counter()
                 y = dual_of(M, lp, ybar)
                 b, cand, theta, others, cand_bar = price(y, g, k_add, ybar, _LAMBDAS if ybar is not None else ())
@@ -373,13 +382,15 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                         and (remaining() is None or remaining() > 0)):
                     U = best_T.tetrahedra - 1
                     cols = np.union1d(near_columns(U, cap=True), x_support)
-                    found = False
+                    retry = True  # too many nearly tight columns yet: the next round's dual has fewer
                     if len(cols) <= _MIP_MAX:
                         cap = time.perf_counter() + _INCUMBENT_MIP_SECONDS
                         st, tets, _ = solve_mip(M, cols, U, cap if deadline is None else min(deadline, cap))
-                        found = accept(tets)
+                        retry = accept(tets)
                         log(f"incumbent mip: {len(cols)} columns -> {st}, incumbent {best_T.tetrahedra}")
-                    mip_next = rounds + (1 if found else 5)
+                    else:
+                        log(f"incumbent mip: {len(cols)} nearly tight columns, more than {_MIP_MAX}; next round")
+                    mip_next = rounds + (1 if retry else 5)
                 if len(cand) == 0 and tol > PDLP_TOLERANCE:
                     tol = PDLP_TOLERANCE  # converged to the loose tolerance: once more at the final one
                     continue
@@ -403,6 +414,11 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                         g = gk[~far]
                         log(f"dropped {int(far.sum())} columns")
                 g = np.union1d(g, cand)
+                if lp.x is not None:
+                    # From the master's primal and the centre's dual: a master's own dual, fed
+                    # back, let PDLP stop early on ever worse duals (bounds falling each round).
+                    start = Start(gk, lp.x, np.concatenate([1 + ybar.rows, 1 + M.T + np.arange(M.n_cells)]),
+                                  np.concatenate([ybar.y, ybar.z]))
     except KeyboardInterrupt:
         interrupted = True
     timings["lp"] = time.perf_counter() - t_lp
@@ -410,7 +426,8 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                 lp_integral=bool(lp_integral), lp_rounds=rounds, interrupted=interrupted)
     if certified():
         return result("certified", **info)
-    if state["fix"] is None or bound_only or interrupted:
+    out_of_time = remaining() is not None and remaining() <= 0  # no scan for a MIP that cannot run
+    if state["fix"] is None or bound_only or interrupted or out_of_time:
         return result("time limit", **info)
 
     # -- MIP over the columns that can appear in a better solution ---------------
@@ -425,8 +442,9 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     try:
         # Stage A: the nearly tight columns (and the LP's support) -- a small MIP that
         # usually finds an optimal tetrahedralization, certified if it meets the bound.
-        U = best_T.tetrahedra - 1
-        near = np.union1d(near_columns(U, cap=True), x_support)
+        U = U_A = best_T.tetrahedra - 1
+        tight = near_columns(U, cap=True)
+        near = np.union1d(tight, x_support)
         if 0 < len(near) <= _MIP_MAX and (remaining() is None or remaining() > 0):
             st, tets, _ = solve_mip(M, near, U, deadline)
             accept(tets)
@@ -436,9 +454,17 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
             return result("certified", mip_columns=len(near), mip_status="A", **info)
         # Stage B: every column that can appear in a better solution.
         U = best_T.tetrahedra - 1
-        sel = near_columns(U, cap=False)
-        mip_cols = len(sel)
-        if mip_cols > _MIP_MAX:
+        if U == U_A and len(tight) > _MIP_MAX:
+            # Stage B's columns include stage A's (same U, a threshold at least as high): too many
+            # already, so no scan (at n = 300 it would hold all C(n, 4) of them: 8 GB).
+            sel, mip_cols = None, len(tight)
+            mip_status = f"skipped (more than {mip_cols} columns)"
+        else:
+            sel = near_columns(U, cap=False)
+            mip_cols = len(sel)
+        if sel is None:
+            pass
+        elif mip_cols > _MIP_MAX:
             mip_status = f"skipped ({mip_cols} columns)"
         elif remaining() is None or remaining() > 0:
             st, tets, dual = solve_mip(M, sel, U, deadline)
