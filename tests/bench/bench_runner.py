@@ -205,7 +205,9 @@ def _holding(lock: Path | None):
 def _measure(code: Code, toml: Path, out: Path, executor: str, workers: int, resume_and_table: bool,
              lock: Path | None = None) -> dict:
     with _holding(lock if executor == "ray" else None):
+        load = _load()  # once the lock is held: the load the run itself meets
         r = code.json(RUN, str(toml), str(out), executor, str(workers), "fresh")
+    r["load"] = load
     r["overhead_ms"] = 1e3 * (r["wall"] - r["job_seconds"]) / max(r["ran"], 1)
     r["files"] = _files(out)
     if resume_and_table:
@@ -265,12 +267,10 @@ def main(argv=None) -> int:
             for code in codes:
                 for executor in ("local",) + (() if args.skip_ray else ("ray",)):
                     out = scratch / f"{suite}-{code.name.split()[0]}-{executor}"
-                    load = _load()
                     results[suite, code.name, executor] = r = _measure(code, toml, out, executor, args.workers,
                                                                        suite == "small" and executor == "local",
                                                                        args.ray_lock)
-                    r["load"] = load
-                    print(f"  ... {suite} {code.name} {executor}: {r['wall']:.1f} s (load {load})", flush=True)
+                    print(f"  ... {suite} {code.name} {executor}: {r['wall']:.1f} s (load {r['load']})", flush=True)
         for suite in suites:
             say()
             say(f"{suite}: {args.jobs} jobs" + ("" if suite == "small" else f", Ray on {args.workers} workers vs in-process"))
@@ -301,7 +301,8 @@ def main(argv=None) -> int:
                 runs = []
                 for _ in range(args.ray_starts):
                     with _holding(args.ray_lock):
-                        runs.append(code.json(RAY_START, str(args.workers)) | {"load": os.getloadavg()[0]})
+                        load = os.getloadavg()[0]
+                        runs.append(code.json(RAY_START, str(args.workers)) | {"load": load})
                 starts[code.name] = runs
             say()
             say(f"a private Ray of {args.workers} workers (ray_session), median of {args.ray_starts} starts")
@@ -317,10 +318,7 @@ def main(argv=None) -> int:
             say(f"small suite at {args.huge} jobs, in-process")
             hres = []
             for code in huge_codes:
-                load = _load()
-                r = _measure(code, toml, scratch / f"huge-{code.name.split()[0]}", "local", 1, True)
-                r["load"] = load
-                hres.append(r)
+                hres.append(_measure(code, toml, scratch / f"huge-{code.name.split()[0]}", "local", 1, True))
             say(_row("", [c.name for c in huge_codes], "s"))
             for label, key, fmt in (("wall (s)", "wall", ".1f"), ("sum of the jobs' own seconds (s)", "job_seconds", ".1f"),
                                     ("overhead per job (ms)", "overhead_ms", ".2f"), ("files in the folder", "files", "d"),
