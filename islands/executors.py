@@ -165,19 +165,25 @@ def ray_session(address: str | None = None, workers: int | None = None) -> Itera
 
 @dataclass
 class RayPool:
-    """What :func:`run_ray` needs of Ray: the module, the jobs allowed in flight, the remote job function."""
+    """What :func:`run_ray` needs of Ray: the module, the workers it may use, the remote job function,
+    and the tasks kept in flight per worker (``depth``)."""
 
     ray: Any
     slots: int
     remote: Any
+    depth: int = 1
 
 
 def ray_pool(ray, workers: int | None, fn: Callable) -> RayPool:
-    """A pool on the running Ray running ``fn`` remotely: ``workers`` in flight at most (default: the cluster's CPUs)."""
+    """A pool on the running Ray running ``fn`` remotely on ``workers`` CPUs at most (default: the cluster's).
+
+    Two tasks per worker are kept in flight, so a worker that finishes one
+    starts the next while the driver stores the first one's results.
+    """
     cpus = int(ray.cluster_resources().get("CPU", 1))
-    # At most `workers` jobs in flight, even on a bigger (or shared) cluster.
+    # At most `workers` tasks running at once, even on a bigger (or shared) cluster.
     slots = max(1, min(workers, cpus) if workers else cpus)
-    return RayPool(ray, slots, ray.remote(num_cpus=1, max_retries=0)(fn))
+    return RayPool(ray, slots, ray.remote(num_cpus=1, max_retries=0)(fn), depth=2)
 
 
 def run_local(jobs: list["Job"], sink: Sink, execute: Callable) -> None:
@@ -195,7 +201,7 @@ def system_failure(ray, exc: BaseException) -> bool:
 
 def run_ray(jobs: list["Job"], sink: BatchSink, pool: RayPool, lost: Lost, on_retry: Retry | None = None,
             tick: Callable[[], None] | None = None, chunk_seconds: float = 0.5, max_chunk: int = 256) -> None:
-    """Run the jobs as Ray tasks of a few jobs each, at most ``pool.slots`` tasks in flight, in job order.
+    """Run the jobs as Ray tasks of a few jobs each, at most ``pool.slots * pool.depth`` in flight, in job order.
 
     ``pool.remote`` runs a list of jobs and returns one result for all of
     them, which goes to ``sink(jobs, result)``.  A task's size grows from one
@@ -210,6 +216,8 @@ def run_ray(jobs: list["Job"], sink: BatchSink, pool: RayPool, lost: Lost, on_re
     there).
     """
     ray = pool.ray
+    depth = getattr(pool, "depth", 1)
+    most = pool.slots * depth
     queue: deque = deque(jobs)
     alone: set[str] = set()  # retried jobs: one per task, so a job that kills its worker takes no other with it
     inflight: dict = {}  # ref -> (jobs, submitted at)
@@ -228,7 +236,7 @@ def run_ray(jobs: list["Job"], sink: BatchSink, pool: RayPool, lost: Lost, on_re
 
     try:
         while queue or inflight:
-            while queue and len(inflight) < pool.slots:
+            while queue and len(inflight) < most:
                 chunk = take()
                 for job in chunk:
                     attempts[job.job_id] = attempts.get(job.job_id, 0) + 1
@@ -255,7 +263,8 @@ def run_ray(jobs: list["Job"], sink: BatchSink, pool: RayPool, lost: Lost, on_re
                         queue.appendleft(job)
                     continue
                 finished += len(chunk)
-                busy += time.monotonic() - started
+                # A task waits behind the others queued on its worker: its own share of the wall time.
+                busy += (time.monotonic() - started) / depth
                 sink(chunk, result)
             if tick is not None:
                 tick()

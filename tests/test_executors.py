@@ -102,6 +102,17 @@ def test_tasks_grow_to_the_work_they_should_hold_and_a_lost_task_reruns_each_of_
     assert all(r["status"] == "ok" for j, r in rows if not j.endswith("/bad"))
 
 
+def test_a_pool_keeps_its_depth_of_tasks_in_flight_per_worker():
+    """Two tasks per worker in flight (so a worker never waits for the driver to store a result), never more."""
+    jobs = parse_suite(TINY).jobs()
+    for depth in (1, 2):
+        fake = FakeRay({})
+        rows = []
+        E.run_ray(jobs, _collect(rows), SimpleNamespace(**vars(fake_pool(fake, slots=2)), depth=depth), failed_batch)
+        assert fake.most == 2 * depth and sorted(j for j, _ in rows) == sorted(j.job_id for j in jobs)
+    assert E.RayPool(None, 2, None).depth == 1
+
+
 def test_ctrl_c_on_ray_cancels_what_is_in_flight():
     jobs = parse_suite(TINY).jobs()
     for fails in (False, True):  # a cancel that fails does not hide the interrupt

@@ -225,7 +225,7 @@ def _load() -> str:
 
 def _row(label: str, values: list, fmt: str) -> str:
     cells = [("-" if v is None else format(v, fmt)) for v in values]
-    return f"{label:<44}" + "".join(f"{c:>16}" for c in cells)
+    return f"{label:<42}" + "".join(f"{c:>22}" for c in cells)
 
 
 def main(argv=None) -> int:
