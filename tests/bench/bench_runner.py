@@ -236,6 +236,7 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2, help="Ray workers [2]")
     ap.add_argument("--old-rev", default=None,
                     help="the old code: a git revision of this repository [the merge base of HEAD and main]")
+    ap.add_argument("--suites", default="small,medium", help="which of the suites small, medium [both]")
     ap.add_argument("--skip-ray", action="store_true", help="in-process runs only")
     ap.add_argument("--skip-old", action="store_true", help="the new code only")
     ap.add_argument("--out", type=Path, help="also write the report to this file")
@@ -259,7 +260,7 @@ def main(argv=None) -> int:
             codes.insert(0, _old_code(rev, scratch))
         say(f"bench_runner: {os.cpu_count()} cores; load at start {_load()}; scratch {scratch}")
         names = [c.name for c in codes]
-        suites = {"small": SMALL, "medium": MEDIUM}
+        suites = {k: v for k, v in {"small": SMALL, "medium": MEDIUM}.items() if k in args.suites.split(",")}
         results: dict[tuple, dict] = {}
         for suite, text in suites.items():
             toml = scratch / f"{suite}.toml"
