@@ -203,6 +203,8 @@ def run_ray(jobs: list["Job"], sink: BatchSink, pool: RayPool, lost: Lost, on_re
             tick: Callable[[], None] | None = None, chunk_seconds: float = 0.5, max_chunk: int = 256) -> None:
     """Run the jobs as Ray tasks of a few jobs each, at most ``pool.slots * pool.depth`` in flight, in job order.
 
+    Until the first task is back, ``pool.slots`` tasks of one job each run.
+
     ``pool.remote`` runs a list of jobs and returns one result for all of
     them, which goes to ``sink(jobs, result)``.  A task's size grows from one
     job to about ``chunk_seconds`` of work (by the time its jobs have taken so
@@ -217,7 +219,6 @@ def run_ray(jobs: list["Job"], sink: BatchSink, pool: RayPool, lost: Lost, on_re
     """
     ray = pool.ray
     depth = getattr(pool, "depth", 1)
-    most = pool.slots * depth
     queue: deque = deque(jobs)
     alone: set[str] = set()  # retried jobs: one per task, so a job that kills its worker takes no other with it
     inflight: dict = {}  # ref -> (jobs, submitted at)
@@ -236,7 +237,8 @@ def run_ray(jobs: list["Job"], sink: BatchSink, pool: RayPool, lost: Lost, on_re
 
     try:
         while queue or inflight:
-            while queue and len(inflight) < most:
+            # Until a first task is back (and tasks know their size), one single-job task per worker.
+            while queue and len(inflight) < pool.slots * (depth if finished else 1):
                 chunk = take()
                 for job in chunk:
                     attempts[job.job_id] = attempts.get(job.job_id, 0) + 1

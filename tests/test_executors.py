@@ -103,13 +103,18 @@ def test_tasks_grow_to_the_work_they_should_hold_and_a_lost_task_reruns_each_of_
 
 
 def test_a_pool_keeps_its_depth_of_tasks_in_flight_per_worker():
-    """Two tasks per worker in flight (so a worker never waits for the driver to store a result), never more."""
+    """Two tasks per worker in flight once the first is back (so a worker never waits for the driver to store a
+    result), never more; before, one single-job task per worker."""
     jobs = parse_suite(TINY).jobs()
     for depth in (1, 2):
         fake = FakeRay({})
         rows = []
         E.run_ray(jobs, _collect(rows), SimpleNamespace(**vars(fake_pool(fake, slots=2)), depth=depth), failed_batch)
         assert fake.most == 2 * depth and sorted(j for j, _ in rows) == sorted(j.job_id for j in jobs)
+        early = FakeRay({}, interrupt_after=0)  # interrupted at the first wait: what went out before any result
+        with pytest.raises(KeyboardInterrupt):
+            E.run_ray(jobs, _collect([]), SimpleNamespace(**vars(fake_pool(early, slots=2)), depth=depth), failed_batch)
+        assert early.tasks == [[j.job_id] for j in jobs[:2]]
     assert E.RayPool(None, 2, None).depth == 1
 
 
