@@ -338,6 +338,28 @@ def test_the_batch_writer_commits_when_old_long_or_big_enough(store_tiny, folder
     assert w.due()
 
 
+def test_the_batch_writer_writes_the_index_at_most_every_index_seconds(store_tiny, folder, monkeypatch):
+    """Defaults: a batch every 2 s, 20000 jobs or 256 MiB; the index rewritten at most every 30 s."""
+    import inspect
+
+    defaults = {k: v.default for k, v in inspect.signature(S.BatchWriter).parameters.items() if k != "store"}
+    assert defaults == {"seconds": 2.0, "rows": 20000, "max_bytes": 256 * 2**20, "index_seconds": 30.0}
+    store = Store(folder)
+    store.scan()
+    rows = S.read_runs_table(folder).to_pylist()
+    store.drop([r["job_id"] for r in rows])
+    now = [100.0]
+    monkeypatch.setattr(S, "time", type("T", (), {"monotonic": staticmethod(lambda: now[0])}))
+    written = []
+    monkeypatch.setattr(store, "write_index", lambda: written.append(now[0]))
+    w = S.BatchWriter(store, index_seconds=30.0)
+    for t, row in zip((110.0, 129.9, 130.0, 140.0), rows):
+        now[0] = t
+        w.add(row, [])
+        w.flush()
+    assert w.commits == 4 and written == [130.0]
+
+
 def test_the_lock_keeps_a_second_writer_out(folder):
     a, b = Store(folder), Store(folder)
     with a.lock():
