@@ -205,7 +205,9 @@ def _holding(lock: Path | None):
 def _measure(code: Code, toml: Path, out: Path, executor: str, workers: int, resume_and_table: bool,
              lock: Path | None = None) -> dict:
     with _holding(lock if executor == "ray" else None):
+        load = _load()  # once the lock is held: the load the run itself meets
         r = code.json(RUN, str(toml), str(out), executor, str(workers), "fresh")
+    r["load"] = load
     r["overhead_ms"] = 1e3 * (r["wall"] - r["job_seconds"]) / max(r["ran"], 1)
     r["files"] = _files(out)
     if resume_and_table:
@@ -223,7 +225,7 @@ def _load() -> str:
 
 def _row(label: str, values: list, fmt: str) -> str:
     cells = [("-" if v is None else format(v, fmt)) for v in values]
-    return f"{label:<44}" + "".join(f"{c:>16}" for c in cells)
+    return f"{label:<42}" + "".join(f"{c:>22}" for c in cells)
 
 
 def main(argv=None) -> int:
@@ -234,6 +236,7 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2, help="Ray workers [2]")
     ap.add_argument("--old-rev", default=None,
                     help="the old code: a git revision of this repository [the merge base of HEAD and main]")
+    ap.add_argument("--suites", default="small,medium", help="which of the suites small, medium [both]")
     ap.add_argument("--skip-ray", action="store_true", help="in-process runs only")
     ap.add_argument("--skip-old", action="store_true", help="the new code only")
     ap.add_argument("--out", type=Path, help="also write the report to this file")
@@ -257,7 +260,7 @@ def main(argv=None) -> int:
             codes.insert(0, _old_code(rev, scratch))
         say(f"bench_runner: {os.cpu_count()} cores; load at start {_load()}; scratch {scratch}")
         names = [c.name for c in codes]
-        suites = {"small": SMALL, "medium": MEDIUM}
+        suites = {k: v for k, v in {"small": SMALL, "medium": MEDIUM}.items() if k in args.suites.split(",")}
         results: dict[tuple, dict] = {}
         for suite, text in suites.items():
             toml = scratch / f"{suite}.toml"
@@ -265,12 +268,10 @@ def main(argv=None) -> int:
             for code in codes:
                 for executor in ("local",) + (() if args.skip_ray else ("ray",)):
                     out = scratch / f"{suite}-{code.name.split()[0]}-{executor}"
-                    load = _load()
                     results[suite, code.name, executor] = r = _measure(code, toml, out, executor, args.workers,
                                                                        suite == "small" and executor == "local",
                                                                        args.ray_lock)
-                    r["load"] = load
-                    print(f"  ... {suite} {code.name} {executor}: {r['wall']:.1f} s (load {load})", flush=True)
+                    print(f"  ... {suite} {code.name} {executor}: {r['wall']:.1f} s (load {r['load']})", flush=True)
         for suite in suites:
             say()
             say(f"{suite}: {args.jobs} jobs" + ("" if suite == "small" else f", Ray on {args.workers} workers vs in-process"))
@@ -301,7 +302,8 @@ def main(argv=None) -> int:
                 runs = []
                 for _ in range(args.ray_starts):
                     with _holding(args.ray_lock):
-                        runs.append(code.json(RAY_START, str(args.workers)) | {"load": os.getloadavg()[0]})
+                        load = os.getloadavg()[0]
+                        runs.append(code.json(RAY_START, str(args.workers)) | {"load": load})
                 starts[code.name] = runs
             say()
             say(f"a private Ray of {args.workers} workers (ray_session), median of {args.ray_starts} starts")
@@ -317,10 +319,7 @@ def main(argv=None) -> int:
             say(f"small suite at {args.huge} jobs, in-process")
             hres = []
             for code in huge_codes:
-                load = _load()
-                r = _measure(code, toml, scratch / f"huge-{code.name.split()[0]}", "local", 1, True)
-                r["load"] = load
-                hres.append(r)
+                hres.append(_measure(code, toml, scratch / f"huge-{code.name.split()[0]}", "local", 1, True))
             say(_row("", [c.name for c in huge_codes], "s"))
             for label, key, fmt in (("wall (s)", "wall", ".1f"), ("sum of the jobs' own seconds (s)", "job_seconds", ".1f"),
                                     ("overhead per job (ms)", "overhead_ms", ".2f"), ("files in the folder", "files", "d"),
