@@ -290,3 +290,20 @@ def test_one_chromosome_in_several_places_keeps_the_elite():
         algorithm.step(pop)
         assert pop.members[0].tet_array().tolist() == elite and pop.fit[0] == best
     assert [T.tet_array().tolist() for T in members] == held  # what Python holds is never changed
+
+
+@pytest.mark.parametrize("init", ["op", "pulling"])
+def test_a_chromosome_in_several_places_evolves_as_separate_copies(init):
+    """op / pulling populations repeat one object in several places.  Each Python-to-C++ conversion
+    has its own control block, so a use count cannot see the other places: were the storage of a
+    retired member recycled while another place held it, one mutation would change several members.
+    The run must be the one from distinct copies of the same members."""
+    pr = prepare(sphere(15, 0))
+    shared = initial_population(pr, init, 40, Stream(np.random.default_rng(7)))
+    assert len({id(T) for T in shared}) < len(shared)
+    runs = []
+    for members in (shared, [T.copy() for T in shared]):
+        pop = _core.Population(members, core_rng(np.random.default_rng(3)))
+        rows = ga(generations=6).evolve(pop)
+        runs.append(([r["distinct"] for r in rows], [r["mean"] for r in rows], tets_of(pop.best_ever)))
+    assert runs[0] == runs[1]
