@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from mintet.errors import InputError
 from mintet.points import _as_float_array, check_points
@@ -64,20 +65,26 @@ def _text_reader(parse: Callable[[str], np.ndarray]) -> Callable[[str], tuple[np
 
 
 def _read_npy(path: str) -> tuple[np.ndarray, str]:
+    fmt = np.lib.format
     with open(path, "rb") as fh:
-        magic = fh.read(6)
-    # np.load would otherwise try to unpickle anything without the magic.
-    if magic != b"\x93NUMPY":
-        raise Malformed("not a .npy file")
-    try:
-        arr = np.load(path, allow_pickle=False)
-    except EOFError:
-        raise Malformed("truncated .npy file") from None
-    except ValueError:
-        # Object arrays (which would need pickle), corrupt headers, truncated data.
-        raise Malformed("not a plain numeric .npy array (or a truncated one)") from None
-    if not isinstance(arr, np.ndarray):
-        raise Malformed("not a single .npy array")
+        # np.load would otherwise try to unpickle anything without the magic.
+        if fh.read(6) != b"\x93NUMPY":
+            raise Malformed("not a .npy file")
+        fh.seek(0)
+        try:
+            version = fmt.read_magic(fh)
+            header = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+            header(fh)
+            start = fh.tell()
+            fh.seek(0)
+            arr = fmt.read_array(fh, allow_pickle=False)
+        except EOFError:
+            raise Malformed("truncated .npy file") from None
+        except Exception:  # noqa: BLE001 -- numpy's header parser raises what ast and tokenize raise on garbage
+            raise Malformed("not a plain numeric .npy array (a corrupt header, objects, or truncated data)") from None
+    size = os.path.getsize(path)
+    if size != start + arr.nbytes:  # np.load ignores bytes after the data: a file cut short or spliced
+        raise Malformed(f"the header describes {start + arr.nbytes} bytes, the file has {size}")
     if arr.dtype.kind not in "iuf":
         raise Malformed(f"array has dtype {arr.dtype}, expected numbers")
     if arr.ndim != 2 or arr.shape[1] != 3:
@@ -99,7 +106,9 @@ READ_FORMATS: dict[str, _Format] = {
     ".topcom": _Format("TOPCOM", False, _text_reader(text.read_topcom)),
     ".node": _Format("TetGen .node", False, _text_reader(text.read_node)),
     ".off": _Format("OFF", True, _text_reader(text.read_off)),
+    ".obj": _Format("Wavefront OBJ", True, _text_reader(text.read_obj)),
     ".stl": _Format("STL", True, meshes.read_stl),
+    ".ply": _Format("PLY", True, meshes.read_ply),
     **{ext: _Format(name, True, _meshio_reader(ext)) for ext, (_, name) in meshes.MESHIO_FORMATS.items()},
 }
 
@@ -130,7 +139,7 @@ def _extension(path: str) -> str:
     return os.path.splitext(path)[1].lower()
 
 
-def load(path) -> PointFile:
+def load(path: str | os.PathLike) -> PointFile:
     """Read and validate the points of a file in any format of READ_FORMATS (by extension).
 
     InputError ("cannot read points from 'f': ...") for a missing file, an
@@ -171,7 +180,7 @@ def load(path) -> PointFile:
     return PointFile(points, label, len(raw))
 
 
-def read_points(path) -> np.ndarray:
+def read_points(path: str | os.PathLike) -> np.ndarray:
     """The validated (n, 3) float64 points of a file in any format of READ_FORMATS; see :func:`load`."""
     return load(path).points
 
@@ -191,7 +200,7 @@ def _render_text(ext: str, P: np.ndarray) -> str:
     return json.dumps({"points": rows}, allow_nan=False) + "\n"
 
 
-def write_points(path, points, *, check: bool = True) -> None:
+def write_points(path: str | os.PathLike, points: ArrayLike, *, check: bool = True) -> None:
     """Write points atomically to a .csv, .npy, .json or .off file (format by extension).
 
     With ``check`` (the default) the points must pass check_points, so every
