@@ -20,7 +20,7 @@ from mintet.errors import InputError
 from mintet.formats import read_points
 
 if TYPE_CHECKING:
-    from mintet.tetra import Verdict
+    from mintet.reference.verify import Verdict
 
 __all__ = ["tetrahedralize", "TetrahedralizeResult", "load_points", "verify"]
 
@@ -92,6 +92,7 @@ def tetrahedralize(points: ArrayLike, *, method: str = "memetic", seconds: float
     """
     from mintet.islands.solve import METHODS, solve
     from mintet.problem import prepare
+    from mintet.reference.verify import verify as exact_verify
     from mintet.render import oriented
 
     if method not in METHODS:
@@ -110,7 +111,7 @@ def tetrahedralize(points: ArrayLike, *, method: str = "memetic", seconds: float
         lower = problem.n - 3  # Euler: t = e + n - 3 >= n - 3, no certificate needed
     elif mode == "yes" or (mode == "auto" and problem.n <= _prove_max_n()):
         best, lower, cert = _prove(problem, best)
-    verdict = best.verify()
+    verdict = exact_verify(problem, best.tet_array())
     if not verdict:  # never hand out an unverified tetrahedralization
         raise RuntimeError(f"mintet produced an invalid tetrahedralization: {verdict.reason}")
     return TetrahedralizeResult(problem.points, oriented(problem.points, best.tet_array()), best.internal_edges,

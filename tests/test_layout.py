@@ -20,8 +20,9 @@ PACKAGES = {"mintet": ROOT / "mintet", "mintet.islands": ROOT / "islands", "mint
 MAX_LINES = 700
 EXTENSIONS = {"mintet._core"}  # compiled: no source to walk
 # Edges left out of the circle check, each a lazy re-export that is still to be untangled:
-# mintet.points offers the readers of mintet.formats, which builds on mintet.points.
-PENDING_EDGES = {("mintet.points", "mintet.formats")}
+# mintet.points offers the readers of mintet.formats, which builds on mintet.points; the exact
+# command reads its POINTS with mintet.cli.main's loader, and main registers that command.
+PENDING_EDGES = {("mintet.points", "mintet.formats"), ("mintet.cli.exact", "mintet.cli.main")}
 
 
 def modules() -> dict[str, Path]:

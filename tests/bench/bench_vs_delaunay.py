@@ -66,7 +66,7 @@ def run_mintet(problem, budget: float | None) -> dict:
     t0 = time.perf_counter()
     r = solve(problem, seconds=budget)
     dt = time.perf_counter() - t0
-    return {"t": r.best.tetrahedra, "s": dt, "ok": bool(r.best.verify()), "proven": r.proven}
+    return {"t": r.best.tetrahedra, "s": dt, "ok": bool(mintet.verify(problem.points, r.best.tet_array())), "proven": r.proven}
 
 
 def run_delaunay(problem) -> dict:
