@@ -130,7 +130,7 @@ def run_async(
 
     Not reproducible (see the module docstring); every island's best is
     verified.  ``deadline`` is a time.monotonic() value; ``workers`` and
-    ``address`` choose the Ray as :func:`mintet.islands.executors.ray_session` does.
+    ``address`` choose the Ray as :func:`mintet.raysession.ray_session` does.
     """
     from .executors import ray_session
 

@@ -539,7 +539,9 @@ def test_ctrl_c_on_exact_still_writes_the_best_bound(tmp_path):
     import sys
 
     pts, out = tmp_path / "p.csv", tmp_path / "r.json"
-    write_points(pts, sphere(70, 2))
+    # Large enough that round 1's bound is still below the incumbent (warm-started masters certify
+    # n = 70 in round 2, before the interrupt would land).
+    write_points(pts, sphere(110, 2))
     proc = subprocess.Popen([sys.executable, "-m", "mintet.cli.main", "exact", str(pts), "--time-limit", "600",
                              "--verbose", "-o", str(out)], stdout=subprocess.PIPE, text=True)
     for line in proc.stdout:  # interrupt once a bound has been proven

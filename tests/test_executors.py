@@ -15,6 +15,7 @@ import pytest
 
 from mintet.errors import InputError
 from mintet.islands import executors as E
+from mintet import raysession as RS
 from mintet.islands.executors import ATTEMPTS, ray_session
 from mintet.islands.jobs import execute_batch, execute_job, failed_batch
 from mintet.islands.suite import load_suite, parse_suite
@@ -240,7 +241,7 @@ def test_a_session_joins_ray_address_when_no_address_is_given(monkeypatch):
         with ray_session():
             pass
     assert calls == []  # refused before ray.init would retry for minutes
-    monkeypatch.setattr(E, "_check_reachable", lambda address: None)
+    monkeypatch.setattr(RS, "_check_reachable", lambda address: None)
     with ray_session(workers=3):
         pass
     assert calls == [dict(address="127.0.0.1:1", logging_level=logging.WARNING, log_to_driver=False), "shutdown"]

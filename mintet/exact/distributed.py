@@ -42,7 +42,7 @@ def _price_block(points, rows, W, present, args: dict, lo: int, hi: int) -> dict
 class RayPricing:
     """Runs pricing scans as Ray tasks: on the Ray already running in this process, on the cluster
     at ``address``, or on a local Ray of ``workers`` CPUs that it starts (and stops on close) --
-    all through :func:`mintet.islands.executors.ray_session`.
+    all through :func:`mintet.raysession.ray_session`.
 
     ``tasks`` (default 4 per CPU) is the number of blocks a scan is split into.
     Raises InputError with one line when Ray cannot be started or joined.
@@ -53,7 +53,7 @@ class RayPricing:
             import ray  # noqa: F401 -- only to say what is missing in one line
         except ImportError:
             raise InputError("distributed pricing needs Ray (pip install ray)") from None
-        from mintet.islands.executors import ray_session
+        from mintet.raysession import ray_session
 
         # The one way mintet starts or joins Ray (and leaves a running one alone).
         self._session = ExitStack()

@@ -1,0 +1,118 @@
+"""The one way mintet starts or joins Ray: :func:`ray_session`.
+
+The suite runner, the archipelagos (``mintet solve --workers``) and the exact
+solver's distributed pricing (``mintet exact --workers``) all use it, so a
+command starts Ray once, whatever asks for it.  It sits below both the island
+model and the exact solver, which is why it is not in ``mintet.islands``.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import socket
+from contextlib import contextmanager
+from typing import Any, Iterator
+
+from mintet.errors import InputError, one_line
+
+__all__ = ["ray_session", "PRIVATE_RAY_CONFIG"]
+
+
+def _check_reachable(address: str, timeout: float = 5.0) -> None:
+    """Fail fast (InputError) if a HOST:PORT or "auto" Ray address has nothing listening.
+
+    ray.init retries an unreachable GCS for minutes, and "auto" happily picks a
+    stale address left in Ray's temp folder by a cluster that has since stopped.
+    """
+    target = address
+    if address == "auto":
+        try:
+            from ray._private.services import canonicalize_bootstrap_address_or_die
+
+            target = canonicalize_bootstrap_address_or_die("auto")
+        except ConnectionError as exc:
+            raise InputError(f"no running Ray cluster found for --address auto: {one_line(exc)}") from None
+        except Exception:
+            return  # a private helper that moved: let ray.init decide
+    host, _, port = target.rpartition(":")
+    if not host or not port.isdigit():
+        return  # not HOST:PORT; ray.init will say what is wrong
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout):
+            pass
+    except OSError as exc:
+        found = f" (found {target} for auto)" if address == "auto" else ""
+        raise InputError(f"cannot reach the Ray cluster at {target}{found}: {exc.strerror or exc}") from None
+
+
+#: Ray settings of the private local Ray: what it would spend on metrics and usage reports it does not need.
+PRIVATE_RAY_CONFIG = {"enable_metrics_collection": False}
+
+
+def _init(ray, address: str | None, workers: int | None) -> None:
+    quiet = dict(logging_level=logging.WARNING, log_to_driver=False)
+    try:
+        if address is None:
+            # "local": always a fresh instance, even where a `ray start`
+            # cluster (or a stale address file of one) is around.
+            ray.init(address="local", num_cpus=workers or os.cpu_count() or 1, include_dashboard=False,
+                     _system_config=PRIVATE_RAY_CONFIG, **quiet)
+        elif address.startswith("ray://"):
+            ray.init(address=address)  # Ray Client forwards unknown kwargs to the server
+        else:
+            _check_reachable(address)
+            ray.init(address=address, **quiet)
+    except InputError:
+        raise
+    except ray.exceptions.AuthenticationError as exc:
+        if address is None:  # e.g. RAY_AUTH_TOKEN_PATH naming a missing file
+            raise InputError(f"cannot start a local Ray: {one_line(exc)}") from None
+        # Ray's own message is a paragraph; say what to do in one line.
+        raise InputError(
+            f"the Ray cluster at {address!r} did not accept this client's authentication token (missing or "
+            "wrong): put the token that `ray get-auth-token` prints on the head node in ~/.ray/auth_token "
+            "here, or in RAY_AUTH_TOKEN (a cluster started with RAY_AUTH_MODE=disabled needs it here too)") from None
+    except (ConnectionError, ValueError, RuntimeError) as exc:
+        where = f"the Ray cluster at {address!r}" if address else "a local Ray"
+        raise InputError(f"cannot start or join {where}: {one_line(exc)}") from None
+
+
+@contextmanager
+def ray_session(address: str | None = None, workers: int | None = None) -> Iterator[Any]:
+    """Ray for the duration of a ``with`` block; yields the ``ray`` module.
+
+    Inside an initialised Ray it uses that one and leaves it running (so a
+    command starts Ray once, whatever asks for it).  Else with ``address``
+    (``"auto"``, ``"HOST:PORT"``, ``"ray://HOST:PORT"``; default
+    ``$RAY_ADDRESS``) it joins that cluster, and without one it starts a
+    private local Ray of ``workers`` CPUs (default: the machine's) with the
+    least Ray allows: no dashboard, no runtime environment, workers' output not
+    forwarded, no metrics collection.  Either is left (or shut down) when the
+    block ends.  InputError (one line) when Ray cannot be started or joined, or
+    the cluster refuses this client's token.
+
+    The private Ray's ports listen on every interface (Ray has no option to bind
+    them to loopback), so what guards them is Ray's token authentication, on by
+    default from Ray 2.59 (``ray.init`` creates ~/.ray/auth_token if it is
+    missing); only an explicit ``RAY_AUTH_MODE=disabled`` turns it off, and
+    Ray then warns.
+
+    >>> with ray_session(workers=2) as ray:                      # doctest: +SKIP
+    ...     ray.get(ray.remote(lambda: 1).remote())
+    1
+    """
+    import ray
+
+    owned = not ray.is_initialized()
+    if owned:
+        _init(ray, address or os.environ.get("RAY_ADDRESS") or None, workers)
+    try:
+        yield ray
+    finally:
+        if owned:
+            # On Ctrl-C (or an unexpected error) a failing shutdown must not hide the cause.
+            try:
+                ray.shutdown()
+            except BaseException:
+                pass
