@@ -540,10 +540,12 @@ def test_ctrl_c_on_exact_still_writes_the_best_bound(tmp_path):
 
     pts, out = tmp_path / "p.csv", tmp_path / "r.json"
     # Large enough that round 1's bound is still below the incumbent (warm-started masters certify
-    # n = 70 in round 2, before the interrupt would land).
+    # n = 70 in round 2).  SIGINT as a terminal delivers it: a suite started in the background of a
+    # shell (`&`) passes SIGINT on ignored, and Python then installs no KeyboardInterrupt at all.
     write_points(pts, sphere(110, 2))
     proc = subprocess.Popen([sys.executable, "-m", "mintet.cli.main", "exact", str(pts), "--time-limit", "600",
-                             "--verbose", "-o", str(out)], stdout=subprocess.PIPE, text=True)
+                             "--verbose", "-o", str(out)], stdout=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     for line in proc.stdout:  # interrupt once a bound has been proven
         if "round 1:" in line:
             proc.send_signal(signal.SIGINT)

@@ -37,6 +37,10 @@ def gap_text(tetrahedra: int, lower_bound: int) -> str:
 def _child(points, seconds: float, threads: int, conn) -> None:
     from .solve import solve_exact
 
+    # The parent stops us with SIGINT; a command started in the background of a shell (`&`,
+    # nohup) inherits SIGINT ignored, and then the bound so far would never come back.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
     def rose(t: float, b, tets: int) -> None:
         conn.send(("bound", t, float(b)))
 
