@@ -256,7 +256,13 @@ def read_meshio(path: str, ext: str) -> np.ndarray:
             mesh = reader.read(path)
         except (Exception, SystemExit) as exc:  # noqa: BLE001 -- see above
             raise Malformed(f"not a valid {name} file ({_reason(exc)})") from None
-    return _exact_doubles(mesh.points, name)
+    points = np.asarray(mesh.points)
+    # A garbled count makes meshio allocate the points it announces (zeros it never read): every
+    # coordinate of a file takes at least a byte of it, so more coordinates than bytes is garbage.
+    size = os.path.getsize(path)
+    if points.size > size:
+        raise Malformed(f"not a valid {name} file (it announces {len(points)} points but has only {size} bytes)")
+    return _exact_doubles(points, name)
 
 
 def _reason(exc: BaseException) -> str:

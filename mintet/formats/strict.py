@@ -51,6 +51,32 @@ def _vtk(data: bytes) -> None:
         raise Malformed(f"POINTS announces {n} points but more numbers follow them")
 
 
+def _gmsh_binary_counts(data: bytes, head: list[str]) -> None:
+    """Refuse a binary Gmsh file whose node or element counts cannot fit in it.
+
+    meshio allocates what a section announces before reading it, so a garbled
+    count would cost gigabytes of zeros; a node takes 24 bytes or more (three
+    doubles), an element or a block at least one.
+    """
+    for section, per in ((b"$Nodes\n", 24), (b"$Elements\n", 1)):
+        at = data.find(section)
+        if at < 0:
+            continue
+        at += len(section)
+        if head[0].startswith("2"):  # the count is an ASCII line, the records binary
+            line = data[at:data.find(b"\n", at)].split()
+            counts = [int(line[0])] if len(line) == 1 and line[0].isdigit() else []
+        else:  # 4.x: blocks, count, min tag, max tag as size_t
+            size = 4 if head[2] == "4" else 8
+            raw = data[at:at + 2 * size]
+            counts = ([int.from_bytes(raw[i:i + size], "little") for i in (0, size)]
+                      if len(raw) == 2 * size else [])
+        for c in counts:
+            if c * per > len(data):
+                name = section.decode().strip()
+                raise Malformed(f"{name} announces {c} entries, more than a {len(data)}-byte file can hold")
+
+
 def _gmsh(data: bytes) -> None:
     text = data.decode("ascii", errors="replace")
     lines = [line.split() for line in text.splitlines()]
@@ -61,8 +87,11 @@ def _gmsh(data: bytes) -> None:
     except ValueError:
         return
     head = lines[fmt + 1] if fmt + 1 < len(lines) else []
+    if len(head) >= 3 and head[1] == "1":
+        _gmsh_binary_counts(data, head)
+        return
     if len(head) < 2 or head[1] != "0" or not (start < end):
-        return  # binary (file-type 1), or a layout meshio will refuse
+        return  # a layout meshio will refuse
     body = lines[start + 1:end]
     if head[0].startswith("2"):
         n = _count((body[0] if body else [""])[0], "$Nodes")
