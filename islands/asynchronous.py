@@ -80,9 +80,6 @@ class MigrantBoard:
         out, self.pending = self.pending, []
         return out
 
-    def stop(self) -> None:
-        self.stopped = True
-
 
 class _Runner:
     """One island and its own loop (a Ray actor)."""

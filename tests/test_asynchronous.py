@@ -75,7 +75,7 @@ def test_async_memetic_islands_end_at_the_deadline(ray_local):
                             generations=10**9, target=0, algorithm="memetic", memetic=mem)
     r = run_async(points, cfg, seed=9, deadline=time.monotonic() + 3)
     _valid(points, r)  # without the deadline this run would not end
-    assert all(g >= 0 for g in r.per_island_best)
+    assert r.generations < 10**9
 
 
 def test_async_is_only_for_the_island_methods(tmp_path, capsys):
