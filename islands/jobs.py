@@ -90,26 +90,14 @@ def failed_row(job: Job, error: str, points=None, seconds: float | None = None) 
 
 
 def _gen_row(job: Job, r: dict) -> dict:
-    """A generations row of ``job`` from one history row of its method (see methods.Outcome)."""
-    return {
-        "suite": job.suite,
-        "job_id": job.job_id,
-        "instance_id": job.instance_id,
-        "n": job.n,
-        "method": job.method,
-        "island": r["island"],
-        "init": r.get("init"),
-        "generation": r["generation"],
-        "best": r.get("best"),
-        "mean": None if r.get("mean") is None else float(r["mean"]),
-        "worst": r.get("worst"),
-        "distinct": r.get("distinct"),
-        "flips_23": r.get("flips_23"),
-        "flips_32": r.get("flips_32"),
-        "crossovers": r.get("crossovers"),
-        "migrants_in": r.get("migrants_in", 0),
-        "seconds": r.get("seconds"),
-    }
+    """A generations row of ``job`` from one history row of its method (see methods.Outcome).
+
+    Keys the schema lacks are left in (the table ignores them), missing ones
+    become nulls in the table: a row per generation is made here, so nothing
+    else is done per row.
+    """
+    return {"migrants_in": 0, **r, "suite": job.suite, "job_id": job.job_id, "instance_id": job.instance_id,
+            "n": job.n, "method": job.method}
 
 
 def execute_job(job: Job) -> tuple[dict, list[dict]]:

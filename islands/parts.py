@@ -119,15 +119,20 @@ def _nested(values: list, inner: pa.DataType, width: int) -> pa.Array:
     return pa.ListArray.from_arrays(pa.array(outer), pa.ListArray.from_arrays(pa.array(inner_offsets), pa.array(flat, inner)))
 
 
+_NESTED = {"points": 3, "tets": 4}  # list<list<...>> columns and their row width
+
+
 def _table(rows: list[dict], schema: pa.Schema) -> pa.Table:
-    cols = []
-    for f in schema:
-        values = [r.get(f.name) for r in rows]
-        if f.name in ("points", "tets"):
-            cols.append(_nested(values, f.type.value_type.value_type, 3 if f.name == "points" else 4))
-        else:
-            cols.append(pa.array(values, type=f.type))
-    return pa.Table.from_arrays(cols, schema=schema)
+    # Arrow converts a list of dicts in C++ (a generations table has a row per
+    # generation of every job); only the nested point and tet arrays need help.
+    nested = [f for f in schema if f.name in _NESTED]
+    if not nested:
+        return pa.Table.from_pylist(rows, schema=schema)
+    flat = pa.Table.from_pylist(rows, schema=pa.schema([f for f in schema if f.name not in _NESTED]))
+    cols = {f.name: _nested([r.get(f.name) for r in rows], f.type.value_type.value_type, _NESTED[f.name])
+            for f in nested}
+    return pa.Table.from_arrays([cols[f.name] if f.name in cols else flat.column(f.name) for f in schema],
+                                schema=schema)
 
 
 def runs_table(rows: list[dict]) -> pa.Table:

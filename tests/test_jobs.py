@@ -18,7 +18,7 @@ from mintet.islands import jobs as J
 from mintet.islands import methods as M
 from mintet.islands.executors import one_line
 from mintet.islands.jobs import execute_job
-from mintet.islands.store import read_generations_table, read_runs_table
+from mintet.islands.store import generations_table, read_generations_table, read_runs_table
 from mintet.islands.suite import load_suite
 from mintet.rngs import Stream
 from suite_runs import EVERY_KIND, run_local, write_suite
@@ -227,8 +227,11 @@ def test_a_generation_row_of_a_history_without_population_statistics(kinds):
     """A row with only a generation and a best (a search without a population) stores nulls, not zeros."""
     toml, _, _ = kinds
     job = load_suite(toml).jobs()[2]
-    row = J._gen_row(job, {"generation": 4, "best": 7, "island": 0, "init": "rp", "seconds": 0.5})
+    row, other = generations_table([J._gen_row(job, {"generation": 4, "best": 7, "island": 0, "init": "rp",
+                                                      "seconds": 0.5}),
+                                     J._gen_row(job, {"generation": 0, "best": 7, "mean": 8, "island": 1})]).to_pylist()
     assert (row["generation"], row["best"], row["island"], row["init"], row["seconds"]) == (4, 7, 0, "rp", 0.5)
     assert row["mean"] is row["worst"] is row["distinct"] is row["flips_23"] is None and row["migrants_in"] == 0
-    assert J._gen_row(job, {"generation": 0, "best": 7, "mean": 8, "island": 1})["mean"] == 8.0
+    assert (row["job_id"], row["n"], row["method"]) == (job.job_id, job.n, job.method)
+    assert other["mean"] == 8.0 and isinstance(other["mean"], float) and other["init"] is None
 

@@ -123,8 +123,22 @@ TABLE = textwrap.dedent("""
 
 # Ray's own start and stop as a command pays them: ray_session(workers=W), a first round of W tasks, the stop.
 RAY_START = textwrap.dedent("""
-    import json, sys, time
-    from mintet.islands.executors import ray_session
+    import contextlib, json, sys, time
+    try:
+        from mintet.raysession import ray_session
+    except ImportError:  # an older revision: its runner's own way of starting Ray
+        try:
+            from mintet.islands.executors import ray_session
+        except ImportError:
+            from mintet.islands.runner import _RayPool
+
+            @contextlib.contextmanager
+            def ray_session(workers):
+                pool = _RayPool(None, workers)
+                try:
+                    yield pool.ray
+                finally:
+                    pool.close()
     w = int(sys.argv[1])
     t = time.perf_counter()
     with ray_session(workers=w) as ray:
