@@ -125,12 +125,9 @@ _NESTED = {"points": 3, "tets": 4}  # list<list<...>> columns and their row widt
 def _table(rows: list[dict], schema: pa.Schema) -> pa.Table:
     # Arrow converts a list of dicts in C++ (a generations table has a row per
     # generation of every job); only the nested point and tet arrays need help.
-    nested = [f for f in schema if f.name in _NESTED]
-    if not nested:
-        return pa.Table.from_pylist(rows, schema=schema)
     flat = pa.Table.from_pylist(rows, schema=pa.schema([f for f in schema if f.name not in _NESTED]))
     cols = {f.name: _nested([r.get(f.name) for r in rows], f.type.value_type.value_type, _NESTED[f.name])
-            for f in nested}
+            for f in schema if f.name in _NESTED}
     return pa.Table.from_arrays([cols[f.name] if f.name in cols else flat.column(f.name) for f in schema],
                                 schema=schema)
 
