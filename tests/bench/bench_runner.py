@@ -15,7 +15,8 @@ Suites (written to a scratch folder, like every result folder here):
 Every measurement is a fresh interpreter running one command of one code
 version: ``new`` is this checkout (the running interpreter), ``old`` a
 scratch ``git worktree`` of ``--old-rev`` (default: where this branch left
-main) with this build's compiled core copied in, imported by an interpreter that cannot see this checkout (so its
+main) with its own compiled core (built from its sources; ``--old-core copy`` copies this build's in,
+quicker but unfaithful once the core's functions have changed), imported by an interpreter that cannot see this checkout (so its
 Ray workers run the old code too).  A run's *overhead per job* is its wall
 time minus the sum of its jobs' own ``seconds`` (which include building each
 point set), over the jobs; Ray's own start (``ray.init``) and stop
@@ -40,6 +41,7 @@ import sys
 import tempfile
 import textwrap
 import time
+import zipfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -178,14 +180,29 @@ class Code:
         return time.perf_counter() - t
 
 
-def _old_code(rev: str, scratch: Path) -> Code:
-    """``rev`` checked out beside this one, with this build's compiled core, seen by an interpreter of its own."""
+def _old_core(tree: Path, scratch: Path, how: str) -> None:
+    """The compiled core into ``tree``'s mintet/: built from ``tree``'s own sources ("build": the old
+    Python then drives the core it was written for), or this build's copied in ("copy": quicker, but the
+    old Python may call a core whose functions have changed meaning since)."""
     import mintet._core
 
+    if how == "copy":
+        shutil.copy(mintet._core.__file__, tree / "mintet")
+        return
+    wheels = scratch / "old-wheel"
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w",
+                    str(wheels), str(tree)], check=True, capture_output=True)
+    with zipfile.ZipFile(next(wheels.glob("*.whl"))) as whl:
+        so = next(m for m in whl.namelist() if m.startswith("mintet/_core") and m.endswith(".so"))
+        (tree / "mintet" / Path(so).name).write_bytes(whl.read(so))
+
+
+def _old_code(rev: str, scratch: Path, core: str = "build") -> Code:
+    """``rev`` checked out beside this one, with its compiled core (see _old_core), seen by an interpreter of its own."""
     tree = scratch / "old-tree"
     subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), rev], check=True,
                    capture_output=True)
-    shutil.copy(mintet._core.__file__, tree / "mintet")
+    _old_core(tree, scratch, core)
     for pkg in ("islands", "cli"):  # the installed layout: mintet.islands, mintet.cli
         if not (tree / "mintet" / pkg).exists():
             (tree / "mintet" / pkg).symlink_to(Path("..") / pkg)
@@ -252,6 +269,8 @@ def main(argv=None) -> int:
                     help="the old code: a git revision of this repository [the merge base of HEAD and main]")
     ap.add_argument("--suites", default="small,medium", help="which of the suites small, medium [both]")
     ap.add_argument("--skip-ray", action="store_true", help="in-process runs only")
+    ap.add_argument("--old-core", choices=["build", "copy"], default="build",
+                    help="the old code's compiled core: built from its own sources [build], or this one's copied in")
     ap.add_argument("--skip-old", action="store_true", help="the new code only")
     ap.add_argument("--out", type=Path, help="also write the report to this file")
     ap.add_argument("--ray-starts", type=int, default=3, help="private Ray starts timed per code version [3]")
@@ -271,7 +290,7 @@ def main(argv=None) -> int:
         if not args.skip_old:
             rev = args.old_rev or subprocess.run(["git", "-C", str(ROOT), "merge-base", "HEAD", "main"], check=True,
                                                  capture_output=True, text=True).stdout.strip()[:12]
-            codes.insert(0, _old_code(rev, scratch))
+            codes.insert(0, _old_code(rev, scratch, args.old_core))
         say(f"bench_runner: {os.cpu_count()} cores; load at start {_load()}; scratch {scratch}")
         names = [c.name for c in codes]
         suites = {k: v for k, v in {"small": SMALL, "medium": MEDIUM}.items() if k in args.suites.split(",")}
