@@ -101,6 +101,46 @@ bool Tetra::has_tet(const Tet& t) const {
   return f && (f->a0 == t[3] || f->a1 == t[3]);
 }
 
+namespace {
+
+// Candidate-set upkeep: `pos` names the record field that says where the
+// candidate of that code sits in `set` (-1: absent).  The record comes from
+// find_mut (it stays valid while the set changes: the set is another object);
+// a drop moves the last candidate into the hole and looks its record up, which
+// may clone a chunk, so `r` must not be used after a drop.
+template <class C, class Rec>
+void put_at(CowVec<C>& set, Rec* r, int32_t Rec::*pos, const C& c) {
+  if (r->*pos >= 0) {
+    set.set(size_t(r->*pos), c);
+    return;
+  }
+  r->*pos = int32_t(set.size());
+  set.push_back(c);
+}
+
+template <class C, class Rec>
+void drop_at(CowVec<C>& set, FlatMap<Rec>& map, Rec* r, int32_t Rec::*pos) {
+  const size_t p = size_t(r->*pos);
+  r->*pos = -1;
+  if (p + 1 != set.size()) {  // the last candidate fills the hole
+    set.set(p, set.back());
+    map.find_mut(set[p].code)->*pos = int32_t(p);
+  }
+  set.pop_back();
+}
+
+template <class C, class Rec>
+void set_put(CowVec<C>& set, FlatMap<Rec>& map, int32_t Rec::*pos, uint64_t code, const C& c) {
+  put_at(set, map.find_mut(code), pos, c);
+}
+
+template <class C, class Rec>
+void set_drop(CowVec<C>& set, FlatMap<Rec>& map, int32_t Rec::*pos, uint64_t code) {
+  drop_at(set, map, map.find_mut(code), pos);
+}
+
+}  // namespace
+
 // -- incidence ---------------------------------------------------------------
 
 void Tetra::edge_inc(int u, int w) {
@@ -119,7 +159,7 @@ void Tetra::edge_dec(int u, int w) {
   EdgeRec* e = edges.find_mut(ec);
   if (--e->count > 0) return;
   const bool in32 = e->pos32 >= 0, inn = e->posn >= 0;
-  if (in32) c32_drop(ec);
+  if (in32) drop_at(c32, edges, e, &EdgeRec::pos32);  // e is not used after this
   if (inn) cn_drop(ec, P->diagonals.contains(ec));
   edges.erase(ec);
   --degree[u];
@@ -127,7 +167,8 @@ void Tetra::edge_dec(int u, int w) {
 }
 
 void Tetra::face_erase(uint64_t code) {
-  if (faces.find(code)->pos >= 0) c23_drop(code);
+  FaceRec* f = faces.find_mut(code);
+  if (f->pos >= 0) drop_at(c23, faces, f, &FaceRec::pos);
   faces.erase(code);
 }
 
@@ -180,36 +221,6 @@ void Tetra::swap_apex(int x, int y, int z, int old_apex, int new_apex) {
 
 // -- candidate sets ----------------------------------------------------------
 
-namespace {
-
-// Candidate-set upkeep: `pos` names the record field that says where the
-// candidate of that code sits in `set` (-1: absent).  Records are looked up
-// afresh each time: a write may clone the chunk an earlier read pointed into.
-template <class C, class Rec>
-void set_put(CowVec<C>& set, FlatMap<Rec>& map, int32_t Rec::*pos, uint64_t code, const C& c) {
-  const int32_t at = map.find(code)->*pos;
-  if (at >= 0) {
-    set.set(size_t(at), c);
-    return;
-  }
-  map.find_mut(code)->*pos = int32_t(set.size());
-  set.push_back(c);
-}
-
-template <class C, class Rec>
-void set_drop(CowVec<C>& set, FlatMap<Rec>& map, int32_t Rec::*pos, uint64_t code) {
-  Rec* r = map.find_mut(code);
-  const size_t p = size_t(r->*pos);
-  r->*pos = -1;
-  if (p + 1 != set.size()) {  // the last candidate fills the hole
-    set.set(p, set.back());
-    map.find_mut(set[p].code)->*pos = int32_t(p);
-  }
-  set.pop_back();
-}
-
-}  // namespace
-
 void Tetra::c23_put(uint64_t code, const Cand23& c) { set_put(c23, faces, &FaceRec::pos, code, c); }
 void Tetra::c23_drop(uint64_t code) { set_drop(c23, faces, &FaceRec::pos, code); }
 void Tetra::c32_put(uint64_t code, const Cand32& c) { set_put(c32, edges, &EdgeRec::pos32, code, c); }
@@ -220,14 +231,22 @@ void Tetra::cn_put(uint64_t code, bool diagonal, const CandN& c) {
 void Tetra::cn_drop(uint64_t code, bool diagonal) { set_drop(diagonal ? c22 : c44, edges, &EdgeRec::posn, code); }
 
 bool Tetra::legal23(int a, int b, int c, Cand23* out) const {
-  const FaceRec* f = faces.find(P->face_code(a, b, c));
-  if (!f || f->a1 < 0) return false;
-  int d = std::min(f->a0, f->a1), e = std::max(f->a0, f->a1);
+  const uint64_t fc = P->face_code(a, b, c);
+  const FaceRec* f = faces.find(fc);
+  Cand23 cand;
+  if (!f || !legal23_at(*f, fc, a, b, c, cand)) return false;
+  if (out) *out = cand;
+  return true;
+}
+
+bool Tetra::legal23_at(const FaceRec& f, uint64_t fc, int a, int b, int c, Cand23& out) const {
+  if (f.a1 < 0) return false;
+  int d = std::min(f.a0, f.a1), e = std::max(f.a0, f.a1);
   // d and e are on opposite sides of abc (a valid tetrahedralization), so only
   // "does line de meet the triangle's interior" is left to decide.
   int t = P->orient(d, e, a, b);
   if (t == 0 || P->orient(d, e, b, c) != t || P->orient(d, e, c, a) != t) return false;
-  if (out) *out = Cand23{P->face_code(a, b, c), a, b, c, d, e};
+  out = Cand23{fc, a, b, c, d, e};
   return true;
 }
 
@@ -285,7 +304,14 @@ int Tetra::link(int u, int w, int x0, int* out, int maxk) const {
 bool Tetra::legal32(int u, int w, int x0, Cand32* out) const {
   const uint64_t ec = P->edge_code(u, w);
   const EdgeRec* e = edges.find(ec);
-  if (!e || e->count != 3 || P->is_hull_edge(ec)) return false;
+  Cand32 cand;
+  if (!e || !legal32_at(*e, ec, u, w, x0, cand)) return false;
+  if (out) *out = cand;
+  return true;
+}
+
+bool Tetra::legal32_at(const EdgeRec& e, uint64_t ec, int u, int w, int x0, Cand32& out) const {
+  if (e.count != 3 || P->is_hull_edge(ec)) return false;
   // The link of a link-size-3 edge: x0 and the two apexes of face u-w-x0.
   int a = u, b = w, c = x0;
   sort3(a, b, c);
@@ -297,7 +323,7 @@ bool Tetra::legal32(int u, int w, int x0, Cand32* out) const {
   // With the three tets around uw present, "u, w strictly on opposite sides of
   // plane abc" is the same as "uw crosses the interior of abc".
   if (P->orient(a, b, c, u) * P->orient(a, b, c, w) >= 0) return false;
-  if (out) *out = Cand32{ec, u, w, a, b, c};
+  out = Cand32{ec, u, w, a, b, c};
   return true;
 }
 
@@ -347,27 +373,27 @@ bool Tetra::split44(int u, int w, int x0, CandN* out) const {
 
 void Tetra::check_face(int a, int b, int c) {
   const uint64_t fc = P->face_code(a, b, c);
-  const FaceRec* f = faces.find(fc);
+  // One lookup serves the test and the upkeep (every caller has just written
+  // this face, so find_mut clones nothing that find would not).
+  FaceRec* f = faces.find_mut(fc);
   if (!f) return;  // an erased face has left c23 already
-  const bool was = f->pos >= 0;
   Cand23 cand;
-  if (legal23(a, b, c, &cand))
-    c23_put(fc, cand);
-  else if (was)
-    c23_drop(fc);
+  if (legal23_at(*f, fc, a, b, c, cand))
+    put_at(c23, f, &FaceRec::pos, cand);
+  else if (f->pos >= 0)
+    drop_at(c23, faces, f, &FaceRec::pos);
 }
 
 void Tetra::check_edge(int u, int w, int x0) {
   if (u > w) std::swap(u, w);
   const uint64_t ec = P->edge_code(u, w);
-  const EdgeRec* e = edges.find(ec);
+  EdgeRec* e = edges.find_mut(ec);
   if (!e) return;  // an erased edge has left its sets already
-  const bool was = e->pos32 >= 0;
   Cand32 cand;
-  if (legal32(u, w, x0, &cand))
-    c32_put(ec, cand);
-  else if (was)
-    c32_drop(ec);
+  if (legal32_at(*e, ec, u, w, x0, cand))
+    put_at(c32, e, &EdgeRec::pos32, cand);
+  else if (e->pos32 >= 0)
+    drop_at(c32, edges, e, &EdgeRec::pos32);
   if (P->degenerate) check_neutral(u, w, x0);
 }
 
@@ -401,35 +427,47 @@ int Tetra::link_vertex(uint64_t ec) const {
 
 namespace {
 
-// Every edge of the given tets once (u < w), with one of its link vertices.
+// Every edge of the given tets once (u < w), with one of its link vertices,
+// in (u, w) order.  The order is kept in one 64-bit key: comparing it is one
+// instruction where the pair took two compares and branches.
 struct EdgeWithLink {
+  uint64_t key;  // u << 32 | w
   int u, w, x0;
 };
 std::vector<EdgeWithLink> edges_of(const std::vector<Tet>& tets) {
   std::vector<EdgeWithLink> out;
   out.reserve(6 * tets.size());
   for (const Tet& t : tets)
-    for (const auto& k : kEdgeOf) out.push_back({t[k[0]], t[k[1]], t[k[2]]});
-  std::sort(out.begin(), out.end(), [](const EdgeWithLink& x, const EdgeWithLink& y) {
-    return x.u != y.u ? x.u < y.u : x.w < y.w;
-  });
+    for (const auto& k : kEdgeOf) {
+      const int u = t[k[0]], w = t[k[1]];
+      out.push_back({uint64_t(uint32_t(u)) << 32 | uint32_t(w), u, w, t[k[2]]});
+    }
+  std::sort(out.begin(), out.end(), [](const EdgeWithLink& x, const EdgeWithLink& y) { return x.key < y.key; });
   out.erase(std::unique(out.begin(), out.end(),
-                        [](const EdgeWithLink& x, const EdgeWithLink& y) { return x.u == y.u && x.w == y.w; }),
+                        [](const EdgeWithLink& x, const EdgeWithLink& y) { return x.key == y.key; }),
             out.end());
   return out;
 }
 
-// Every face of the given tets once, as sorted corners.
-std::vector<std::array<int, 3>> faces_of_tets(const std::vector<Tet>& tets) {
-  std::vector<std::array<int, 3>> out;
+// Every face of the given tets once, as sorted corners, in corner order (one
+// 64-bit key again: 21 bits a corner, as point indices are below 2^21).
+struct FaceCorners {
+  uint64_t key;
+  std::array<int, 3> v;
+  const int& operator[](size_t i) const { return v[i]; }
+};
+std::vector<FaceCorners> faces_of_tets(const std::vector<Tet>& tets) {
+  std::vector<FaceCorners> out;
   out.reserve(4 * tets.size());
   for (const Tet& t : tets) {
     FaceOf fs[4];
     faces_of(t, fs);
-    for (const FaceOf& f : fs) out.push_back({f.x, f.y, f.z});
+    for (const FaceOf& f : fs)
+      out.push_back({uint64_t(f.x) << 42 | uint64_t(f.y) << 21 | uint64_t(f.z), {f.x, f.y, f.z}});
   }
-  std::sort(out.begin(), out.end());
-  out.erase(std::unique(out.begin(), out.end()), out.end());
+  std::sort(out.begin(), out.end(), [](const FaceCorners& x, const FaceCorners& y) { return x.key < y.key; });
+  out.erase(std::unique(out.begin(), out.end(), [](const FaceCorners& x, const FaceCorners& y) { return x.key == y.key; }),
+            out.end());
   return out;
 }
 
@@ -520,8 +558,8 @@ void Tetra::flip23(const Cand23& cand) {
     int x = t[0], y = d, z = e;
     sort3(x, y, z);
     faces.insert(P->face_code(x, y, z), FaceRec{t[1], t[2], -1});
-    if (edge_inc_ref(t[0], d)->pos32 >= 0) c32_drop(P->edge_code(t[0], d));
-    if (edge_inc_ref(t[0], e)->pos32 >= 0) c32_drop(P->edge_code(t[0], e));
+    if (EdgeRec* r = edge_inc_ref(t[0], d); r->pos32 >= 0) drop_at(c32, edges, r, &EdgeRec::pos32);
+    if (EdgeRec* r = edge_inc_ref(t[0], e); r->pos32 >= 0) drop_at(c32, edges, r, &EdgeRec::pos32);
     edge_inc_ref(d, e);
   }
   ntets += 1;
@@ -544,7 +582,7 @@ void Tetra::flip23(const Cand23& cand) {
         check_face(p, q, r);
       }
   const uint64_t de = P->edge_code(d, e);
-  c32_put(de, Cand32{de, d, e, a, b, c});
+  put_at(c32, edges.find_mut(de), &EdgeRec::pos32, Cand32{de, d, e, a, b, c});
   check_edge(a, b, d);
   check_edge(b, c, d);
   check_edge(a, c, d);
@@ -581,18 +619,18 @@ void Tetra::flip32(const Cand32& cand) {
     edge_dec(d, e);
   }
   const uint64_t fc = P->face_code(a, b, c);
-  faces.insert(fc, FaceRec{d, e, -1});
+  FaceRec* abc_rec = &faces.insert(fc, FaceRec{d, e, -1});  // valid until the next write to faces
   // ab, bc, ca gained a link vertex (four or more now): they leave c32.
   for (int i = 0; i < 3; ++i)
     for (int j = i + 1; j < 3; ++j) {
-      if (edge_inc_ref(abc[i], abc[j])->pos32 >= 0) c32_drop(P->edge_code(abc[i], abc[j]));
+      if (EdgeRec* r = edge_inc_ref(abc[i], abc[j]); r->pos32 >= 0) drop_at(c32, edges, r, &EdgeRec::pos32);
     }
   ntets -= 1;
   zkey ^= tet_hash(n, sort4(a, b, c, d)) ^ tet_hash(n, sort4(a, b, c, e)) ^ tet_hash(n, sort4(a, b, d, e)) ^
           tet_hash(n, sort4(b, c, d, e)) ^ tet_hash(n, sort4(a, c, d, e));
   // The mirror image of flip23: ade, bde, cde and de are gone; abc is new and its
   // 2-3 is the reverse flip; the six edges from a, b, c to d, e lost a link vertex.
-  c23_put(fc, Cand23{fc, a, b, c, d, e});
+  put_at(c23, abc_rec, &FaceRec::pos, Cand23{fc, a, b, c, d, e});
   for (int i = 0; i < 3; ++i)
     for (int j = i + 1; j < 3; ++j)
       for (int z : {d, e}) {
@@ -639,9 +677,8 @@ void Tetra::replace(const std::vector<Tet>& old_tets, const std::vector<Tet>& ne
   for (const EdgeWithLink& e : edges_of(old_tets)) {
     const uint64_t ec = P->edge_code(e.u, e.w);
     if (!edges.contains(ec)) continue;
-    bool seen = std::binary_search(fresh.begin(), fresh.end(), e, [](const EdgeWithLink& x, const EdgeWithLink& y) {
-      return x.u != y.u ? x.u < y.u : x.w < y.w;
-    });
+    bool seen = std::binary_search(fresh.begin(), fresh.end(), e,
+                                   [](const EdgeWithLink& x, const EdgeWithLink& y) { return x.key < y.key; });
     if (seen) continue;
     ++link_scans;
     check_edge(e.u, e.w, link_vertex(ec));

@@ -131,6 +131,11 @@ class Tetra {
   // from link vertex x0; returns its size, or -1 when it exceeds `maxk`.
   int link(int u, int w, int x0, int* out, int maxk) const;
   int link_vertex(uint64_t ec) const;  // any vertex of the edge's link (a scan; for tests and rare cases)
+
+ private:
+  // The same tests on a record already found (its code and corners given).
+  bool legal23_at(const FaceRec& f, uint64_t fc, int a, int b, int c, Cand23& out) const;
+  bool legal32_at(const EdgeRec& e, uint64_t ec, int u, int w, int x0, Cand32& out) const;
 };
 
 uint64_t tet_hash(int n, const Tet& t);
