@@ -203,88 +203,124 @@ def _random_rotation(rng: np.random.Generator) -> np.ndarray:
     return Q
 
 
-def _facet_planes(P: np.ndarray, T: np.ndarray):
-    """Float plane data of triangles T: normal N, offset N.a, and their error scales."""
-    A = P[T[:, 0]]
-    v, w = P[T[:, 1]] - A, P[T[:, 2]] - A
-    N = np.cross(v, w)
-    absn = np.column_stack(
-        [
-            np.abs(v[:, 1] * w[:, 2]) + np.abs(v[:, 2] * w[:, 1]),
-            np.abs(v[:, 2] * w[:, 0]) + np.abs(v[:, 0] * w[:, 2]),
-            np.abs(v[:, 0] * w[:, 1]) + np.abs(v[:, 1] * w[:, 0]),
-        ]
-    )
-    return N, np.einsum("ij,ij->i", N, A), absn, np.einsum("ij,ij->i", absn, np.abs(A))
+class _Fenwick:
+    """Prefix sums of non-negative weights with point updates and inverse lookup, O(log m) each."""
 
+    def __init__(self, size: int):
+        self.tree = [0.0] * (size + 1)
+        self.total = 0.0
+        self.top = 1 << max(size, 1).bit_length()
 
-# A first-order error analysis of N.p - N.a (N the float cross product of the
-# float edge vectors) gives |error| <= ~9.1 eps (absn.|p| + absn.|a|); 64 eps
-# absorbs the second-order terms and the rounding of the bound itself.  The
-# absolute term covers underflow, which stacked's O(1) coordinates keep far
-# below it.  Entries inside the bound go to the exact predicate.
-_PLANE_ERR = 64.0 * 2.0**-53
-_PLANE_ABS = 1e-300
+    def add(self, i: int, delta: float) -> None:
+        self.total += delta
+        tree, i = self.tree, i + 1
+        while i < len(tree):
+            tree[i] += delta
+            i += i & -i
+
+    def find(self, x: float) -> int:
+        """The smallest index whose prefix sum exceeds x (x in [0, total))."""
+        tree, pos, step = self.tree, 0, self.top
+        while step:
+            nxt = pos + step
+            if nxt < len(tree) and tree[nxt] <= x:
+                pos = nxt
+                x -= tree[nxt]
+            step >>= 1
+        return pos
 
 
 def stacked(n: int, seed: int | np.random.SeedSequence | None = 0) -> np.ndarray:
     """A stacked polytope on n >= 4 points (minimum tetrahedralization: n - 3 tets).
 
     Starts from a jittered, randomly rotated regular tetrahedron and n - 4 times
-    adds a point beyond exactly one hull facet (chosen with probability
-    proportional to its area) and strictly beneath all others, checked exactly.
+    adds a point p beyond exactly one hull facet f (chosen with probability
+    proportional to its area) and strictly beneath all others.  Then the tets
+    (p, f) of the steps tetrahedralize the result with no internal edge.
+
+    Example::
+
+        >>> P = stacked(1000, seed=1)
+        >>> P.shape
+        (1000, 3)
+
+    Why checking f and its three edge-neighbours suffices (all signs exact:
+    :func:`mintet.predicates.orient3d`, a float filter with an exact fallback).
+    Let K be the current polytope, every edge strictly convex, and p beyond f
+    and strictly beneath f's neighbours.  A projective map sending p to
+    infinity in direction d (admissible: p is outside K) keeps incidences and
+    the sides of planes; the facets p sees strictly become those with outward
+    normal . d > 0, the upper hull, which projects one to one onto the convex
+    shadow of K.  Their projections tile that convex polygon, so any two are
+    joined by a chain of tiles crossing edges: the strictly visible facets are
+    edge-connected, and since f's neighbours are not visible, f is the only
+    one.  A facet g with p on its plane is vertical there: its projection is a
+    segment of the shadow's boundary, which f's projection covers, so g meets f
+    in a segment, i.e. g is a neighbour of f, which the check excludes.  So
+    conv(K + p) has the facets of K but f, and (p, a, b), (p, b, c), (p, c, a)
+    for f = (a, b, c); its new edges are strictly convex (p strictly beneath
+    each old neighbour, and the three new facets bound the proper tetrahedron
+    p, a, b, c).  By induction the stacking tets tile the final hull.  Each
+    step costs O(log n) (a Fenwick tree of facet areas, a directed-edge map
+    for the neighbours) and the final hull is certified once
+    (:func:`mintet.hull.convex_hull`): its facets must be exactly the stacked
+    ones, or the generator raises.
     """
-    n = _check_count("stacked", n, 4)
+    return _stack(_check_count("stacked", n, 4), seed)[0]
+
+
+def _stack(n: int, seed) -> tuple[np.ndarray, np.ndarray]:
+    """The points of :func:`stacked` and its stacking tets ((n - 3, 4) int64, the minimum)."""
     rng = np.random.default_rng(seed)
-    P = np.empty((n, 3))
     base = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]])
-    P[:4] = base @ _random_rotation(rng).T + 0.05 * rng.standard_normal((4, 3))
+    P0 = base @ _random_rotation(rng).T + 0.05 * rng.standard_normal((4, 3))
+    pts: list[tuple[float, float, float]] = [tuple(map(float, P0[i])) for i in range(4)]
 
     # Facets are oriented outward: orient3d(a, b, c, x) = -1 for every other
-    # point x ("beneath"), +1 means x is beyond.
+    # point x ("beneath"), +1 means x is beyond.  owner[(u, v)] is the facet
+    # holding the directed edge u -> v; its neighbour across it owns (v, u).
     m_max = 2 * n - 4
-    F = np.empty((m_max, 3), dtype=np.int64)
-    for f, (a, b, c, v) in enumerate([(1, 2, 3, 0), (0, 3, 2, 1), (0, 1, 3, 2), (0, 2, 1, 3)]):
-        s = orient3d(P[a], P[b], P[c], P[v])
+    F: list[tuple[int, int, int]] = []
+    for a, b, c, v in [(1, 2, 3, 0), (0, 3, 2, 1), (0, 1, 3, 2), (0, 2, 1, 3)]:
+        s = orient3d(pts[a], pts[b], pts[c], pts[v])
         if s == 0:  # a 0.05 jitter of a regular tetrahedron cannot get this flat
             raise RuntimeError("stacked: degenerate initial tetrahedron")
-        F[f] = (a, b, c) if s < 0 else (a, c, b)
-    # Per facet: N (outward normal, unnormalised, so N.x - off has the sign of
-    # orient3d(a, b, c, x)), off, and the error scales of the float filter.
-    N = np.empty((m_max, 3))
-    off = np.empty(m_max)
-    absn = np.empty((m_max, 3))
-    absoff = np.empty(m_max)
-    area = np.empty(m_max)
-    N[:4], off[:4], absn[:4], absoff[:4] = _facet_planes(P, F[:4])
-    area[:4] = np.linalg.norm(N[:4], axis=1)
-    m = 4
+        F.append((a, b, c) if s < 0 else (a, c, b))
+    tets = [(0, *F[0])]
+    owner: dict[tuple[int, int], int] = {}
+    for f, (a, b, c) in enumerate(F):
+        owner[a, b] = owner[b, c] = owner[c, a] = f
+    # Per facet: its unit outward normal, centroid and area (floats: they only
+    # propose a point, the exact signs decide).
+    frame: list[tuple[tuple, tuple, float]] = [_frame(pts, t) for t in F]
+    areas = _Fenwick(m_max)
+    for f in range(4):
+        areas.add(f, frame[f][2])
 
     for p in range(4, n):
         for _attempt in range(100):
             # Area-proportional choice keeps facets comparable in size, so the
             # nesting depth (and with it the flatness) grows only like log n.
-            cum = np.cumsum(area[:m])
-            f = min(int(np.searchsorted(cum, rng.random() * cum[-1], side="right")), m - 1)
+            f = min(areas.find(rng.random() * areas.total), len(F) - 1)
             a, b, c = F[f]
-            g = (P[a] + P[b] + P[c]) / 3.0
-            u = N[f] / area[f]
-            # Along g + t u, facet j's plane is crossed at t = r_j / s_j (s_j > 0);
+            (ux, uy, uz), (gx, gy, gz), area = frame[f]
+            nbrs = [owner[b, a], owner[c, b], owner[a, c]]
+            # Along g + t u, a neighbour's plane is crossed at t = r / s (s > 0);
             # going half way to the nearest crossing keeps the polytope as
             # round as the stacking allows.  The exact test below decides.
-            s_ = N[:m] @ u
-            r_ = off[:m] - N[:m] @ g
-            s_[f] = 0.0
-            ahead = s_ > 0
-            t = 0.5 * float(np.min(r_[ahead] / s_[ahead])) if ahead.any() else 1.0
-            t = min(t, math.sqrt(area[f]))
+            t = math.sqrt(area)
+            for j in nbrs:
+                (vx, vy, vz), (hx, hy, hz), _ = frame[j]
+                s_ = vx * ux + vy * uy + vz * uz
+                if s_ > 0:
+                    t = min(t, 0.5 * (vx * (hx - gx) + vy * (hy - gy) + vz * (hz - gz)) / s_)
             if not t > 0:
                 continue
-            want = np.full(m, -1, dtype=np.int8)
-            want[f] = 1
             for _halving in range(60):
-                P[p] = g + t * u
-                if np.array_equal(_signs_against(P, p, F[:m], N[:m], off[:m], absn[:m], absoff[:m]), want):
+                q = (gx + t * ux, gy + t * uy, gz + t * uz)
+                if orient3d(pts[a], pts[b], pts[c], q) > 0 and all(
+                    orient3d(*(pts[i] for i in F[j]), q) < 0 for j in nbrs
+                ):
                     break
                 t *= 0.5
             else:
@@ -292,27 +328,46 @@ def stacked(n: int, seed: int | np.random.SeedSequence | None = 0) -> np.ndarray
             break
         else:
             raise RuntimeError(f"stacked: could not place point {p} of {n}")
+        pts.append(q)
+        tets.append((p, a, b, c))
         # Replace facet abc by pab, pbc, pca: same orientation as abc.
-        F[f] = (p, a, b)
-        F[m] = (p, b, c)
-        F[m + 1] = (p, c, a)
-        idx = [f, m, m + 1]
-        N[idx], off[idx], absn[idx], absoff[idx] = _facet_planes(P, F[idx])
-        area[idx] = np.linalg.norm(N[idx], axis=1)
-        m += 2
-    return P
+        new = [(p, a, b), (p, b, c), (p, c, a)]
+        for k, tri in zip((f, len(F), len(F) + 1), new):
+            x0, x1, x2 = tri
+            owner[x0, x1] = owner[x1, x2] = owner[x2, x0] = k
+            fr = _frame(pts, tri)
+            if k == f:
+                F[f], frame[f] = tri, fr
+                areas.add(f, fr[2] - area)
+            else:
+                F.append(tri)
+                frame.append(fr)
+                areas.add(k, fr[2])
+    P = np.array(pts, dtype=np.float64)
+    _certify_stacked(P, F)
+    return P, np.array(tets, dtype=np.int64)
 
 
-def _signs_against(P, p, F, N, off, absn, absoff) -> np.ndarray:
-    """Exact signs orient3d(f0, f1, f2, P[p]) for every facet row of F."""
-    x = P[p]
-    val = N @ x - off
-    out = np.sign(val).astype(np.int8)
-    unsure = np.flatnonzero(np.abs(val) <= _PLANE_ERR * (absn @ np.abs(x) + absoff) + _PLANE_ABS)
-    if len(unsure):
-        quads = np.column_stack([F[unsure], np.full(len(unsure), p)])
-        out[unsure] = orient3d_signs(P, quads)
-    return out
+def _frame(pts: list[tuple], tri: tuple[int, int, int]) -> tuple[tuple, tuple, float]:
+    """Unit outward normal, centroid and area of the triangle ``tri`` of pts (floats, scalar code:
+    numpy's per-call overhead would dominate on 3-vectors)."""
+    (ax, ay, az), (bx, by, bz), (cx, cy, cz) = pts[tri[0]], pts[tri[1]], pts[tri[2]]
+    vx, vy, vz, wx, wy, wz = bx - ax, by - ay, bz - az, cx - ax, cy - ay, cz - az
+    nx, ny, nz = vy * wz - vz * wy, vz * wx - vx * wz, vx * wy - vy * wx
+    norm = math.sqrt(nx * nx + ny * ny + nz * nz)
+    return (nx / norm, ny / norm, nz / norm), ((ax + bx + cx) / 3, (ay + by + cy) / 3, (az + bz + cz) / 3), 0.5 * norm
+
+
+def _certify_stacked(P: np.ndarray, F: list[tuple[int, int, int]]) -> None:
+    """Raise unless the exact hull of P has exactly the facets F (the stacking's invariant)."""
+    from .hull import convex_hull
+
+    with np.errstate(over="ignore", invalid="ignore"):
+        hull = convex_hull(check_points(P))
+    mine = np.sort(np.array(F, dtype=np.int64), axis=1)
+    theirs = np.sort(hull.facets, axis=1)
+    if len(mine) != len(theirs) or not np.array_equal(np.unique(mine, axis=0), np.unique(theirs, axis=0)):
+        raise RuntimeError("stacked: the exact hull disagrees with the stacking (a facet was not strictly convex)")
 
 
 def bi_umbrella(k: int, seed: int | np.random.SeedSequence | None = 0) -> np.ndarray:

@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
+from mintet import points as points_module
 from mintet.errors import InputError
 from mintet.points import (
     GENERATORS,
@@ -234,6 +235,42 @@ def test_stacked_hull(n):
         assert np.all(S[own] == 0)
         rows = [set(S[r][~own[r]].tolist()) for r in range(len(S))]
         assert all(len(r) == 1 and 0 not in r for r in rows)
+
+
+@pytest.mark.parametrize("n, seed", [(4, 0), (5, 3), (60, 1), (3000, 2)])
+def test_stacked_tets_are_a_tetrahedralization_without_internal_edges(n, seed):
+    """The stacking tets tile the hull (verify, exactly) with n - 3 tets: t = e + n - 3 gives e = 0."""
+    from mintet.problem import prepare
+    from mintet.reference.verify import verify
+
+    P, T = points_module._stack(n, seed)
+    assert np.array_equal(P, stacked(n, seed))
+    assert T.shape == (n - 3, 4)
+    assert verify(prepare(P), T)
+
+
+def test_stacked_refuses_a_stacking_its_exact_hull_disagrees_with(monkeypatch):
+    """The final certified hull is the generator's last word: facets that differ from it raise."""
+    real = points_module._certify_stacked
+    monkeypatch.setattr(points_module, "_certify_stacked", lambda P, F: real(P, F[:-1] + [F[-1][::-1][:2] + (0,)]))
+    with pytest.raises(RuntimeError, match="exact hull disagrees"):
+        stacked(30, 0)
+
+
+@given(weights=st.lists(st.floats(0.0, 10.0), min_size=1, max_size=40), u=st.floats(0.0, 1.0, exclude_max=True))
+@settings(max_examples=200, deadline=None)
+def test_fenwick_find_is_the_cumsum_search(weights, u):
+    tree = points_module._Fenwick(len(weights))
+    for i, w in enumerate(weights):
+        tree.add(i, w)
+    cum = np.cumsum(weights)
+    if not cum[-1] > 0:
+        return
+    x = u * tree.total
+    want = int(np.searchsorted(cum, x, side="right"))
+    # Rounding of the two sums may differ by one position at a boundary, never more.
+    got = tree.find(x)
+    assert got == want or (abs(got - want) == 1 and np.isclose(cum[min(got, want)], x))
 
 
 def test_stacked_minimum_has_no_vertex_degree_below_3_and_a_degree_3_vertex():
