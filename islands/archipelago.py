@@ -260,8 +260,9 @@ def run_archipelago(
     ``on_generation`` gets every row of ``history``, in its order: generation 0
     of each island, then per epoch island by island.  Everything but timings
     is the same under both executors for the same seed.
-    ``deadline`` (a time.monotonic() value) ends the run at the first epoch
-    boundary after it: an anytime budget, so the result then depends on speed.
+    ``deadline`` (a time.monotonic() value) ends the run at the first generation
+    after it (every island finishes that generation and emigrates): an anytime
+    budget, so the result then depends on speed.
     ``workers``: the CPUs of the local Ray started for executor "ray" (default 2).
     """
     if executor not in EXECUTORS:
@@ -307,7 +308,10 @@ def run_archipelago(
             step = min(config.interval, generations - gen)
             inbound = sources(links.edges(epoch, topology_rng), k)
             incoming = [[t for s in inbound[i] for t in out[s]] for i in range(k)]
-            results = pool.call("epoch", [(incoming[i], step) for i in range(k)])
+            if deadline is None:
+                results = pool.call("epoch", [(incoming[i], step) for i in range(k)])
+            else:
+                results = _epoch_until(pool, incoming, step, deadline)
             for rows, _ in results:
                 record(rows)
             out = [emigrants for _, emigrants in results]
@@ -320,6 +324,25 @@ def run_archipelago(
         pool.close()
 
     return gather(problem, reports, history, t0)
+
+
+def _epoch_until(pool, incoming: list, step: int, deadline: float) -> list[tuple[list[dict], list]]:
+    """An epoch as ``Island.epoch`` runs it, the deadline checked after every generation.
+
+    The same calls in the same order (immigrate, one generation at a time,
+    emigrants), so before the deadline the islands go exactly as in one call;
+    a generation, not an epoch of them, is what the budget can overrun.
+    """
+    k = len(incoming)
+    pool.call("immigrate", [(incoming[i],) for i in range(k)])
+    rows: list[list[dict]] = [[] for _ in range(k)]
+    for _ in range(step):
+        got = pool.call("evolve", [(1,)] * k)
+        for i in range(k):
+            rows[i].extend(got[i])
+        if not any(got) or time.monotonic() >= deadline:
+            break
+    return list(zip(rows, pool.call("emigrants", [()] * k)))
 
 
 def gather(problem, reports: list[dict], history: list[dict], t0: float) -> ArchipelagoResult:

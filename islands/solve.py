@@ -12,8 +12,14 @@ is: the max-degree pulling beside it, and, where the exact solver is cheap
 - ``local-search``: descent with tabu kicks, the GA's flip budget.
 
 ``seconds`` makes the memetic and island searches anytime: they run until
-the deadline (checked between epochs) instead of stopping on convergence, so
-their result then depends on the machine's speed.  ``workers`` > 1 runs the
+the deadline (checked between generations) instead of stopping on convergence, so
+their result then depends on the machine's speed; the memetic anneals then
+take at most ANYTIME_STEPS_PER_SECOND steps per second of budget, so that the
+initial population and each generation take a small share of it at any n.
+
+Before any search, hull vertices of degree 3 are cut off
+(:func:`mintet.initializers.ear_tets`): when that leaves no internal edge
+(stacked polytopes) the result is the minimum, t = n - 3, returned at once.  ``workers`` > 1 runs the
 islands as Ray actors on a private local Ray.
 """
 
@@ -26,7 +32,7 @@ from typing import Callable
 from mintet import _core
 from mintet.errors import InputError
 from mintet.ga import GAConfig, evolve
-from mintet.initializers import pulling
+from mintet.initializers import ear_tets, pulling
 from mintet.localsearch import ga_flip_budget, local_search
 from mintet.memetic import MemeticConfig
 from mintet.problem import prepare
@@ -43,6 +49,10 @@ _INITS = ("pulling",)  # the islands' initializer: pulling from different apexes
 # then do about the work of one island with K times the population, spread over
 # min(K, cores) cores, so more islands never cost more CPU per generation.
 TOTAL_POPULATION = 12
+# Under a time budget each anneal takes at most this many steps per second of it:
+# a tenth or less of the compiled anneal's rate, so 12 initial anneals take about a
+# third of the budget and a generation (2 children, 3 restarts) a few percent.
+ANYTIME_STEPS_PER_SECOND = 5000
 
 
 @dataclass
@@ -67,6 +77,18 @@ def _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchr
         return run_async(problem, cfg, seed, on_generation=watch, deadline=deadline, workers=workers)
     return run_archipelago(problem, cfg, seed, executor=executor, on_generation=watch, deadline=deadline,
                            workers=workers)
+
+
+def _no_internal_edge(problem) -> _core.Tetra | None:
+    """The degree-3 cuts' tetrahedralization if it has no internal edge (then t = n - 3, the minimum), verified."""
+    from mintet.chromosome import chromosome
+    from mintet.reference.verify import verify
+
+    tets = ear_tets(problem)
+    if tets is None or len(tets) != problem.n - 3 or not verify(problem, tets):
+        return None
+    best = chromosome(problem, tets)
+    return best if best.internal_edges == 0 else None
 
 
 def _specs(k: int, mutation: str) -> tuple[IslandSpec, ...]:
@@ -128,10 +150,19 @@ def solve(
 
     executor = "ray" if workers > 1 else "local"
     details: dict = {}
+    ears = _no_internal_edge(problem)
+    if ears is not None:  # no internal edge: the minimum, nothing to search (nor to prove: t = n - 3 always)
+        out = Solved(best=ears, method=method, seconds=time.perf_counter() - t0, initial_best=0,
+                     pulling=pulling(problem).internal_edges, generations=0, details={"ears": True})
+        if bound is not None:
+            out.details["bound"] = bound.finish(out.best)
+        return out
     if method == "memetic":
         mem = replace(memetic or MemeticConfig(population=max(1, TOTAL_POPULATION // islands)), mutation=ga.mutation)
         if seconds is not None:  # anytime: run to the deadline, restarting instead of stopping
-            mem = replace(mem, generations=10**9, patience=10**9)
+            improve = mem.improve if mem.improve is not None else min(
+                mem.resolved(n).improve, max(1000, int(ANYTIME_STEPS_PER_SECOND * seconds)))
+            mem = replace(mem, generations=10**9, patience=10**9, improve=improve)
         cfg = ArchipelagoConfig(islands=_specs(islands, ga.mutation), topology="ring", interval=2, migrants=1,
                                 generations=mem.generations, target=0, algorithm="memetic", memetic=mem)
         r = _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchronous)

@@ -33,6 +33,7 @@ __all__ = [
     "max_degree_vertex",
     "pulling_order",
     "delaunay",
+    "ear_tets",
     "initial_population",
     "AXIS_ORDERS",
     "BASELINES",
@@ -90,6 +91,66 @@ def pulling(problem: Problem, apex: int | None = None, stream: Stream | None = N
     Polygonal facets are triangulated by a fan, or at random when ``stream`` is given.
     """
     return chromosome(problem, pulling_tets(problem, apex, stream))
+
+
+def ear_tets(problem: Problem) -> np.ndarray | None:
+    """Cut off hull vertices of degree 3 while there are any, then pull the rest; (t, 4) int64 tets.
+
+    None on a hull with polygonal facets.  Cutting a degree-3 vertex v (links
+    a, b, c) removes the one tet (v, a, b, c) and leaves the polytope on the
+    other points with facet abc, whose edges are edges of the hull: an extreme
+    point's cone has at least three facets, so v's three triangles are its
+    facets and v lies strictly beyond abc.  So the cuts add no internal edge;
+    a stacked polytope is cut down to one tetrahedron (n - 3 tets, the
+    minimum), any other one is finished by pulling what remains from its
+    maximum-degree vertex.  Combinatorial, O(n log n); the caller verifies.
+    """
+    hull = problem.hull
+    if hull.degenerate:
+        return None
+    n = problem.n
+    facets = [tuple(int(x) for x in f) for f in hull.facets]
+    alive = [True] * len(facets)
+    at: list[set[int]] = [set() for _ in range(n)]  # the live facets at each vertex
+    for k, f in enumerate(facets):
+        for v in f:
+            at[v].add(k)
+    left = n
+    tets: list[tuple[int, ...]] = []
+    ready = [v for v in range(n) if len(at[v]) == 3]
+    while ready and left > 4:
+        v = ready.pop()
+        if len(at[v]) != 3:
+            continue
+        # Each facet at v, rotated to start at v, gives one directed link edge x -> y.
+        link = {}
+        for k in at[v]:
+            f = facets[k]
+            i = f.index(v)
+            link[f[(i + 1) % 3]] = f[(i + 2) % 3]
+            alive[k] = False
+        a = next(iter(link))
+        b = link[a]
+        c = link[b]
+        tets.append((v, a, b, c))
+        at[v] = set()
+        new = len(facets)
+        facets.append((a, b, c))
+        alive.append(True)
+        for w in (a, b, c):
+            at[w] = {k for k in at[w] if alive[k]} | {new}
+            if len(at[w]) == 3:
+                ready.append(w)
+        left -= 1
+    rest = [f for f, live in zip(facets, alive) if live]
+    if left == 4:
+        f = rest[0]
+        apex = next(v for v in range(n) if at[v] and v not in f)
+        tets.append((apex, *f))
+    else:
+        apex = max((v for v in range(n) if at[v]), key=lambda v: (len(at[v]), -v))
+        tets.extend((apex, *f) for f in rest if apex not in f)
+    return np.array(tets, dtype=np.int64)
 
 
 def delaunay(problem: Problem) -> Tetra:

@@ -47,7 +47,9 @@ _MEMETIC = _core.MemeticParams()
 class MemeticConfig:
     """The memetic algorithm's settings, with the compiled ``MemeticParams``' defaults.
 
-    ``improve`` None: the size-dependent default (``MemeticParams.for_n``);
+    ``improve`` and ``generations`` None: the size-dependent defaults
+    (``MemeticParams.for_n``: 300 n annealing steps per child up to a cap, 200
+    generations up to n = 1000 and a fixed annealing budget beyond);
     ``restart`` 0: never restart; ``patience``: stop after this many generations
     without a new best; ``mutation`` is not used by the algorithm (islands report
     it); ``target`` None: never stop early; ``check`` "all" verifies every member
@@ -55,7 +57,7 @@ class MemeticConfig:
     """
 
     population: int = _MEMETIC.population
-    generations: int = _MEMETIC.generations
+    generations: int | None = None
     improve: int | None = None
     t_hot: float = _MEMETIC.t_hot
     t_cold: float = _MEMETIC.t_cold
@@ -69,9 +71,10 @@ class MemeticConfig:
     check: str = "sample"
 
     def resolved(self, n: int) -> "MemeticConfig":
-        """A copy with ``improve`` filled in for n points, validated."""
+        """A copy with ``improve`` and ``generations`` filled in for n points, validated."""
         self.validate()
-        c = replace(self, improve=self.params().for_n(n).improve)
+        sized = self.params().for_n(n)
+        c = replace(self, improve=sized.improve, generations=sized.generations)
         c.validate()
         return c
 
@@ -91,11 +94,11 @@ class MemeticConfig:
             raise InputError(f"crossover_rate must be in [0, 1], got {self.crossover_rate}")
 
     def params(self) -> _core.MemeticParams:
-        """The compiled parameter struct (unset improve and target as -1)."""
+        """The compiled parameter struct (unset improve, generations and target as -1)."""
         return core_params(
             _core.MemeticParams,
             population=self.population,
-            generations=self.generations,
+            generations=-1 if self.generations is None else self.generations,
             improve=-1 if self.improve is None else self.improve,
             t_hot=self.t_hot,
             t_cold=self.t_cold,

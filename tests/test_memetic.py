@@ -55,14 +55,20 @@ def test_anneal_stops_at_the_target_and_improves_a_population():
 def test_the_defaults_are_the_compiled_struct_and_improve_is_sized_in_one_place():
     p = _core.MemeticParams()
     c = MemeticConfig()
-    for name in ("population", "generations", "t_hot", "t_cold", "crossover_rate", "restart", "restart_hot",
-                 "patience", "target"):
+    for name in ("population", "t_hot", "t_cold", "crossover_rate", "restart", "restart_hot", "patience", "target"):
         assert getattr(c, name) == getattr(p, name), name
     assert c.improve is None and p.improve < 0 and p.region_limit == _core.REGION_LIMIT
-    sizes = (5, 30, 80, 1000)
-    assert [p.for_n(n).improve for n in sizes] == [MemeticConfig().resolved(n).improve for n in sizes] == [
-        1000, 3600, 24000, 300000]
+    assert c.generations is None and p.generations < 0
+    sizes = (5, 30, 80, 1000, 1001, 2000, 3333, 5000, 10000, 100000)
+    sized = [(p.for_n(n).improve, p.for_n(n).generations) for n in sizes]
+    assert sized == [(r.improve, r.generations) for r in (MemeticConfig().resolved(n) for n in sizes)]
+    # Up to n = 1000 as before (300 n steps, 200 generations); above, one anneal is capped
+    # and a population's generations anneal about 12 M steps, so the run stops growing with n.
+    assert sized == [(1000, 200), (3600, 200), (24000, 200), (300000, 200), (300300, 39), (600000, 20),
+                     (999900, 12), (10**6, 12), (10**6, 12), (10**6, 12)]
     assert MemeticConfig(improve=7).resolved(1000).improve == 7
+    assert MemeticConfig(improve=7, generations=3).resolved(10**5).generations == 3
+    assert MemeticConfig(improve=10**7).resolved(10**5).generations == 4  # never fewer than 4
 
 
 def test_memetic_config_is_validated():

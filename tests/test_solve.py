@@ -103,3 +103,65 @@ def test_solve_on_ray_workers_matches_in_process():
                                                                     patience=4))
     assert local.best.tet_array().tolist() == remote.best.tet_array().tolist()
     assert local.details["per_island_best"] == remote.details["per_island_best"]
+
+
+@pytest.mark.parametrize("n, seed", [(5, 0), (40, 3), (2000, 1)])
+def test_a_stacked_polytope_is_cut_to_its_minimum_without_a_search(n, seed):
+    """Cutting degree-3 vertices leaves no internal edge on a stacked polytope: n - 3 tets, verified."""
+    from mintet.points import stacked
+
+    pr = prepare(stacked(n, seed))
+    r = solve(pr)
+    assert r.best.internal_edges == 0 and r.best.tetrahedra == n - 3 and r.generations == 0 and r.details["ears"]
+    assert verify(pr, r.best.tet_array()).ok
+
+
+def test_ears_cut_what_they_can_and_pull_the_rest():
+    """On a set with few degree-3 vertices the cuts end in a pulling: valid, and not a shortcut for solve."""
+    from mintet.initializers import ear_tets
+
+    pr = prepare(sphere(300, 0))
+    tets = ear_tets(pr)
+    assert verify(pr, tets).ok and len(tets) > pr.n - 3
+    assert "ears" not in solve(pr, prove="no", memetic=TINY).details
+    assert ear_tets(prepare(generate("cube"))) is None  # polygonal facets: not cut
+
+
+def test_a_deadline_far_away_changes_nothing_and_a_past_one_stops_after_one_generation(monkeypatch):
+    """The deadline is checked after every generation, with the same calls as an undivided epoch."""
+    import time
+
+    from mintet.islands.archipelago import ArchipelagoConfig, IslandSpec, run_archipelago
+
+    pr = prepare(sphere(40, 2))
+    mem = MemeticConfig(population=2, improve=300, generations=5, patience=5, target=None)
+    cfg = ArchipelagoConfig(islands=(IslandSpec("pulling"),) * 2, interval=3, generations=5, target=None,
+                            algorithm="memetic", memetic=mem)
+    plain = run_archipelago(pr, cfg, seed=4)
+    far = run_archipelago(pr, cfg, seed=4, deadline=time.monotonic() + 3600)
+    strip = [{k: v for k, v in row.items() if k != "seconds"} for row in plain.history]
+    assert strip == [{k: v for k, v in row.items() if k != "seconds"} for row in far.history]
+    assert far.per_island_tets == plain.per_island_tets and plain.generations == 5
+    # A deadline that passes during the first generation (a clock that jumps past it after the
+    # epoch's first check): every island runs that one, not the epoch's three.
+    from mintet.islands import archipelago
+
+    clock = iter([0.0] + [10.0] * 100)
+    monkeypatch.setattr(archipelago.time, "monotonic", lambda: next(clock))
+    ended = run_archipelago(pr, cfg, seed=4, deadline=5.0)
+    assert ended.generations == 1 and len(ended.history) == 2 * 2
+    first = [{k: v for k, v in row.items() if k != "seconds"} for row in plain.history if row["generation"] == 1]
+    assert [{k: v for k, v in row.items() if k != "seconds"} for row in ended.history[2:]] == first
+
+
+def test_the_anytime_anneal_is_sized_to_the_budget(monkeypatch):
+    """Under --time an anneal takes at most ANYTIME_STEPS_PER_SECOND steps per budget second (at least 1000)."""
+    from mintet.islands import solve as solve_module
+
+    seen = []
+    real = solve_module._archipelago
+    monkeypatch.setattr(solve_module, "_archipelago", lambda problem, cfg, *a: seen.append(cfg.memetic) or real(
+        problem, cfg, *a))
+    solve(prepare(sphere(60, 1)), prove="no", seconds=0.05)
+    solve(prepare(sphere(60, 1)), prove="no", seconds=1.0)
+    assert [m.improve for m in seen] == [1000, min(5000, MemeticConfig().resolved(60).improve)]

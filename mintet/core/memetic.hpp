@@ -18,10 +18,21 @@
 
 namespace mintet {
 
+// The size-dependent defaults' limits.  A rejection-free anneal needs steps in
+// proportion to n to improve a chromosome at all, so at large n a generation is
+// dear: kImproveMax bounds one anneal (a generation anneals at most 2 children
+// plus population - 1 restarts) and kGenerationSteps a population's generations.
+constexpr int64_t kImproveMax = 1000000;
+constexpr int64_t kGenerationSteps = 12000000;
+constexpr int64_t kGenerations = 200;
+
 struct MemeticParams {
   int64_t population = 4;
-  int64_t generations = 200;  // budget per population (patience usually ends a run long before)
-  int64_t improve = -1;       // annealing steps per child; < 0: min(300 n, max(1000, 4 n^2))
+  // Budget per population (patience usually ends a run long before); < 0: 200 up to
+  // n = 1000, above that as many as kGenerationSteps annealing steps allow (at least 4).
+  int64_t generations = -1;
+  // Annealing steps per child; < 0: min(300 n, max(1000, 4 n^2), kImproveMax).
+  int64_t improve = -1;
   double t_hot = kTHot, t_cold = kTCold;
   double crossover_rate = 0.5;  // SUB crossover of two tournament winners, else a copy of one
   int64_t restart = 6;          // generations without a new best before the others restart (0: never)
