@@ -59,16 +59,16 @@ def test_the_defaults_are_the_compiled_struct_and_improve_is_sized_in_one_place(
         assert getattr(c, name) == getattr(p, name), name
     assert c.improve is None and p.improve < 0 and p.region_limit == _core.REGION_LIMIT
     assert c.generations is None and p.generations < 0
-    sizes = (5, 30, 80, 1000, 1001, 2000, 3333, 5000, 10000, 100000)
+    sizes = (5, 30, 80, 1000, 1001, 2000, 5000, 10000, 10001, 100000)
     sized = [(p.for_n(n).improve, p.for_n(n).generations) for n in sizes]
     assert sized == [(r.improve, r.generations) for r in (MemeticConfig().resolved(n) for n in sizes)]
     # Up to n = 1000 as before (300 n steps, 200 generations); above, one anneal is capped
-    # and a population's generations anneal about 12 M steps, so the run stops growing with n.
-    assert sized == [(1000, 200), (3600, 200), (24000, 200), (300000, 200), (300300, 39), (600000, 20),
-                     (999900, 12), (10**6, 12), (10**6, 12), (10**6, 12)]
+    # above n = 10,000 and a population's generations anneal about 9 M steps, so the run stops growing with n.
+    assert sized == [(1000, 200), (3600, 200), (24000, 200), (300000, 200), (300300, 29), (600000, 15),
+                     (1500000, 6), (3 * 10**6, 3), (3 * 10**6, 3), (3 * 10**6, 3)]
     assert MemeticConfig(improve=7).resolved(1000).improve == 7
     assert MemeticConfig(improve=7, generations=3).resolved(10**5).generations == 3
-    assert MemeticConfig(improve=10**7).resolved(10**5).generations == 4  # never fewer than 4
+    assert MemeticConfig(improve=10**7).resolved(10**5).generations == 2  # never fewer than 2
 
 
 def test_memetic_config_is_validated():

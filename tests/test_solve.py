@@ -60,7 +60,7 @@ def test_time_budget_reports_improvements_and_stops(monkeypatch):
     r = solve(prepare(sphere(60, 2)), seconds=1.0, prove="no", on_improvement=lambda t, e, i: seen.append((t, e)))
     assert seen and [e for _, e in seen] == sorted((e for _, e in seen), reverse=True)
     assert seen[-1][1] == r.best.internal_edges
-    assert r.seconds < 1.0 + 5.0  # the deadline is checked between epochs
+    assert r.seconds < 1.0 + 5.0  # the deadline is checked after every generation
 
 
 def test_bad_options_are_one_line_errors():

@@ -10,14 +10,14 @@ MemeticParams MemeticParams::for_n(int n) const {
   // Steps per child, measured: 100 n reached the proven optimum on 40/40 sets of
   // n <= 30 and 10/10 of n = 50, but on 8/10 of n = 80, where 300 n reached 10/10.
   // 4 n^2 joins the two: small sets stay cheap, larger ones get 300 n, up to
-  // kImproveMax (n = 3333), beyond which one anneal would cost several seconds.
+  // kImproveMax (n = 10,000), beyond which one anneal would cost tens of seconds.
   const int64_t m = n;
   if (p.improve < 0) p.improve = std::min({300 * m, std::max(int64_t(1000), 4 * m * m), kImproveMax});
   // Up to n = 1000 the plain budget (patience ends runs first); above it a
   // population anneals about kGenerationSteps steps in its generations, so the
   // run's length stops growing with n once improve is capped.
   if (p.generations < 0)
-    p.generations = m <= 1000 ? kGenerations : std::clamp(kGenerationSteps / std::max(p.improve, int64_t(1)), int64_t(4), kGenerations);
+    p.generations = m <= 1000 ? kGenerations : std::clamp(kGenerationSteps / std::max(p.improve, int64_t(1)), kMinGenerations, kGenerations);
   return p;
 }
 

@@ -19,17 +19,20 @@
 namespace mintet {
 
 // The size-dependent defaults' limits.  A rejection-free anneal needs steps in
-// proportion to n to improve a chromosome at all, so at large n a generation is
-// dear: kImproveMax bounds one anneal (a generation anneals at most 2 children
-// plus population - 1 restarts) and kGenerationSteps a population's generations.
-constexpr int64_t kImproveMax = 1000000;
-constexpr int64_t kGenerationSteps = 12000000;
+// proportion to n to improve a chromosome at all (at n = 10,000, 300 n steps
+// reach far lower counts than three times as many anneals of 100 n), and at
+// large n the generations after the initial anneals rarely find a better one:
+// so kImproveMax bounds one anneal only beyond n = 10,000, and kGenerationSteps
+// bounds a population's generations instead.
+constexpr int64_t kImproveMax = 3000000;
+constexpr int64_t kGenerationSteps = 9000000;
+constexpr int64_t kMinGenerations = 2;
 constexpr int64_t kGenerations = 200;
 
 struct MemeticParams {
   int64_t population = 4;
   // Budget per population (patience usually ends a run long before); < 0: 200 up to
-  // n = 1000, above that as many as kGenerationSteps annealing steps allow (at least 4).
+  // n = 1000, above that as many as kGenerationSteps annealing steps allow (at least 2).
   int64_t generations = -1;
   // Annealing steps per child; < 0: min(300 n, max(1000, 4 n^2), kImproveMax).
   int64_t improve = -1;
