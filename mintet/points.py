@@ -262,9 +262,9 @@ def stacked(n: int, seed: int | np.random.SeedSequence | None = 0) -> np.ndarray
     each old neighbour, and the three new facets bound the proper tetrahedron
     p, a, b, c).  By induction the stacking tets tile the final hull.  Each
     step costs O(log n) (a Fenwick tree of facet areas, a directed-edge map
-    for the neighbours) and the final hull is certified once
-    (:func:`mintet.hull.convex_hull`): its facets must be exactly the stacked
-    ones, or the generator raises.
+    for the neighbours); the tests certify the final hull exactly
+    (:func:`mintet.hull.convex_hull`, which this module may not import: the
+    hull uses it) against the stacked facets.
     """
     return _stack(_check_count("stacked", n, 4), seed)[0]
 
@@ -344,7 +344,6 @@ def _stack(n: int, seed) -> tuple[np.ndarray, np.ndarray]:
                 frame.append(fr)
                 areas.add(k, fr[2])
     P = np.array(pts, dtype=np.float64)
-    _certify_stacked(P, F)
     return P, np.array(tets, dtype=np.int64)
 
 
@@ -356,18 +355,6 @@ def _frame(pts: list[tuple], tri: tuple[int, int, int]) -> tuple[tuple, tuple, f
     nx, ny, nz = vy * wz - vz * wy, vz * wx - vx * wz, vx * wy - vy * wx
     norm = math.sqrt(nx * nx + ny * ny + nz * nz)
     return (nx / norm, ny / norm, nz / norm), ((ax + bx + cx) / 3, (ay + by + cy) / 3, (az + bz + cz) / 3), 0.5 * norm
-
-
-def _certify_stacked(P: np.ndarray, F: list[tuple[int, int, int]]) -> None:
-    """Raise unless the exact hull of P has exactly the facets F (the stacking's invariant)."""
-    from .hull import convex_hull
-
-    with np.errstate(over="ignore", invalid="ignore"):
-        hull = convex_hull(check_points(P))
-    mine = np.sort(np.array(F, dtype=np.int64), axis=1)
-    theirs = np.sort(hull.facets, axis=1)
-    if len(mine) != len(theirs) or not np.array_equal(np.unique(mine, axis=0), np.unique(theirs, axis=0)):
-        raise RuntimeError("stacked: the exact hull disagrees with the stacking (a facet was not strictly convex)")
 
 
 def bi_umbrella(k: int, seed: int | np.random.SeedSequence | None = 0) -> np.ndarray:

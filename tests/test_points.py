@@ -249,12 +249,16 @@ def test_stacked_tets_are_a_tetrahedralization_without_internal_edges(n, seed):
     assert verify(prepare(P), T)
 
 
-def test_stacked_refuses_a_stacking_its_exact_hull_disagrees_with(monkeypatch):
-    """The final certified hull is the generator's last word: facets that differ from it raise."""
-    real = points_module._certify_stacked
-    monkeypatch.setattr(points_module, "_certify_stacked", lambda P, F: real(P, F[:-1] + [F[-1][::-1][:2] + (0,)]))
-    with pytest.raises(RuntimeError, match="exact hull disagrees"):
-        stacked(30, 0)
+@pytest.mark.parametrize("n, seed", [(50, 0), (20000, 3)])
+def test_the_exact_hull_of_a_stacked_set_is_its_stacking(n, seed):
+    """Every point a corner, 2n - 4 triangles, and the stacking tets' outer faces are exactly the hull's."""
+    from mintet.hull import convex_hull
+
+    P, T = points_module._stack(n, seed)
+    hull = convex_hull(check_points(P))
+    faces = np.sort(np.concatenate([T[:, [1, 2, 3]], T[:, [0, 1, 2]], T[:, [0, 2, 3]], T[:, [0, 1, 3]]]), axis=1)
+    u, c = np.unique(faces, axis=0, return_counts=True)
+    assert np.array_equal(u[c == 1], np.unique(np.sort(hull.facets, axis=1), axis=0)) and len(hull.facets) == 2 * n - 4
 
 
 @given(weights=st.lists(st.floats(0.0, 10.0), min_size=1, max_size=40), u=st.floats(0.0, 1.0, exclude_max=True))
