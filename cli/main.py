@@ -203,6 +203,9 @@ class _Progress:
               help="number of islands (memetic, islands); initializers cycle pulling, rp, op")
 @click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
               help="run the islands as Ray actors on a private local Ray with this many CPUs (1: in-process)")
+@click.option("--address", default=None,
+              help="run the islands on the Ray cluster at ADDR (HOST:PORT or auto; without it $RAY_ADDRESS, "
+                   "else a private local Ray when --workers > 1)")
 @click.option("--async", "asynchronous", is_flag=True,
               help="memetic, islands: the asynchronous archipelago on Ray (no barrier between islands; "
                    "not reproducible: the same seed may give another result)")
@@ -223,7 +226,7 @@ class _Progress:
               help="prove a lower bound (exact LP dual) beside the search within --time and print the gap "
                    "[default: on for n > 40 when --time is given]")
 @_HULL
-def solve(points, method, seconds, islands, workers, asynchronous, prove, init, mutation, population, generations, crossover_rate,
+def solve(points, method, seconds, islands, workers, address, asynchronous, prove, init, mutation, population, generations, crossover_rate,
           elitism, mutation_rate, flip_rate, seed, out, bound, hull) -> None:
     """Find a tetrahedralization of POINTS with few tetrahedra (never worse than the max-degree pulling by default)."""
     from mintet.islands.solve import solve as run_solve
@@ -249,7 +252,7 @@ def solve(points, method, seconds, islands, workers, asynchronous, prove, init, 
     bounder = start_bound(problem, bound, seconds, workers)
     try:
         r = run_solve(problem, method, seed, seconds, islands, workers, ga, prove, on_improvement=improved,
-                      bound=bounder, asynchronous=asynchronous)
+                      bound=bounder, asynchronous=asynchronous, address=address)
     except KeyboardInterrupt:
         if bounder is None:
             raise

@@ -204,14 +204,14 @@ class _Local:
 class _Ray:
     """The islands as one Ray actor each; a call runs on all of them in parallel."""
 
-    def __init__(self, points, configs, seeds, offsets, policies, workers=None):
+    def __init__(self, points, configs, seeds, offsets, policies, workers=None, address=None):
         from contextlib import ExitStack
 
         from .executors import ray_session
 
         # The one way mintet starts Ray: the running one, else a private local Ray (shut down in close()).
         self.session = ExitStack()
-        self.ray = ray = self.session.enter_context(ray_session(workers=workers or 2))
+        self.ray = ray = self.session.enter_context(ray_session(address, workers=workers or 2))
         self.actors = []
         try:
             cls = remote_island()
@@ -252,6 +252,7 @@ def run_archipelago(
     on_generation: Callable[[dict], None] | None = None,
     deadline: float | None = None,
     workers: int | None = None,
+    address: str | None = None,
 ) -> ArchipelagoResult:
     """Run the island model on ``points`` and return the best tetrahedralization found (verified).
 
@@ -263,7 +264,8 @@ def run_archipelago(
     ``deadline`` (a time.monotonic() value) ends the run at the first generation
     after it (every island finishes that generation and emigrates): an anytime
     budget, so the result then depends on speed.
-    ``workers``: the CPUs of the local Ray started for executor "ray" (default 2).
+    ``workers``: the CPUs of the local Ray started for executor "ray" (default 2);
+    ``address``: the Ray cluster to join instead (:func:`mintet.raysession.ray_session`).
     """
     if executor not in EXECUTORS:
         raise InputError(f"unknown executor {executor!r}; choose from: {', '.join(EXECUTORS)}")
@@ -295,7 +297,7 @@ def run_archipelago(
 
     policies = _policies(config, configs)
     if executor == "ray":
-        pool = _Ray(problem.points, configs, seeds, offsets, policies, workers)
+        pool = _Ray(problem.points, configs, seeds, offsets, policies, workers, address)
     else:
         pool = _Local(problem.points, configs, seeds, offsets, policies)
     try:

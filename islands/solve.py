@@ -70,13 +70,13 @@ class Solved:
     details: dict = field(default_factory=dict)
 
 
-def _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchronous):
+def _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchronous, address):
     if asynchronous:
         from .asynchronous import run_async
 
-        return run_async(problem, cfg, seed, on_generation=watch, deadline=deadline, workers=workers)
+        return run_async(problem, cfg, seed, on_generation=watch, deadline=deadline, workers=workers, address=address)
     return run_archipelago(problem, cfg, seed, executor=executor, on_generation=watch, deadline=deadline,
-                           workers=workers)
+                           workers=workers, address=address)
 
 
 def _no_internal_edge(problem) -> _core.Tetra | None:
@@ -110,6 +110,7 @@ def solve(
     memetic: MemeticConfig | None = None,
     bound=None,
     asynchronous: bool = False,
+    address: str | None = None,
 ) -> Solved:
     """Run ``method`` on ``points``; the result is verified, compared with pulling and, if cheap, proven.
 
@@ -121,6 +122,9 @@ def solve(
     ``asynchronous``: memetic and islands run as the asynchronous archipelago
     on Ray (:mod:`mintet.islands.asynchronous`: no barrier between islands, so
     the same seed does not give the same result; the result is still verified).
+    ``address``: run the islands on the Ray cluster there (HOST:PORT, "auto";
+    as :func:`mintet.raysession.ray_session`: without it, $RAY_ADDRESS or a
+    private local Ray when ``workers`` > 1).
     ``bound``: a :class:`mintet.exact.bound.Bounder` started beside the search;
     its report (lower bound, gap) lands in ``details["bound"]``.
     """
@@ -130,6 +134,8 @@ def solve(
         raise InputError(f"prove must be auto, yes or no, got {prove!r}")
     if workers < 1:
         raise InputError(f"workers must be at least 1, got {workers}")
+    if address is not None and method not in ("memetic", "islands"):
+        raise InputError(f"a Ray address runs the island methods (memetic, islands) on a cluster, not {method}")
     if asynchronous and method not in ("memetic", "islands"):
         raise InputError(f"the asynchronous archipelago runs the island methods (memetic, islands), not {method}")
     if islands < 1:
@@ -148,7 +154,7 @@ def solve(
             if on_improvement is not None:
                 on_improvement(time.perf_counter() - t0, row["best"], int(row.get("island", 0)))
 
-    executor = "ray" if workers > 1 else "local"
+    executor = "ray" if workers > 1 or address is not None else "local"
     details: dict = {}
     ears = _no_internal_edge(problem)
     if ears is not None:  # no internal edge: the minimum, nothing to search (nor to prove: t = n - 3 always)
@@ -165,13 +171,13 @@ def solve(
             mem = replace(mem, generations=10**9, patience=10**9, improve=improve)
         cfg = ArchipelagoConfig(islands=_specs(islands, ga.mutation), topology="ring", interval=2, migrants=1,
                                 generations=mem.generations, target=0, algorithm="memetic", memetic=mem)
-        r = _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchronous)
+        r = _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchronous, address)
         details.update(islands=islands, per_island_best=r.per_island_best, best_island=r.best_island)
     elif method == "islands":
         gens = ga.resolved(n).generations if seconds is None else 10**9
         cfg = ArchipelagoConfig(islands=_specs(islands, ga.mutation), generations=gens,
                                 population=ga.population, ga=ga, target=ga.target)
-        r = _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchronous)
+        r = _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchronous, address)
         details.update(islands=islands, per_island_best=r.per_island_best, best_island=r.best_island)
     elif method == "ga":
         r = evolve(problem, ga, seed, callback=watch)

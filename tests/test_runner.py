@@ -10,6 +10,7 @@ tests/test_resume.py pins the runner's promises on tiny suites.
 
 from __future__ import annotations
 
+import json
 import logging
 import os
 import secrets
@@ -40,6 +41,7 @@ from mintet.islands.store import (
     read_runs_table,
 )
 from mintet.islands.suite import load_suite
+from mintet.points import sphere, write_points
 from mintet.problem import prepare
 from mintet.reference.verify import verify
 from report_rows import run_main
@@ -456,6 +458,25 @@ def test_cli_joins_a_running_local_cluster(reference, ray_head, tmp_path):
         assert refused.stderr.splitlines()[-1].startswith(f"mintet: error: the Ray cluster at '{address}' did not accept "
                                                           "this client's authentication token")
         assert _parts(tmp_path / "refused") == 0
+
+
+@pytest.mark.ray
+def test_solve_address_runs_the_islands_on_a_running_cluster(ray_head, tmp_path):
+    """`mintet solve --address` joins the cluster (one more driver there) and finds what the in-process run finds."""
+    address, _, env, temp_dir = ray_head
+    pts = tmp_path / "s.csv"
+    write_points(pts, sphere(16, 4))
+    drivers = lambda: len(list(temp_dir.rglob("python-core-driver-*")))  # noqa: E731
+    before = drivers()
+    outs = []
+    for where in ([], ["--address", address]):
+        out = tmp_path / f"r{len(outs)}.json"
+        done = subprocess.run(_mintet("solve", str(pts), "--islands", "2", "--seed", "3", "--prove", "no",
+                                      "-o", str(out), *where), capture_output=True, text=True, timeout=300, env=env)
+        assert done.returncode == 0, done.stderr[-2000:]
+        outs.append(json.loads(out.read_text()))
+    assert drivers() == before + 1
+    assert outs[0]["tets"] == outs[1]["tets"] and outs[0]["per_island_best"] == outs[1]["per_island_best"]
 
 
 @pytest.mark.ray

@@ -70,6 +70,17 @@ def test_bad_options_are_one_line_errors():
             solve(pr, **kw)
 
 
+def test_a_ray_address_is_checked_before_anything_runs(tmp_path, capsys):
+    """--address with a method that has no islands, or naming nothing listening: one error line, exit 2."""
+    pts = tmp_path / "s.csv"
+    write_points(pts, sphere(12, 1))
+    for argv, said in ((["--method", "ga", "--address", "127.0.0.1:1"], "island methods"),
+                       (["--address", "127.0.0.1:1", "--prove", "no"], "cannot reach the Ray cluster at 127.0.0.1:1")):
+        assert _run(["solve", str(pts), *argv]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("mintet: error:") and said in err[0], err
+
+
 def _run(argv) -> int:
     try:
         main(argv)
