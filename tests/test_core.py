@@ -110,3 +110,42 @@ def test_the_type_stub_and_marker_are_installed_and_name_every_argument():
     for i, line in enumerate(lines):
         if re.search(r"\barg\d*\b", line):
             assert lines[i - 1].strip().endswith(".setter"), line
+
+
+def test_searches_release_the_gil_and_give_the_same_results_in_threads():
+    """A search's compiled loop runs without the GIL (other Python threads run meanwhile; the
+    suite runner's local lane relies on it), its observer takes the GIL back from a thread, and
+    concurrent searches on their own populations give exactly the sequential results."""
+    import threading
+    import time
+
+    pr = problem_of("sphere", 30, 5)
+    params = _core.LocalSearchParams()
+    params.flips, params.target, params.block = 400_000, -1, 50_000
+
+    def search(seed, observe, out=None):
+        pop = _core.Population([random_peeling(pr, np.random.default_rng(seed))], rng(seed))
+        seen: list = []
+        t0 = time.perf_counter()
+        rows = _core.LocalSearch(params).evolve(pop, callback=(lambda r: seen.append(r["best"])) if observe else None)
+        result = ([r["best"] for r in rows], seen, pop.best_ever.zkey, (t0, time.perf_counter()))
+        if out is not None:
+            out.append(result)
+        return result
+
+    alone = [search(1, False)[:3], search(2, True)[:3]]
+    assert len(alone[0][0]) >= 8 and alone[0][1] == [] and alone[1][1] == alone[1][0]
+    outs: list[list] = [[], []]
+    ticks: list[float] = []
+    threads = [threading.Thread(target=search, args=(s, s == 2, o)) for s, o in zip((1, 2), outs)]
+    for t in threads:
+        t.start()
+    while any(t.is_alive() for t in threads):  # pure Python: runs only while the searches let go of the GIL
+        ticks.append(time.perf_counter())
+    for t in threads:
+        t.join()
+    assert [o[0][:3] for o in outs] == alone
+    # Search 1 has no observer: holding the GIL through it would leave this loop no tick well inside it.
+    lo, hi = outs[0][0][3]
+    inside = [t for t in ticks if lo + 0.05 < t < hi - 0.05]
+    assert hi - lo > 0.2 and len(inside) > 100

@@ -23,15 +23,27 @@ using namespace nb::literals;
 namespace {
 
 // A Python callable as an observer: it gets each row (a dict); a true result stops the run.
+// The searches run without the GIL (see `released`), so the observer takes it back for each
+// row; it holds a plain handle, which the caller's argument keeps alive for the call, so that
+// copying the std::function without the GIL touches no reference count.
 Observer observer(nb::handle callback) {
   if (callback.is_none()) return {};
-  nb::object f = nb::borrow(callback);
-  return [f](const GenStats& s) {
+  return [f = callback](const GenStats& s) {
+    nb::gil_scoped_acquire gil;
     nb::object r = f(stats_dict(s));
     const int stop = PyObject_IsTrue(r.ptr());
     if (stop < 0) throw nb::python_error();
     return stop == 1;
   };
+}
+
+// A search's work without the GIL: other Python threads (the suite runner's local lane, a
+// library user's thread pool) run meanwhile.  The algorithm and population are C++ objects the
+// caller holds; sharing one population between threads at once is the caller's error.
+template <class F>
+auto released(F&& work) {
+  nb::gil_scoped_release nogil;
+  return work();
 }
 
 // A chromosome from Python is copied into a pointer the core owns, one copy per
@@ -99,10 +111,12 @@ void bind_search(nb::module_& m) {
   nb::class_<GA>(m, "GA", "The genetic algorithm of Chen, Hsieh and Wang.")
       .def(nb::init<const GAParams&>(), "params"_a = GAParams())
       .def_rw("params", &GA::params)
-      .def("step", [](const GA& a, Population& p) { return stats_dict(a.step(p)); }, "pop"_a, "One generation; its row.")
+      .def("step", [](const GA& a, Population& p) { return stats_dict(released([&] { return a.step(p); })); },
+           "pop"_a, "One generation; its row.")
       .def("evolve",
            [](const GA& a, Population& p, int64_t generations, nb::handle callback) {
-             return rows_list(a.evolve(p, generations, observer(callback)));
+             const Observer obs = observer(callback);
+             return rows_list(released([&] { return a.evolve(p, generations, obs); }));
            },
            "pop"_a, "generations"_a = -1, "callback"_a = nb::none(),
            "Up to `generations` generations (-1: to the budget), stopping at the target or when callback(row) "
@@ -121,11 +135,12 @@ void bind_search(nb::module_& m) {
       .def_rw("params", &Anneal::params)
       .def("walk",
            [](const Anneal& a, const Tetra& start, Rng& rng) {
-             AnnealResult r = a.walk(std::make_shared<Tetra>(start), rng);
+             AnnealResult r = released([&] { return a.walk(std::make_shared<Tetra>(start), rng); });
              return nb::make_tuple(r.best, r.best_at, r.steps);
            },
            "start"_a, "rng"_a, "One chain from a copy of start: (best, step it was reached, steps made).")
-      .def("evolve", [](const Anneal& a, Population& p) { return stats_dict(a.evolve(p)); }, "pop"_a,
+      .def("evolve", [](const Anneal& a, Population& p) { return stats_dict(released([&] { return a.evolve(p); })); },
+           "pop"_a,
            "Anneal every member once; the row after.");
 
   nb::class_<MemeticParams>(m, "MemeticParams", "The memetic algorithm's settings (memetic.hpp).")
@@ -146,12 +161,15 @@ void bind_search(nb::module_& m) {
   nb::class_<Memetic>(m, "Memetic", "Annealed local optima, recombined by SUB crossover.")
       .def(nb::init<const MemeticParams&>(), "params"_a = MemeticParams())
       .def_rw("params", &Memetic::params)
-      .def("initialize", &Memetic::initialize, "pop"_a, "Anneal every member once (before the first generation).")
-      .def("step", [](const Memetic& a, Population& p) { return stats_dict(a.step(p)); }, "pop"_a,
+      .def("initialize", [](const Memetic& a, Population& p) { released([&] { a.initialize(p); }); }, "pop"_a,
+           "Anneal every member once (before the first generation).")
+      .def("step", [](const Memetic& a, Population& p) { return stats_dict(released([&] { return a.step(p); })); },
+           "pop"_a,
            "One generation; its row.")
       .def("evolve",
            [](const Memetic& a, Population& p, int64_t generations, nb::handle callback) {
-             return rows_list(a.evolve(p, generations, observer(callback)));
+             const Observer obs = observer(callback);
+             return rows_list(released([&] { return a.evolve(p, generations, obs); }));
            },
            "pop"_a, "generations"_a = -1, "callback"_a = nb::none(),
            "Up to `generations` generations (-1: to the budget), stopping at the target, on convergence or when "
@@ -172,7 +190,8 @@ void bind_search(nb::module_& m) {
       .def_rw("params", &LocalSearch::params)
       .def("evolve",
            [](const LocalSearch& a, Population& p, nb::handle callback) {
-             return rows_list(a.evolve(p, observer(callback)));
+             const Observer obs = observer(callback);
+             return rows_list(released([&] { return a.evolve(p, obs); }));
            },
            "pop"_a, "callback"_a = nb::none(),
            "Walk from member 0 for the flip budget; one row per block (callback(row) returning true stops).");
