@@ -6,7 +6,8 @@ with an address it joins that cluster; otherwise it starts a private local
 Ray for the command and stops it afterwards.
 
 :func:`run_local` runs jobs one after another in this process and hands each
-result to ``sink(job, row, gens)``; :func:`run_ray` runs them as Ray tasks of
+result to ``sink(job, row, gens)``; a :class:`LocalLane` does the same in a
+thread while Ray starts; :func:`run_ray` runs them as Ray tasks of
 a few jobs each, at most ``pool.slots`` in flight, hands each task's result to
 ``sink(jobs, result)``, and runs a job lost to a system failure (its worker or
 node died, its result was lost) again, :data:`ATTEMPTS` runs at most.
@@ -14,6 +15,7 @@ node died, its result was lost) again, :data:`ATTEMPTS` runs at most.
 
 from __future__ import annotations
 
+import threading
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -25,7 +27,7 @@ from mintet.raysession import PRIVATE_RAY_CONFIG, ray_session  # noqa: F401  (re
 if TYPE_CHECKING:
     from .suite import Job
 
-__all__ = ["ray_session", "RayPool", "ray_pool", "run_local", "run_ray", "one_line", "ATTEMPTS", "SYSTEM_FAILURES"]
+__all__ = ["ray_session", "RayPool", "ray_pool", "run_local", "LocalLane", "run_ray", "one_line", "ATTEMPTS", "SYSTEM_FAILURES"]
 
 Sink = Callable[["Job", dict, list], None]  # (job, its runs row, its generation rows)
 BatchSink = Callable[[list, Any], None]  # (jobs, the result of running them)
@@ -77,6 +79,78 @@ def run_local(jobs: list["Job"], sink: Sink, execute: Callable) -> None:
     for job in jobs:
         row, gens = execute(job)
         sink(job, row, gens)
+
+
+class LocalLane:
+    """Jobs from the front of a queue, run in a thread of this process, while Ray starts.
+
+    A private Ray takes seconds to start and a cluster a second to join; a
+    lane spends them on the first jobs instead of waiting.  The compiled
+    searches release the GIL, so ``ray.init`` in the main thread goes on
+    meanwhile.  As the ``meanwhile`` of :func:`ray_session`: entering starts
+    the thread; leaving stops it taking jobs, so the queue is the caller's
+    again (the job the lane is running still finishes and is sunk); then
+    :meth:`join` waits for that job, or :meth:`close` drops it (Ctrl-C: it is
+    not stored and runs again on resume).  ``sink(job, row, gens)`` is called
+    with ``lock`` held, the lock the caller holds around its own use of the
+    sink's store.  Results equal :func:`run_local`'s: a job is a pure function
+    of its description.
+
+    >>> lane = LocalLane(deque(jobs), sink, execute_job, threading.Lock())   # doctest: +SKIP
+    >>> with ray_session(meanwhile=lane) as ray:                             # doctest: +SKIP
+    ...     run_ray(list(lane.queue), ...)
+    >>> lane.join()                                                          # doctest: +SKIP
+    """
+
+    def __init__(self, queue: deque, sink: Sink, execute: Callable, lock: threading.Lock):
+        self.queue, self.sink, self.execute, self.lock = queue, sink, execute, lock
+        self.ran = 0
+        self._taking = threading.Lock()  # held while a job leaves the queue, so stop() leaves none half-taken
+        self._stopped = self._closed = False
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, name="mintet-local-lane", daemon=True)
+
+    def __enter__(self) -> "LocalLane":
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    def stop(self) -> None:
+        """No job leaves the queue for the lane after this returns."""
+        with self._taking:
+            self._stopped = True
+
+    def close(self) -> None:
+        """Stop, and drop the result of the job running now (nothing reaches the sink after this returns)."""
+        self.stop()
+        with self.lock:
+            self._closed = True
+
+    def join(self) -> None:
+        """Wait for the lane's last job to be sunk; re-raise what went wrong in the thread, if anything."""
+        self.stop()
+        if self._thread.ident is not None:  # started
+            self._thread.join()
+        if self._error is not None:
+            raise self._error
+
+    def _next(self):
+        with self._taking:
+            return None if self._stopped or not self.queue else self.queue.popleft()
+
+    def _run(self) -> None:
+        try:
+            while (job := self._next()) is not None:
+                row, gens = self.execute(job)
+                with self.lock:
+                    if self._closed:
+                        return
+                    self.sink(job, row, gens)
+                    self.ran += 1
+        except BaseException as exc:  # e.g. the store failed: the main thread re-raises it at join()
+            self._error = exc
 
 
 def system_failure(ray, exc: BaseException) -> bool:

@@ -26,7 +26,9 @@ from __future__ import annotations
 
 import json
 import platform
+import threading
 import time
+from collections import deque
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from importlib import metadata
@@ -36,7 +38,7 @@ import numpy as np
 
 from mintet.errors import InputError
 
-from .executors import ATTEMPTS, ray_pool, ray_session, run_local, run_ray
+from .executors import ATTEMPTS, LocalLane, ray_pool, ray_session, run_local, run_ray
 from .jobs import execute_batch, execute_job, failed_batch
 from .progress import Progress
 from .store import BatchWriter, Store
@@ -273,17 +275,22 @@ def _run_locked(suite: Suite, jobs: list[Job], notes: list[str], store: Store, e
         if writer.due():
             writer.flush()
 
+    # The writer and the bar are shared with the local lane's thread while Ray starts.
+    shared = threading.Lock()
+
     def sink_batch(chunk: list[Job], result) -> None:
         runs, gens = result
-        writer.add_tables(runs, gens)
-        for job_id, status, error in zip(*(runs.column(c).to_pylist() for c in ("job_id", "status", "error"))):
-            finished(job_id, status, error)
-        if writer.due():
-            writer.flush()
+        with shared:
+            writer.add_tables(runs, gens)
+            for job_id, status, error in zip(*(runs.column(c).to_pylist() for c in ("job_id", "status", "error"))):
+                finished(job_id, status, error)
+            if writer.due():
+                writer.flush()
 
     def tick() -> None:
-        if writer.due():
-            writer.flush()
+        with shared:
+            if writer.due():
+                writer.flush()
 
     def on_retry(job: Job, attempt: int, error: str) -> None:
         retried.append((job.job_id, error))
@@ -291,23 +298,32 @@ def _run_locked(suite: Suite, jobs: list[Job], notes: list[str], store: Store, e
 
     n_workers = 1 if executor == "local" else (workers or 1)
     interrupted = False
+    lane = None
     try:
         if executor == "local":
             run_local(pending, sink, execute_job)
         elif pending:
-            with ray_session(address, workers) as ray:
+            # The first jobs run here while Ray starts (ARCHITECTURE.md, "The batch runner on Ray").
+            lane = LocalLane(deque(pending), sink, execute_job, shared)
+            with ray_session(address, workers, meanwhile=lane) as ray:
                 pool = ray_pool(ray, workers, execute_batch)
                 n_workers = pool.slots
-                run_ray(pending, sink_batch, pool, failed_batch, on_retry, tick, chunk_seconds=task_seconds)
+                run_ray(list(lane.queue), sink_batch, pool, failed_batch, on_retry, tick, chunk_seconds=task_seconds)
+            lane.join()
     except KeyboardInterrupt:
         interrupted = True
     finally:
+        if lane is not None:
+            # After join() a no-op; else (Ctrl-C, Ray failed to start) the job it runs is not
+            # stored: it runs again on resume.
+            lane.close()
         bar.close()
         # Every finished job is committed, also on Ctrl-C (a second failure must not hide the first).
-        if interrupted:
-            _quietly(writer.flush)
-        else:
-            writer.flush()
+        with shared:
+            if interrupted:
+                _quietly(writer.flush)
+            else:
+                writer.flush()
     merged = 0
     if not interrupted:
         merged, _ = store.compact()

@@ -11,7 +11,7 @@ from __future__ import annotations
 import logging
 import os
 import socket
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager, nullcontext
 from typing import Any, Iterator
 
 from mintet.errors import InputError, one_line
@@ -79,7 +79,8 @@ def _init(ray, address: str | None, workers: int | None) -> None:
 
 
 @contextmanager
-def ray_session(address: str | None = None, workers: int | None = None) -> Iterator[Any]:
+def ray_session(address: str | None = None, workers: int | None = None,
+                meanwhile: AbstractContextManager | None = None) -> Iterator[Any]:
     """Ray for the duration of a ``with`` block; yields the ``ray`` module.
 
     Inside an initialised Ray it uses that one and leaves it running (so a
@@ -98,6 +99,11 @@ def ray_session(address: str | None = None, workers: int | None = None) -> Itera
     missing); only an explicit ``RAY_AUTH_MODE=disabled`` turns it off, and
     Ray then warns.
 
+    ``meanwhile``: a context manager entered while a private Ray starts and
+    left as soon as it runs or has failed (not used when joining a cluster);
+    the suite runner's local lane (ARCHITECTURE.md, "The batch runner on
+    Ray") spends those seconds on jobs.
+
     >>> with ray_session(workers=2) as ray:                      # doctest: +SKIP
     ...     ray.get(ray.remote(lambda: 1).remote())
     1
@@ -106,7 +112,11 @@ def ray_session(address: str | None = None, workers: int | None = None) -> Itera
 
     owned = not ray.is_initialized()
     if owned:
-        _init(ray, address or os.environ.get("RAY_ADDRESS") or None, workers)
+        address = address or os.environ.get("RAY_ADDRESS") or None
+        # Only a private start: a cluster is joined in a second, and its driver may sit on a
+        # login node that should not compute.
+        with meanwhile if meanwhile is not None and address is None else nullcontext():
+            _init(ray, address, workers)
     try:
         yield ray
     finally:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import shutil
 import textwrap
+import time
 from contextlib import contextmanager
 from types import SimpleNamespace
 
@@ -289,11 +290,23 @@ def fake_pool(fake, slots=2):
 
 
 
-def fake_session(fake, seen: list):
-    """A stand-in for executors.ray_session: records (address, workers) on entry and "closed" on exit."""
+def fake_session(fake, seen: list, lane_jobs: int = 0, interrupt: bool = False):
+    """A stand-in for executors.ray_session: records (address, workers) on entry and "closed" on exit.
 
-    def session(address=None, workers=None):
+    With ``lane_jobs`` it starts like a private Ray that takes its time: its ``meanwhile`` (the
+    runner's local lane) runs until it has sunk that many jobs; with ``interrupt`` Ctrl-C then
+    comes instead of Ray.
+    """
+
+    def session(address=None, workers=None, meanwhile=None):
         seen.append((address, workers))
+        if lane_jobs and meanwhile is not None:
+            with meanwhile:
+                deadline = time.monotonic() + 60
+                while meanwhile.ran < lane_jobs and time.monotonic() < deadline:
+                    time.sleep(0.002)
+                if interrupt:
+                    raise KeyboardInterrupt
         try:
             yield fake
         finally:

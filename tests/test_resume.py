@@ -256,6 +256,35 @@ def test_run_suite_on_ray_counts_retries_and_closes_its_pool(tiny, tmp_path, mon
     assert run_suite(toml, out, executor="ray", workers=3, progress=False).ran == 0 and seen == [(None, 3), "closed"]
 
 
+def test_the_local_lane_runs_the_first_jobs_while_ray_starts(tiny, tmp_path, monkeypatch):
+    """While a (slow) private Ray starts, the first jobs run in this process; Ray gets exactly the
+    others, and the folder holds what the in-process run stores, each job once."""
+    toml, ref = tiny
+    fake = FakeRay({})
+    monkeypatch.setattr(R, "ray_session", fake_session(fake, seen := [], lane_jobs=2))
+    out = tmp_path / "out"
+    s = run_suite(toml, out, executor="ray", workers=2, progress=False)
+    lane = [j for j in JOBS if j not in fake.submitted]
+    assert (s.ran, s.failed) == (6, 2) and seen == [(None, 2), "closed"]
+    assert len(lane) >= 2 and lane == JOBS[:len(lane)] and fake.submitted == JOBS[len(lane):]
+    assert content(out) == content(ref)
+
+
+def test_ctrl_c_while_ray_starts_keeps_the_jobs_the_lane_finished(tiny, tmp_path, monkeypatch):
+    toml, ref = tiny
+    fake = FakeRay({})
+    monkeypatch.setattr(R, "ray_session", fake_session(fake, seen := [], lane_jobs=2, interrupt=True))
+    out = tmp_path / "out"
+    with pytest.raises(RunInterrupted) as info:
+        run_suite(toml, out, executor="ray", workers=2, progress=False)
+    s = info.value.summary
+    assert s.interrupted and s.ran >= 2 and fake.submitted == [] and seen == [(None, 2)]
+    stored = set(read_runs_table(out).column("job_id").to_pylist())
+    assert len(stored) == s.ran and stored == set(JOBS[:s.ran])
+    again = run_local(toml, out)
+    assert (again.resumed, again.ran) == (s.ran, 6 - s.ran) and content(out) == content(ref)
+
+
 def test_summary_texts():
     s = Summary("smoke", "out", "local", 1, 6, 0, 6, 0, 1.5)
     assert s.stored == 6
