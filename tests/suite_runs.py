@@ -290,12 +290,12 @@ def fake_pool(fake, slots=2):
 
 
 
-def fake_session(fake, seen: list, lane_jobs: int = 0, interrupt: bool = False):
+def fake_session(fake, seen: list, lane_jobs: int = 0, fail: BaseException | None = None):
     """A stand-in for executors.ray_session: records (address, workers) on entry and "closed" on exit.
 
     With ``lane_jobs`` it starts like a private Ray that takes its time: its ``meanwhile`` (the
-    runner's local lane) runs until it has sunk that many jobs; with ``interrupt`` Ctrl-C then
-    comes instead of Ray.
+    runner's local lane) runs until it has sunk that many jobs; then ``fail`` (e.g.
+    KeyboardInterrupt: Ctrl-C during the start), if given, is raised instead of Ray.
     """
 
     def session(address=None, workers=None, meanwhile=None):
@@ -305,8 +305,8 @@ def fake_session(fake, seen: list, lane_jobs: int = 0, interrupt: bool = False):
                 deadline = time.monotonic() + 60
                 while meanwhile.ran < lane_jobs and time.monotonic() < deadline:
                     time.sleep(0.002)
-                if interrupt:
-                    raise KeyboardInterrupt
+                if fail is not None:
+                    raise fail
         try:
             yield fake
         finally:

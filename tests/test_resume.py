@@ -270,19 +270,21 @@ def test_the_local_lane_runs_the_first_jobs_while_ray_starts(tiny, tmp_path, mon
     assert content(out) == content(ref)
 
 
-def test_ctrl_c_while_ray_starts_keeps_the_jobs_the_lane_finished(tiny, tmp_path, monkeypatch):
+@pytest.mark.parametrize("fail", [KeyboardInterrupt(), InputError("cannot start or join a local Ray: no")])
+def test_ctrl_c_or_a_failed_start_keeps_the_jobs_the_lane_finished(tiny, tmp_path, monkeypatch, fail):
     toml, ref = tiny
     fake = FakeRay({})
-    monkeypatch.setattr(R, "ray_session", fake_session(fake, seen := [], lane_jobs=2, interrupt=True))
+    monkeypatch.setattr(R, "ray_session", fake_session(fake, seen := [], lane_jobs=2, fail=fail))
     out = tmp_path / "out"
-    with pytest.raises(RunInterrupted) as info:
+    with pytest.raises(RunInterrupted if isinstance(fail, KeyboardInterrupt) else InputError) as info:
         run_suite(toml, out, executor="ray", workers=2, progress=False)
-    s = info.value.summary
-    assert s.interrupted and s.ran >= 2 and fake.submitted == [] and seen == [(None, 2)]
-    stored = set(read_runs_table(out).column("job_id").to_pylist())
-    assert len(stored) == s.ran and stored == set(JOBS[:s.ran])
+    assert fake.submitted == [] and seen == [(None, 2)]
+    stored = read_runs_table(out).column("job_id").to_pylist()
+    assert len(stored) >= 2 and sorted(stored) == sorted(JOBS[:len(stored)])
+    if isinstance(fail, KeyboardInterrupt):
+        assert info.value.summary.interrupted and info.value.summary.ran == len(stored)
     again = run_local(toml, out)
-    assert (again.resumed, again.ran) == (s.ran, 6 - s.ran) and content(out) == content(ref)
+    assert (again.resumed, again.ran) == (len(stored), 6 - len(stored)) and content(out) == content(ref)
 
 
 def test_summary_texts():
