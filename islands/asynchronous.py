@@ -8,7 +8,10 @@ loop until the deadline: take the migrants waiting in its inbox, evolve
 destinations.  The inboxes live in one small actor, the :class:`MigrantBoard`
 (pagmo's migrant database): it keeps the latest emigrants of each island and
 hands every island those of its sources that it has not seen yet, so a slow
-island never receives a backlog and a fast one never blocks.
+island never receives a backlog and a fast one never blocks.  On a private
+Ray, island 0 is not an actor but a thread of the driver
+(:class:`_DriverIsland`), started before Ray: the seconds Ray takes to start
+are its first generations, and the driver's core is not left idle.
 
 What this gives up, honestly: **the same seed does not give the same
 result.** Each island's random stream is still seeded from the run's seed,
@@ -81,6 +84,29 @@ class MigrantBoard:
         return out
 
 
+def _loop(isl: Island, i: int, post: Callable, take: Callable, links, topo_rng, k: int, interval: int,
+          generations: int, target: int | None, wall_deadline: float | None, halt: Callable[[], bool]) -> dict:
+    """One island's own loop: take migrants, evolve ``interval`` generations, post emigrants; its report."""
+    post(i, [], [isl.initial()], False)
+    gen = epoch = 0
+    while gen < generations and not halt():
+        if wall_deadline is not None and time.time() >= wall_deadline:
+            break
+        srcs = sources(links.edges(epoch, topo_rng), k)[i]
+        migrants, stopped = take(i, list(srcs))
+        if stopped:
+            break
+        isl.immigrate(migrants)
+        rows = isl.evolve(min(interval, generations - gen))
+        reached = target is not None and isl.best()[0] <= target
+        post(i, isl.emigrants(), rows, reached)
+        if not rows or reached:
+            break  # stopped itself: target, budget or convergence
+        gen += len(rows)
+        epoch += 1
+    return isl.report()
+
+
 class _Runner:
     """One island and its own loop (a Ray actor)."""
 
@@ -93,25 +119,84 @@ class _Runner:
             wall_deadline: float | None) -> dict:
         import ray
 
-        isl, i = self.island, self.index
-        board.post.remote(i, [], [isl.initial()], False)
-        gen = epoch = 0
-        while gen < generations:
-            if wall_deadline is not None and time.time() >= wall_deadline:
-                break
-            srcs = sources(links.edges(epoch, self.topo_rng), k)[i]
-            migrants, stopped = ray.get(board.take.remote(i, list(srcs)))
-            if stopped:
-                break
-            isl.immigrate(migrants)
-            rows = isl.evolve(min(interval, generations - gen))
-            reached = target is not None and isl.best()[0] <= target
-            board.post.remote(i, isl.emigrants(), rows, reached)
-            if not rows or reached:
-                break  # stopped itself: target, budget or convergence
-            gen += len(rows)
-            epoch += 1
-        return isl.report()
+        return _loop(self.island, self.index, lambda *a: board.post.remote(*a),
+                     lambda *a: ray.get(board.take.remote(*a)), links, self.topo_rng, k, interval, generations,
+                     target, wall_deadline, lambda: False)
+
+
+class _DriverIsland:
+    """Island 0 in a thread of the driver, from the first second.
+
+    A private Ray takes seconds to start; this island evolves meanwhile (the
+    compiled searches release the GIL, so ``ray.init`` goes on beside it).
+    Until :meth:`connect` hands it the board it migrates with nobody: its
+    posts wait (the latest emigrants and every row) and it takes nothing.
+    Used as ray_session's ``meanwhile``: entering starts it (so only a
+    private Ray gets one; on a cluster every island is an actor).
+    """
+
+    def __init__(self, runner: _Runner, loop_args: tuple):
+        """``loop_args``: :func:`_loop`'s (links, k, interval, generations, target, wall_deadline)."""
+        import threading
+
+        self.runner, self.loop_args = runner, loop_args
+        self.lock = threading.Lock()
+        self.board = None
+        self.waiting: list = [[], [], False]  # emigrants, rows, reached: posts before the board exists
+        self.halted = False
+        self.report: dict | None = None
+        self.error: BaseException | None = None
+        self.thread = threading.Thread(target=self._run, name="mintet-driver-island", daemon=True)
+
+    def __enter__(self) -> "_DriverIsland":
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        pass  # it runs on beside the Ray islands
+
+    @property
+    def started(self) -> bool:
+        return self.thread.ident is not None
+
+    def connect(self, board) -> None:
+        with self.lock:
+            emigrants, rows, reached = self.waiting
+            board.post.remote(0, emigrants, rows, reached)
+            self.board = board
+
+    def halt(self) -> None:
+        self.halted = True
+
+    def join(self) -> dict:
+        self.thread.join()
+        if self.error is not None:
+            raise self.error
+        return self.report
+
+    def _post(self, i, emigrants, rows, reached) -> None:
+        with self.lock:
+            if self.board is not None:
+                self.board.post.remote(i, emigrants, rows, reached)
+                return
+            w = self.waiting
+            w[0], w[1], w[2] = emigrants, w[1] + list(rows), w[2] or reached
+
+    def _take(self, i, srcs):
+        import ray
+
+        with self.lock:
+            board = self.board
+        return ([], False) if board is None else ray.get(board.take.remote(i, srcs))
+
+    def _run(self) -> None:
+        r = self.runner
+        try:
+            links, *rest = self.loop_args
+            self.report = _loop(r.island, r.index, self._post, self._take, links, r.topo_rng, *rest,
+                                lambda: self.halted)
+        except BaseException as exc:  # re-raised by join() in the main thread
+            self.error = exc
 
 
 def run_async(
@@ -122,12 +207,17 @@ def run_async(
     deadline: float | None = None,
     workers: int | None = None,
     address: str | None = None,
+    driver_island: bool | None = None,
 ) -> ArchipelagoResult:
     """The island model with asynchronous migration on Ray; same arguments and result as ``run_archipelago``.
 
     Not reproducible (see the module docstring); every island's best is
     verified.  ``deadline`` is a time.monotonic() value; ``workers`` and
     ``address`` choose the Ray as :func:`mintet.raysession.ray_session` does.
+    ``driver_island``: island 0 runs in a thread of this process from the
+    start (:class:`_DriverIsland`) and the others as actors; None (default):
+    exactly when a private Ray is started (so the driver's CPU does the work
+    the start would leave idle; a cluster's driver computes nothing).
     """
     from .executors import ray_session
 
@@ -146,22 +236,39 @@ def run_async(
             if on_generation is not None:
                 on_generation(dict(row))
 
-    with ray_session(address, workers) as ray:
+    def runner_args(i: int) -> tuple:
+        return (problem.points, configs[i], island_seed(seed, i), i, offsets[i], policies[i],
+                island_seed(seed, k + 1 + i))
+
+    def loop_args(i: int) -> tuple:
+        return links, k, config.interval, configs[i].generations, config.target, wall
+
+    lead = None if driver_island is False else _DriverIsland(_Runner(*runner_args(0)), loop_args(0))
+    with ray_session(address, workers, meanwhile=lead if driver_island is None else None) as ray:
+        if lead is not None and driver_island and not lead.started:
+            lead.__enter__()
+        if lead is not None and not lead.started:
+            lead = None  # joined a running Ray: every island is an actor
         board = ray.remote(MigrantBoard).options(num_cpus=0).remote(k)
         cls = ray.remote(_Runner)
-        actors = [cls.remote(problem.points, c, island_seed(seed, i), i, offsets[i], policies[i],
-                             island_seed(seed, k + 1 + i))
-                  for i, c in enumerate(configs)]
+        first = 0 if lead is None else 1
+        actors = [cls.remote(*runner_args(i)) for i in range(first, k)]
         try:
-            runs = [a.run.remote(board, links, k, config.interval, c.generations, config.target, wall)
-                    for a, c in zip(actors, configs)]
+            if lead is not None:
+                lead.connect(board)
+            runs = [a.run.remote(board, *loop_args(i)) for i, a in zip(range(first, k), actors)]
             pending = list(runs)
-            while pending:
-                _, pending = ray.wait(pending, num_returns=len(pending), timeout=0.5)
+            while pending or (lead is not None and lead.thread.is_alive()):
+                if pending:
+                    _, pending = ray.wait(pending, num_returns=len(pending), timeout=0.5)
+                else:
+                    lead.thread.join(0.5)
                 record(ray.get(board.rows.remote()))
-            reports = ray.get(runs)
+            reports = ([lead.join()] if lead is not None else []) + ray.get(runs)
             record(ray.get(board.rows.remote()))
         finally:
+            if lead is not None:
+                lead.halt()
             for a in [*actors, board]:
                 ray.kill(a)
 

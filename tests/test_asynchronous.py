@@ -13,6 +13,7 @@ import time
 import numpy as np
 import pytest
 from mintet.islands.archipelago import ArchipelagoConfig, IslandSpec
+import mintet.islands.asynchronous as A
 from mintet.islands.asynchronous import MigrantBoard, run_async
 from mintet.points import sphere, stacked, write_points
 from mintet.problem import prepare
@@ -31,6 +32,19 @@ def test_the_board_delivers_each_posting_once_latest_only_in_source_order():
     b.post(2, [["c1"]], [], True)  # island 2 reached the target: everyone is told to stop
     assert b.take(1, [0, 2]) == ([["c1"]], True)
     assert b.rows() == [{"island": 0}, {"island": 0, "g": 1}] and b.rows() == []
+
+
+def test_the_driver_island_keeps_its_posts_until_the_board_exists_then_uses_it():
+    posted = []
+    board = type("Board", (), {"post": type("M", (), {"remote": staticmethod(lambda *a: posted.append(a))})()})()
+    lead = A._DriverIsland(None, ())
+    lead._post(0, [["e0"]], [{"g": 0}], False)
+    lead._post(0, [["e1"]], [{"g": 1}], True)
+    assert lead._take(0, [1]) == ([], False) and posted == []  # no board yet: it migrates with nobody
+    lead.connect(board)
+    assert posted == [(0, [["e1"]], [{"g": 0}, {"g": 1}], True)]  # the latest emigrants, every row
+    lead._post(0, [["e2"]], [{"g": 2}], False)
+    assert posted[-1] == (0, [["e2"]], [{"g": 2}], False)
 
 
 @pytest.fixture(scope="module")
@@ -61,6 +75,24 @@ def test_async_islands_are_valid_and_the_target_stops_them_all(ray_local):
     assert r.generations < 10**6
     assert sorted({row["island"] for row in rows}) == [0, 1, 2]
     assert sum(row["generation"] == 0 for row in rows) == 3 and len(rows) == len(r.history)
+
+
+@pytest.mark.ray
+def test_the_driver_island_runs_island_0_here_and_the_others_as_actors(ray_local, monkeypatch):
+    here = []
+    real = A._loop
+    monkeypatch.setattr(A, "_loop", lambda isl, i, *a: here.append(i) or real(isl, i, *a))  # this process only
+    points = stacked(14, 3)
+    cfg = ArchipelagoConfig(islands=(IslandSpec("rp"), IslandSpec("op"), IslandSpec("pulling")),
+                            topology="complete", interval=2, generations=10**6, target=0)
+    rows: list[dict] = []
+    r = run_async(points, cfg, seed=4, on_generation=rows.append, driver_island=True)
+    _valid(points, r)
+    assert here == [0] and r.internal_edges == 0 and len(r.per_island_best) == 3
+    assert sorted({row["island"] for row in rows}) == [0, 1, 2] and sum(row["generation"] == 0 for row in rows) == 3
+    here.clear()
+    run_async(points, cfg, seed=4, driver_island=None)  # Ray runs already: no private start, no driver island
+    assert here == []
 
 
 @pytest.mark.ray
