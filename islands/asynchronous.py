@@ -244,32 +244,35 @@ def run_async(
         return links, k, config.interval, configs[i].generations, config.target, wall
 
     lead = None if driver_island is False else _DriverIsland(_Runner(*runner_args(0)), loop_args(0))
-    with ray_session(address, workers, meanwhile=lead if driver_island is None else None) as ray:
-        if lead is not None and driver_island and not lead.started:
-            lead.__enter__()
-        if lead is not None and not lead.started:
-            lead = None  # joined a running Ray: every island is an actor
-        board = ray.remote(MigrantBoard).options(num_cpus=0).remote(k)
-        cls = ray.remote(_Runner)
-        first = 0 if lead is None else 1
-        actors = [cls.remote(*runner_args(i)) for i in range(first, k)]
-        try:
-            if lead is not None:
-                lead.connect(board)
-            runs = [a.run.remote(board, *loop_args(i)) for i, a in zip(range(first, k), actors)]
-            pending = list(runs)
-            while pending or (lead is not None and lead.thread.is_alive()):
-                if pending:
-                    _, pending = ray.wait(pending, num_returns=len(pending), timeout=0.5)
+    try:
+        with ray_session(address, workers, meanwhile=lead) as ray:  # a private start starts the lead
+            if lead is not None and not lead.started:
+                if driver_island:
+                    lead.__enter__()
                 else:
-                    lead.thread.join(0.5)
+                    lead = None  # joined a running Ray: every island is an actor
+            board = ray.remote(MigrantBoard).options(num_cpus=0).remote(k)
+            cls = ray.remote(_Runner)
+            first = 0 if lead is None else 1
+            actors = [cls.remote(*runner_args(i)) for i in range(first, k)]
+            try:
+                if lead is not None:
+                    lead.connect(board)
+                runs = [a.run.remote(board, *loop_args(i)) for i, a in zip(range(first, k), actors)]
+                pending = list(runs)
+                while pending or (lead is not None and lead.thread.is_alive()):
+                    if pending:
+                        _, pending = ray.wait(pending, num_returns=len(pending), timeout=0.5)
+                    else:
+                        lead.thread.join(0.5)
+                    record(ray.get(board.rows.remote()))
+                reports = ([lead.join()] if lead is not None else []) + ray.get(runs)
                 record(ray.get(board.rows.remote()))
-            reports = ([lead.join()] if lead is not None else []) + ray.get(runs)
-            record(ray.get(board.rows.remote()))
-        finally:
-            if lead is not None:
-                lead.halt()
-            for a in [*actors, board]:
-                ray.kill(a)
+            finally:
+                for a in [*actors, board]:
+                    ray.kill(a)
+    finally:
+        if lead is not None:
+            lead.halt()  # also when Ray failed to start or on Ctrl-C: it stops after its current generations
 
     return gather(problem, reports, history, t0)

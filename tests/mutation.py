@@ -129,7 +129,8 @@ MODULES = {
         # (the ray tests of tests/test_executors.py and tests/test_runner.py cover them);
         # run_ray runs against a stand-in Ray.
         path="islands/executors.py",
-        targets=("one_line", "ATTEMPTS", "SYSTEM_FAILURES", "ray_pool", "run_local", "system_failure", "run_ray"),
+        targets=("one_line", "ATTEMPTS", "SYSTEM_FAILURES", "ray_pool", "run_local", "LocalLane", "system_failure",
+                 "run_ray"),
         quick=["tests/test_executors.py", "-m", "not ray"],
         tests=["tests/test_executors.py", "tests/test_resume.py", "tests/test_runner.py", "-m", "not ray", "-k",
                "not interrupted"],

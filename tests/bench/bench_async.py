@@ -2,11 +2,14 @@
 
     python tests/bench/bench_async.py [--sizes 1000 2000] [--seeds 5] [--budget 60]
                                       [--checkpoints 10 30 60] [--islands 2] [--method memetic]
+                                      [--old]
 
 For each sphere set (n, seed) it runs ``mintet solve --time BUDGET`` twice:
 1 island in-process (the synchronous archipelago with one island has no
 barrier to wait at) and K islands as the asynchronous archipelago on a
-private Ray of K CPUs.  Each run's improvements (seconds since the call,
+private Ray of K CPUs (island 0 in the driver from the start, the others
+actors); ``--old`` adds a third run, the same K islands all as actors that
+start once Ray is up (the previous layout), printed between the two.  Each run's improvements (seconds since the call,
 internal edges) give its best at every checkpoint, and the time each run
 first reaches the TARGET: the 1-island run's final best.  Times include
 Ray's start.  Prints one line per run and the means; writes nothing.
@@ -19,14 +22,21 @@ import argparse
 import os
 import statistics
 
+import mintet.islands.asynchronous as A
 from mintet.islands.solve import solve
 from mintet.points import sphere
 
 
-def trace(points, seed: int, budget: float, islands: int, workers: int, method: str) -> tuple[list, int]:
+def trace(points, seed: int, budget: float, islands: int, workers: int, method: str,
+          driver_island: bool | None = None) -> tuple[list, int]:
     seen: list[tuple[float, int]] = []
-    r = solve(points, method, seed=seed, seconds=budget, islands=islands, workers=workers, prove="no",
-              on_improvement=lambda t, e, _i: seen.append((t, e)), asynchronous=workers > 1)
+    real = A.run_async
+    A.run_async = lambda *a, **k: real(*a, **k, driver_island=driver_island)  # solve imports it at each call
+    try:
+        r = solve(points, method, seed=seed, seconds=budget, islands=islands, workers=workers, prove="no",
+                  on_improvement=lambda t, e, _i: seen.append((t, e)), asynchronous=workers > 1)
+    finally:
+        A.run_async = real
     return seen, r.best.internal_edges
 
 
@@ -47,28 +57,29 @@ def main() -> None:
     ap.add_argument("--checkpoints", type=float, nargs="*", default=[10, 30, 60])
     ap.add_argument("--islands", type=int, default=2)
     ap.add_argument("--method", default="memetic", choices=["memetic", "islands"])
+    ap.add_argument("--old", action="store_true", help="also K islands all as actors (no island in the driver)")
     a = ap.parse_args()
     k = a.islands
-    print(f"load before: {os.getloadavg()[0]:.1f}; budget {a.budget} s; method {a.method}; 1 island/1 worker vs "
-          f"{k} async islands/{k} workers")
+    names = ["1 island"] + ([f"{k} async, all actors"] if a.old else []) + [f"{k} async, island 0 in the driver"]
+    print(f"load before: {os.getloadavg()[0]:.1f}; budget {a.budget} s; method {a.method}; "
+          + " vs ".join(names) + f" ({k} workers)")
     for n in a.sizes:
         rows = []
         for seed in range(a.seeds):
             P = sphere(n, seed)
             one, target = trace(P, seed, a.budget, 1, 1, a.method)
-            many, _ = trace(P, seed, a.budget, k, k, a.method)
-            rows.append((one, many, target))
-            cells = "  ".join(f"@{c:g}s {best_at(one, c):.0f} vs {best_at(many, c):.0f}" for c in a.checkpoints)
-            print(f"n={n} seed={seed}  {cells}  target {target}: {reached(one, target):.1f} s vs "
-                  f"{reached(many, target):.1f} s  (load {os.getloadavg()[0]:.1f})", flush=True)
+            runs = [one] + ([trace(P, seed, a.budget, k, k, a.method, driver_island=False)[0]] if a.old else [])
+            runs.append(trace(P, seed, a.budget, k, k, a.method)[0])
+            rows.append((runs, target))
+            cells = "  ".join(f"@{c:g}s " + " vs ".join(f"{best_at(r, c):.0f}" for r in runs) for c in a.checkpoints)
+            times = " vs ".join(f"{reached(r, target):.1f} s" for r in runs)
+            print(f"n={n} seed={seed}  {cells}  target {target}: {times}  (load {os.getloadavg()[0]:.1f})", flush=True)
         for c in a.checkpoints:
-            m1 = statistics.mean(best_at(o, c) for o, _, _ in rows)
-            mk = statistics.mean(best_at(m, c) for _, m, _ in rows)
-            print(f"n={n} mean internal edges at {c:g} s: 1 island {m1:.1f}, {k} islands {mk:.1f}")
-        t1 = statistics.mean(reached(o, t) for o, _, t in rows)
-        tk = statistics.mean(reached(m, t) for _, m, t in rows)
-        print(f"n={n} mean time to the 1-island final: 1 island {t1:.1f} s, {k} islands {tk:.1f} s "
-              f"(speed-up {t1 / tk:.2f}x)")
+            means = [statistics.mean(best_at(r[j], c) for r, _ in rows) for j in range(len(names))]
+            print(f"n={n} mean internal edges at {c:g} s: " + ", ".join(f"{m:.1f} ({w})" for m, w in zip(means, names)))
+        ts = [statistics.mean(reached(r[j], t) for r, t in rows) for j in range(len(names))]
+        print(f"n={n} mean time to the 1-island final: " + ", ".join(
+            f"{t:.1f} s ({w}; speed-up {ts[0] / t:.2f}x)" for t, w in zip(ts, names)))
 
 
 if __name__ == "__main__":
