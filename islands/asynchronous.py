@@ -26,6 +26,7 @@ a memetic island, or any island reaching the target (posted on the board).
 
 from __future__ import annotations
 
+import threading
 import time
 from typing import Callable
 
@@ -129,20 +130,20 @@ class _DriverIsland:
 
     A private Ray takes seconds to start; this island evolves meanwhile (the
     compiled searches release the GIL, so ``ray.init`` goes on beside it).
-    Until :meth:`connect` hands it the board it migrates with nobody: its
-    posts wait (the latest emigrants and every row) and it takes nothing.
+    Its rows go straight to ``record`` (the run's history, as they happen);
+    until :meth:`connect` hands it the board it migrates with nobody: its
+    latest emigrants wait, and it takes nothing.
     Used as ray_session's ``meanwhile``: entering starts it (so only a
     private Ray gets one; on a cluster every island is an actor).
     """
 
-    def __init__(self, runner: _Runner, loop_args: tuple):
-        """``loop_args``: :func:`_loop`'s (links, k, interval, generations, target, wall_deadline)."""
-        import threading
-
-        self.runner, self.loop_args = runner, loop_args
+    def __init__(self, runner: _Runner, loop_args: tuple, record: Callable[[list], None]):
+        """``loop_args``: :func:`_loop`'s (links, k, interval, generations, target, wall_deadline);
+        ``record(rows)``: where its rows go (thread-safe)."""
+        self.runner, self.loop_args, self.record = runner, loop_args, record
         self.lock = threading.Lock()
         self.board = None
-        self.waiting: list = [[], [], False]  # emigrants, rows, reached: posts before the board exists
+        self.waiting: tuple = ([], False)  # emigrants, reached: what it posted before the board existed
         self.halted = False
         self.report: dict | None = None
         self.error: BaseException | None = None
@@ -161,8 +162,8 @@ class _DriverIsland:
 
     def connect(self, board) -> None:
         with self.lock:
-            emigrants, rows, reached = self.waiting
-            board.post.remote(0, emigrants, rows, reached)
+            emigrants, reached = self.waiting
+            board.post.remote(0, emigrants, [], reached)
             self.board = board
 
     def halt(self) -> None:
@@ -175,12 +176,12 @@ class _DriverIsland:
         return self.report
 
     def _post(self, i, emigrants, rows, reached) -> None:
+        self.record(rows)
         with self.lock:
             if self.board is not None:
-                self.board.post.remote(i, emigrants, rows, reached)
-                return
-            w = self.waiting
-            w[0], w[1], w[2] = emigrants, w[1] + list(rows), w[2] or reached
+                self.board.post.remote(i, emigrants, [], reached)
+            else:
+                self.waiting = (emigrants, self.waiting[1] or reached)
 
     def _take(self, i, srcs):
         import ray
@@ -230,11 +231,14 @@ def run_async(
     wall = None if deadline is None else time.time() + (deadline - time.monotonic())
     history: list[dict] = []
 
+    recording = threading.Lock()  # the driver island records from its thread
+
     def record(rows: list[dict]) -> None:
-        for row in rows:
-            history.append(row)
-            if on_generation is not None:
-                on_generation(dict(row))
+        with recording:
+            for row in rows:
+                history.append(row)
+                if on_generation is not None:
+                    on_generation(dict(row))
 
     def runner_args(i: int) -> tuple:
         return (problem.points, configs[i], island_seed(seed, i), i, offsets[i], policies[i],
@@ -243,7 +247,7 @@ def run_async(
     def loop_args(i: int) -> tuple:
         return links, k, config.interval, configs[i].generations, config.target, wall
 
-    lead = None if driver_island is False else _DriverIsland(_Runner(*runner_args(0)), loop_args(0))
+    lead = None if driver_island is False else _DriverIsland(_Runner(*runner_args(0)), loop_args(0), record)
     try:
         with ray_session(address, workers, meanwhile=lead) as ray:  # a private start starts the lead
             if lead is not None and not lead.started:

@@ -34,17 +34,18 @@ def test_the_board_delivers_each_posting_once_latest_only_in_source_order():
     assert b.rows() == [{"island": 0}, {"island": 0, "g": 1}] and b.rows() == []
 
 
-def test_the_driver_island_keeps_its_posts_until_the_board_exists_then_uses_it():
-    posted = []
+def test_the_driver_island_records_its_rows_at_once_and_keeps_its_emigrants_until_the_board_exists():
+    posted, recorded = [], []
     board = type("Board", (), {"post": type("M", (), {"remote": staticmethod(lambda *a: posted.append(a))})()})()
-    lead = A._DriverIsland(None, ())
+    lead = A._DriverIsland(None, (), recorded.extend)
     lead._post(0, [["e0"]], [{"g": 0}], False)
     lead._post(0, [["e1"]], [{"g": 1}], True)
+    assert recorded == [{"g": 0}, {"g": 1}]  # its rows are the run's history as they happen
     assert lead._take(0, [1]) == ([], False) and posted == []  # no board yet: it migrates with nobody
     lead.connect(board)
-    assert posted == [(0, [["e1"]], [{"g": 0}, {"g": 1}], True)]  # the latest emigrants, every row
+    assert posted == [(0, [["e1"]], [], True)]  # the latest emigrants, and that it reached the target
     lead._post(0, [["e2"]], [{"g": 2}], False)
-    assert posted[-1] == (0, [["e2"]], [{"g": 2}], False)
+    assert posted[-1] == (0, [["e2"]], [], False) and recorded[-1] == {"g": 2}
 
 
 @pytest.fixture(scope="module")
