@@ -137,10 +137,11 @@ class _DriverIsland:
     private Ray gets one; on a cluster every island is an actor).
     """
 
-    def __init__(self, runner: _Runner, loop_args: tuple, record: Callable[[list], None]):
-        """``loop_args``: :func:`_loop`'s (links, k, interval, generations, target, wall_deadline);
+    def __init__(self, runner_args: tuple, loop_args: tuple, record: Callable[[list], None]):
+        """``runner_args``: :class:`_Runner`'s (built in the thread: an island's first population takes
+        time); ``loop_args``: :func:`_loop`'s (links, k, interval, generations, target, wall_deadline);
         ``record(rows)``: where its rows go (thread-safe)."""
-        self.runner, self.loop_args, self.record = runner, loop_args, record
+        self.runner_args, self.loop_args, self.record = runner_args, loop_args, record
         self.lock = threading.Lock()
         self.board = None
         self.waiting: tuple = ([], False)  # emigrants, reached: what it posted before the board existed
@@ -191,8 +192,8 @@ class _DriverIsland:
         return ([], False) if board is None else ray.get(board.take.remote(i, srcs))
 
     def _run(self) -> None:
-        r = self.runner
         try:
+            r = _Runner(*self.runner_args)
             links, *rest = self.loop_args
             self.report = _loop(r.island, r.index, self._post, self._take, links, r.topo_rng, *rest,
                                 lambda: self.halted)
@@ -247,7 +248,7 @@ def run_async(
     def loop_args(i: int) -> tuple:
         return links, k, config.interval, configs[i].generations, config.target, wall
 
-    lead = None if driver_island is False else _DriverIsland(_Runner(*runner_args(0)), loop_args(0), record)
+    lead = None if driver_island is False else _DriverIsland(runner_args(0), loop_args(0), record)
     try:
         with ray_session(address, workers, meanwhile=lead) as ray:  # a private start starts the lead
             if lead is not None and not lead.started:
