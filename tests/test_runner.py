@@ -461,6 +461,28 @@ def test_cli_joins_a_running_local_cluster(reference, ray_head, tmp_path):
 
 
 @pytest.mark.ray
+def test_a_private_ray_start_is_not_idle_and_changes_no_result(reference, tmp_path):
+    """Commands that start their own Ray use its start: `mintet run` runs its first jobs in the driver
+    meanwhile (a local lane), `mintet solve --workers 2` builds island 0 there and drives it beside
+    the actor; the tables and the tetrahedralization are still the in-process ones."""
+    out = tmp_path / "lane"
+    done = subprocess.run(_mintet("run", "smoke", "--workers", "2", "--out", str(out)), capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert _content(out) == _content(reference)
+    pts = tmp_path / "s.csv"
+    write_points(pts, sphere(16, 4))
+    outs = []
+    for where in ([], ["--workers", "2"]):
+        res = tmp_path / f"r{len(outs)}.json"
+        done = subprocess.run(_mintet("solve", str(pts), "--islands", "2", "--seed", "3", "--prove", "no",
+                                      "-o", str(res), *where), capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr[-2000:]
+        outs.append(json.loads(res.read_text()))
+    assert outs[0]["tets"] == outs[1]["tets"] and outs[0]["per_island_best"] == outs[1]["per_island_best"]
+
+
+@pytest.mark.ray
 def test_solve_address_runs_the_islands_on_a_running_cluster(ray_head, tmp_path):
     """`mintet solve --address` joins the cluster (one more driver there) and finds what the in-process run finds."""
     address, _, env, temp_dir = ray_head

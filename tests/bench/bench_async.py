@@ -77,9 +77,15 @@ def main() -> None:
         for c in a.checkpoints:
             means = [statistics.mean(best_at(r[j], c) for r, _ in rows) for j in range(len(names))]
             print(f"n={n} mean internal edges at {c:g} s: " + ", ".join(f"{m:.1f} ({w})" for m, w in zip(means, names)))
-        ts = [statistics.mean(reached(r[j], t) for r, t in rows) for j in range(len(names))]
-        print(f"n={n} mean time to the 1-island final: " + ", ".join(
-            f"{t:.1f} s ({w}; speed-up {ts[0] / t:.2f}x)" for t, w in zip(ts, names)))
+        # A run that never reaches the target within the budget makes the mean infinite: the median
+        # and the count say more.
+        for what, f in (("mean", statistics.mean), ("median", statistics.median)):
+            ts = [f([reached(r[j], t) for r, t in rows]) for j in range(len(names))]
+            print(f"n={n} {what} time to the 1-island final: " + ", ".join(
+                f"{t:.1f} s ({w}; speed-up {ts[0] / t:.2f}x)" for t, w in zip(ts, names)))
+        hits = [sum(reached(r[j], t) < float("inf") for r, t in rows) for j in range(len(names))]
+        print(f"n={n} runs reaching it within the budget: " + ", ".join(
+            f"{h} of {len(rows)} ({w})" for h, w in zip(hits, names)))
 
 
 if __name__ == "__main__":
