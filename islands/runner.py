@@ -74,6 +74,7 @@ class Summary:
     damaged_dir: str | None = None  # where they went
     retried: list[tuple[str, str]] = field(default_factory=list)  # (job id, error) of each rerun after a system failure
     retried_failed: int = 0  # jobs stored as failed before this run, rerun now (retry_failed)
+    while_starting: int = 0  # of those run now, run in the driver while a private Ray started (the local lane)
 
     @property
     def stored(self) -> int:
@@ -84,7 +85,8 @@ class Summary:
         where = f"{self.executor}, {self.workers} worker{'s' if self.workers != 1 else ''}"
         head = "interrupted" if self.interrupted else "done"
         parts = [f"suite {self.suite} {head}: {self.stored} of {self.total} jobs stored in {self.out_dir}"]
-        parts.append(f"{self.ran} run now in {self.seconds:.1f} s ({where})")
+        lane = f"; {self.while_starting} of them here while Ray started" if self.while_starting else ""
+        parts.append(f"{self.ran} run now in {self.seconds:.1f} s ({where}{lane})")
         if self.resumed:
             parts.append(f"{self.resumed} kept from an earlier run")
         if self.retried_failed:
@@ -332,7 +334,7 @@ def _run_locked(suite: Suite, jobs: list[Job], notes: list[str], store: Store, e
     summary = Summary(suite.name, out_dir, executor, n_workers, len(jobs), len(done), ran,
                       failed_before + len(failures), time.perf_counter() - t0, notes, failures, interrupted,
                       damaged=[d.text() for d in scan.damaged], damaged_dir=None if damaged_dir is None else str(damaged_dir),
-                      retried=retried, retried_failed=len(again))
+                      retried=retried, retried_failed=len(again), while_starting=0 if lane is None else lane.ran)
     if interrupted:
         _quietly(store.write_index)
         _quietly(store.write_manifest, manifest)

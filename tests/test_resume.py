@@ -267,6 +267,7 @@ def test_the_local_lane_runs_the_first_jobs_while_ray_starts(tiny, tmp_path, mon
     lane = [j for j in JOBS if j not in fake.submitted]
     assert (s.ran, s.failed) == (6, 2) and seen == [(None, 2), "closed"]
     assert len(lane) >= 2 and lane == JOBS[:len(lane)] and fake.submitted == JOBS[len(lane):]
+    assert s.while_starting == len(lane) and f"(ray, 2 workers; {len(lane)} of them here while Ray started)" in s.text()
     assert content(out) == content(ref)
 
 

@@ -107,6 +107,7 @@ RUN = textwrap.dedent("""
     wall = time.perf_counter() - t
     secs = sum(x or 0.0 for x in read_runs_table(sys.argv[2]).column("seconds").to_pylist()) if s.ran else 0.0
     print(json.dumps(dict(wall=wall, job_seconds=secs, ran=s.ran, total=s.total, failed=s.failed, imported=imported,
+                          lane=getattr(s, "while_starting", 0),
                           ray_init=ray_s["init"], ray_shutdown=ray_s["shutdown"])))
 """)
 
@@ -316,10 +317,13 @@ def main(argv=None) -> int:
             if not args.skip_ray:
                 say(_row("of it Ray's start + stop (s)", [c["ray_init"] + c["ray_shutdown"] if c["ray_init"] else None
                                                           for c in cols], ".1f"))
+                say(_row("jobs run in the driver while Ray started", [c.get("lane") if c["ray_init"] else None
+                                                                      for c in cols], "d"))
                 for n in names:
                     loc, ray = results[suite, n, "local"], results[suite, n, "ray"]
                     say(f"  {n}: Ray / in-process wall = {ray['wall'] / loc['wall']:.2f}; without Ray's own start and stop "
-                        f"{(ray['wall'] - ray['ray_init'] - ray['ray_shutdown']) / loc['wall']:.2f}")
+                        f"{(ray['wall'] - ray['ray_init'] - ray['ray_shutdown']) / loc['wall']:.2f}"
+                        + (" (but jobs ran during the start)" if ray.get("lane") else ""))
             say(_row("files in the folder", [c["files"] for c in cols], "d"))
             say(_row("load average (1 min) at the start", [float(c["load"].split()[0]) for c in cols], ".2f"))
             if suite == "small":
