@@ -201,89 +201,31 @@ class _Local:
         self.islands = []
 
 
-class _Lead:
-    """Island 0 on the driver: built in a thread while a private Ray starts, then driven here.
-
-    An island's first population (for the memetic algorithm: annealed) takes
-    as long as the actors'; built as ray_session's ``meanwhile`` it costs none
-    of the wall time Ray's start already takes.  Afterwards its calls run in
-    the main thread beside the actors' (the compiled searches release the
-    GIL).  It is the same :class:`Island` as in-process or on an actor, so
-    the results stay the same (the synchronous model is deterministic).
-    """
-
-    def __init__(self, args: tuple, kwargs: dict):
-        import threading
-
-        self.args, self.kwargs = args, kwargs
-        self.island: Island | None = None
-        self.error: BaseException | None = None
-        self.thread = threading.Thread(target=self._build, name="mintet-island-0", daemon=True)
-
-    def __enter__(self) -> "_Lead":
-        self.thread.start()
-        return self
-
-    def __exit__(self, *exc) -> None:
-        pass  # it is driven from the main thread afterwards
-
-    @property
-    def started(self) -> bool:
-        return self.thread.ident is not None
-
-    def _build(self) -> None:
-        try:
-            self.island = Island(*self.args, **self.kwargs)
-        except BaseException as exc:  # re-raised by get() in the main thread
-            self.error = exc
-
-    def get(self) -> Island:
-        self.thread.join()
-        if self.error is not None:
-            raise self.error
-        return self.island
-
-
 class _Ray:
-    """The islands as one Ray actor each (island 0 on the driver, see :class:`_Lead`, when a private
-    Ray is started or ``driver_island`` says so); a call runs on all of them in parallel."""
+    """The islands as one Ray actor each; a call runs on all of them in parallel."""
 
-    def __init__(self, points, configs, seeds, offsets, policies, workers=None, address=None,
-                 driver_island: bool | None = None):
+    def __init__(self, points, configs, seeds, offsets, policies, workers=None, address=None):
         from contextlib import ExitStack
 
         from .executors import ray_session
 
-        lead = None if driver_island is False else _Lead((points, configs[0], seeds[0]),
-                                                         dict(index=0, offset=offsets[0], **policies[0]))
         # The one way mintet starts Ray: the running one, else a private local Ray (shut down in close()).
         self.session = ExitStack()
-        self.ray = ray = self.session.enter_context(ray_session(address, workers=workers or 2, meanwhile=lead))
-        if lead is not None and not lead.started:
-            if driver_island:
-                lead.__enter__()
-            else:
-                lead = None  # a running Ray or a cluster: every island is an actor
-        self.lead = lead
+        self.ray = ray = self.session.enter_context(ray_session(address, workers=workers or 2))
         self.actors = []
         try:
             cls = remote_island()
             ref = ray.put(points)
-            first = 0 if lead is None else 1
             self.actors = [
-                cls.remote(ref, configs[i], seeds[i], index=i, offset=offsets[i], **policies[i])
-                for i in range(first, len(configs))
+                cls.remote(ref, c, s, index=i, offset=o, **policies[i])
+                for i, (c, s, o) in enumerate(zip(configs, seeds, offsets))
             ]
         except BaseException:
             self.close()
             raise
 
     def call(self, method: str, args: list[tuple]) -> list:
-        refs = [getattr(a, method).remote(*x) for a, x in zip(self.actors, args[len(args) - len(self.actors):])]
-        if self.lead is None:
-            return self.ray.get(refs)
-        mine = getattr(self.lead.get(), method)(*args[0])  # while the actors work
-        return [mine, *self.ray.get(refs)]
+        return self.ray.get([getattr(a, method).remote(*x) for a, x in zip(self.actors, args)])
 
     def close(self) -> None:
         for a in self.actors:
@@ -311,7 +253,6 @@ def run_archipelago(
     deadline: float | None = None,
     workers: int | None = None,
     address: str | None = None,
-    driver_island: bool | None = None,
 ) -> ArchipelagoResult:
     """Run the island model on ``points`` and return the best tetrahedralization found (verified).
 
@@ -325,9 +266,6 @@ def run_archipelago(
     budget, so the result then depends on speed.
     ``workers``: the CPUs of the local Ray started for executor "ray" (default 2);
     ``address``: the Ray cluster to join instead (:func:`mintet.raysession.ray_session`).
-    ``driver_island`` (executor "ray"): island 0 on the driver and the others
-    as actors (:class:`_Lead`); None (default): exactly when a private Ray is
-    started.  Either way the results are the same.
     """
     if executor not in EXECUTORS:
         raise InputError(f"unknown executor {executor!r}; choose from: {', '.join(EXECUTORS)}")
@@ -359,7 +297,7 @@ def run_archipelago(
 
     policies = _policies(config, configs)
     if executor == "ray":
-        pool = _Ray(problem.points, configs, seeds, offsets, policies, workers, address, driver_island)
+        pool = _Ray(problem.points, configs, seeds, offsets, policies, workers, address)
     else:
         pool = _Local(problem.points, configs, seeds, offsets, policies)
     try:

@@ -377,17 +377,10 @@ def ray_cluster():
 
 
 @pytest.mark.ray
-@pytest.mark.parametrize("driver_island", [None, True])
-def test_ray_executor_matches_local(ray_cluster, sphere12, driver_island, monkeypatch):
-    import mintet.islands.archipelago as AR
-
-    built = []
-    real = AR._Lead._build
-    monkeypatch.setattr(AR._Lead, "_build", lambda self: built.append(self.kwargs["index"]) or real(self))
+def test_ray_executor_matches_local(ray_cluster, sphere12):
     local = run_archipelago(sphere12, SMALL, seed=21, executor="local")
-    remote = run_archipelago(sphere12, SMALL, seed=21, executor="ray", driver_island=driver_island)
+    remote = run_archipelago(sphere12, SMALL, seed=21, executor="ray")
     assert ray_cluster.is_initialized()  # it used the running Ray and left it running
-    assert built == ([0] if driver_island else [])  # island 0 on the driver only when asked (Ray was running)
     assert _comparable(remote) == _comparable(local)
     assert sum(local.migrants_in) > 0  # migration happened, so the comparison covers it
 
@@ -420,8 +413,6 @@ def test_memetic_islands_on_ray_match_local(ray_cluster):
     local = run_archipelago(points, cfg, seed=12, executor="local")
     remote = run_archipelago(points, cfg, seed=12, executor="ray")
     assert _comparable(remote) == _comparable(local)
-    ahead = run_archipelago(points, cfg, seed=12, executor="ray", driver_island=True)  # island 0 on the driver
-    assert _comparable(ahead) == _comparable(local)
 
 
 def test_importing_the_island_model_does_not_import_ray():

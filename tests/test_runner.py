@@ -461,10 +461,10 @@ def test_cli_joins_a_running_local_cluster(reference, ray_head, tmp_path):
 
 
 @pytest.mark.ray
-def test_a_private_ray_start_is_not_idle_and_changes_no_result(reference, tmp_path):
-    """Commands that start their own Ray use its start: `mintet run` runs its first jobs in the driver
-    meanwhile (a local lane), `mintet solve --workers 2` builds island 0 there and drives it beside
-    the actor; the tables and the tetrahedralization are still the in-process ones."""
+def test_commands_on_their_own_private_ray_give_the_in_process_results(reference, tmp_path):
+    """`mintet run` on a private Ray runs its first jobs in the driver while Ray starts (a local lane)
+    and stores the in-process tables; `mintet solve --workers 2` (the synchronous islands as actors of
+    its own Ray) finds the in-process tetrahedralization."""
     out = tmp_path / "lane"
     done = subprocess.run(_mintet("run", "smoke", "--workers", "2", "--out", str(out)), capture_output=True,
                           text=True, timeout=300)
