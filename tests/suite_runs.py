@@ -290,20 +290,22 @@ def fake_pool(fake, slots=2):
 
 
 
-def fake_session(fake, seen: list, lane_jobs: int = 0, fail: BaseException | None = None):
+def fake_session(fake, seen: list, lane_jobs: int = 0, fail: BaseException | None = None, until=None):
     """A stand-in for executors.ray_session: records (address, workers) on entry and "closed" on exit.
 
     With ``lane_jobs`` it starts like a private Ray that takes its time: its ``meanwhile`` (the
-    runner's local lane) runs until it has sunk that many jobs; then ``fail`` (e.g.
-    KeyboardInterrupt: Ctrl-C during the start), if given, is raised instead of Ray.
+    runner's local lane) runs until it has sunk that many jobs (or, with ``until``, until
+    ``until()`` is true); then ``fail`` (e.g. KeyboardInterrupt: Ctrl-C during the start), if
+    given, is raised instead of Ray.
     """
 
     def session(address=None, workers=None, meanwhile=None):
         seen.append((address, workers))
-        if lane_jobs and meanwhile is not None:
+        if (lane_jobs or until) and meanwhile is not None:
+            done = until or (lambda: meanwhile.ran >= lane_jobs)
             with meanwhile:
                 deadline = time.monotonic() + 60
-                while meanwhile.ran < lane_jobs and time.monotonic() < deadline:
+                while not done() and time.monotonic() < deadline:
                     time.sleep(0.002)
                 if fail is not None:
                     raise fail

@@ -288,6 +288,52 @@ def test_ctrl_c_or_a_failed_start_keeps_the_jobs_the_lane_finished(tiny, tmp_pat
     assert (again.resumed, again.ran) == (len(stored), 6 - len(stored)) and content(out) == content(ref)
 
 
+def _slow_job(monkeypatch, job_id: str, seconds: float):
+    """execute_job with ``job_id`` taking ``seconds`` more; events: it started, it ended."""
+    import threading
+
+    started, ended = threading.Event(), threading.Event()
+    real = R.execute_job
+
+    def execute(job):
+        if job.job_id != job_id:
+            return real(job)
+        started.set()
+        time.sleep(seconds)
+        out = real(job)
+        ended.set()
+        return out
+
+    monkeypatch.setattr(R, "execute_job", execute)
+    return started, ended
+
+
+def test_the_job_the_lane_runs_when_ray_is_up_is_waited_for_and_stored(tiny, tmp_path, monkeypatch):
+    toml, ref = tiny
+    started, _ = _slow_job(monkeypatch, JOBS[1], 0.5)
+    fake = FakeRay({})
+    monkeypatch.setattr(R, "ray_session", fake_session(fake, [], until=started.is_set))  # Ray is up mid-job
+    s = run_suite(toml, tmp_path / "out", executor="ray", workers=2, progress=False)
+    assert fake.submitted == JOBS[2:] and (s.ran, s.while_starting) == (6, 2)
+    assert content(tmp_path / "out") == content(ref)
+
+
+def test_ctrl_c_drops_the_job_the_lane_is_running(tiny, tmp_path, monkeypatch):
+    """Interrupted while the lane runs a job, the run stores what was finished; that job's result,
+    coming after the run has ended, is not written (it would be a part behind the index's back)."""
+    toml, ref = tiny
+    started, ended = _slow_job(monkeypatch, JOBS[1], 0.5)
+    monkeypatch.setattr(R, "ray_session", fake_session(FakeRay({}), [], until=started.is_set, fail=KeyboardInterrupt()))
+    out = tmp_path / "out"
+    with pytest.raises(RunInterrupted) as info:
+        run_suite(toml, out, executor="ray", workers=2, progress=False, batch_seconds=0)
+    assert ended.wait(10)
+    time.sleep(0.2)  # what the lane would do with the result, it has done by now
+    assert info.value.summary.ran == 1 and read_runs_table(out).column("job_id").to_pylist() == JOBS[:1]
+    again = run_local(toml, out)
+    assert (again.resumed, again.ran) == (1, 5) and content(out) == content(ref)
+
+
 def test_summary_texts():
     s = Summary("smoke", "out", "local", 1, 6, 0, 6, 0, 1.5)
     assert s.stored == 6
