@@ -273,6 +273,56 @@ def test_warm_and_cold_column_generation_agree():
     assert warm.tetrahedra == cold.tetrahedra and warm.status == cold.status == "certified"
 
 
+def test_implied_zero_follows_one_sided_rows_to_the_end():
+    # Rows: r0 = x0 + x1 (rhs 0) is one-sided at once; then r1 = x1 - x2 (rhs 0) is one-sided in pass 1;
+    # r2 = x2 + x3 = 1 keeps x3 (a row with a right-hand side is never one-sided).
+    indptr = np.array([0, 1, 3, 5, 6])
+    indices = np.array([0, 0, 1, 1, 2, 2])
+    data = np.array([1.0, 1.0, 1.0, -1.0, 1.0, 1.0])
+    rhs = np.array([0.0, 0.0, 1.0])
+    cpass, rpass = LP.implied_zero(indptr, indices, data, rhs)
+    assert cpass.tolist() == [0, 0, 1, -1] and rpass.tolist() == [0, 1, -1]
+    y = LP._dual_postsolve(indptr, indices, data, np.array([5.0, -5.0, 0.25]), cpass, rpass)
+    A = np.zeros((3, 4))
+    A[indices, np.repeat(np.arange(4), np.diff(indptr))] = data
+    d = 1 - A.T @ y
+    assert np.all(d[:3] >= -1e-12) and y[2] == 0.25  # the kept row's dual is not touched
+
+
+def test_the_reduced_master_is_the_whole_master():
+    """PDLP on the master without its implied-zero columns: the same optimum, and the dual, completed on the
+    one-sided rows, prices every removed column >= 0 (a dual of the whole master)."""
+    pb = prepare(sphere(16, 2))
+    Mo = M.model(pb)
+    g = Mo.all_columns()
+    g = g[Mo.signs(g) != 0]
+    g = np.union1d(g[np.random.default_rng(1).random(len(g)) < 0.3], Mo.rich_columns(3))
+    g = np.union1d(g, Mo.quad_rank(np.sort(pulling(pb, 0).tet_array(), axis=1)))
+    gg, indptr, indices, data, rhs, rows = LP.build(Mo, g)
+    cpass, rpass = LP.implied_zero(indptr, indices, data, rhs)
+    dead = cpass >= 0
+    assert 0 < dead.sum() < len(g)
+    _, whole = LP.solve_master(Mo, g, None, reduce=False)
+    _, red = LP.solve_master(Mo, g, None, reduce=True)
+    assert whole.status == red.status == "optimal"
+    assert abs(whole.objective - red.objective) < 1e-2
+    assert np.all(red.x[dead] == 0) and np.all(whole.x[dead] < 1e-3)
+    assert np.array_equal(red.rows, rows)
+    A = np.zeros((len(rows), len(g)))
+    A[indices, np.repeat(np.arange(len(g)), np.diff(indptr))] = data
+    d = 1 - A.T @ red.y
+    assert d[dead].min() >= -1e-9
+
+
+def test_reduced_and_whole_masters_agree_in_column_generation():
+    pb = prepare(sphere(18, 5))
+    red = solve_exact(pb, columns="cg")
+    whole = solve_exact(pb, columns="cg", reduce=False)
+    _check(pb, red)
+    _check(pb, whole)
+    assert red.tetrahedra == whole.tetrahedra and red.status == whole.status == "certified"
+
+
 @pytest.mark.parametrize("points", [sphere(12, 4), solid("cuboctahedron")], ids=["sphere", "cuboctahedron"])
 def test_the_public_linprog_fallback_gives_the_same_answer(monkeypatch, points):
     pb = prepare(points)

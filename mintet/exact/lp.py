@@ -36,6 +36,8 @@ class LPResult:
     y: np.ndarray | None  # dual per master row
     rows: np.ndarray  # global row ids of the master's rows (see build)
     objective: float
+    iterations: int = 0  # PDLP's iterations (0 for linprog)
+    solved_columns: int = 0  # columns the LP solver saw (see solve_master's reduce)
 
 
 @dataclass
@@ -109,6 +111,60 @@ def build(M: Model, g: np.ndarray):
     return g, A.indptr.astype(np.int32), A.indices.astype(np.int32), A.data.astype(np.float64), rhs, rows
 
 
+def implied_zero(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray,
+                 rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Columns every feasible x >= 0 sets to 0: those on a row with right-hand side 0 whose other
+    columns all have the same sign, repeated until no row is left one-sided.
+
+    Returns (pass per column, pass per row): the pass (from 0) in which a column was found zero, or
+    in which a row was found one-sided; -1 for the others.  A master holds many tets on a triangle
+    whose other side has no tet in it yet: PDLP gains nothing from them.
+
+    >>> implied_zero(np.array([0, 1, 2]), np.array([0, 0]), np.array([1.0, 1.0]), np.array([0.0]))
+    (array([0, 0]), array([0]))
+    """
+    k = len(indptr) - 1
+    col = np.repeat(np.arange(k), np.diff(indptr))
+    row = np.asarray(indices, dtype=np.int64)
+    m = len(rhs)
+    free = rhs[row] == 0
+    col, row, pos = col[free], row[free], data[free] > 0
+    cpass = np.full(k, -1, dtype=np.int64)
+    rpass = np.full(m, -1, dtype=np.int64)
+    for p in range(k + 1):
+        on = cpass[col] < 0
+        npos = np.bincount(row[on & pos], minlength=m)
+        nneg = np.bincount(row[on & ~pos], minlength=m)
+        bad = ((npos == 0) | (nneg == 0)) & (npos + nneg > 0)
+        hit = on & bad[row]
+        if not hit.any():
+            break
+        rpass[bad] = p
+        cpass[col[hit]] = p
+    return cpass, rpass
+
+
+def _dual_postsolve(indptr, indices, data, y: np.ndarray, cpass: np.ndarray, rpass: np.ndarray) -> np.ndarray:
+    """y (the duals of every master row) with the one-sided rows' duals moved, last pass first, just
+    far enough that the columns :func:`implied_zero` removed have reduced cost >= 0 -- a dual of the
+    reduced master becomes one of the whole master (the removed rows' values in ``y`` are the start)."""
+    y = np.array(y, dtype=np.float64)
+    col = np.repeat(np.arange(len(indptr) - 1), np.diff(indptr))
+    row = np.asarray(indices, dtype=np.int64)
+    for p in range(int(cpass.max()), -1, -1):
+        on = cpass[col] == p
+        cols = col[on]
+        dc = 1.0 - np.bincount(cols, weights=data[on] * y[row[on]], minlength=len(indptr) - 1)
+        sel = on & (rpass[row] == p)
+        # Each one-sided row moves by its columns' largest deficit, in the direction that raises them.
+        need = np.zeros(len(y))
+        np.maximum.at(need, row[sel], np.maximum(0.0, -dc[col[sel]]))
+        sign = np.zeros(len(y))
+        sign[row[sel]] = np.sign(data[sel])
+        y -= sign * need
+    return y
+
+
 def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float, start=None):
     """PDLP through HiGHS's own Python binding (highspy); None if highspy is unavailable or refuses the model.
 
@@ -167,14 +223,55 @@ def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float,
     y = np.asarray(sol.row_dual) if sol.dual_valid else None
     x = np.asarray(sol.col_value) if sol.value_valid else None
     obj = float(H.getObjectiveValue()) if x is not None else float("nan")
-    return status, x, y, obj
+    return status, x, y, obj, int(H.getInfo().pdlp_iteration_count)
+
+
+def _without(indptr, indices, data, rhs, rows, dead):
+    """The CSC arrays without the ``dead`` columns and the rows left empty; (arrays..., kept columns)."""
+    keep = np.flatnonzero(~dead)
+    lens = np.diff(indptr)[keep]
+    take = np.repeat(indptr[keep] - np.cumsum(np.r_[0, lens[:-1]]), lens) + np.arange(int(lens.sum()))
+    idx = indices[take]
+    used = np.zeros(len(rhs), dtype=bool)
+    used[idx] = True
+    used |= rhs != 0
+    renum = np.cumsum(used) - 1
+    ip = np.r_[0, np.cumsum(lens)].astype(np.int32)
+    return ip, renum[idx].astype(np.int32), data[take], rhs[used], rows[used], keep
 
 
 def solve_master(M: Model, g: np.ndarray, deadline: float | None,
-                 tol: float = PDLP_TOLERANCE, start: Start | None = None) -> tuple[np.ndarray, LPResult]:
+                 tol: float = PDLP_TOLERANCE, start: Start | None = None,
+                 reduce: bool = True, outside: tuple[np.ndarray, np.ndarray] | None = None
+                 ) -> tuple[np.ndarray, LPResult]:
     """min sum x over the columns g, x in [0, 1], the model's equalities; PDLP (to ``tol``, from ``start``
-    when given) or linprog."""
+    when given) or linprog.
+
+    ``reduce``: PDLP sees only the columns :func:`implied_zero` leaves (the others get x = 0) and the
+    rows they touch; the one-sided rows' duals start from ``outside`` ((global row ids, duals); 0 for
+    rows it lacks) and are moved until the removed columns price >= 0, so the dual is one of the
+    whole master."""
     g, indptr, indices, data, rhs, rows = build(M, g)
+    if reduce:
+        cpass, rpass = implied_zero(indptr, indices, data, rhs)
+        dead = cpass >= 0
+        if dead.any():
+            r_ip, r_idx, r_data, r_rhs, r_rows, keep = _without(indptr, indices, data, rhs, rows, dead)
+            _, lp = _solve_built(g[keep], r_ip, r_idx, r_data, r_rhs, r_rows, deadline, tol, start)
+            if lp.x is not None:
+                x = np.zeros(len(g))
+                x[keep] = lp.x
+                lp.x = x
+            if lp.y is not None:
+                y = _placed(rows, *outside) if outside is not None else np.zeros(len(rows))
+                y[np.searchsorted(rows, r_rows)] = lp.y
+                lp.y = _dual_postsolve(indptr, indices, data, y, cpass, rpass)
+            lp.rows = rows
+            return g, lp
+    return _solve_built(g, indptr, indices, data, rhs, rows, deadline, tol, start)
+
+
+def _solve_built(g, indptr, indices, data, rhs, rows, deadline, tol, start):
     time_left = None if deadline is None else deadline - time.perf_counter()
     x0 = None if start is None else (_placed(g, start.cols, start.x), _placed(rows, start.rows, start.y))
     res = _highs_pdlp(indptr, indices, data, rhs, time_left, tol, x0)
@@ -190,9 +287,9 @@ def solve_master(M: Model, g: np.ndarray, deadline: float | None,
             r = linprog(np.ones(len(g)), A_eq=A, b_eq=rhs, bounds=(0, 1), method="highs-ipm", options=opts)
         status = "optimal" if r.status == 0 else ("time limit" if r.status == 1 else "failed")
         y = None if r.x is None else np.asarray(r.eqlin.marginals)
-        res = (status, r.x, y, float(r.fun) if r.x is not None else float("nan"))
-    status, x, y, obj = res
-    return g, LPResult(status, x, y, rows, obj)
+        res = (status, r.x, y, float(r.fun) if r.x is not None else float("nan"), 0)
+    status, x, y, obj, its = res
+    return g, LPResult(status, x, y, rows, obj, its, len(g))
 
 
 def dual_of(M: Model, lp: LPResult, base: Dual | None = None) -> Dual:

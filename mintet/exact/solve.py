@@ -141,7 +141,8 @@ class ExactResult:
 
 def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None, *,
                 columns: str = "auto", verbose: bool = False, bound_only: bool = False,
-                threads: int | None = None, executor=None, on_bound=None, warm: bool = True) -> ExactResult:
+                threads: int | None = None, executor=None, on_bound=None, warm: bool = True,
+                reduce: bool = True) -> ExactResult:
     """A minimum tetrahedralization by integer programming, with an honest status.
 
     Contract: the returned ``tets`` always pass :func:`~mintet.reference.verify.verify`;
@@ -168,6 +169,9 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     ``on_bound(seconds, bound, tetrahedra)`` is called at each rise of the bound.
     ``warm``: start each column-generation master from the last one's
     solution (False: cold starts, the old path, kept for benchmarks).
+    ``reduce``: hand PDLP only the master's columns not forced to 0 by a
+    one-sided triangle row (:func:`mintet.exact.lp.implied_zero`; False: the
+    whole master, the old path, kept for benchmarks).
     Polygonal hull facets and coplanar interior quadruples are modelled
     exactly (see the module docstring).  Raises InputError for invalid points,
     an invalid ``seed_tets`` or more than MAX_POINTS points.
@@ -349,8 +353,12 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                 if rem is not None and rem <= 0:
                     break
                 t0 = time.perf_counter()
-                gk, lp = solve_master(M, g, deadline, tol, start if warm and tol == PDLP_TOLERANCE else None)
-                timings["master"] = timings.get("master", 0.0) + time.perf_counter() - t0
+                outside = None if ybar is None else (
+                    np.concatenate([1 + ybar.rows, 1 + M.T + np.arange(M.n_cells)]), np.concatenate([ybar.y, ybar.z]))
+                gk, lp = solve_master(M, g, deadline, tol, start if warm and tol == PDLP_TOLERANCE else None,
+                                      reduce=reduce, outside=outside)
+                t_master = time.perf_counter() - t0
+                timings["master"] = timings.get("master", 0.0) + t_master
                 rounds += 1
                 master_cols = len(gk)
                 if lp.y is None:
@@ -368,7 +376,8 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                     cand_bar = scan(pricing.round_dual(ybar), g, k_add // 2).best
                 cand = np.union1d(cand, cand_bar)
                 timings["pricing"] = timings.get("pricing", 0.0) + time.perf_counter() - t0
-                log(f"round {rounds}: master {len(gk)} columns, lp {lp.objective:.6f} ({lp.status}), "
+                log(f"round {rounds}: master {len(gk)} columns ({lp.solved_columns} to PDLP, {lp.iterations} "
+                    f"iterations, {t_master:.1f} s), lp {lp.objective:.6f} ({lp.status}), "
                     f"bound {float(b):.6f}, centre {float(bbar):.6f}, new {len(cand)}")
                 if lp.x is not None:
                     x_support = gk[lp.x > 1e-6]

@@ -5,6 +5,7 @@ the scan on Ray workers, and solver runs with the bound's history.
     python tests/bench/bench_exact.py ray --n 300 --workers 2                # in-process vs Ray tasks
     python tests/bench/bench_exact.py solve --n 150 200 --seeds 1201 --time-limit 600
     python tests/bench/bench_exact.py solve --n 100 --starts cold warm   # OLD (cold masters) vs NEW (warm)
+    python tests/bench/bench_exact.py solve --n 100 150 --settings old new  # OLD (whole masters) vs NEW
     python tests/bench/bench_exact.py solve --n 500 --bound-only --time-limit 1800
     python tests/bench/bench_exact.py solve --n 500 --bound-only --time-limit 900 --history results/exact-scale/history.csv
 
@@ -108,15 +109,21 @@ def bench_ray(a) -> None:
             print(f"{n},ray,{pool.workers},{pool.tasks},{dt:.2f},{base / dt:.2f},{same},{_load()}", flush=True)
 
 
+# The solver's settings compared by ``solve --settings``: old = PDLP on the whole master (before the
+# masters dropped the columns a one-sided triangle row forces to 0).
+_SETTINGS = {"old": dict(reduce=False), "new": dict(reduce=True)}
+
+
 def bench_solve(a) -> None:
     from mintet.exact import solve_exact
     from mintet.exact.distributed import RayPricing
 
     pool = RayPricing(workers=a.workers) if a.workers else None
-    print("n,seed,start,status,tetrahedra,lower_bound,gap,gap_pct,lp_bound,seconds,seed_s,master_s,pricing_s,mip_s,rounds,"
+    print("n,seed,start,settings,status,tetrahedra,lower_bound,gap,gap_pct,lp_bound,seconds,seed_s,master_s,pricing_s,mip_s,rounds,"
           "master_columns,cpu_s,load1")
     try:
-        for n, s, start in ((n, s, st) for n in a.n for s in a.seeds for st in a.starts):
+        for n, s, start, setting in ((n, s, st, se) for n in a.n for s in a.seeds for st in a.starts
+                                     for se in a.settings):
             t0, c0 = time.perf_counter(), time.process_time()
 
             def rose(t, b, tets, n=n, s=s):
@@ -126,10 +133,11 @@ def bench_solve(a) -> None:
                     _append(a.history, f"{n},{s},{t:.1f},{float(b):.4f},{tets},{_load()}")
 
             r = solve_exact(sphere(n, s), time_limit=a.time_limit, verbose=a.verbose, bound_only=a.bound_only,
-                            threads=a.threads, executor=pool, on_bound=rose, warm=start == "warm")
+                            threads=a.threads, executor=pool, on_bound=rose, warm=start == "warm",
+                            **_SETTINGS[setting])
             tm = r.timings
             gap = r.tetrahedra - r.lower_bound
-            print(f"{n},{s},{start},{r.status},{r.tetrahedra},{r.lower_bound},{gap},{100 * gap / r.lower_bound:.2f},"
+            print(f"{n},{s},{start},{setting},{r.status},{r.tetrahedra},{r.lower_bound},{gap},{100 * gap / r.lower_bound:.2f},"
                   f"{r.lp_bound:.4f},{time.perf_counter() - t0:.1f},{tm.get('seed', 0):.1f},"
                   f"{tm.get('master', 0):.1f},{tm.get('pricing', 0):.1f},{tm.get('mip', 0):.1f},{r.lp_rounds},"
                   f"{r.columns},{time.process_time() - c0:.1f},{_load()}", flush=True)
@@ -152,6 +160,8 @@ def main() -> None:
     ap.add_argument("--verbose", action="store_true")
     ap.add_argument("--starts", nargs="+", choices=["cold", "warm"], default=["warm"],
                     help="solve: PDLP's masters from scratch (cold, the old path) and/or from the last one (warm)")
+    ap.add_argument("--settings", nargs="+", choices=sorted(_SETTINGS), default=["new"],
+                    help="solve: the solver's settings, old (whole masters to PDLP) and/or new")
     ap.add_argument("--history", metavar="FILE", help="solve: append the bound's history (CSV) to FILE")
     a = ap.parse_args()
     if a.what == "ray":
