@@ -264,13 +264,14 @@ def test_a_warm_started_master_reaches_the_cold_optimum():
     assert placed.tolist() == [0.0, 0.5, 0.0, 2.0]
 
 
-def test_warm_and_cold_column_generation_agree():
+@pytest.mark.parametrize("old", [dict(warm=False), dict(reduce=False)], ids=["cold-masters", "whole-masters"])
+def test_the_old_column_generation_paths_agree(old):
     pb = prepare(sphere(18, 5))
-    warm = solve_exact(pb, columns="cg")
-    cold = solve_exact(pb, columns="cg", warm=False)
-    _check(pb, warm)
-    _check(pb, cold)
-    assert warm.tetrahedra == cold.tetrahedra and warm.status == cold.status == "certified"
+    new = solve_exact(pb, columns="cg")
+    was = solve_exact(pb, columns="cg", **old)
+    _check(pb, new)
+    _check(pb, was)
+    assert new.tetrahedra == was.tetrahedra and new.status == was.status == "certified"
 
 
 def test_implied_zero_follows_one_sided_rows_to_the_end():
@@ -312,15 +313,6 @@ def test_the_reduced_master_is_the_whole_master():
     A[indices, np.repeat(np.arange(len(g)), np.diff(indptr))] = data
     d = 1 - A.T @ red.y
     assert d[dead].min() >= -1e-9
-
-
-def test_reduced_and_whole_masters_agree_in_column_generation():
-    pb = prepare(sphere(18, 5))
-    red = solve_exact(pb, columns="cg")
-    whole = solve_exact(pb, columns="cg", reduce=False)
-    _check(pb, red)
-    _check(pb, whole)
-    assert red.tetrahedra == whole.tetrahedra and red.status == whole.status == "certified"
 
 
 @pytest.mark.parametrize("points", [sphere(12, 4), solid("cuboctahedron")], ids=["sphere", "cuboctahedron"])

@@ -4,7 +4,12 @@ A master holds the rows its columns touch plus every facet and cell row
 (row ids: :func:`build`).  The
 master is solved by HiGHS's first-order PDLP through ``highspy`` (HiGHS's
 IPX, HiPO and simplex were far slower on these degenerate LPs); ``linprog``'s
-interior point is the fallback when highspy is unavailable.
+interior point is the fallback when highspy is unavailable.  Before the solve,
+the columns a one-sided triangle row forces to 0 are set aside
+(:func:`implied_zero`: more than half of a column-generation master, whose new
+tets often lack a neighbour across a triangle) and after it the dual is
+completed on those rows so that they price >= 0 (a presolve and its dual
+postsolve, done here because HiGHS's presolve leaves PDLP no dual at a limit).
 """
 
 from __future__ import annotations
@@ -20,7 +25,8 @@ from scipy.optimize import OptimizeWarning, linprog
 from .model import Model
 from .pricing import Dual
 
-__all__ = ["FULL_COLUMNS", "PDLP_TOLERANCE", "LPResult", "Start", "build", "solve_master", "dual_of", "start_of"]
+__all__ = ["FULL_COLUMNS", "PDLP_TOLERANCE", "LPResult", "Start", "build", "implied_zero", "solve_master", "dual_of",
+           "start_of"]
 
 # Columns above which "auto" runs column generation instead of one master with
 # every column: stabilised column generation wins from n ~ 30 on (n = 50: 6 s vs

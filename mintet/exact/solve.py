@@ -13,8 +13,10 @@
    negative, with in-out stabilisation -- the dual with the best exact bound
    so far is a stability centre, each round evaluates points between it and
    the master's dual exactly (a pricing scan over all C(n, 4) columns costs
-   ~0.1 s at n = 100) and adds the columns most negative at both.  The loop
-   stops as soon as the bound certifies the incumbent.  (Measured on sphere
+   ~0.1 s at n = 100) and adds the columns most negative at both.  PDLP sees
+   only the master's columns that no one-sided triangle row forces to 0
+   (:func:`mintet.exact.lp.implied_zero`), the dual completed on the rest.  The
+   loop stops as soon as the bound certifies the incumbent.  (Measured on sphere
    sets, load ~6 on 2 cores: n = 80 in 28 s with a master of 4% of the
    columns, where the single master took 180 s and plain column generation
    154 s; n = 100 in ~2 min.)
