@@ -67,7 +67,7 @@ STATUSES = ("certified", "optimal", "time limit")
 
 # Scalings of a master dual tried when bounding (cheap passes; a dual slightly
 # off dual-feasibility often bounds better scaled down a little).
-_THETAS = (1.0, 0.9999, 0.999, 0.99, 0.97, 0.9, 0.75, 0.5)
+_THETAS = (1.0, 0.999, 0.9, 0.75, 0.5)
 # Points ybar + lam (y - ybar) between the stability centre and a master's dual tried each round.
 _LAMBDAS = (0.7, 0.5, 0.3, 0.15)
 # Largest MIP handed to HiGHS (columns); beyond it the result is not proven.

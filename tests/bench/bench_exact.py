@@ -110,11 +110,14 @@ def bench_ray(a) -> None:
 
 
 # The solver's settings compared by ``solve --settings``: old = PDLP on the whole master (before the
-# masters dropped the columns a one-sided triangle row forces to 0).
-_SETTINGS = {"old": dict(reduce=False), "new": dict(reduce=True)}
+# masters dropped the columns a one-sided triangle row forces to 0) and the eight scalings of each
+# master's dual that every round priced before (a module constant of the solver, set here per run).
+_SETTINGS = {"old": dict(reduce=False, thetas=(1.0, 0.9999, 0.999, 0.99, 0.97, 0.9, 0.75, 0.5)),
+             "new": dict(reduce=True, thetas=(1.0, 0.999, 0.9, 0.75, 0.5))}
 
 
 def bench_solve(a) -> None:
+    from mintet.exact import solve as SOLVE
     from mintet.exact import solve_exact
     from mintet.exact.distributed import RayPricing
 
@@ -132,9 +135,10 @@ def bench_solve(a) -> None:
                 if a.history:
                     _append(a.history, f"{n},{s},{t:.1f},{float(b):.4f},{tets},{_load()}")
 
+            kw = dict(_SETTINGS[setting])
+            SOLVE._THETAS = kw.pop("thetas")
             r = solve_exact(sphere(n, s), time_limit=a.time_limit, verbose=a.verbose, bound_only=a.bound_only,
-                            threads=a.threads, executor=pool, on_bound=rose, warm=start == "warm",
-                            **_SETTINGS[setting])
+                            threads=a.threads, executor=pool, on_bound=rose, warm=start == "warm", **kw)
             tm = r.timings
             gap = r.tetrahedra - r.lower_bound
             print(f"{n},{s},{start},{setting},{r.status},{r.tetrahedra},{r.lower_bound},{gap},{100 * gap / r.lower_bound:.2f},"
@@ -161,7 +165,7 @@ def main() -> None:
     ap.add_argument("--starts", nargs="+", choices=["cold", "warm"], default=["warm"],
                     help="solve: PDLP's masters from scratch (cold, the old path) and/or from the last one (warm)")
     ap.add_argument("--settings", nargs="+", choices=sorted(_SETTINGS), default=["new"],
-                    help="solve: the solver's settings, old (whole masters to PDLP) and/or new")
+                    help="solve: the solver's settings, old (whole masters to PDLP, 8 scalings) and/or new")
     ap.add_argument("--history", metavar="FILE", help="solve: append the bound's history (CSV) to FILE")
     a = ap.parse_args()
     if a.what == "ray":
