@@ -288,6 +288,9 @@ def test_implied_zero_follows_one_sided_rows_to_the_end():
     A[indices, np.repeat(np.arange(4), np.diff(indptr))] = data
     d = 1 - A.T @ y
     assert np.all(d[:3] >= -1e-12) and y[2] == 0.25  # the kept row's dual is not touched
+    # A zero entry (a coplanar 4-subset's) is on no side: r1 stays one-sided, and the zero column stays.
+    cpass, rpass = LP.implied_zero(np.append(indptr, 7), np.append(indices, 1), np.append(data, 0.0), rhs)
+    assert cpass.tolist() == [0, 0, 1, -1, -1] and rpass.tolist() == [0, 1, -1]
 
 
 def test_the_reduced_master_is_the_whole_master():

@@ -133,7 +133,7 @@ def implied_zero(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray,
     col = np.repeat(np.arange(k), np.diff(indptr))
     row = np.asarray(indices, dtype=np.int64)
     m = len(rhs)
-    free = rhs[row] == 0
+    free = (rhs[row] == 0) & (data != 0)  # (a zero entry, of a coplanar 4-subset, is no side)
     col, row, pos = col[free], row[free], data[free] > 0
     cpass = np.full(k, -1, dtype=np.int64)
     rpass = np.full(m, -1, dtype=np.int64)
@@ -161,7 +161,7 @@ def _dual_postsolve(indptr, indices, data, y: np.ndarray, cpass: np.ndarray, rpa
         on = cpass[col] == p
         cols = col[on]
         dc = 1.0 - np.bincount(cols, weights=data[on] * y[row[on]], minlength=len(indptr) - 1)
-        sel = on & (rpass[row] == p)
+        sel = on & (rpass[row] == p) & (data != 0)
         # Each one-sided row moves by its columns' largest deficit, in the direction that raises them.
         need = np.zeros(len(y))
         np.maximum.at(need, row[sel], np.maximum(0.0, -dc[col[sel]]))
