@@ -190,8 +190,9 @@ def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float,
     H = h.Highs()
     H.setOptionValue("output_flag", False)
     H.setOptionValue("solver", "pdlp")
-    # No presolve: it finds nothing to remove here, costs seconds, and at a time
-    # limit it leaves no dual (the un-presolved PDLP iterate's dual is usable).
+    # No HiGHS presolve: it costs seconds and at a time limit leaves no dual (the
+    # un-presolved PDLP iterate's dual is usable); the reduction that pays here,
+    # the implied-zero columns, is done before the call, with its dual postsolve.
     H.setOptionValue("presolve", "off")
     for opt in ("pdlp_optimality_tolerance", "primal_feasibility_tolerance", "dual_feasibility_tolerance"):
         H.setOptionValue(opt, float(tol))
