@@ -334,6 +334,26 @@ def test_ctrl_c_drops_the_job_the_lane_is_running(tiny, tmp_path, monkeypatch):
     assert (again.resumed, again.ran) == (1, 5) and content(out) == content(ref)
 
 
+def test_a_failure_in_the_lane_is_the_runs_failure(tiny, tmp_path, monkeypatch):
+    """The store failing under a job the lane ran is raised by the run, not lost in the thread."""
+    import threading
+
+    failed = threading.Event()
+    real = S.BatchWriter.add
+
+    def add(self, row, gens):
+        if threading.current_thread().name == "mintet-local-lane":
+            failed.set()
+            raise OSError("disk full")
+        return real(self, row, gens)
+
+    monkeypatch.setattr(S.BatchWriter, "add", add)
+    fake = FakeRay({})
+    monkeypatch.setattr(R, "ray_session", fake_session(fake, [], until=failed.is_set))
+    with pytest.raises(OSError, match="disk full"):
+        run_suite(tiny[0], tmp_path / "out", executor="ray", workers=2, progress=False)
+
+
 def test_summary_texts():
     s = Summary("smoke", "out", "local", 1, 6, 0, 6, 0, 1.5)
     assert s.stored == 6
