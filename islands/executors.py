@@ -84,8 +84,9 @@ def run_local(jobs: list["Job"], sink: Sink, execute: Callable) -> None:
 class LocalLane:
     """Jobs from the front of a queue, run in a thread of this process, while Ray starts.
 
-    A private Ray takes seconds to start and a cluster a second to join; a
-    lane spends them on the first jobs instead of waiting.  The compiled
+    A private Ray takes seconds to start; a lane spends them on the first
+    jobs instead of waiting (:func:`ray_session` uses it for a private start
+    only, not when joining a cluster).  The compiled
     searches release the GIL, so ``ray.init`` in the main thread goes on
     meanwhile.  As the ``meanwhile`` of :func:`ray_session`: entering starts
     the thread; leaving stops it taking jobs, so the queue is the caller's
