@@ -269,6 +269,10 @@ def solve(points, method, seconds, islands, workers, address, asynchronous, prov
     e, t = r.best.internal_edges, r.best.tetrahedra
     click.echo(f"{method}: n={n}  tetrahedra={t}  internal_edges={e}  ({r.seconds:.2f} s, seed {seed}, verified)")
     click.echo(f"initial best {r.initial_best + n - 3} tetrahedra; max-degree pulling {r.pulling + n - 3}")
+    if "anneal" in r.details:
+        a = r.details["anneal"]
+        click.echo(f"one anneal over the budget ({n} points are too many for a population in {seconds:g} s): "
+                   f"{a['steps']} steps{'' if a['completed'] else ', cut by the deadline'}")
     if r.proven is True:
         click.echo(f"proven optimal: every tetrahedralization has at least {r.lower_bound} tetrahedra (exact solver, "
                    f"{r.details['prove_seconds']:.2f} s)")

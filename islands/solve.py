@@ -16,6 +16,12 @@ the deadline (checked between generations) instead of stopping on convergence, s
 their result then depends on the machine's speed; the memetic anneals then
 take at most ANYTIME_STEPS_PER_SECOND steps per second of budget, so that the
 initial population and each generation take a small share of it at any n.
+Where that leaves the population's anneals under MIN_STEPS_PER_POINT steps
+per point on a set of at least CHAIN_MIN_N points (:func:`one_chain`: sphere
+n = 500 under 45 s, n = 10,000 under 15 minutes at the rate measured in
+results/anytime/), ``memetic`` runs one anneal cooling over the whole
+budget instead (:func:`mintet.anytime.timed_anneal`, from the max-degree
+pulling; ``details["anneal"]`` says so): one long chain beats many short ones there.
 
 Before any search, hull vertices of degree 3 are cut off
 (:func:`mintet.initializers.ear_tets`): when that leaves no internal edge
@@ -30,8 +36,10 @@ from dataclasses import dataclass, field, replace
 from typing import Callable
 
 from mintet import _core
+from mintet.anytime import STEPS_PER_SECOND, timed_anneal
+from mintet.chromosome import chromosome
 from mintet.errors import InputError
-from mintet.ga import GAConfig, evolve
+from mintet.ga import GAConfig, Result, evolve, verified
 from mintet.initializers import ear_tets, pulling
 from mintet.localsearch import ga_flip_budget, local_search
 from mintet.memetic import MemeticConfig
@@ -39,7 +47,7 @@ from mintet.problem import prepare
 
 from .archipelago import ArchipelagoConfig, IslandSpec, run_archipelago
 
-__all__ = ["solve", "Solved", "METHODS", "PROVE_MAX_N"]
+__all__ = ["solve", "Solved", "METHODS", "PROVE_MAX_N", "one_chain"]
 
 METHODS = ("memetic", "islands", "ga", "local-search")
 # "auto" proves results up to this n, where the exact solver is quick (its times are in results/).
@@ -53,6 +61,13 @@ TOTAL_POPULATION = 12
 # a tenth or less of the compiled anneal's rate, so 12 initial anneals take about a
 # third of the budget and a generation (2 children, 3 restarts) a few percent.
 ANYTIME_STEPS_PER_SECOND = 5000
+# Below this many annealing steps per point and member (in a third of the budget, at the
+# compiled anneal's rate), a time-budgeted memetic search is one anneal instead (mintet.anytime):
+# measured, one chain of the budget's length beat the population from sphere n = 500 at 30 s on.
+MIN_STEPS_PER_POINT = 500
+# ... on sets of at least this many points: below, the population's short anneals still win
+# (sphere n = 60 ... 200 at 1 and 3 s budgets).
+CHAIN_MIN_N = 400
 
 
 @dataclass
@@ -89,6 +104,67 @@ def _no_internal_edge(problem) -> _core.Tetra | None:
         return None
     best = chromosome(problem, tets)
     return best if best.internal_edges == 0 else None
+
+
+def one_chain(n: int, seconds: float) -> bool:
+    """Whether a memetic search of n points under a budget of ``seconds`` runs as one anneal (see the module)."""
+    return n >= CHAIN_MIN_N and STEPS_PER_SECOND * seconds / 3 < TOTAL_POPULATION * MIN_STEPS_PER_POINT * n
+
+
+def _chain(problem, seconds: float, submitted: float, seed) -> tuple | None:
+    """One timed anneal on a Ray worker, for what is left of ``seconds`` after ``submitted`` (time.time())."""
+    left = seconds - (time.time() - submitted)
+    if left <= 0:
+        return None
+    a = timed_anneal(problem, left, seed)
+    return a.internal_edges, a.best.tet_array(), a.steps, a.completed
+
+
+def _chains(problem, seconds, seed, workers, address, deadline, watch) -> list[tuple]:
+    """Independent timed anneals, one per worker: (internal edges, best, steps, completed) of each that ran
+    (best: a chromosome from this process, a tets array from a task).
+
+    On a private Ray chain 0 runs in this process, from before Ray starts to the
+    deadline, and the others are Ray tasks (workers - 1 of them); on a cluster
+    (an address) all are tasks, one per worker (default: the cluster's CPUs).
+    """
+    import threading
+
+    from mintet.raysession import ray_session
+
+    mine: list = []
+    failed: list = []
+    stop = threading.Event()
+    here = None
+    if address is None:
+        def run_here() -> None:
+            try:
+                a = timed_anneal(problem, seconds, seed, deadline=deadline, stop=stop.is_set,
+                                 on_improvement=lambda t, e: watch({"best": e, "island": 0}))
+                mine.append((a.internal_edges, a.best, a.steps, a.completed))
+            except BaseException as exc:  # raised in the caller's thread, after the join
+                failed.append(exc)
+
+        here = threading.Thread(target=run_here, name="mintet-chain-0", daemon=True)
+        here.start()
+    found: list = []
+    try:
+        with ray_session(address, workers) as ray:
+            k = workers if workers > 1 or address is None else int(ray.cluster_resources().get("CPU", 1))
+            first = 1 if here is not None else 0
+            task = ray.remote(num_cpus=1, max_retries=0)(_chain)
+            left = deadline - time.monotonic()
+            refs = [task.remote(problem, left, time.time(), [seed, i]) for i in range(first, k)]
+            found = [c for c in ray.get(refs) if c is not None]
+    except BaseException:
+        stop.set()  # Ctrl-C or a failed Ray: chain 0 ends after its current piece
+        raise
+    finally:
+        if here is not None:
+            here.join()
+    if failed:
+        raise failed[0]
+    return mine + found
 
 
 def _specs(k: int, mutation: str) -> tuple[IslandSpec, ...]:
@@ -163,7 +239,24 @@ def solve(
         if bound is not None:
             out.details["bound"] = bound.finish(out.best)
         return out
-    if method == "memetic":
+    if method == "memetic" and seconds is not None and memetic is None and not asynchronous and one_chain(n, seconds):
+        if workers == 1 and address is None:
+            a = timed_anneal(problem, seconds, seed, deadline=deadline,
+                             on_improvement=lambda t, e: watch({"best": e, "island": 0}))
+            chains = [(a.internal_edges, a.best, a.steps, a.completed)]
+        else:
+            chains = _chains(problem, seconds, seed, workers, address, deadline, watch)
+        # (No chain at all: joining the cluster took the whole budget; the max-degree pulling stands.)
+        e, best, steps, completed = min(chains, key=lambda c: c[0]) if chains else (None, pulling(problem), 0, False)
+        if not isinstance(best, _core.Tetra):  # a Ray task's tets
+            best = verified(problem, chromosome(problem, best), "the timed anneal")
+        e = best.internal_edges
+        r = Result(best=best, internal_edges=e, tetrahedra=best.tetrahedra, best_generation=0, generations=0,
+                   initial_best=pulling(problem).internal_edges, initial_distinct=1,
+                   seconds=time.perf_counter() - t0, config=None)
+        details.update(anneal=dict(steps=int(steps), completed=bool(completed), chains=len(chains),
+                                   per_chain_best=[int(c[0]) for c in chains]))
+    elif method == "memetic":
         mem = replace(memetic or MemeticConfig(population=max(1, TOTAL_POPULATION // islands)), mutation=ga.mutation)
         if seconds is not None:  # anytime: run to the deadline, restarting instead of stopping
             improve = mem.improve if mem.improve is not None else min(

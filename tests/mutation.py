@@ -13,7 +13,8 @@ mutated line) and the kill rate per module.
 
 Python modules: the reference kernels (mintet/reference/verify.py,
 flips.py, crossover.py), the certificate check (mintet/certificate.py, the certificate
-pricing of mintet/exact/pricing.py) and the batch runner (islands/*.py, seven entries
+pricing of mintet/exact/pricing.py), the timed anneal (mintet/anytime.py) and
+``solve``'s choice of it (islands/solve.py), and the batch runner (islands/*.py, seven entries
 below).  Each mutant changes one AST node of the module -- a
 comparison operator, and/or, a dropped ``not``, an ``if`` test forced to True
 or False, an integer constant +-1, an arithmetic operator, a dropped call
@@ -108,6 +109,19 @@ MODULES = {
         quick=["tests/test_pricing.py", "-m", "not ray"],
         tests=["tests/test_pricing.py", "tests/test_certificate.py", "tests/test_exact.py", "-m", "not ray",
                "-k", "not brute_force and not time_limit and not linprog"],
+    ),
+    # The timed anneal and solve's choice of it (the chains on Ray: tests/test_anytime.py's ray test).
+    "anytime": dict(
+        path="mintet/anytime.py",
+        targets=None,
+        quick=["tests/test_anytime.py", "-m", "not ray"],
+        tests=["tests/test_anytime.py", "tests/test_solve.py", "-m", "not ray"],
+    ),
+    "solve": dict(
+        path="islands/solve.py",
+        targets=("one_chain", "solve"),
+        quick=["tests/test_anytime.py", "-m", "not ray"],
+        tests=["tests/test_anytime.py", "tests/test_solve.py", "-m", "not ray"],
     ),
     # The batch runner, one entry per module (their kill rates add up to the runner's).
     "methods": dict(

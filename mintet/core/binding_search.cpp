@@ -139,6 +139,19 @@ void bind_search(nb::module_& m) {
              return nb::make_tuple(r.best, r.best_at, r.steps);
            },
            "start"_a, "rng"_a, "One chain from a copy of start: (best, step it was reached, steps made).")
+      .def("chain",
+           [](const Anneal& a, Tetra& state, Rng& rng) {
+             // The chain walks `state` itself (a pointer that does not own it), so that the
+             // caller can go on with other temperatures: an anneal cut into pieces, as a
+             // time budget needs (mintet.anytime).  The best is returned as its own copy:
+             // when the end state is the best, the walk returns `state`.
+             TetraPtr cur(&state, [](Tetra*) {});
+             AnnealResult r = released([&] { return a.walk(cur, rng); });
+             TetraPtr best = r.best == cur ? std::make_shared<Tetra>(state) : r.best;
+             return nb::make_tuple(best, r.best_at, r.steps);
+           },
+           "state"_a, "rng"_a,
+           "Walk state in place for params.steps steps: (a copy of the best seen, step it was reached, steps made).")
       .def("evolve", [](const Anneal& a, Population& p) { return stats_dict(released([&] { return a.evolve(p); })); },
            "pop"_a,
            "Anneal every member once; the row after.");

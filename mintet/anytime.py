@@ -1,0 +1,137 @@
+"""One simulated anneal that cools over a time budget: the anytime search for sets too large for a population in it.
+
+A memetic population pays when every member gets a long anneal.  Under a
+short budget at large n it cannot: sphere n = 10,000 in 30 s gives each of
+its 12 members about 15 annealing steps per point, which leave the
+max-degree pulling where it was, while one chain of the same total length
+(about 500 steps per point) from that pulling removes 2 % of the internal
+edges (results/anytime/).  :func:`timed_anneal` is that chain: the compiled
+rejection-free anneal (``mintet._core.Anneal``, the memetic's own), its
+temperature falling geometrically from ``t_hot`` to ``t_cold`` over the
+whole budget.  It runs in pieces (``Anneal.chain`` walks one state on): after
+each piece the measured rate stretches or shrinks the rest of the schedule so
+that it ends at the deadline, and a new best is reported.
+
+How far the schedule gets depends on the machine's speed, so, like every
+run under a time budget, the result is not a function of the seed alone.
+
+    >>> from mintet.points import sphere
+    >>> r = timed_anneal(sphere(60, 0), 0.5, seed=1)
+    >>> r.internal_edges <= r.initial_best
+    True
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from . import _core
+from .chromosome import core_rng
+from .errors import InputError
+from .ga import verified
+from .initializers import pulling
+from .problem import prepare
+
+__all__ = ["timed_anneal", "TimedAnneal", "STEPS_PER_SECOND"]
+
+# The compiled anneal's rate on this project's 2-core machine, sphere n = 1000 ... 10,000
+# (results/anytime/); islands/solve.py sizes its choice between a population and one chain by it,
+# and the first piece here guesses its share of the schedule with it.
+STEPS_PER_SECOND = 200_000
+# The first piece measures the rate; later pieces last about 1/PIECES of the budget (at most MAX_PIECE s),
+# so that a new best is reported while the chain still runs.
+_FIRST_PIECE = 5_000
+_PIECES = 40
+_MAX_PIECE = 2.0
+
+
+@dataclass
+class TimedAnneal:
+    """What :func:`timed_anneal` found: the best chromosome (verified) and how the chain went.
+
+    ``completed``: the schedule reached ``t_cold`` (else the deadline cut it);
+    ``history``: (seconds, internal edges) at the start and at each new best.
+    """
+
+    best: _core.Tetra
+    internal_edges: int
+    tetrahedra: int
+    initial_best: int
+    steps: int
+    pieces: int
+    seconds: float
+    completed: bool
+    history: list = field(default_factory=list)
+
+
+def timed_anneal(points, seconds: float, seed: int | Sequence[int] = 0, *, start: _core.Tetra | None = None,
+                 t_hot: float = _core.MemeticParams().t_hot, t_cold: float = _core.MemeticParams().t_cold,
+                 deadline: float | None = None, target: int = 0,
+                 on_improvement: Callable[[float, int], None] | None = None,
+                 stop: Callable[[], bool] | None = None) -> TimedAnneal:
+    """One anneal from ``start`` (default: the max-degree pulling) cooling from t_hot to t_cold in ``seconds``.
+
+    ``deadline`` (a time.monotonic() value) overrides ``seconds`` as the end;
+    the chain stops early at ``target`` internal edges, when no flip is
+    left, or when ``stop()`` (asked after every piece) is true.
+    ``on_improvement(seconds, internal_edges)`` hears each new best.
+    ``seed``: anything ``numpy.random.default_rng`` takes (independent chains: [seed, i]).
+    The result is never worse than ``start`` and passes the exact verify.
+    Raises InputError for a budget that is not a positive number of seconds
+    or temperatures that are not positive.
+    """
+    if not seconds > 0 or not math.isfinite(seconds):
+        raise InputError(f"the time budget must be positive seconds, got {seconds}")
+    if not (t_hot > 0 and t_cold > 0):
+        raise InputError(f"temperatures must be positive, got t_hot={t_hot}, t_cold={t_cold}")
+    t0 = time.perf_counter()
+    end = deadline if deadline is not None else time.monotonic() + seconds
+    problem = prepare(points)
+    state = start.copy() if start is not None else pulling(problem)
+    best = state.copy()
+    history = [(time.perf_counter() - t0, best.internal_edges)]
+    initial = best.internal_edges
+    anneal = _core.Anneal(_core.AnnealParams())
+    anneal.params.target = target
+    rng = core_rng(np.random.default_rng(seed))
+
+    def temperature(f: float) -> float:
+        return t_hot * (t_cold / t_hot) ** min(1.0, f)
+
+    f, steps, pieces = 0.0, 0, 0
+    rate: float | None = None
+    piece_seconds = min(_MAX_PIECE, max(0.05, seconds / _PIECES))
+    while f < 1.0 and best.internal_edges > target:
+        left = end - time.monotonic()
+        if left <= 0:
+            break
+        afford = (rate or STEPS_PER_SECOND) * left  # steps the rest of the budget holds
+        piece = _FIRST_PIECE if rate is None else int(max(1000, min(afford, rate * piece_seconds)))
+        df = (1.0 - f) * min(1.0, piece / afford)
+        params = anneal.params
+        params.steps, params.t_hot, params.t_cold = piece, temperature(f), temperature(f + df)
+        anneal.params = params
+        t = time.perf_counter()
+        found, _, made = anneal.chain(state, rng)
+        dt = time.perf_counter() - t
+        steps += made
+        pieces += 1
+        f += df
+        if dt > 0 and made > 0:
+            rate = made / dt  # the last piece's: the chain slows as it cools
+        if found.internal_edges < best.internal_edges:
+            best = found
+            history.append((time.perf_counter() - t0, best.internal_edges))
+            if on_improvement is not None:
+                on_improvement(history[-1][0], best.internal_edges)
+        if made < piece or (stop is not None and stop()):  # the target was reached, no flip is left, or asked
+            break
+    best = verified(problem, best, "the timed anneal")
+    return TimedAnneal(best=best, internal_edges=best.internal_edges, tetrahedra=best.tetrahedra,
+                       initial_best=initial, steps=steps, pieces=pieces, seconds=time.perf_counter() - t0,
+                       completed=f >= 1.0 - 1e-12, history=history)

@@ -1,0 +1,125 @@
+"""One anneal over a time budget (mintet.anytime): a chain cut into pieces, verified, never worse; solve's choice."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mintet import _core
+from mintet.anytime import timed_anneal
+from mintet.chromosome import core_rng
+from mintet.cli.main import main
+from mintet.errors import InputError
+from mintet.initializers import pulling, random_peeling
+from mintet.islands.solve import CHAIN_MIN_N, one_chain, solve
+from mintet.memetic import MemeticConfig
+from mintet.points import sphere, write_points
+from mintet.problem import prepare
+from mintet.reference.verify import verify
+
+
+def _anneal(steps: int, t: float) -> _core.Anneal:
+    a = _core.Anneal(_core.AnnealParams())
+    a.params.steps, a.params.t_hot, a.params.t_cold, a.params.target = steps, t, t, -1
+    return a
+
+
+def _tets(T) -> list:
+    return sorted(map(tuple, np.sort(T.tet_array(), axis=1).tolist()))
+
+
+def test_a_chain_cut_into_pieces_walks_as_one_and_returns_copies():
+    """At a constant temperature the pieces of a chain make exactly the flips of one long walk."""
+    problem = prepare(sphere(40, 3))
+    start = pulling(problem)
+    one, rng1 = start.copy(), core_rng(np.random.default_rng(5))
+    best1, _, made1 = _anneal(3000, 0.3).chain(one, rng1)
+    two, rng2 = start.copy(), core_rng(np.random.default_rng(5))
+    best_a, _, made_a = _anneal(1000, 0.3).chain(two, rng2)
+    kept = _tets(best_a)
+    best_b, _, made_b = _anneal(2000, 0.3).chain(two, rng2)
+    assert made1 == made_a + made_b == 3000
+    assert _tets(one) == _tets(two) and _tets(one) != _tets(start)  # walked in place, to the same state
+    assert min(best_a.internal_edges, best_b.internal_edges) == best1.internal_edges
+    assert _tets(best_a) == kept  # the best is a copy: walking the state on does not change it
+    for T in (one, best1, best_a, best_b):
+        assert verify(problem, T.tet_array())
+
+
+def test_the_timed_anneal_is_verified_never_worse_and_reports_each_best():
+    problem = prepare(sphere(80, 2))
+    seen = []
+    r = timed_anneal(problem, 0.5, seed=3, on_improvement=lambda t, e: seen.append(e))
+    assert verify(problem, r.best.tet_array())
+    assert r.initial_best == pulling(problem).internal_edges
+    assert r.internal_edges < r.initial_best and r.steps > 0 and r.pieces > 1
+    assert seen == [e for _, e in r.history[1:]] and seen == sorted(seen, reverse=True)
+    assert seen[-1] == r.internal_edges == r.best.internal_edges
+    assert r.seconds < 0.5 + 5.0  # the deadline is checked after every piece
+
+
+def test_the_timed_anneal_starts_where_it_is_told_and_stops_at_its_target():
+    problem = prepare(sphere(60, 4))
+    start = random_peeling(problem, np.random.default_rng(0))
+    r = timed_anneal(problem, 0.3, seed=1, start=start)
+    assert r.initial_best == start.internal_edges and r.internal_edges <= start.internal_edges
+    easy = timed_anneal(problem, 30.0, seed=1, start=start, target=start.internal_edges - 1)
+    assert easy.internal_edges <= start.internal_edges - 1 and not easy.completed and easy.seconds < 10
+    asked = timed_anneal(problem, 30.0, seed=1, start=start, stop=lambda: True)  # e.g. Ctrl-C in the caller
+    assert asked.pieces == 1 and not asked.completed and asked.seconds < 10
+
+
+@pytest.mark.parametrize("kw", [dict(seconds=0.0), dict(seconds=-1.0), dict(seconds=math.nan),
+                                dict(seconds=math.inf), dict(seconds=1.0, t_hot=0.0), dict(seconds=1.0, t_cold=-1.0)])
+def test_a_bad_budget_or_temperature_is_an_input_error(kw):
+    with pytest.raises(InputError):
+        timed_anneal(sphere(10, 0), **kw)
+
+
+def test_solve_runs_one_anneal_where_a_population_cannot_pay():
+    assert one_chain(10_000, 30) and one_chain(1000, 30) and one_chain(500, 30)
+    assert not one_chain(200, 30) and not one_chain(CHAIN_MIN_N - 1, 1) and not one_chain(1000, 3600)
+    problem = prepare(sphere(CHAIN_MIN_N, 1))
+    r = solve(problem, seconds=2.0, prove="no")
+    assert r.method == "memetic" and r.details["anneal"]["steps"] > 0
+    assert verify(problem, r.best.tet_array()) and r.best.internal_edges <= r.pulling
+    # An explicit memetic configuration, Ray workers and no budget keep the islands.
+    kept = solve(problem, seconds=0.5, prove="no", memetic=MemeticConfig(population=2, improve=200))
+    assert "anneal" not in kept.details and "per_island_best" in kept.details
+
+
+def test_cli_says_when_it_ran_one_anneal(tmp_path, capsys):
+    pts = tmp_path / "s.npy"
+    write_points(pts, sphere(CHAIN_MIN_N, 2))
+    assert main_ok(["solve", str(pts), "--time", "2", "--no-bound", "-o", str(tmp_path / "r.json")])
+    out = capsys.readouterr().out
+    assert f"one anneal over the budget ({CHAIN_MIN_N} points are too many for a population in 2 s)" in out
+    assert main_ok(["verify", str(pts), str(tmp_path / "r.json")])
+
+
+def main_ok(argv) -> bool:
+    try:
+        main(argv)
+    except SystemExit as exc:
+        return not exc.code
+    return True
+
+
+@pytest.mark.ray
+def test_on_ray_workers_each_worker_runs_a_chain_and_the_best_wins():
+    """Chain 0 in this process, the others as Ray tasks (here inside a running Ray: no start to wait for)."""
+    from mintet.raysession import ray_session
+
+    from mintet.islands.solve import _chain
+
+    problem = prepare(sphere(CHAIN_MIN_N, 3))
+    with ray_session(workers=2) as ray:
+        # Workers that have imported mintet already, so that the chains' budget is not spent on it;
+        # a budget already spent runs no chain.
+        assert ray.get([ray.remote(_chain).remote(problem, 0.0, 0.0, [0, i]) for i in range(2)]) == [None, None]
+        r = solve(problem, seconds=4.0, prove="no", workers=2)
+    a = r.details["anneal"]
+    assert a["chains"] == 2 and min(a["per_chain_best"]) == r.best.internal_edges
+    assert verify(problem, r.best.tet_array()) and r.best.internal_edges < r.pulling
