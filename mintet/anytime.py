@@ -10,7 +10,7 @@ rejection-free anneal (``mintet._core.Anneal``, the memetic's own), its
 temperature falling geometrically from ``t_hot`` to ``t_cold`` over the
 whole budget.  It runs in pieces (``Anneal.chain`` walks one state on): after
 each piece the measured rate stretches or shrinks the rest of the schedule so
-that it ends at the deadline, and a new best is reported.
+that it ends just before the deadline, and a new best is reported.
 
 How far the schedule gets depends on the machine's speed, so, like every
 run under a time budget, the result is not a function of the seed alone.
@@ -105,12 +105,15 @@ def timed_anneal(points, seconds: float, seed: int | Sequence[int] = 0, *, start
 
     f, steps, pieces = 0.0, 0, 0
     rate: float | None = None
-    piece_seconds = min(_MAX_PIECE, max(0.05, seconds / _PIECES))
+    piece_seconds = min(_MAX_PIECE, max(0.05, (end - time.monotonic()) / _PIECES))
     while f < 1.0 and best.internal_edges > target:
         left = end - time.monotonic()
         if left <= 0:
             break
-        afford = (rate or STEPS_PER_SECOND) * left  # steps the rest of the budget holds
+        # Plan to end a little early (1.5 pieces, at most half of what is left): a piece that
+        # runs slower than the last then eats the slack, and the coldest part, where the
+        # best is found, still runs before the deadline.
+        afford = (rate or STEPS_PER_SECOND) * max(left - 1.5 * piece_seconds, 0.5 * left)
         piece = _FIRST_PIECE if rate is None else int(max(1000, min(afford, rate * piece_seconds)))
         df = (1.0 - f) * min(1.0, piece / afford)
         params = anneal.params

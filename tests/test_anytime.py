@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -51,13 +52,26 @@ def test_a_chain_cut_into_pieces_walks_as_one_and_returns_copies():
 def test_the_timed_anneal_is_verified_never_worse_and_reports_each_best():
     problem = prepare(sphere(80, 2))
     seen = []
-    r = timed_anneal(problem, 0.5, seed=3, on_improvement=lambda t, e: seen.append(e))
+    r = timed_anneal(problem, 0.5, seed=3, on_improvement=lambda t, e: seen.append((t, e)))
     assert verify(problem, r.best.tet_array())
-    assert r.initial_best == pulling(problem).internal_edges
+    assert r.initial_best == pulling(problem).internal_edges == r.history[0][1]
     assert r.internal_edges < r.initial_best and r.steps > 0 and r.pieces > 1
-    assert seen == [e for _, e in r.history[1:]] and seen == sorted(seen, reverse=True)
-    assert seen[-1] == r.internal_edges == r.best.internal_edges
+    assert seen == r.history[1:]  # (seconds since the call, internal edges) of each new best
+    assert all(a[0] <= b[0] and a[1] > b[1] for a, b in zip(r.history, r.history[1:]))
+    assert 0 <= r.history[0][0] and seen[-1][0] <= r.seconds
+    assert seen[-1][1] == r.internal_edges == r.best.internal_edges
     assert r.seconds < 0.5 + 5.0  # the deadline is checked after every piece
+    early = timed_anneal(problem, 60.0, seed=3, deadline=time.monotonic() + 0.3)  # the deadline wins
+    assert early.seconds < 5 and early.completed  # the schedule fitted to the deadline, not to the 60 s
+
+
+def test_the_timed_anneal_stops_at_the_optimum_of_a_stacked_polytope():
+    """Its default target is 0 internal edges, the minimum: reached, the chain stops there, long before the budget."""
+    from mintet.points import stacked
+
+    problem = prepare(stacked(30, 4))
+    r = timed_anneal(problem, 20.0, seed=0)
+    assert r.internal_edges == 0 < r.initial_best and not r.completed and r.seconds < 10
 
 
 def test_the_timed_anneal_starts_where_it_is_told_and_stops_at_its_target():
@@ -72,7 +86,8 @@ def test_the_timed_anneal_starts_where_it_is_told_and_stops_at_its_target():
 
 
 @pytest.mark.parametrize("kw", [dict(seconds=0.0), dict(seconds=-1.0), dict(seconds=math.nan),
-                                dict(seconds=math.inf), dict(seconds=1.0, t_hot=0.0), dict(seconds=1.0, t_cold=-1.0)])
+                                dict(seconds=math.inf), dict(seconds=1.0, t_hot=0.0), dict(seconds=1.0, t_cold=-1.0),
+                                dict(seconds=1.0, t_cold=0.0)])
 def test_a_bad_budget_or_temperature_is_an_input_error(kw):
     with pytest.raises(InputError):
         timed_anneal(sphere(10, 0), **kw)
@@ -123,3 +138,38 @@ def test_on_ray_workers_each_worker_runs_a_chain_and_the_best_wins():
     a = r.details["anneal"]
     assert a["chains"] == 2 and min(a["per_chain_best"]) == r.best.internal_edges
     assert verify(problem, r.best.tet_array()) and r.best.internal_edges < r.pulling
+
+
+def test_the_schedule_runs_from_t_hot_to_t_cold_in_contiguous_pieces_over_the_budget(monkeypatch):
+    """Each piece starts where the last one ended, temperatures fall, and the budget is used, not exceeded."""
+    from mintet import anytime
+
+    real = _core.Anneal
+    pieces = []
+
+    class Recording:
+        def __init__(self, params):
+            self.inner = real(params)
+
+        @property
+        def params(self):
+            return self.inner.params
+
+        @params.setter
+        def params(self, p):
+            self.inner.params = p
+
+        def chain(self, state, rng):
+            p = self.inner.params
+            pieces.append((p.steps, p.t_hot, p.t_cold))
+            return self.inner.chain(state, rng)
+
+    monkeypatch.setattr(anytime._core, "Anneal", Recording)
+    problem = prepare(sphere(60, 5))
+    r = timed_anneal(problem, 1.0, seed=2, t_hot=0.5, t_cold=0.1)
+    assert r.completed and r.pieces == len(pieces) > 2 and r.steps == sum(s for s, _, _ in pieces)
+    assert max(s for s, _, _ in pieces) > anytime._FIRST_PIECE  # later pieces are sized by the measured rate
+    assert pieces[0][:2] == (anytime._FIRST_PIECE, 0.5) and pieces[-1][2] == pytest.approx(0.1)
+    assert all(a[2] == b[1] for a, b in zip(pieces, pieces[1:]))  # contiguous
+    assert all(hot > cold for _, hot, cold in pieces)  # falling
+    assert 0.5 < r.seconds < 1.0 + 5.0  # fitted to the deadline: it neither ends early nor overruns much

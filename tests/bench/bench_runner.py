@@ -4,6 +4,7 @@
     python tests/bench/bench_runner.py --huge 100000         # also the new code at 10^5 jobs
     python tests/bench/bench_runner.py --old-rev HEAD~5 --skip-ray
     python tests/bench/bench_runner.py --ray-lock /tmp/mintet-ray.lock   # a shared machine: one Ray at a time
+    python tests/bench/bench_runner.py --suites medium --skip-old --ceiling   # what two cores can give at all
 
 Suites (written to a scratch folder, like every result folder here):
 
@@ -251,6 +252,25 @@ def _measure(code: Code, toml: Path, out: Path, executor: str, workers: int, res
     return r
 
 
+def _pair(code: Code, toml: Path, scratch: Path, suite: str) -> dict:
+    """Two in-process runs of the suite at once (two interpreters, two folders): what two cores do here.
+
+    Against one in-process run it is the machine's own parallel speed-up S, so
+    no executor on its two cores can take less than 1/S of the in-process time.
+    """
+    load = _load()
+    t = time.perf_counter()
+    procs = [subprocess.Popen([code.python, "-c", RUN, str(toml), str(scratch / f"{suite}-pair{i}"), "local", "1",
+                               "fresh"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=code.env,
+                              cwd=tempfile.gettempdir()) for i in range(2)]
+    outs = [p.communicate() for p in procs]
+    wall = time.perf_counter() - t
+    for p, (_, err) in zip(procs, outs):
+        if p.returncode != 0:
+            raise SystemExit(f"{code.name}: a paired in-process run failed:\n{err[-3000:]}")
+    return dict(wall=wall, load=load)
+
+
 def _load() -> str:
     return " ".join(f"{x:.2f}" for x in os.getloadavg())
 
@@ -276,6 +296,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, help="also write the report to this file")
     ap.add_argument("--ray-starts", type=int, default=3, help="private Ray starts timed per code version [3]")
     ap.add_argument("--ray-lock", type=Path, help="hold this file's flock around every Ray run (a shared machine)")
+    ap.add_argument("--ceiling", action="store_true",
+                    help="also two in-process runs of each suite at once (new code): the machine's own 2-core speed-up")
     args = ap.parse_args(argv)
 
     scratch = Path(tempfile.mkdtemp(prefix="bench-runner-"))
@@ -324,6 +346,13 @@ def main(argv=None) -> int:
                     say(f"  {n}: Ray / in-process wall = {ray['wall'] / loc['wall']:.2f}; without Ray's own start and stop "
                         f"{(ray['wall'] - ray['ray_init'] - ray['ray_shutdown']) / loc['wall']:.2f}"
                         + (" (but jobs ran during the start)" if ray.get("lane") else ""))
+            if args.ceiling:
+                one = results[suite, new.name, "local"]["wall"]
+                pair = _pair(new, scratch / f"{suite}.toml", scratch, suite)
+                speed = 2 * one / pair["wall"]
+                say(f"  two in-process runs at once ({new.name}, load {pair['load']}): {pair['wall']:.1f} s for "
+                    f"2 x {args.jobs} jobs against {one:.1f} s for one: two cores do {speed:.2f}x the work of one "
+                    f"here, so no executor on them takes less than {1 / speed:.2f} of the in-process time")
             say(_row("files in the folder", [c["files"] for c in cols], "d"))
             say(_row("load average (1 min) at the start", [float(c["load"].split()[0]) for c in cols], ".2f"))
             if suite == "small":
