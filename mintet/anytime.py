@@ -3,9 +3,9 @@
 A memetic population pays when every member gets a long anneal.  Under a
 short budget at large n it cannot: sphere n = 10,000 in 30 s gives each of
 its 12 members about 15 annealing steps per point, which leave the
-max-degree pulling where it was, while one chain of the same total length
-(about 500 steps per point) from that pulling removes 2 % of the internal
-edges (results/anytime/).  :func:`timed_anneal` is that chain: the compiled
+max-degree pulling nearly where it was, while one chain of the same total
+length (about 500 steps per point) from that pulling does far better
+(results/anytime/).  :func:`timed_anneal` is that chain: the compiled
 rejection-free anneal (``mintet._core.Anneal``, the memetic's own), its
 temperature falling geometrically from ``t_hot`` to ``t_cold`` over the
 whole budget.  It runs in pieces (``Anneal.chain`` walks one state on): after
@@ -126,7 +126,7 @@ def timed_anneal(points, seconds: float, seed: int | Sequence[int] = 0, *, start
         pieces += 1
         f += df
         if dt > 0 and made > 0:
-            rate = made / dt  # the last piece's: the chain slows as it cools
+            rate = made / dt  # the last piece's: the rate moves along the schedule and with the load
         if found.internal_edges < best.internal_edges:
             best = found
             history.append((time.perf_counter() - t0, best.internal_edges))
