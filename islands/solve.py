@@ -120,7 +120,7 @@ def _chain(problem, seconds: float, submitted: float, seed) -> tuple | None:
     return a.internal_edges, a.best.tet_array(), a.steps, a.completed
 
 
-def _chains(problem, seconds, seed, workers, address, deadline, watch) -> list[tuple]:
+def _chains(problem, start, seconds, seed, workers, address, deadline, watch) -> list[tuple]:
     """Independent timed anneals, one per worker: (internal edges, best, steps, completed) of each that ran
     (best: a chromosome from this process, a tets array from a task).
 
@@ -139,7 +139,7 @@ def _chains(problem, seconds, seed, workers, address, deadline, watch) -> list[t
     if address is None:
         def run_here() -> None:
             try:
-                a = timed_anneal(problem, seconds, seed, deadline=deadline, stop=stop.is_set,
+                a = timed_anneal(problem, seconds, seed, start=start, deadline=deadline, stop=stop.is_set,
                                  on_improvement=lambda t, e: watch({"best": e, "island": 0}))
                 mine.append((a.internal_edges, a.best, a.steps, a.completed))
             except BaseException as exc:  # raised in the caller's thread, after the join
@@ -240,19 +240,20 @@ def solve(
             out.details["bound"] = bound.finish(out.best)
         return out
     if method == "memetic" and seconds is not None and memetic is None and not asynchronous and one_chain(n, seconds):
+        start = pulling(problem)  # every chain's start (the tasks pull it again, from the same problem)
         if workers == 1 and address is None:
-            a = timed_anneal(problem, seconds, seed, deadline=deadline,
+            a = timed_anneal(problem, seconds, seed, start=start, deadline=deadline,
                              on_improvement=lambda t, e: watch({"best": e, "island": 0}))
             chains = [(a.internal_edges, a.best, a.steps, a.completed)]
         else:
-            chains = _chains(problem, seconds, seed, workers, address, deadline, watch)
+            chains = _chains(problem, start, seconds, seed, workers, address, deadline, watch)
         # (No chain at all: joining the cluster took the whole budget; the max-degree pulling stands.)
-        e, best, steps, completed = min(chains, key=lambda c: c[0]) if chains else (None, pulling(problem), 0, False)
+        e, best, steps, completed = min(chains, key=lambda c: c[0]) if chains else (None, start, 0, False)
         if not isinstance(best, _core.Tetra):  # a Ray task's tets
             best = verified(problem, chromosome(problem, best), "the timed anneal")
         e = best.internal_edges
         r = Result(best=best, internal_edges=e, tetrahedra=best.tetrahedra, best_generation=0, generations=0,
-                   initial_best=pulling(problem).internal_edges, initial_distinct=1,
+                   initial_best=start.internal_edges, initial_distinct=1,
                    seconds=time.perf_counter() - t0, config=None)
         details.update(anneal=dict(steps=int(steps), completed=bool(completed), chains=len(chains),
                                    per_chain_best=[int(c[0]) for c in chains]))

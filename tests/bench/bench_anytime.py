@@ -29,6 +29,7 @@ from types import SimpleNamespace
 
 from mintet.anytime import timed_anneal
 from mintet.chromosome import chromosome
+from mintet.initializers import pulling
 from mintet.islands.solve import TOTAL_POPULATION, _chains, one_chain, solve
 from mintet.memetic import MemeticConfig
 from mintet.points import sphere
@@ -77,7 +78,8 @@ def main(argv=None) -> int:
                     new = timed_anneal(problem, budget, seed)
                 else:  # one chain in this process, the others on Ray, as solve runs them
                     t = time.perf_counter()
-                    chains = _chains(problem, budget, seed, a.workers, None, time.monotonic() + budget, lambda row: None)
+                    chains = _chains(problem, pulling(problem), budget, seed, a.workers, None, time.monotonic() + budget,
+                                     lambda row: None)
                     e, best, _, _ = min(chains, key=lambda c: c[0])
                     if not hasattr(best, "tet_array"):
                         best = chromosome(problem, best)
