@@ -133,6 +133,7 @@ def test_no_module_is_over_700_lines():
 def test_no_search_loop_in_python():
     """The tool drives searches through the compiled algorithms' evolve: no module calls a generation step or
     a flip itself, and outside the reference only verify and the placing construction are used from it."""
+    g = graph()  # once: it parses every module
     for name, path in modules().items():
         if name.startswith("mintet.reference"):
             continue
@@ -141,7 +142,7 @@ def test_no_search_loop_in_python():
             if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute):
                 assert node.func.attr not in ("step", "mutate", "walk", "flip23", "flip32", "flip22", "flip44"), (
                     f"{name} calls .{node.func.attr}() at line {node.lineno}")
-        used = {d for d in graph()[name] if d.startswith("mintet.reference.")}
+        used = {d for d in g[name] if d.startswith("mintet.reference.")}
         assert used <= {"mintet.reference.verify", "mintet.reference.placing", "mintet.reference.tetra"}, (name, used)
 
 

@@ -265,7 +265,11 @@ _LOSSY_CLUSTER = textwrap.dedent("""
     from ray.cluster_utils import Cluster
 
     out = Path(sys.argv[1])
-    cluster = Cluster(initialize_head=True, head_node_args=dict(num_cpus=0, include_dashboard=False))
+    # A lost node is noticed after 3 missed 0.5 s health checks (Ray's default: 5 of 3 s).
+    quick = dict(health_check_initial_delay_ms=500, health_check_period_ms=500, health_check_timeout_ms=500,
+                 health_check_failure_threshold=3)
+    cluster = Cluster(initialize_head=True, head_node_args=dict(num_cpus=0, include_dashboard=False,
+                                                                _system_config=quick))
     nodes = [cluster.add_node(num_cpus=1) for _ in range(2)]
     cluster.wait_for_nodes()
     ray.init(address=cluster.address, logging_level=logging.ERROR, log_to_driver=False)
