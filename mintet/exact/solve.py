@@ -92,6 +92,9 @@ _DROP_COST = 0.5
 _DROP_NEAR = 0.02
 # Memory of the duals one pricing pass evaluates at once (8 bytes per triangle each).
 _SCAN_BYTES = 3 << 30
+# Columns a column-generation round adds (the most negative at the master's dual and
+# at the centre), at most 3 n^2.
+_COLUMNS_PER_ROUND = 100_000
 
 
 @dataclass(eq=False)
@@ -344,7 +347,7 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
             ybar: Dual | None = None
             bbar = None
             mip_next = 0
-            k_add = int(min(100_000, 3 * n * n))
+            k_add = int(min(_COLUMNS_PER_ROUND, 3 * n * n))
             tol = _EARLY_TOLERANCE
             # Once the master grows little (the fine tolerance), PDLP starts from the last master's
             # primal and the centre's dual: such a round costs a fraction of a cold solve.  While
