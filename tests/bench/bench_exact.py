@@ -112,10 +112,11 @@ def bench_ray(a) -> None:
 # The solver's settings compared by ``solve --settings``: old = PDLP on the whole master (before the
 # masters dropped the columns a one-sided triangle row forces to 0) and the eight scalings of each
 # master's dual that every round priced before (a module constant of the solver, set here per run).
-_SETTINGS = {"old": dict(reduce=False, thetas=(1.0, 0.9999, 0.999, 0.99, 0.97, 0.9, 0.75, 0.5)),
-             "new": dict(reduce=True, thetas=(1.0, 0.999, 0.9, 0.75, 0.5)),
-             # the new settings with more columns added per round
-             "wide": dict(reduce=True, thetas=(1.0, 0.999, 0.9, 0.75, 0.5), per_round=250_000)}
+_SETTINGS = {"old": dict(reduce=False, thetas=(1.0, 0.9999, 0.999, 0.99, 0.97, 0.9, 0.75, 0.5), per_round=100_000),
+             # 100,000 columns added a round (the solver before 250,000), and 500,000
+             "narrow": dict(reduce=True, thetas=(1.0, 0.999, 0.9, 0.75, 0.5), per_round=100_000),
+             "new": dict(reduce=True, thetas=(1.0, 0.999, 0.9, 0.75, 0.5), per_round=250_000),
+             "wider": dict(reduce=True, thetas=(1.0, 0.999, 0.9, 0.75, 0.5), per_round=500_000)}
 
 
 def bench_solve(a) -> None:
@@ -139,7 +140,7 @@ def bench_solve(a) -> None:
 
             kw = dict(_SETTINGS[setting])
             SOLVE._THETAS = kw.pop("thetas")
-            SOLVE._COLUMNS_PER_ROUND = kw.pop("per_round", 100_000)
+            SOLVE._COLUMNS_PER_ROUND = kw.pop("per_round")
             r = solve_exact(sphere(n, s), time_limit=a.time_limit, verbose=a.verbose, bound_only=a.bound_only,
                             threads=a.threads, executor=pool, on_bound=rose, warm=start == "warm", **kw)
             tm = r.timings
