@@ -199,8 +199,9 @@ class _Progress:
               "paper's GA, or descent with kicks")
 @click.option("--time", "seconds", type=click.FloatRange(min=0, min_open=True),
               help="anytime budget in seconds (memetic, islands): search until then, printing each improvement")
-@click.option("--islands", "islands", type=click.IntRange(min=1), default=3, show_default=True,
-              help="number of islands (memetic, islands); initializers cycle pulling, rp, op")
+@click.option("--islands", "islands", type=click.IntRange(min=1), default=None,
+              help="number of islands (memetic, islands; initializers cycle pulling, rp, op)  [default: 3, or "
+                   "one anneal where a population cannot pay under --time; a number given keeps the islands]")
 @click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
               help="run the islands as Ray actors on a private local Ray with this many CPUs (1: in-process)")
 @click.option("--address", default=None,
@@ -271,8 +272,8 @@ def solve(points, method, seconds, islands, workers, address, asynchronous, prov
     click.echo(f"initial best {r.initial_best + n - 3} tetrahedra; max-degree pulling {r.pulling + n - 3}")
     if "anneal" in r.details:
         a = r.details["anneal"]
-        click.echo(f"one anneal over the budget ({n} points are too many for a population in {seconds:g} s): "
-                   f"{a['steps']} steps{'' if a['completed'] else ', cut by the deadline'}")
+        click.echo(f"one anneal over the budget ({n} points are too many for a population in {seconds:g} s; "
+                   f"--islands K runs islands): {a['steps']} steps{'' if a['completed'] else ', cut by the deadline'}")
     if r.proven is True:
         click.echo(f"proven optimal: every tetrahedralization has at least {r.lower_bound} tetrahedra (exact solver, "
                    f"{r.details['prove_seconds']:.2f} s)")

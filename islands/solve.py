@@ -22,6 +22,8 @@ n = 500 under 45 s, n = 10,000 under 15 minutes at the rate measured in
 results/anytime/), ``memetic`` runs one anneal cooling over the whole
 budget instead (:func:`mintet.anytime.timed_anneal`, from the max-degree
 pulling; ``details["anneal"]`` says so): one long chain beats many short ones there.
+It does so only when the number of islands is left to it (``islands=None``):
+an explicit count always runs that many islands.
 
 Before any search, hull vertices of degree 3 are cut off
 (:func:`mintet.initializers.ear_tets`): when that leaves no internal edge
@@ -68,6 +70,8 @@ MIN_STEPS_PER_POINT = 500
 # ... on sets of at least this many points: below, the population's short anneals still win
 # (sphere n = 60 ... 200 at 1 and 3 s budgets).
 CHAIN_MIN_N = 400
+# Islands when the caller names no number.
+DEFAULT_ISLANDS = 3
 
 
 @dataclass
@@ -178,7 +182,7 @@ def solve(
     method: str = "memetic",
     seed: int = 0,
     seconds: float | None = None,
-    islands: int = 3,
+    islands: int | None = None,
     workers: int = 1,
     ga: GAConfig = GAConfig(),
     prove: str = "auto",
@@ -190,6 +194,8 @@ def solve(
 ) -> Solved:
     """Run ``method`` on ``points``; the result is verified, compared with pulling and, if cheap, proven.
 
+    ``islands``: how many islands (memetic, islands); None: DEFAULT_ISLANDS,
+    or one anneal where the module says (an explicit count keeps the islands).
     ``ga`` carries the paper GA's settings (init, mutation, population,
     generations, rates) for "ga" and "islands", and the mutation style for
     the islands' specs.  ``prove``: "auto" (n <= PROVE_MAX_N), "yes", "no".
@@ -214,7 +220,7 @@ def solve(
         raise InputError(f"a Ray address runs the island methods (memetic, islands) on a cluster, not {method}")
     if asynchronous and method not in ("memetic", "islands"):
         raise InputError(f"the asynchronous archipelago runs the island methods (memetic, islands), not {method}")
-    if islands < 1:
+    if islands is not None and islands < 1:
         raise InputError(f"islands must be at least 1, got {islands}")
     if seconds is not None and not seconds > 0:
         raise InputError(f"the time budget must be positive seconds, got {seconds}")
@@ -239,7 +245,10 @@ def solve(
         if bound is not None:
             out.details["bound"] = bound.finish(out.best)
         return out
-    if method == "memetic" and seconds is not None and memetic is None and not asynchronous and one_chain(n, seconds):
+    chain = (method == "memetic" and seconds is not None and memetic is None and islands is None
+             and not asynchronous and one_chain(n, seconds))
+    islands = DEFAULT_ISLANDS if islands is None else islands
+    if chain:
         start = pulling(problem)  # every chain's start (the tasks pull it again, from the same problem)
         if workers == 1 and address is None:
             a = timed_anneal(problem, seconds, seed, start=start, deadline=deadline,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import time
 
@@ -9,12 +10,13 @@ import numpy as np
 import pytest
 
 from mintet import _core
-from mintet.anytime import timed_anneal
+from mintet.anytime import STEPS_PER_SECOND, timed_anneal
 from mintet.chromosome import core_rng
 from mintet.cli.main import main
 from mintet.errors import InputError
 from mintet.initializers import pulling, random_peeling
-from mintet.islands.solve import CHAIN_MIN_N, one_chain, solve
+from mintet.islands.solve import (CHAIN_MIN_N, DEFAULT_ISLANDS, MIN_STEPS_PER_POINT, TOTAL_POPULATION, one_chain,
+                                  solve)
 from mintet.memetic import MemeticConfig
 from mintet.points import sphere, write_points
 from mintet.problem import prepare
@@ -96,13 +98,26 @@ def test_a_bad_budget_or_temperature_is_an_input_error(kw):
 def test_solve_runs_one_anneal_where_a_population_cannot_pay():
     assert one_chain(10_000, 30) and one_chain(1000, 30) and one_chain(500, 30)
     assert not one_chain(200, 30) and not one_chain(CHAIN_MIN_N - 1, 1) and not one_chain(1000, 3600)
+    # The edge: a third of the budget's steps equal to the population's minimum is enough for it.
+    edge = 3 * TOTAL_POPULATION * MIN_STEPS_PER_POINT * CHAIN_MIN_N / STEPS_PER_SECOND
+    assert one_chain(CHAIN_MIN_N, edge * 0.999) and not one_chain(CHAIN_MIN_N, edge)
     problem = prepare(sphere(CHAIN_MIN_N, 1))
-    r = solve(problem, seconds=2.0, prove="no")
-    assert r.method == "memetic" and r.details["anneal"]["steps"] > 0
-    assert verify(problem, r.best.tet_array()) and r.best.internal_edges <= r.pulling
+    seen = []
+    r = solve(problem, seconds=2.0, prove="no", on_improvement=lambda t, e, island: seen.append((e, island)))
+    assert r.method == "memetic" and r.details["anneal"]["steps"] > 0 and r.generations == 0
+    assert verify(problem, r.best.tet_array()) and r.best.internal_edges <= r.pulling == r.initial_best
+    assert r.details["anneal"]["per_chain_best"] == [r.best.internal_edges] and 1.5 < r.seconds < 30
+    assert seen and seen[-1] == (r.best.internal_edges, 0) and all(island == 0 for _, island in seen)
     # An explicit memetic configuration, Ray workers and no budget keep the islands.
     kept = solve(problem, seconds=0.5, prove="no", memetic=MemeticConfig(population=2, improve=200))
     assert "anneal" not in kept.details and "per_island_best" in kept.details
+    # So does a number of islands given (the default, None, is three islands where no chain runs).
+    named = solve(problem, seconds=1.0, prove="no", islands=2)
+    assert "anneal" not in named.details and len(named.details["per_island_best"]) == 2
+    assert verify(problem, named.best.tet_array()) and named.generations > 0
+    # Under a budget the islands run to its end (no generation limit), however small the set.
+    assert solve(prepare(sphere(20, 1)), seconds=1.0, prove="no", islands=1).seconds > 0.9
+    assert len(solve(prepare(sphere(30, 1)), seconds=0.5, prove="no").details["per_island_best"]) == DEFAULT_ISLANDS == 3
 
 
 def test_cli_says_when_it_ran_one_anneal(tmp_path, capsys):
@@ -110,8 +125,11 @@ def test_cli_says_when_it_ran_one_anneal(tmp_path, capsys):
     write_points(pts, sphere(CHAIN_MIN_N, 2))
     assert main_ok(["solve", str(pts), "--time", "2", "--no-bound", "-o", str(tmp_path / "r.json")])
     out = capsys.readouterr().out
-    assert f"one anneal over the budget ({CHAIN_MIN_N} points are too many for a population in 2 s)" in out
+    assert f"one anneal over the budget ({CHAIN_MIN_N} points are too many for a population in 2 s;" in out
     assert main_ok(["verify", str(pts), str(tmp_path / "r.json")])
+    assert main_ok(["solve", str(pts), "--time", "1", "--islands", "2", "--no-bound", "-o", str(tmp_path / "i.json")])
+    assert "one anneal" not in capsys.readouterr().out
+    assert len(json.loads((tmp_path / "i.json").read_text())["per_island_best"]) == 2
 
 
 def main_ok(argv) -> bool:
