@@ -95,7 +95,7 @@ _SCAN_BYTES = 3 << 30
 # Columns a column-generation round adds (the most negative at the master's dual and
 # at the centre), at most 3 n^2.  Measured (results/exact-scale/, "Columns a round adds"):
 # 250,000 instead of 100,000 certified n = 300 two rounds sooner, and at n = 500 the
-# 30-minute bound rose to 942 instead of 838: larger masters need more columns a round.
+# bound after ~30 minutes was 942 instead of 838: larger masters need more columns a round.
 _COLUMNS_PER_ROUND = 250_000
 
 
