@@ -236,3 +236,27 @@ def test_fuzzed_files_give_one_error_line_or_what_the_file_says(reader, tmp_path
         assert len(foreign) <= allowed, f"{kind}: {len(foreign)} points the clean file does not have"
 
     run()
+
+
+@pytest.mark.parametrize("reader", [r for r, (_, _, binary) in WRITERS.items() if not binary])
+@pytest.mark.parametrize("token, value", [("1" + "0" * 150, 1e150), ("1" + "0" * 400, None)])
+def test_a_long_number_is_read_exactly_or_refused(reader, token, value, tmp_path):
+    """numpy's text parsing reads about 120 characters of a number: 1e150 written out in full read as 1e119
+    from a Gmsh file (a fuzzed case, once).  Every text reader either reads such a literal exactly or refuses
+    the file in one line; one that overflows a double (value None) is always refused."""
+    ext, write, _ = WRITERS[reader]
+    P = sphere(6, 0).astype(np.float32).astype(np.float64)
+    P[5, 2] = SENTINEL
+    clean = write(P)
+    old = _sentinel_text(clean)
+    path = tmp_path / ("f" + ext)
+    path.write_bytes(clean.replace(old, token.encode(), 1))
+    try:
+        got = load(str(path)).points
+    except InputError as exc:
+        assert "\n" not in str(exc) and str(path) in str(exc)
+        code, err = _cli(str(path))
+        assert code == 2 and _one_error_line(err), err
+        return
+    assert value is not None, f"{reader}: read a number that overflows a double"
+    assert got[5, 2] == value and np.array_equal(got[:5], P[:5]), f"{reader}: read {got[5, 2]!r}, the file says {value!r}"

@@ -19,10 +19,19 @@ from .text import Malformed, is_number
 __all__ = ["check_ascii"]
 
 
+# numpy's text parsing (meshio's) reads about 120 characters of a number and stops
+# there without a word: "1" and 400 zeros read as 1e119.  No writer needs more than
+# ~25 characters for a double, so a longer literal is refused rather than misread.
+LONGEST_NUMBER = 100
+
+
 def _numbers(tokens: list[str], what: str) -> None:
     for t in tokens:
         if not is_number(t):
             raise Malformed(f"{what}: {t[:40]!r} is not a number")
+        if len(t) > LONGEST_NUMBER:
+            raise Malformed(f"{what}: a number of {len(t)} characters ({t[:12]}...), longer than the "
+                            f"{LONGEST_NUMBER} that are read exactly")
 
 
 def _count(tok: str, what: str) -> int:
