@@ -112,11 +112,10 @@ def bench_ray(a) -> None:
 # The solver's settings compared by ``solve --settings``: old = PDLP on the whole master (before the
 # masters dropped the columns a one-sided triangle row forces to 0) and the eight scalings of each
 # master's dual that every round priced before (a module constant of the solver, set here per run).
+# narrow / wider: the new settings with 100,000 columns added a round (the solver before 250,000) or 500,000.
+_NEW = dict(reduce=True, thetas=(1.0, 0.999, 0.9, 0.75, 0.5), per_round=250_000)
 _SETTINGS = {"old": dict(reduce=False, thetas=(1.0, 0.9999, 0.999, 0.99, 0.97, 0.9, 0.75, 0.5), per_round=100_000),
-             # 100,000 columns added a round (the solver before 250,000), and 500,000
-             "narrow": dict(reduce=True, thetas=(1.0, 0.999, 0.9, 0.75, 0.5), per_round=100_000),
-             "new": dict(reduce=True, thetas=(1.0, 0.999, 0.9, 0.75, 0.5), per_round=250_000),
-             "wider": dict(reduce=True, thetas=(1.0, 0.999, 0.9, 0.75, 0.5), per_round=500_000)}
+             "narrow": {**_NEW, "per_round": 100_000}, "new": _NEW, "wider": {**_NEW, "per_round": 500_000}}
 
 
 def bench_solve(a) -> None:
