@@ -5,6 +5,7 @@
     python tests/mutation.py verify --list      # the mutants only, no test runs
     python tests/mutation.py crossover --only 17,42 -v
     python tests/mutation.py core --sample 60   # the compiled core: 60 sampled C++ mutants
+    python tests/mutation.py core --files pricing.cpp --core-tests 'tests/test_pricing.py -m "not ray"'
 
 Run it before changing a module below (or the compiled core that mirrors the
 reference kernels) and after adding tests; it is not part of CI (a full run
@@ -48,6 +49,7 @@ requirement, not installed by ``pip install -e .``).
 from __future__ import annotations
 
 import argparse
+import shlex
 import ast
 import copy
 import difflib
@@ -611,10 +613,11 @@ def core_main(args) -> int:
         return 2
     module = _core_module(build)
     print(f"core: clean build in {scratch} took {time.perf_counter() - t0:.0f} s", flush=True)
-    secs, timeout = _clean_run("core", module, CORE_TESTS, args)
+    tests = shlex.split(args.core_tests) if args.core_tests else CORE_TESTS
+    secs, timeout = _clean_run("core", module, tests, args)
     if secs is None:
         return 2
-    print(f"core: {len(ms)} mutants of {', '.join(files)} against {' '.join(CORE_TESTS)}; clean run {secs:.1f} s; "
+    print(f"core: {len(ms)} mutants of {', '.join(files)} against {' '.join(tests)}; clean run {secs:.1f} s; "
           f"timeout {timeout:.0f} s", flush=True)
     results: dict[int, tuple[str, float, float]] = {}  # index -> (outcome, build s, test s)
     originals = {f: (src / f).read_text() for f in files}
@@ -633,9 +636,9 @@ def core_main(args) -> int:
             if not built:
                 results[m.index] = ("no build", tb, 0.0)
             else:
-                outcome, ts = _run("core", module, CORE_TESTS, timeout, args.verbose)
+                outcome, ts = _run("core", module, tests, timeout, args.verbose)
                 if outcome == "timeout":
-                    outcome, ts = _run("core", module, CORE_TESTS, 3 * timeout, args.verbose)
+                    outcome, ts = _run("core", module, tests, 3 * timeout, args.verbose)
                 results[m.index] = (outcome, tb, ts)
             if (k + 1) % 10 == 0:
                 print(f"  ... {k + 1}/{len(ms)} run, {time.perf_counter() - t0:.0f} s", flush=True)
@@ -681,6 +684,8 @@ def main(argv=None) -> int:
     ap.add_argument("--sample", type=int, default=60, help="core: mutants drawn (the same share of each file)")
     ap.add_argument("--seed", type=int, default=1, help="core: seed of the sample")
     ap.add_argument("--files", help=f"core: comma-separated sources (default {','.join(CORE_FILES)})")
+    ap.add_argument("--core-tests", help="core: the pytest arguments to run against each mutant, one string "
+                    "(default: the kernels' tests; e.g. 'tests/test_pricing.py -m \"not ray\"' for pricing.cpp)")
     ap.add_argument("--scratch", help="core: the scratch folder (kept, so a rerun builds incrementally; default: a temp one)")
     args = ap.parse_args(argv)
     os.chdir(ROOT)
