@@ -103,7 +103,8 @@ def test_the_type_stub_and_marker_are_installed_and_name_every_argument():
     assert (Path(__file__).resolve().parent.parent / "mintet" / "py.typed").exists()
     stub = (here / "_core.pyi").read_text()
     for name in ("class GA:", "class Memetic:", "class Anneal:", "class LocalSearch:", "class Population:",
-                 "class GAParams:", "class MemeticParams:", "def evolve(self, pop: Population"):
+                 "class GAParams:", "class MemeticParams:", "def evolve(self, pop: Population", "class PricingDuals:",
+                 "def scan(self, present"):
         assert name in stub, name
     # Unnamed arguments appear only as the value of a field's setter.
     lines = stub.splitlines()

@@ -9,6 +9,7 @@ signs on the fly in C++.  Both are exact, so every comparison is equality.
 from __future__ import annotations
 
 import itertools
+import uuid
 from fractions import Fraction
 
 import numpy as np
@@ -165,6 +166,28 @@ def test_pruning_skips_work_and_misses_no_column():
     assert everything["pruned"] == 0 and len(everything["below"]) == everything["columns"]
 
 
+def test_pruning_is_sound_for_a_dual_on_one_triangle():
+    """A dual on one triangle t makes the columns t + x negative for the points x on one side of t
+    (D = 1 - 5 = -4) and no other column: the pruned scan must find each of them (its bounds see t
+    through its first edge and first vertex only)."""
+    pb = prepare(sphere(18, 4))
+    n = pb.n
+    Mo = M.model(pb)
+    for t in ((0, 1, 2), (2, 9, 17), (5, 6, 16), (0, 8, 9), (14, 15, 16), (3, 10, 12)):
+        Yt = np.zeros(Mo.T, dtype=np.int64)
+        Yt[Mo.triangle_rank(np.array([t]))] = 5
+        for k, thr in ((400, None), (0, -1)):
+            kw = dict(k_best=k, tol=0) if thr is None else dict(threshold=thr)
+            negf, full = _compiled(pb, Yt, 0, prune=False, **kw)
+            negp, pruned = _compiled(pb, Yt, 0, prune=True, **kw)
+            side = orient3d_signs(pb.points, [(*t, x) for x in range(n) if x not in t])
+            assert negp == negf < 0 and -negf // 4 in (int(np.sum(side > 0)), int(np.sum(side < 0)))
+            assert pruned["best"].tolist() == full["best"].tolist()
+            assert pruned["below"].tolist() == full["below"].tolist()
+            assert len(full["best"] if thr is None else full["below"]) == -negf // 4
+            assert pruned["pruned"] > full["columns"] // 2
+
+
 def test_blocks_of_first_vertices_add_up_to_the_whole_scan():
     pb = prepare(sphere(30, 1))
     Mo = M.model(pb)
@@ -192,7 +215,9 @@ class _InProcessBlocks:
     def scan(self, Mo, rows, W, present, args):
         from mintet.exact.distributed import _price_block
 
-        return [_price_block(Mo.points, rows, W, present, args, lo, hi) for lo, hi in pricing.blocks(Mo, self.tasks)]
+        key = uuid.uuid4().hex  # one per scan, as RayPricing sends
+        return [_price_block(key, Mo.points, rows, W, present, args, lo, hi)
+                for lo, hi in pricing.blocks(Mo, self.tasks)]
 
 
 def test_price_with_an_executor_is_price_in_process():
@@ -207,6 +232,63 @@ def test_price_with_an_executor_is_price_in_process():
         got = pricing.price(Mo, e, present, 25, 2, -10, executor=_InProcessBlocks(tasks))
         assert (got.numerator, got.best.tolist(), got.below.tolist()) == (
             want.numerator, want.best.tolist(), want.below.tolist())
+
+
+def test_the_merge_of_blocks_keeps_the_k_smallest_by_cost_then_column():
+    rng = np.random.default_rng(5)
+    for m, k, spread in ((50, 7, 3), (400, 100, 20), (1000, 999, 2), (30, 1, 1)):
+        cols = rng.permutation(10 * m)[:m].astype(np.int64)
+        cost = -rng.integers(0, spread, m).astype(np.int64)
+        want = np.sort(cols[np.lexsort((cols, cost))[:k]])
+        assert np.sort(pricing._k_smallest(cost, cols, k)).tolist() == want.tolist()
+
+
+def test_a_worker_makes_a_scans_duals_ready_once_and_never_reuses_another_scans():
+    """The blocks of one scan share the duals a worker made ready; the next scan (other duals, the
+    same worker) gets its own answer, not the last scan's."""
+    from mintet.exact import distributed
+
+    pb = prepare(sphere(24, 5))
+    Mo = M.model(pb)
+    rng = np.random.default_rng(11)
+    ex = _InProcessBlocks(4)
+    made = []
+    real = _core.PricingDuals
+
+    def counting(*a, **k):
+        made.append(1)
+        return real(*a, **k)
+
+    distributed._READY[:] = [None, None]
+    try:
+        _core.PricingDuals = counting
+        for _ in range(3):
+            rows = np.flatnonzero(rng.random(Mo.T) < 0.5)
+            e = pricing.ExactDual(rows, rng.integers(-400, 400, len(rows)), np.zeros(Mo.n_cells, dtype=np.int64), 8)
+            want = pricing.price(Mo, e, None, 20, 1, -15)
+            got = pricing.price(Mo, e, None, 20, 1, -15, executor=ex)
+            assert (got.numerator, got.best.tolist(), got.below.tolist()) == (
+                want.numerator, want.best.tolist(), want.below.tolist())
+    finally:
+        _core.PricingDuals = real
+    assert len(made) == 3  # once per scan, not once per block
+
+
+def test_prepared_duals_scan_any_block_again_with_the_same_answer():
+    pb = prepare(sphere(26, 2))
+    rng = np.random.default_rng(3)
+    _, Yt = _dense_random(pb, rng, 6, 0.5, 4)
+    rows = np.flatnonzero(Yt)
+    neg, whole = _compiled(pb, Yt, 6, k_best=30, tol=1, threshold=-40)
+    ready = _core.PricingDuals(pb.points, [rows], [np.ascontiguousarray(Yt[rows])], [1 << 6], [30], [1], -40, True)
+    none = np.zeros(0, dtype=np.int64)
+    for lo, hi in ((0, 26), (3, 9), (0, 26), (9, 26), (3, 9)):
+        r = ready.scan(none, threads=2, first_lo=lo, first_hi=hi)
+        _, want = _compiled(pb, Yt, 6, k_best=30, tol=1, threshold=-40, first_lo=lo, first_hi=hi)
+        assert r["best"][0].tolist() == want["best"].tolist() and r["below"].tolist() == want["below"].tolist()
+        assert (r["neg_hi"][0], r["neg_lo"][0], r["columns"]) == (want["neg_hi"], want["neg_lo"], want["columns"])
+    with pytest.raises(ValueError, match="sorted"):
+        ready.scan(np.array([5, 2], dtype=np.int64))
 
 
 @pytest.mark.ray

@@ -4,6 +4,7 @@
 #include <nanobind/stl/pair.h>
 #include <nanobind/stl/vector.h>
 
+#include <memory>
 #include <string>
 
 #include <cstdlib>
@@ -59,25 +60,57 @@ void add_dual(Scan& sc, const mintet::Ranks& R, Ints rows, Ints values, int64_t 
   sc.q.duals.push_back(d);
 }
 
-nb::dict run_scan(Points pts, Scan& sc, Ints present, nb::object threshold, bool prune, int threads, int first_lo,
-                  int first_hi) {
-  if (threads < 1) throw std::invalid_argument("threads must be >= 1");
+// A scan's duals made ready once (dense W, the query's thresholds, the prune tables); each call of
+// run() scans one range of first vertices.  A split scan (Ray tasks on one worker) builds them once.
+struct Prepared {
+  int n = 0;
+  std::vector<double> xyz;
+  Scan sc;
+  mintet::PruneTables tables;
+};
+
+void check_present(Ints present) {
   const int64_t* pr = present.data();
   for (size_t i = 1; i < present.shape(0); ++i)
     if (pr[i - 1] >= pr[i]) throw std::invalid_argument("present must be sorted and without repeats");
-  for (size_t j = 0; j < sc.W.size(); ++j) sc.q.duals[j].W = sc.W[j].data();
-  sc.q.present = pr;
-  sc.q.n_present = present.shape(0);
-  sc.q.want_below = !threshold.is_none();
-  sc.q.threshold = sc.q.want_below ? nb::cast<int64_t>(threshold) : 0;
-  sc.q.prune = prune;
-  sc.q.threads = threads;
-  sc.q.first_lo = first_lo;
-  sc.q.first_hi = first_hi;
+}
+
+Prepared* prepare(Points pts, std::vector<Ints> rows, std::vector<Ints> values, std::vector<int64_t> ones,
+                  std::vector<int64_t> k_best, std::vector<int64_t> tol, nb::object threshold, bool prune) {
+  const int n = checked_n(pts);
+  const mintet::Ranks R(n);
+  const size_t m = rows.size();
+  if (values.size() != m || ones.size() != m || k_best.size() != m || tol.size() != m || m == 0)
+    throw std::invalid_argument("rows, values, ones, k_best and tol must be lists of one length >= 1");
+  auto* p = new Prepared;
+  std::unique_ptr<Prepared> own(p);
+  p->n = n;
+  p->xyz.assign(pts.data(), pts.data() + 3 * size_t(n));
+  for (size_t j = 0; j < m; ++j) add_dual(p->sc, R, rows[j], values[j], ones[j], k_best[j], tol[j]);
+  for (size_t j = 0; j < m; ++j) p->sc.q.duals[j].W = p->sc.W[j].data();
+  p->sc.q.want_below = !threshold.is_none();
+  p->sc.q.threshold = p->sc.q.want_below ? nb::cast<int64_t>(threshold) : 0;
+  p->sc.q.prune = prune;
+  if (prune) {
+    nb::gil_scoped_release release;
+    p->tables = mintet::prune_tables(n, p->sc.q);
+  }
+  return own.release();
+}
+
+nb::dict run_scan(const Prepared& p, Ints present, int threads, int first_lo, int first_hi) {
+  if (threads < 1) throw std::invalid_argument("threads must be >= 1");
+  check_present(present);
+  mintet::PricingQuery q = p.sc.q;  // a copy: one Prepared may be scanned from several threads
+  q.present = present.data();
+  q.n_present = present.shape(0);
+  q.threads = threads;
+  q.first_lo = first_lo;
+  q.first_hi = first_hi;
   mintet::PricingResult r;
   {
     nb::gil_scoped_release release;
-    r = mintet::price(int(pts.shape(0)), pts.data(), sc.q);
+    r = mintet::price(p.n, p.xyz.data(), q, q.prune ? &p.tables : nullptr);
   }
   nb::list neg_hi, neg_lo, best, best_cost;
   for (auto& dr : r.duals) {
@@ -105,10 +138,8 @@ nb::dict run_scan(Points pts, Scan& sc, Ints present, nb::object threshold, bool
 
 nb::dict price_binding(Points pts, Ints rows, Ints values, int64_t one, int64_t k_best, int64_t tol, Ints present,
                        nb::object threshold, bool prune, int threads, int first_lo, int first_hi) {
-  const mintet::Ranks R(checked_n(pts));
-  Scan sc;
-  add_dual(sc, R, rows, values, one, k_best, tol);
-  nb::dict r = run_scan(pts, sc, present, threshold, prune, threads, first_lo, first_hi);
+  std::unique_ptr<Prepared> p(prepare(pts, {rows}, {values}, {one}, {k_best}, {tol}, threshold, prune));
+  nb::dict r = run_scan(*p, present, threads, first_lo, first_hi);
   for (const char* key : {"neg_hi", "neg_lo", "best", "best_cost"}) r[key] = nb::list(r[key])[0];
   return r;
 }
@@ -116,13 +147,8 @@ nb::dict price_binding(Points pts, Ints rows, Ints values, int64_t one, int64_t 
 nb::dict price_many_binding(Points pts, std::vector<Ints> rows, std::vector<Ints> values, std::vector<int64_t> ones,
                             std::vector<int64_t> k_best, std::vector<int64_t> tol, Ints present, nb::object threshold,
                             bool prune, int threads, int first_lo, int first_hi) {
-  const mintet::Ranks R(checked_n(pts));
-  const size_t m = rows.size();
-  if (values.size() != m || ones.size() != m || k_best.size() != m || tol.size() != m || m == 0)
-    throw std::invalid_argument("rows, values, ones, k_best and tol must be lists of one length >= 1");
-  Scan sc;
-  for (size_t j = 0; j < m; ++j) add_dual(sc, R, rows[j], values[j], ones[j], k_best[j], tol[j]);
-  return run_scan(pts, sc, present, threshold, prune, threads, first_lo, first_hi);
+  std::unique_ptr<Prepared> p(prepare(pts, rows, values, ones, k_best, tol, threshold, prune));
+  return run_scan(*p, present, threads, first_lo, first_hi);
 }
 
 }  // namespace
@@ -141,6 +167,21 @@ void bind_pricing(nb::module_& m) {
         "price for several duals in one pass (the signs computed once): lists of rows, values, ones, k_best and "
         "tol, one entry per dual; the dict's neg_hi, neg_lo, best and best_cost are lists, one per dual; below "
         "is for the first dual.");
+  nb::class_<Prepared>(m, "PricingDuals",
+                        "price_many's duals made ready once (dense duals, prune tables), to scan in blocks: "
+                        "scan(present, threads, first_lo, first_hi) returns price_many's dict for one range of first "
+                        "vertices.  A Ray worker scanning several blocks of one scan builds them once.")
+      .def("__init__",
+           [](Prepared* self, Points pts, std::vector<Ints> rows, std::vector<Ints> values, std::vector<int64_t> ones,
+              std::vector<int64_t> k_best, std::vector<int64_t> tol, nb::object threshold, bool prune) {
+             std::unique_ptr<Prepared> p(prepare(pts, rows, values, ones, k_best, tol, threshold, prune));
+             new (self) Prepared(std::move(*p));
+           },
+           "points"_a, "rows"_a, "values"_a, "ones"_a, "k_best"_a, "tol"_a, "threshold"_a = nb::none(),
+           "prune"_a = true)
+      .def_prop_ro("n", [](const Prepared& p) { return p.n; })
+      .def("scan", &run_scan, "present"_a, "threads"_a = 1, "first_lo"_a = 0, "first_hi"_a = -1,
+           "The columns whose first vertex is in [first_lo, first_hi) (first_hi = -1: to n): price_many's dict.");
   m.def("rich_columns",
         [](int n, std::vector<std::pair<int, int>> edges, int k_min) {
           if (n < 4 || n > 100000) throw std::invalid_argument("n must be in 4..100000");

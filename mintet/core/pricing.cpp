@@ -109,7 +109,30 @@ bool contains(const int64_t* sorted, size_t count, int64_t x) {
 
 }  // namespace
 
-PricingResult price(int n, const double* xyz, const PricingQuery& q) {
+PruneTables prune_tables(int n, const PricingQuery& q) {
+  const size_t m = q.duals.size();
+  PruneTables t;
+  t.Me.resize(m);
+  t.Mv.resize(m);
+  for (size_t j = 0; j < m; ++j) {
+    t.Me[j].assign(size_t(n) * size_t(n), 0);
+    t.Mv[j].assign(size_t(n), 0);
+    const int64_t* W = q.duals[j].W;
+    int64_t r = 0;
+    for (int a = 0; a < n; ++a)
+      for (int b = a + 1; b < n; ++b)
+        for (int c = b + 1; c < n; ++c, ++r) {
+          const int64_t w = std::llabs(W[r]);
+          if (!w) continue;
+          // The scan bounds a triangle through its own first edge and first vertex only (pricing.hpp).
+          t.Me[j][size_t(a) * n + b] = std::max(t.Me[j][size_t(a) * n + b], w);
+          t.Mv[j][size_t(a)] = std::max(t.Mv[j][size_t(a)], w);
+        }
+  }
+  return t;
+}
+
+PricingResult price(int n, const double* xyz, const PricingQuery& q, const PruneTables* tables) {
   const size_t m = q.duals.size();
   PricingResult out;
   out.duals.resize(m);
@@ -134,23 +157,17 @@ PricingResult price(int n, const double* xyz, const PricingQuery& q) {
     }
   }
   // Maxima of |W| over the triangles on each edge and on each vertex, per dual.
-  std::vector<std::vector<int64_t>> Me(m), Mv(m);
-  if (q.prune) {
-    for (size_t j = 0; j < m; ++j) {
-      Me[j].assign(size_t(n) * size_t(n), 0);
-      Mv[j].assign(size_t(n), 0);
-      const int64_t* W = q.duals[j].W;
-      int64_t r = 0;
-      for (int a = 0; a < n; ++a)
-        for (int b = a + 1; b < n; ++b)
-          for (int c = b + 1; c < n; ++c, ++r) {
-            const int64_t w = std::llabs(W[r]);
-            if (!w) continue;
-            int64_t* e[3] = {&Me[j][size_t(a) * n + b], &Me[j][size_t(a) * n + c], &Me[j][size_t(b) * n + c]};
-            for (int64_t* x : e) *x = std::max(*x, w);
-            for (int v : {a, b, c}) Mv[j][size_t(v)] = std::max(Mv[j][size_t(v)], w);
-          }
-    }
+  PruneTables own;
+  if (q.prune && !tables) {
+    own = prune_tables(n, q);
+    tables = &own;
+  }
+  if (q.prune && (tables->Me.size() != m || tables->Mv.size() != m))
+    throw std::invalid_argument("price: the prune tables are not those of this query's duals");
+  std::vector<const int64_t*> Me(m, nullptr), Mv(m, nullptr);
+  for (size_t j = 0; q.prune && j < m; ++j) {
+    Me[j] = tables->Me[j].data();
+    Mv[j] = tables->Mv[j].data();
   }
   std::vector<std::pair<int, int>> pairs;
   for (int a = std::max(0, q.first_lo); a < hi_first && a + 3 < n; ++a)

@@ -12,11 +12,13 @@
 // (s = 0) are no columns.  The orientation is computed on the fly (float
 // filter, exact fallback), so no table of C(n, 4) signs is held.
 //
-// Pruning (sound): with M_e = max |W| over the triangles on the edge e and
-// M_v = max |W| over the triangles on the vertex v,
+// Pruning (sound): with M_uw = max |W[uwx]| over x > w (the triangles that extend the edge
+// u < w past w) and M_u = max |W[uxy]| over u < x < y (the triangles whose first vertex is u),
+// every d > c has |W[abd]| <= M_ab, |W[acd]| <= M_ac, |W[bcd]| <= M_bc, and also
+// |W[abc]| <= M_ab, |W[acd]| <= M_a, |W[bcd]| <= M_b, so
 //   |W[abc] - W[abd] + W[acd] - W[bcd]| <= |W[abc]| + M_ab + M_ac + M_bc
 //                                        <= M_ab + M_ab + M_a + M_b,
-// so D >= one - (that bound) for every d.  When this lower bound exceeds the
+// and D >= one - (that bound) for every d.  When this lower bound exceeds the
 // largest threshold asked for (D < 0 for the bound term, D < -tol for the
 // candidates, D <= threshold for the selection), no column of the triangle
 // abc (resp. of the pair ab) can be reported or add to the negative sum, and
@@ -76,7 +78,17 @@ struct PricingResult {
   std::vector<int64_t> below;  // sorted columns with D <= threshold (first dual)
 };
 
-PricingResult price(int n, const double* xyz, const PricingQuery& q);
+// The pruning bounds of a query's duals: per dual, M_uw (Me, n*n, row-major u < w) and M_u (Mv)
+// as defined above.  They depend on the duals only, so a
+// scan split into blocks builds them once and shares them (see price).
+struct PruneTables {
+  std::vector<std::vector<int64_t>> Me, Mv;
+};
+PruneTables prune_tables(int n, const PricingQuery& q);
+
+// The scan of q's columns; with q.prune, `tables` (prune_tables of the same n and duals) saves
+// building them again, and nullptr builds them here.
+PricingResult price(int n, const double* xyz, const PricingQuery& q, const PruneTables* tables = nullptr);
 
 // Sorted column indices of the 4-subsets with at least k_min >= 3 hull edges
 // (edges given as pairs u, w).

@@ -8,7 +8,9 @@ already uses --, the selections concatenate in column order.  So the result
 is identical to :func:`mintet.exact.pricing.price` in one process, whatever
 the number of workers.  Per round the driver ships the points, the nonzero
 duals (16 bytes each) and the master's columns (8 bytes each) once, through
-Ray's object store; each task returns its candidates and selection.
+Ray's object store; each task returns its candidates and selection.  A
+worker makes the duals ready for scanning (``_core.PricingDuals``: dense by
+triangle, with the prune tables) once per scan, not once per block.
 
 Ray is imported only when a :class:`RayPricing` is made, so the solver runs
 without it.
@@ -20,6 +22,7 @@ without it.
 
 from __future__ import annotations
 
+import uuid
 from contextlib import ExitStack
 
 import numpy as np
@@ -31,10 +34,20 @@ from .pricing import blocks
 __all__ = ["RayPricing"]
 
 
-def _price_block(points, rows, W, present, args: dict, lo: int, hi: int) -> dict:
+# This worker's duals of the scan it last took part in: (scan key, _core.PricingDuals).  Making them
+# ready (dense duals and prune tables over all C(n, 3) triangles) costs as much as scanning a block of
+# a few million columns, so a worker given several blocks of one scan makes them once.  One scan
+# is kept, so a worker holds at most one scan's duals between rounds.
+_READY: list = [None, None]
+
+
+def _price_block(key: str, points, rows, W, present, args: dict, lo: int, hi: int) -> dict:
     from .. import _core
 
-    r = _core.price_many(points, rows, W, present=present, threads=1, first_lo=lo, first_hi=hi, **args)
+    if _READY[0] != key:
+        _READY[:] = [None, None]  # free the last scan's duals before making these
+        _READY[:] = [key, _core.PricingDuals(points, rows, W, **args)]
+    r = _READY[1].scan(present, threads=1, first_lo=lo, first_hi=hi)
     return {k: ([np.asarray(x) for x in v] if isinstance(v, list) else (np.asarray(v) if hasattr(v, "__array__") else v))
             for k, v in r.items()}
 
@@ -67,7 +80,8 @@ class RayPricing:
         """The compiled scan's answer (``_core.price_many``) for each block of first vertices (merged by the caller)."""
         ray = self.ray
         refs = [ray.put(x) for x in (M.points, rows, W, present)]
-        futures = [self._remote.remote(*refs, args, lo, hi) for lo, hi in blocks(M, self.tasks)]
+        key = uuid.uuid4().hex  # this scan, for the workers' cache of its duals
+        futures = [self._remote.remote(key, *refs, args, lo, hi) for lo, hi in blocks(M, self.tasks)]
         return ray.get(futures)
 
     def close(self) -> None:

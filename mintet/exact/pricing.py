@@ -148,6 +148,16 @@ def blocks(M: Model, k: int) -> list[tuple[int, int]]:
     return [(lo, hi) for lo, hi in zip(cuts[:-1], cuts[1:]) if lo < hi]
 
 
+def _k_smallest(cost: np.ndarray, cols: np.ndarray, k: int) -> np.ndarray:
+    """The columns of the k smallest (cost, column) pairs, in no order: by D, ties by column, as the
+    scan chooses (a partition, not a sort: the blocks of a split scan bring k each)."""
+    kth = np.partition(cost, k - 1)[k - 1]
+    below = cost < kth
+    tied = np.flatnonzero(cost == kth)
+    tied = tied[np.argsort(cols[tied], kind="stable")[:k - int(np.count_nonzero(below))]]
+    return np.concatenate([cols[below], cols[tied]])
+
+
 def price(M: Model, e: ExactDual, present: np.ndarray | None = None, k_best: int = 0, tol: int = 0,
           threshold: int | None = None, *, threads: int | None = None, prune: bool = True,
           executor=None) -> Priced:
@@ -194,7 +204,7 @@ def price_many(M: Model, duals: list[ExactDual], present: np.ndarray | None = No
         best = np.concatenate([np.asarray(p["best"][j], dtype=np.int64) for p in parts])
         if len(parts) > 1 and len(best) > k_best[j]:
             cost = np.concatenate([np.asarray(p["best_cost"][j], dtype=np.int64) for p in parts])
-            best = best[np.lexsort((best, cost))[:k_best[j]]]  # by D, then by column
+            best = _k_smallest(cost, best, k_best[j])
         r, w = rows[j], W[j]
         at = np.minimum(np.searchsorted(r, M.hull_rank), max(len(r) - 1, 0))
         on = (r[at] == M.hull_rank) if len(r) else np.zeros(len(M.hull_rank), dtype=bool)

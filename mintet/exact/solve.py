@@ -83,7 +83,8 @@ _INCUMBENT_MIP_SECONDS = 60.0
 _EARLY_TOLERANCE = 1e-3
 _EARLY_GROWTH = 0.1
 # Up to this many 4-subsets the non-degenerate ones are counted before the solve; above,
-# the first pricing scan (unpruned) counts them.
+# total_columns is C(n, 4): counting them would take an unpruned scan, which at n = 1000
+# (4.1e10 subsets, several passes for a round's duals) costs most of a 30-minute budget.
 _COUNT_COLUMNS = 5_000_000
 # Column management: above this many master columns, those with reduced cost above
 # DROP_COST at both the master's dual and the centre (and not in the LP's support) go.
@@ -126,7 +127,7 @@ class ExactResult:
     seconds: float
     tetrahedralization: Tetrahedralization
     columns: int = 0  # columns in the (last) master LP
-    total_columns: int = 0  # non-degenerate 4-subsets (all of them priced)
+    total_columns: int = 0  # non-degenerate 4-subsets (all of them priced); C(n, 4) above _COUNT_COLUMNS
     exact_lower_bound: int = 0
     lp_converged: bool = False
     lp_integral: bool = False
@@ -258,19 +259,15 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
 
     valid = int(np.count_nonzero(M.signs(np.arange(M.N)))) if M.N <= _COUNT_COLUMNS else M.N
     mode = columns if columns != "auto" else ("full" if valid <= FULL_COLUMNS else "cg")
-    first_scan = [M.N > _COUNT_COLUMNS]  # count the non-degenerate columns during the first scan
 
     def scan_many(duals: list[ExactDual], present=None, ks=None, threshold=None) -> list[Priced]:
-        nonlocal valid
         tols = [max(1, int((1 << e.bits) * 1e-9)) for e in duals]
         ks = ks or [0] * len(duals)
         out: list[Priced] = []
         step = max(1, _SCAN_BYTES // (8 * M.T))  # duals per pass: each is a dense C(n, 3) array in the scan
         for i in range(0, len(duals), step):
             out += pricing.price_many(M, duals[i:i + step], present, ks[i:i + step], tols[i:i + step], threshold,
-                                      threads=threads, executor=executor, prune=not first_scan[0])
-            if first_scan[0]:
-                valid, first_scan[0] = out[-1].columns, False
+                                      threads=threads, executor=executor)
         return out
 
     def scan(e: ExactDual, present=None, k: int = 0, threshold=None) -> Priced:
@@ -301,6 +298,7 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
             duals.append(centre)
             ks.append(k // 2)
         prs = scan_many([pricing.round_dual(d) for d in duals], present, ks)
+        scanned[0] = prs[0].columns / M.N if M.N else 0.0
         for pr in prs:
             record(pr)
         nt = len(_THETAS)
@@ -308,6 +306,8 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
         others = [(prs[i].bound, duals[i]) for i in range(nt, nt + len(lams))]
         cand_centre = prs[-1].best if centre is not None else np.zeros(0, dtype=np.int64)
         return prs[0].bound, prs[0].best, _THETAS[best], others, cand_centre
+
+    scanned = [0.0]  # the share of the 4-subsets the last round's scan computed the signs of (not pruned)
 
     def near_columns(U: int, cap: bool) -> np.ndarray:
         """Columns with reduced cost at most U - bound at the best dual (all that fit a solution of <= U tets)."""
@@ -382,9 +382,11 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                 if len(cand_bar) == 0 and rounds == 1:  # the first centre: its own candidates
                     cand_bar = scan(pricing.round_dual(ybar), g, k_add // 2).best
                 cand = np.union1d(cand, cand_bar)
-                timings["pricing"] = timings.get("pricing", 0.0) + time.perf_counter() - t0
+                t_scan = time.perf_counter() - t0
+                timings["pricing"] = timings.get("pricing", 0.0) + t_scan
                 log(f"round {rounds}: master {len(gk)} columns ({lp.solved_columns} to PDLP, {lp.iterations} "
-                    f"iterations, {t_master:.1f} s), lp {lp.objective:.6f} ({lp.status}), "
+                    f"iterations, {t_master:.1f} s), scan {t_scan:.1f} s ({100 * scanned[0]:.1f} % of the 4-subsets "
+                    f"not pruned), lp {lp.objective:.6f} ({lp.status}), "
                     f"bound {float(b):.6f}, centre {float(bbar):.6f}, new {len(cand)}")
                 if lp.x is not None:
                     x_support = gk[lp.x > 1e-6]

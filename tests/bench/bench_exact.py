@@ -87,11 +87,37 @@ def bench_pricing(a) -> None:
                       f"{_load()}", flush=True)
 
 
+def _old_block(points, rows, W, present, args: dict, lo: int, hi: int) -> dict:
+    """OLD Ray task: the duals made ready (dense, prune tables) again in every block."""
+    from mintet import _core
+
+    r = _core.price_many(points, rows, W, present=present, threads=1, first_lo=lo, first_hi=hi, **args)
+    return {k: ([np.asarray(x) for x in v] if isinstance(v, list) else (np.asarray(v) if hasattr(v, "__array__") else v))
+            for k, v in r.items()}
+
+
+class _OldPool:
+    """RayPricing's scan as it was: one task per block, each making the duals ready for itself."""
+
+    def __init__(self, pool):
+        self.pool, self.tasks = pool, pool.tasks
+        self._remote = pool.ray.remote(num_cpus=1, max_retries=2)(_old_block)
+
+    def scan(self, Mo, rows, W, present, args):
+        ray = self.pool.ray
+        refs = [ray.put(x) for x in (Mo.points, rows, W, present)]
+        return ray.get([self._remote.remote(*refs, args, lo, hi) for lo, hi in pricing.blocks(Mo, self.tasks)])
+
+
 def bench_ray(a) -> None:
+    """In-process (one thread) against Ray, in one run, each after a warm-up scan: OLD (each task makes
+    the duals ready) and NEW (each worker once per scan); both merged by the NEW merge, whose time
+    against the OLD one is printed after."""
     from mintet.exact.distributed import RayPricing
 
     print("n,path,workers,tasks,scan_s,speedup,identical,load1")
-    with RayPricing(workers=a.workers) as pool:
+    with RayPricing(workers=a.workers or None, tasks=a.tasks or None) as pool:
+        old_pool = _OldPool(pool)
         for n in a.n:
             pb = prepare(sphere(n, a.seed))
             Mo = M.model(pb)
@@ -101,12 +127,26 @@ def bench_ray(a) -> None:
             one = pricing.price(Mo, e, None, k, 1, threads=1)
             base = time.perf_counter() - t0
             print(f"{n},in-process,1,1,{base:.2f},1.00,-,{_load()}", flush=True)
-            pricing.price(Mo, e, None, k, 1, executor=pool)  # warm the workers (imports, object store)
+            for name, ex in (("OLD ray", old_pool), ("NEW ray", pool)) * a.repeat:
+                pricing.price(Mo, e, None, k, 1, executor=ex)  # warm the workers (imports, object store)
+                t0 = time.perf_counter()
+                got = pricing.price(Mo, e, None, k, 1, executor=ex)
+                dt = time.perf_counter() - t0
+                same = got.numerator == one.numerator and np.array_equal(got.best, one.best)
+                print(f"{n},{name},{pool.workers},{pool.tasks},{dt:.2f},{base / dt:.2f},{same},{_load()}", flush=True)
+            # The driver's merge of the blocks' candidates: OLD a lexsort of all of them, NEW a partition.
+            r, w = pricing.effective(Mo, e)
+            parts = pool.scan(Mo, [r], [w], np.zeros(0, np.int64), dict(ones=[e.one], k_best=[k], tol=[1],
+                                                                        threshold=None, prune=True))
+            best = np.concatenate([p["best"][0] for p in parts])
+            cost = np.concatenate([p["best_cost"][0] for p in parts])
             t0 = time.perf_counter()
-            got = pricing.price(Mo, e, None, k, 1, executor=pool)
-            dt = time.perf_counter() - t0
-            same = got.numerator == one.numerator and np.array_equal(got.best, one.best)
-            print(f"{n},ray,{pool.workers},{pool.tasks},{dt:.2f},{base / dt:.2f},{same},{_load()}", flush=True)
+            old = np.sort(best[np.lexsort((best, cost))[:k]])
+            t1 = time.perf_counter()
+            new = np.sort(pricing._k_smallest(cost, best, k))
+            t2 = time.perf_counter()
+            print(f"{n},merge of {len(best)} candidates: OLD lexsort {t1 - t0:.3f} s, NEW partition {t2 - t1:.3f} s, "
+                  f"same {np.array_equal(old, new)}", flush=True)
 
 
 # The solver's settings compared by ``solve --settings``: old = PDLP on the whole master (before the
@@ -161,6 +201,8 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[1201], help="solve: the sphere sets' seeds")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--workers", type=int, default=0, help="ray: Ray CPUs (default 2); solve: price on Ray")
+    ap.add_argument("--tasks", type=int, default=0, help="ray: blocks a scan is split into (default 4 per worker)")
+    ap.add_argument("--repeat", type=int, default=1, help="ray: OLD and NEW this many times, alternating")
     ap.add_argument("--time-limit", type=float, default=600.0)
     ap.add_argument("--bound-only", action="store_true", help="solve: the anytime bound only (no MIP)")
     ap.add_argument("--no-old", action="store_true", help="pricing: skip the numpy scan")
