@@ -243,6 +243,54 @@ def test_the_merge_of_blocks_keeps_the_k_smallest_by_cost_then_column():
         assert np.sort(pricing._k_smallest(cost, cols, k)).tolist() == want.tolist()
 
 
+@pytest.mark.parametrize("shape", ["sphere", "prism"])
+def test_combinations_of_two_duals_price_as_the_duals_they_make(shape):
+    """price_combinations (one pass over two tables) = price_many of each combination made exact:
+    the bound exactly, the candidates, the selection; on a polygonal solid the cell rows fold
+    linearly too.  Split into blocks (the Ray tasks' path) as well."""
+    pb = prepare(sphere(22, 7) if shape == "sphere" else solid("prism", 12))
+    Mo = M.model(pb)
+    rng = np.random.default_rng(21)
+
+    def rand(density):
+        rows = np.flatnonzero(rng.random(Mo.T) < density)
+        return pricing.ExactDual(rows, rng.integers(-500, 500, len(rows)), rng.integers(-500, 500, Mo.n_cells), 8)
+
+    bases = [rand(0.4), rand(0.3)]
+    coefs = [(1024, 0), (1023, 0), (922, 0), (0, 1024), (717, 307), (154, 870), (-3, 5)]
+    ks = [30, 0, 5, 12, 0, 8, 3]
+    tol = [1, 0, 0, 2, 0, 0, 1]
+    got = pricing.price_combinations(Mo, bases, coefs, 10, None, ks, tol, -40)
+    made = [pricing.CombinedDual(bases, c, 10).exact() for c in coefs]
+    assert [m.bits for m in made] == [18] * len(coefs)
+    want = pricing.price_many(Mo, made, None, ks, tol, -40)
+    for g, w in zip(got, want):
+        assert g.bound == w.bound and g.best.tolist() == w.best.tolist() and g.below.tolist() == w.below.tolist()
+        assert g.dual.one == w.dual.one and g.dual.Y.tolist() == w.dual.Y.tolist()
+    assert got[0].below.size and sum(len(g.best) for g in got) > 20  # the comparison saw columns
+    blocks = pricing.price_combinations(Mo, bases, coefs, 10, None, ks, tol, -40, executor=_InProcessBlocks(3))
+    assert [(b.numerator, b.best.tolist()) for b in blocks] == [(g.numerator, g.best.tolist()) for g in got]
+    with pytest.raises(ValueError, match="one or two of them nonzero"):
+        pricing.price_combinations(Mo, bases, [(0, 0)], 10)
+    with pytest.raises(ValueError, match="share bits"):
+        pricing.price_combinations(Mo, [bases[0], pricing.ExactDual(bases[1].rows, bases[1].Y, bases[1].Z, 9)],
+                                   [(1, 1)], 0)
+
+
+def test_the_compiled_combinations_refuse_what_would_overflow():
+    pb = prepare(sphere(10, 1))
+    z = np.zeros(0, dtype=np.int64)
+    rows, vals = np.array([0, 5]), np.array([1 << 50, -(1 << 49)])
+    ok = _core.price_many(pb.points, [rows, rows], [vals, vals], [1], [0], [0], present=z, combos=[(0, 512, 1, 511)])
+    assert ok["columns"] > 0
+    with pytest.raises(ValueError, match="exceed 2\\*\\*60"):
+        _core.price_many(pb.points, [rows, rows], [vals, vals], [1], [0], [0], present=z, combos=[(0, 1024, 1, 1)])
+    with pytest.raises(ValueError, match="one or two different tables"):
+        _core.price_many(pb.points, [rows], [vals], [1], [0], [0], present=z, combos=[(1, 1, -1, 0)])
+    with pytest.raises(ValueError, match="one entry per dual"):
+        _core.price_many(pb.points, [rows], [vals], [1, 1], [0, 0], [0, 0], present=z, combos=[(0, 1, -1, 0)])
+
+
 def test_a_worker_makes_a_scans_duals_ready_once_and_never_reuses_another_scans():
     """The blocks of one scan share the duals a worker made ready; the next scan (other duals, the
     same worker) gets its own answer, not the last scan's."""

@@ -2,10 +2,12 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/pair.h>
+#include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
 #include <memory>
 #include <string>
+#include <tuple>
 
 #include <cstdlib>
 #include <stdexcept>
@@ -36,38 +38,59 @@ int checked_n(Points pts) {
 }
 
 struct Scan {
-  std::vector<std::vector<int64_t>> W;  // dense by triangle rank, one per dual
+  std::vector<std::vector<int64_t>> W;  // dense by triangle rank, one per table
+  std::vector<int64_t> W_max;           // max |W| of each table
   mintet::PricingQuery q;
 };
 
-void add_dual(Scan& sc, const mintet::Ranks& R, Ints rows, Ints values, int64_t one, int64_t k_best, int64_t tol) {
+void add_table(Scan& sc, const mintet::Ranks& R, Ints rows, Ints values) {
   if (rows.shape(0) != values.shape(0)) throw std::invalid_argument("rows and values must have one length");
-  if (one <= 0 || one > kLimit) throw std::invalid_argument("one (the denominator) must be in 1..2**60");
-  if (k_best < 0 || tol < 0) throw std::invalid_argument("k_best and tol must be >= 0");
   // The duals, dense by triangle rank (the scan reads them at random).
   std::vector<int64_t> W(size_t(R.triples()), 0);
+  int64_t top = 0;
   const int64_t *rr = rows.data(), *v = values.data();
   for (size_t i = 0; i < rows.shape(0); ++i) {
     if (rr[i] < 0 || rr[i] >= R.triples()) throw std::invalid_argument("a row is not a triangle rank in 0..C(n, 3)-1");
     if (v[i] > kLimit || v[i] < -kLimit) throw std::invalid_argument("a dual numerator exceeds 2**60 in absolute value");
     W[size_t(rr[i])] = v[i];
+    top = std::max(top, v[i] < 0 ? -v[i] : v[i]);
   }
   sc.W.push_back(std::move(W));
+  sc.W_max.push_back(top);
+}
+
+void add_dual(Scan& sc, int base0, int64_t p0, int base1, int64_t p1, int64_t one, int64_t k_best, int64_t tol) {
+  if (one <= 0 || one > kLimit) throw std::invalid_argument("one (the denominator) must be in 1..2**60");
+  if (k_best < 0 || tol < 0) throw std::invalid_argument("k_best and tol must be >= 0");
+  const int nt = int(sc.W.size());
+  if (base0 < 0 || base0 >= nt || base1 < -1 || base1 >= nt || base1 == base0)
+    throw std::invalid_argument("a combination must name one or two different tables (base1 = -1: none)");
+  // Every v = p0 v[base0] + p1 v[base1] and D then fit in 64 bits (pricing.hpp).
+  __int128 size = __int128(p0 < 0 ? -p0 : p0) * sc.W_max[size_t(base0)];
+  if (base1 >= 0) size += __int128(p1 < 0 ? -p1 : p1) * sc.W_max[size_t(base1)];
+  if (size > kLimit) throw std::invalid_argument("a combination's numerators exceed 2**60 in absolute value");
   mintet::DualSpec d;
+  d.base0 = base0;
+  d.p0 = p0;
+  d.base1 = base1;
+  d.p1 = base1 >= 0 ? p1 : 0;
   d.one = one;
   d.k_best = k_best;
   d.tol = tol;
   sc.q.duals.push_back(d);
 }
 
-// A scan's duals made ready once (dense W, the query's thresholds, the prune tables); each call of
-// run() scans one range of first vertices.  A split scan (Ray tasks on one worker) builds them once.
+// A scan's duals made ready once (dense tables, the query's thresholds, the prune tables); each
+// call of run_scan() scans one range of first vertices.  A split scan (Ray tasks on one worker)
+// builds them once.
 struct Prepared {
   int n = 0;
   std::vector<double> xyz;
   Scan sc;
   mintet::PruneTables tables;
 };
+
+using Combo = std::tuple<int, int64_t, int, int64_t>;  // (base0, p0, base1, p1)
 
 void check_present(Ints present) {
   const int64_t* pr = present.data();
@@ -76,18 +99,30 @@ void check_present(Ints present) {
 }
 
 Prepared* prepare(Points pts, std::vector<Ints> rows, std::vector<Ints> values, std::vector<int64_t> ones,
-                  std::vector<int64_t> k_best, std::vector<int64_t> tol, nb::object threshold, bool prune) {
+                  std::vector<int64_t> k_best, std::vector<int64_t> tol, nb::object threshold, bool prune,
+                  nb::object combos) {
   const int n = checked_n(pts);
   const mintet::Ranks R(n);
-  const size_t m = rows.size();
-  if (values.size() != m || ones.size() != m || k_best.size() != m || tol.size() != m || m == 0)
-    throw std::invalid_argument("rows, values, ones, k_best and tol must be lists of one length >= 1");
+  const size_t nt = rows.size(), m = ones.size();
+  if (values.size() != nt || nt == 0) throw std::invalid_argument("rows and values must be lists of one length >= 1");
+  std::vector<Combo> cs;
+  if (combos.is_none()) {
+    for (size_t j = 0; j < nt; ++j) cs.emplace_back(int(j), 1, -1, 0);
+  } else {
+    cs = nb::cast<std::vector<Combo>>(combos);
+  }
+  if (k_best.size() != m || tol.size() != m || cs.size() != m || m == 0)
+    throw std::invalid_argument("ones, k_best, tol (and combos) must be lists of one length >= 1: one entry per dual");
   auto* p = new Prepared;
   std::unique_ptr<Prepared> own(p);
   p->n = n;
   p->xyz.assign(pts.data(), pts.data() + 3 * size_t(n));
-  for (size_t j = 0; j < m; ++j) add_dual(p->sc, R, rows[j], values[j], ones[j], k_best[j], tol[j]);
-  for (size_t j = 0; j < m; ++j) p->sc.q.duals[j].W = p->sc.W[j].data();
+  for (size_t t = 0; t < nt; ++t) add_table(p->sc, R, rows[t], values[t]);
+  for (size_t j = 0; j < m; ++j) {
+    auto [b0, p0, b1, p1] = cs[j];
+    add_dual(p->sc, b0, p0, b1, p1, ones[j], k_best[j], tol[j]);
+  }
+  for (auto& W : p->sc.W) p->sc.q.tables.push_back(W.data());
   p->sc.q.want_below = !threshold.is_none();
   p->sc.q.threshold = p->sc.q.want_below ? nb::cast<int64_t>(threshold) : 0;
   p->sc.q.prune = prune;
@@ -138,7 +173,7 @@ nb::dict run_scan(const Prepared& p, Ints present, int threads, int first_lo, in
 
 nb::dict price_binding(Points pts, Ints rows, Ints values, int64_t one, int64_t k_best, int64_t tol, Ints present,
                        nb::object threshold, bool prune, int threads, int first_lo, int first_hi) {
-  std::unique_ptr<Prepared> p(prepare(pts, {rows}, {values}, {one}, {k_best}, {tol}, threshold, prune));
+  std::unique_ptr<Prepared> p(prepare(pts, {rows}, {values}, {one}, {k_best}, {tol}, threshold, prune, nb::none()));
   nb::dict r = run_scan(*p, present, threads, first_lo, first_hi);
   for (const char* key : {"neg_hi", "neg_lo", "best", "best_cost"}) r[key] = nb::list(r[key])[0];
   return r;
@@ -146,8 +181,8 @@ nb::dict price_binding(Points pts, Ints rows, Ints values, int64_t one, int64_t 
 
 nb::dict price_many_binding(Points pts, std::vector<Ints> rows, std::vector<Ints> values, std::vector<int64_t> ones,
                             std::vector<int64_t> k_best, std::vector<int64_t> tol, Ints present, nb::object threshold,
-                            bool prune, int threads, int first_lo, int first_hi) {
-  std::unique_ptr<Prepared> p(prepare(pts, rows, values, ones, k_best, tol, threshold, prune));
+                            bool prune, int threads, int first_lo, int first_hi, nb::object combos) {
+  std::unique_ptr<Prepared> p(prepare(pts, rows, values, ones, k_best, tol, threshold, prune, combos));
   return run_scan(*p, present, threads, first_lo, first_hi);
 }
 
@@ -163,22 +198,24 @@ void bind_pricing(nb::module_& m) {
         "(below).  Releases the GIL and runs on `threads` threads.");
   m.def("price_many", &price_many_binding, "points"_a, "rows"_a, "values"_a, "ones"_a, "k_best"_a, "tol"_a,
         "present"_a, "threshold"_a = nb::none(), "prune"_a = true, "threads"_a = 1, "first_lo"_a = 0,
-        "first_hi"_a = -1,
-        "price for several duals in one pass (the signs computed once): lists of rows, values, ones, k_best and "
-        "tol, one entry per dual; the dict's neg_hi, neg_lo, best and best_cost are lists, one per dual; below "
-        "is for the first dual.");
+        "first_hi"_a = -1, "combos"_a = nb::none(),
+        "price for several duals in one pass (the signs computed once): rows and values are lists of tables; "
+        "combos (default: dual j = table j) a list of (base0, p0, base1, p1), dual j's numerators "
+        "p0 W[base0] + p1 W[base1] (base1 = -1: none); ones, k_best and tol one entry per dual; the dict's "
+        "neg_hi, neg_lo, best and best_cost are lists, one per dual; below is for the first dual.");
   nb::class_<Prepared>(m, "PricingDuals",
                         "price_many's duals made ready once (dense duals, prune tables), to scan in blocks: "
                         "scan(present, threads, first_lo, first_hi) returns price_many's dict for one range of first "
                         "vertices.  A Ray worker scanning several blocks of one scan builds them once.")
       .def("__init__",
            [](Prepared* self, Points pts, std::vector<Ints> rows, std::vector<Ints> values, std::vector<int64_t> ones,
-              std::vector<int64_t> k_best, std::vector<int64_t> tol, nb::object threshold, bool prune) {
-             std::unique_ptr<Prepared> p(prepare(pts, rows, values, ones, k_best, tol, threshold, prune));
+              std::vector<int64_t> k_best, std::vector<int64_t> tol, nb::object threshold, bool prune,
+              nb::object combos) {
+             std::unique_ptr<Prepared> p(prepare(pts, rows, values, ones, k_best, tol, threshold, prune, combos));
              new (self) Prepared(std::move(*p));
            },
            "points"_a, "rows"_a, "values"_a, "ones"_a, "k_best"_a, "tol"_a, "threshold"_a = nb::none(),
-           "prune"_a = true)
+           "prune"_a = true, "combos"_a = nb::none())
       .def_prop_ro("n", [](const Prepared& p) { return p.n; })
       .def("scan", &run_scan, "present"_a, "threads"_a = 1, "first_lo"_a = 0, "first_hi"_a = -1,
            "The columns whose first vertex is in [first_lo, first_hi) (first_hi = -1: to n): price_many's dict.");

@@ -110,14 +110,14 @@ bool contains(const int64_t* sorted, size_t count, int64_t x) {
 }  // namespace
 
 PruneTables prune_tables(int n, const PricingQuery& q) {
-  const size_t m = q.duals.size();
+  const size_t nt = q.tables.size();
   PruneTables t;
-  t.Me.resize(m);
-  t.Mv.resize(m);
-  for (size_t j = 0; j < m; ++j) {
+  t.Me.resize(nt);
+  t.Mv.resize(nt);
+  for (size_t j = 0; j < nt; ++j) {
     t.Me[j].assign(size_t(n) * size_t(n), 0);
     t.Mv[j].assign(size_t(n), 0);
-    const int64_t* W = q.duals[j].W;
+    const int64_t* W = q.tables[j];
     int64_t r = 0;
     for (int a = 0; a < n; ++a)
       for (int b = a + 1; b < n; ++b)
@@ -133,10 +133,13 @@ PruneTables prune_tables(int n, const PricingQuery& q) {
 }
 
 PricingResult price(int n, const double* xyz, const PricingQuery& q, const PruneTables* tables) {
-  const size_t m = q.duals.size();
+  const size_t m = q.duals.size(), nt = q.tables.size();
   PricingResult out;
   out.duals.resize(m);
   if (n < 4 || m == 0) return out;
+  for (const DualSpec& d : q.duals)
+    if (d.base0 < 0 || size_t(d.base0) >= nt || d.base1 >= int(nt) || d.base1 < -1)
+      throw std::invalid_argument("price: a dual refers to a table the query does not have");
   const Ranks R(n);
   const int hi_first = q.first_hi < 0 ? n : std::min(q.first_hi, n);
   // Per dual: the largest D anything asks for (D < 0 always: the bound term), and the
@@ -156,19 +159,24 @@ PricingResult price(int n, const double* xyz, const PricingQuery& q, const Prune
       report[j] = std::max(report[j], q.threshold);
     }
   }
-  // Maxima of |W| over the triangles on each edge and on each vertex, per dual.
   PruneTables own;
   if (q.prune && !tables) {
     own = prune_tables(n, q);
     tables = &own;
   }
-  if (q.prune && (tables->Me.size() != m || tables->Mv.size() != m))
-    throw std::invalid_argument("price: the prune tables are not those of this query's duals");
-  std::vector<const int64_t*> Me(m, nullptr), Mv(m, nullptr);
-  for (size_t j = 0; q.prune && j < m; ++j) {
-    Me[j] = tables->Me[j].data();
-    Mv[j] = tables->Mv[j].data();
+  if (q.prune && (tables->Me.size() != nt || tables->Mv.size() != nt))
+    throw std::invalid_argument("price: the prune tables are not those of this query's tables");
+  std::vector<const int64_t*> Me(nt, nullptr), Mv(nt, nullptr);
+  for (size_t b = 0; q.prune && b < nt; ++b) {
+    Me[b] = tables->Me[b].data();
+    Mv[b] = tables->Mv[b].data();
   }
+  // Dual j's bound from its tables' bounds x[base]: |p0| x[base0] + |p1| x[base1].
+  auto combined = [&](const DualSpec& d, const __int128* x) {
+    __int128 v = __int128(d.p0 < 0 ? -d.p0 : d.p0) * x[d.base0];
+    if (d.base1 >= 0) v += __int128(d.p1 < 0 ? -d.p1 : d.p1) * x[d.base1];
+    return v;
+  };
   std::vector<std::pair<int, int>> pairs;
   for (int a = std::max(0, q.first_lo); a < hi_first && a + 3 < n; ++a)
     for (int b = a + 1; b + 2 < n; ++b) pairs.emplace_back(a, b);
@@ -179,15 +187,16 @@ PricingResult price(int n, const double* xyz, const PricingQuery& q, const Prune
   std::atomic<size_t> next{0};
 
   auto work = [&](Local& L) {
-    std::vector<int64_t> w_abc(m);
-    std::vector<const int64_t*> w_abd(m), w_acd(m), w_bcd(m);
+    std::vector<int64_t> w_abc(nt), v(nt);
+    std::vector<const int64_t*> w_abd(nt), w_acd(nt), w_bcd(nt);
+    std::vector<__int128> x(nt);
     std::vector<uint8_t> live(m);  // per triangle: the duals that can report or add to the sum
     for (size_t i; (i = next.fetch_add(1)) < pairs.size();) {
       const int a = pairs[i].first, b = pairs[i].second;
       if (q.prune) {
+        for (size_t t = 0; t < nt; ++t) x[t] = __int128(2) * Me[t][size_t(a) * n + b] + Mv[t][size_t(a)] + Mv[t][size_t(b)];
         bool any = false;
-        for (size_t j = 0; j < m && !any; ++j)
-          any = q.duals[j].one - (__int128(2) * Me[j][size_t(a) * n + b] + Mv[j][size_t(a)] + Mv[j][size_t(b)]) <= T[j];
+        for (size_t j = 0; j < m && !any; ++j) any = q.duals[j].one - combined(q.duals[j], x.data()) <= T[j];
         if (!any) {
           const int64_t rest = n - 1 - b;
           L.pruned += rest * (rest - 1) / 2;
@@ -197,16 +206,20 @@ PricingResult price(int n, const double* xyz, const PricingQuery& q, const Prune
       for (int c = b + 1; c + 1 < n; ++c) {
         const int64_t r_abc = R.triple(a, b, c), r_abd = R.triple(a, b, c + 1), r_acd = R.triple(a, c, c + 1),
                       r_bcd = R.triple(b, c, c + 1);
+        for (size_t t = 0; t < nt; ++t) {
+          const int64_t* W = q.tables[t];
+          w_abc[t] = W[r_abc];
+          // The triangles abd, acd, bcd and the column abcd all have consecutive ranks in d.
+          w_abd[t] = W + r_abd;
+          w_acd[t] = W + r_acd;
+          w_bcd[t] = W + r_bcd;
+          if (q.prune)
+            x[t] = __int128(std::llabs(w_abc[t])) + Me[t][size_t(a) * n + b] + Me[t][size_t(a) * n + c] +
+                   Me[t][size_t(b) * n + c];
+        }
         bool any = false;
         for (size_t j = 0; j < m; ++j) {
-          const int64_t* W = q.duals[j].W;
-          w_abc[j] = W[r_abc];
-          // The triangles abd, acd, bcd and the column abcd all have consecutive ranks in d.
-          w_abd[j] = W + r_abd;
-          w_acd[j] = W + r_acd;
-          w_bcd[j] = W + r_bcd;
-          live[j] = !q.prune || q.duals[j].one - (__int128(std::llabs(w_abc[j])) + Me[j][size_t(a) * n + b] +
-                                                  Me[j][size_t(a) * n + c] + Me[j][size_t(b) * n + c]) <= T[j];
+          live[j] = !q.prune || q.duals[j].one - combined(q.duals[j], x.data()) <= T[j];
           any = any || live[j];
         }
         if (!any) {
@@ -228,14 +241,16 @@ PricingResult price(int n, const double* xyz, const PricingQuery& q, const Prune
             if (!s) continue;  // coplanar: no column
           }
           ++L.columns;
+          for (size_t t = 0; t < nt; ++t) v[t] = w_abc[t] - w_abd[t][off] + w_acd[t][off] - w_bcd[t][off];  // |v| <= 2^62
           for (size_t j = 0; j < m; ++j) {
             if (!live[j]) continue;  // a pruned dual: every D > T[j] here, nothing to add or report
-            const int64_t v = w_abc[j] - w_abd[j][off] + w_acd[j][off] - w_bcd[j][off];  // |v| <= 2^62
-            const int64_t D = q.duals[j].one - s * v;
+            const DualSpec& dj = q.duals[j];
+            const int64_t vj = dj.p0 * v[size_t(dj.base0)] + (dj.base1 >= 0 ? dj.p1 * v[size_t(dj.base1)] : 0);
+            const int64_t D = dj.one - s * vj;
             Local::Per& P = L.per[j];
             P.neg += D < 0 ? D : 0;
             if (__builtin_expect(D <= report[j], 0)) {
-              if (k[j] && D < -q.duals[j].tol && D < P.cut && !contains(q.present, q.n_present, col))
+              if (k[j] && D < -dj.tol && D < P.cut && !contains(q.present, q.n_present, col))
                 Local::offer(P, D, col, k[j]);
               if (j == 0 && q.want_below && D <= q.threshold) L.below.push_back(col);
             }

@@ -45,17 +45,23 @@ struct Ranks {
   int64_t quad(int a, int b, int c, int d) const { return t4[size_t(a)] + triple(b, c, d) - t3[size_t(a) + 1]; }
 };
 
-// One dual of a scan: its numerators by triangle rank (C(n, 3) entries, |W| <= 2^60),
-// its denominator (0 < one <= 2^60), and how many candidates it reports.
+// The duals of a scan are combinations of a few dense tables W_0, W_1, ... (numerators by
+// triangle rank, |W| <= 2^60): dual j is p0 W[base0] + p1 W[base1] (base1 = -1: p0 W[base0]
+// alone), so the scalings of a master's dual and the points between it and the stability
+// centre all read two tables, not one each.  The caller keeps |p0| max|W[base0]| +
+// |p1| max|W[base1]| <= 2^60, so every v and D below fits in 64 bits.
 struct DualSpec {
-  const int64_t* W = nullptr;
+  int base0 = 0, base1 = -1;
+  int64_t p0 = 1, p1 = 0;
   int64_t one = 1;            // D = one - s * v
   int64_t k_best = 0;         // report the k most negative columns with D < -tol not in `present`
   int64_t tol = 0;
 };
 
-// A scan evaluates several duals at once: the signs (the costly part) are computed once per 4-subset.
+// A scan evaluates several duals at once: the signs (the costly part) are computed once per
+// 4-subset, the alternating sums v once per table.
 struct PricingQuery {
+  std::vector<const int64_t*> tables;  // dense by triangle rank, C(n, 3) entries each
   std::vector<DualSpec> duals;
   const int64_t* present = nullptr;  // sorted column indices already in the master
   size_t n_present = 0;
@@ -78,8 +84,8 @@ struct PricingResult {
   std::vector<int64_t> below;  // sorted columns with D <= threshold (first dual)
 };
 
-// The pruning bounds of a query's duals: per dual, M_uw (Me, n*n, row-major u < w) and M_u (Mv)
-// as defined above.  They depend on the duals only, so a
+// The pruning bounds of a query's tables: per table, M_uw (Me, n*n, row-major u < w) and M_u
+// (Mv) as defined above; dual j's bounds are |p0| M[base0] + |p1| M[base1].  They depend on the duals only, so a
 // scan split into blocks builds them once and shares them (see price).
 struct PruneTables {
   std::vector<std::vector<int64_t>> Me, Mv;

@@ -27,7 +27,8 @@ import numpy as np
 from .. import certificate as C
 from .model import Model
 
-__all__ = ["Dual", "ExactDual", "Priced", "round_dual", "effective", "price", "price_many", "certificate_of",
+__all__ = ["Dual", "ExactDual", "CombinedDual", "Priced", "round_dual", "effective", "price", "price_many",
+           "price_combinations", "dual_bits", "certificate_of",
            "certificate_bound",
            "default_threads", "blocks"]
 
@@ -78,6 +79,42 @@ class ExactDual:
         return self.denominator if self.denominator is not None else 1 << self.bits
 
 
+class CombinedDual:
+    """The exact dual (sum_b coefs[b] bases[b]) / 2**(bits + shift) of exact duals with one ``bits``:
+    :class:`ExactDual`'s fields, formed on first use (a round prices ten such duals and keeps one or two,
+    and at n = 1000 each has millions of rows)."""
+
+    def __init__(self, bases: list[ExactDual], coefs: tuple[int, ...], shift: int):
+        self.bases, self.coefs = list(bases), tuple(int(c) for c in coefs)
+        self.bits = bases[0].bits + int(shift)
+        self.denominator = None
+        self._made: ExactDual | None = None
+
+    @property
+    def one(self) -> int:
+        return 1 << self.bits
+
+    def exact(self) -> ExactDual:
+        """The combination as an :class:`ExactDual` (on the union of the bases' rows, zeros dropped)."""
+        if self._made is None:
+            used = [(c, e) for c, e in zip(self.coefs, self.bases) if c]
+            rows = used[0][1].rows
+            for _, e in used[1:]:
+                rows = np.union1d(rows, e.rows)
+            Y = np.zeros(len(rows), dtype=np.int64)
+            Z = np.zeros(len(self.bases[0].Z), dtype=np.int64)
+            for c, e in used:
+                Y[np.searchsorted(rows, e.rows)] += c * np.asarray(e.Y, dtype=np.int64)
+                Z += c * np.asarray(e.Z, dtype=np.int64)
+            keep = Y != 0
+            self._made = ExactDual(rows[keep], Y[keep], Z, self.bits)
+        return self._made
+
+    rows = property(lambda self: self.exact().rows)
+    Y = property(lambda self: self.exact().Y)
+    Z = property(lambda self: self.exact().Z)
+
+
 @dataclass(frozen=True, eq=False)
 class Priced:
     """What :func:`price` found: 2**bits times the bound (``numerator``), the candidates, the selection."""
@@ -101,21 +138,30 @@ def default_threads() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def round_dual(d: Dual) -> ExactDual:
-    """Dyadic rounding (Y, Z) / 2**bits of a float dual, with bits as large as exactness allows.
+def _clean(v: np.ndarray) -> np.ndarray:
+    return np.clip(np.nan_to_num(v, nan=0.0, posinf=0.0, neginf=0.0), -(2.0**36), 2.0**36)
+
+
+def dual_bits(d: Dual) -> int:
+    """The most bits :func:`round_dual` may give d: |Y|, |Z| <= 2**40 / 4 after rounding."""
+    m = max(float(np.abs(_clean(d.y)).max(initial=0.0)), float(np.abs(_clean(d.z)).max(initial=0.0)))
+    return int(min(40, max(0, math.floor(40 - math.log2(4.0 * m + 1.0)))))
+
+
+def round_dual(d: Dual, bits: int | None = None) -> ExactDual:
+    """Dyadic rounding (Y, Z) / 2**bits of a float dual, with bits as large as exactness allows
+    (:func:`dual_bits`), or the ``bits`` given (at most that: duals rounded alike can be combined).
 
     Non-finite entries become 0 and huge ones are clipped: any dual gives a
     valid bound, so this only keeps the exact evaluation in range (|Y|, |Z|
     <= 2**40 / 4 after rounding; the scan is exact up to 2**60).
     """
-    def clean(v):
-        return np.clip(np.nan_to_num(v, nan=0.0, posinf=0.0, neginf=0.0), -(2.0**36), 2.0**36)
-
-    y, z = clean(d.y), clean(d.z)
-    m = max(float(np.abs(y).max(initial=0.0)), float(np.abs(z).max(initial=0.0)))
-    bits = int(min(40, max(0, math.floor(40 - math.log2(4.0 * m + 1.0)))))
-    Y = np.rint(y * float(1 << bits)).astype(np.int64)
-    Z = np.rint(z * float(1 << bits)).astype(np.int64)
+    top = dual_bits(d)
+    bits = top if bits is None else int(bits)
+    if not 0 <= bits <= top:
+        raise ValueError(f"bits must be in 0..{top} for this dual")
+    Y = np.rint(_clean(d.y) * float(1 << bits)).astype(np.int64)
+    Z = np.rint(_clean(d.z) * float(1 << bits)).astype(np.int64)
     keep = Y != 0
     return ExactDual(d.rows[keep], Y[keep], Z, bits)
 
@@ -180,16 +226,55 @@ def price_many(M: Model, duals: list[ExactDual], present: np.ndarray | None = No
 
     ``k_best`` and ``tol`` are per dual (default 0); ``threshold`` selects for the first dual only.
     """
+    folded = [effective(M, e) for e in duals]
+    linear = [_linear(M, r, w, e.Z) for (r, w), e in zip(folded, duals)]
+    return _scan(M, duals, folded, None, linear, present, k_best, tol, threshold, threads, prune, executor)
+
+
+def price_combinations(M: Model, bases: list[ExactDual], coefs: list[tuple[int, ...]], shift: int,
+                       present: np.ndarray | None = None, k_best=None, tol=None, threshold: int | None = None, *,
+                       threads: int | None = None, prune: bool = True, executor=None) -> list[Priced]:
+    """:func:`price_many` for the duals (sum_b coefs[j][b] bases[b]) / 2**(bits + shift), each with one or
+    two nonzero coefficients: one pass that reads each base's table once, whatever the number of duals.
+
+    The bases share ``bits``; each result's ``dual`` is a :class:`CombinedDual` (exact, formed on first
+    use).  The bound is linear in the dual but for the negative sum, which the scan computes per dual.
+    """
+    if len({e.bits for e in bases}) != 1 or any(e.denominator is not None for e in bases):
+        raise ValueError("the bases of combinations must share bits and have no other denominator")
+    combos = []
+    for c in coefs:
+        nz = [(b, int(x)) for b, x in enumerate(c) if x]
+        if len(c) != len(bases) or not 1 <= len(nz) <= 2:
+            raise ValueError("a combination has one coefficient per base, one or two of them nonzero")
+        combos.append((*nz[0], *(nz[1] if len(nz) == 2 else (-1, 0))))
+    duals = [CombinedDual(bases, c, shift) for c in coefs]
+    folded = [effective(M, e) for e in bases]
+    base_linear = [_linear(M, r, w, e.Z) for (r, w), e in zip(folded, bases)]
+    linear = [sum(int(x) * L for x, L in zip(c, base_linear)) for c in coefs]
+    return _scan(M, duals, folded, combos, linear, present, k_best, tol, threshold, threads, prune, executor)
+
+
+def _linear(M: Model, r: np.ndarray, w: np.ndarray, Z) -> int:
+    """The bound's numerator but for the negative sum: y.b over the hull triangles plus the cell duals."""
+    at = np.minimum(np.searchsorted(r, M.hull_rank), max(len(r) - 1, 0))
+    on = (r[at] == M.hull_rank) if len(r) else np.zeros(len(M.hull_rank), dtype=bool)
+    rhs = int(np.sum(M.hull_sign[on] * w[at[on]]))  # |rhs| < 2**40 * 2n: exact in int64
+    return rhs + int(np.asarray(Z, dtype=np.int64).sum())
+
+
+def _scan(M, duals, folded, combos, linear, present, k_best, tol, threshold, threads, prune, executor):
     m = len(duals)
     k_best = [0] * m if k_best is None else [int(k) for k in k_best]
     tol = [0] * m if tol is None else [int(t) for t in tol]
-    folded = [effective(M, e) for e in duals]
     rows = [np.ascontiguousarray(r, dtype=np.int64) for r, _ in folded]
     W = [np.ascontiguousarray(w, dtype=np.int64) for _, w in folded]
     present = np.zeros(0, dtype=np.int64) if present is None else np.ascontiguousarray(present, dtype=np.int64)
     if threshold is not None:
         threshold = int(min(max(threshold, _I64.min), _I64.max))
     args = dict(ones=[e.one for e in duals], k_best=k_best, tol=tol, threshold=threshold, prune=prune)
+    if combos is not None:
+        args["combos"] = combos
     if executor is not None:
         parts = executor.scan(M, rows, W, present, args)
     else:
@@ -205,12 +290,7 @@ def price_many(M: Model, duals: list[ExactDual], present: np.ndarray | None = No
         if len(parts) > 1 and len(best) > k_best[j]:
             cost = np.concatenate([np.asarray(p["best_cost"][j], dtype=np.int64) for p in parts])
             best = _k_smallest(cost, best, k_best[j])
-        r, w = rows[j], W[j]
-        at = np.minimum(np.searchsorted(r, M.hull_rank), max(len(r) - 1, 0))
-        on = (r[at] == M.hull_rank) if len(r) else np.zeros(len(M.hull_rank), dtype=bool)
-        rhs = int(np.sum(M.hull_sign[on] * w[at[on]]))  # |rhs| < 2**40 * 2n: exact in int64
-        numerator = rhs + int(np.asarray(e.Z, dtype=np.int64).sum()) + neg
-        out.append(Priced(e, numerator, np.sort(best), below if j == 0 else below[:0], columns))
+        out.append(Priced(e, linear[j] + neg, np.sort(best), below if j == 0 else below[:0], columns))
     return out
 
 

@@ -70,6 +70,11 @@ STATUSES = ("certified", "optimal", "time limit")
 _THETAS = (1.0, 0.999, 0.9, 0.75, 0.5)
 # Points ybar + lam (y - ybar) between the stability centre and a master's dual tried each round.
 _LAMBDAS = (0.7, 0.5, 0.3, 0.15)
+# The scalings and points above are priced as exact combinations of two tables (the master's
+# dual and the centre, rounded alike), their coefficients rounded to multiples of 2**-_SHIFT:
+# one pass reads two tables instead of one per dual (at n = 1000 a table is 1.3 GB, and a
+# pass over 4.1e10 subsets held two at a time).
+_SHIFT = 10
 # Largest MIP handed to HiGHS (columns); beyond it the result is not proven.
 _MIP_MAX = 300_000
 # A master optimum below t - 1 + this (PDLP's objective is accurate to ~1e-3 here)
@@ -287,25 +292,37 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                 state["cert"] = pr
 
     def price(dual: Dual, present=None, k: int = 0, centre: Dual | None = None, lams=()):
-        """One pass: the exact bounds of a dual and a few scalings of it, of the points between the centre
-        and it, and of the centre; the k most negative columns at the dual (and k // 2 at the centre).
+        """One pass over two tables, the dual and the centre rounded alike: the exact bounds of scalings
+        theta y of the dual, of the points (1 - lam) centre + lam y, and of the centre (combinations with
+        coefficients over 2**_SHIFT); the k most negative columns at y and k // 2 at the centre (with no
+        centre: at each scaling, for the one that becomes the centre).
 
         Returns (bound at the dual, its candidates, the best scaling, [(bound, dual) of the others], the
         centre's candidates)."""
-        duals = [dual.scaled(theta) for theta in _THETAS] + (centre.segment(dual, lams) if lams else [])
-        ks = [k] + [0] * (len(duals) - 1)
+        one = 1 << _SHIFT
+        thetas = [round(t * one) for t in _THETAS]
+        steps = [round(lam * one) for lam in lams] if centre is not None else []
+        # The combinations then have bits + _SHIFT, the precision (and range) of one dual rounded alone.
+        bits = max(0, min(pricing.dual_bits(d) for d in [dual] + ([centre] if centre is not None else [])) - _SHIFT)
+        bases = [pricing.round_dual(dual, bits)] + ([pricing.round_dual(centre, bits)] if centre is not None else [])
+        pad = (0,) * (len(bases) - 1)
+        coefs = [(t, *pad) for t in thetas] + [(s, one - s) for s in steps]
+        ks = [k] + [0 if centre is not None else k // 2] * (len(thetas) - 1) + [0] * len(steps)
         if centre is not None:
-            duals.append(centre)
+            coefs.append((0, one))
             ks.append(k // 2)
-        prs = scan_many([pricing.round_dual(d) for d in duals], present, ks)
+        tols = [max(1, int((1 << (bits + _SHIFT)) * 1e-9))] * len(coefs)
+        prs = pricing.price_combinations(M, bases, coefs, _SHIFT, present, ks, tols, threads=threads,
+                                         executor=executor)
         scanned[0] = prs[0].columns / M.N if M.N else 0.0
         for pr in prs:
             record(pr)
-        nt = len(_THETAS)
+        nt = len(thetas)
         best = max(range(nt), key=lambda i: prs[i].bound)  # (the first of equal bounds, as before)
-        others = [(prs[i].bound, duals[i]) for i in range(nt, nt + len(lams))]
-        cand_centre = prs[-1].best if centre is not None else np.zeros(0, dtype=np.int64)
-        return prs[0].bound, prs[0].best, _THETAS[best], others, cand_centre
+        others = [(prs[nt + i].bound, d) for i, d in enumerate(centre.segment(dual, [s / one for s in steps]))
+                  ] if steps else []
+        cand_centre = prs[-1].best if centre is not None else prs[best].best
+        return prs[0].bound, prs[0].best, thetas[best] / one, others, cand_centre
 
     scanned = [0.0]  # the share of the 4-subsets the last round's scan computed the signs of (not pruned)
 
@@ -379,8 +396,6 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                 bt, yt = max(pts, key=lambda p: p[0])
                 if bbar is None or bt > bbar:
                     bbar, ybar = bt, yt
-                if len(cand_bar) == 0 and rounds == 1:  # the first centre: its own candidates
-                    cand_bar = scan(pricing.round_dual(ybar), g, k_add // 2).best
                 cand = np.union1d(cand, cand_bar)
                 t_scan = time.perf_counter() - t0
                 timings["pricing"] = timings.get("pricing", 0.0) + t_scan
