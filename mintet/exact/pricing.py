@@ -7,7 +7,9 @@ row.  :func:`round_dual` makes it exact, integers over 2**bits
 triangles and runs the compiled scan (``mintet._core.price``: orientation
 signs on the fly, exact integer reduced costs, threads, sound pruning; see
 mintet/core/pricing.hpp), in this process or split by first vertex over
-Ray workers (:mod:`mintet.exact.distributed`).  It returns the exact bound
+Ray workers (:mod:`mintet.exact.distributed`).  :func:`price_combinations`
+prices many exact combinations of two duals (:class:`CombinedDual`) in one
+pass that reads each dual's table once.  It returns the exact bound
 y.b + sum_s min(0, d_s) -- the bound of
 :func:`mintet.certificate.lagrangian_bound` --, the most negative new
 columns and the columns below a threshold (reduced-cost fixing).
