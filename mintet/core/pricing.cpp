@@ -7,6 +7,7 @@
 #include <limits>
 #include <stdexcept>
 #include <thread>
+#include <type_traits>
 
 #include "predicates.hpp"
 
@@ -186,7 +187,9 @@ PricingResult price(int n, const double* xyz, const PricingQuery& q, const Prune
   for (Local& L : locals) L.per.resize(m);
   std::atomic<size_t> next{0};
 
-  auto work = [&](Local& L) {
+  // Two instantiations: dual j = table j (price_many's duals, the plain loop) or combinations.
+  auto work = [&](Local& L, auto combos) {
+    constexpr bool kCombos = decltype(combos)::value;
     std::vector<int64_t> w_abc(nt), v(nt);
     std::vector<const int64_t*> w_abd(nt), w_acd(nt), w_bcd(nt);
     std::vector<__int128> x(nt);
@@ -241,11 +244,16 @@ PricingResult price(int n, const double* xyz, const PricingQuery& q, const Prune
             if (!s) continue;  // coplanar: no column
           }
           ++L.columns;
-          for (size_t t = 0; t < nt; ++t) v[t] = w_abc[t] - w_abd[t][off] + w_acd[t][off] - w_bcd[t][off];  // |v| <= 2^62
+          if constexpr (kCombos)
+            for (size_t t = 0; t < nt; ++t) v[t] = w_abc[t] - w_abd[t][off] + w_acd[t][off] - w_bcd[t][off];  // |v| <= 2^62
           for (size_t j = 0; j < m; ++j) {
             if (!live[j]) continue;  // a pruned dual: every D > T[j] here, nothing to add or report
             const DualSpec& dj = q.duals[j];
-            const int64_t vj = dj.p0 * v[size_t(dj.base0)] + (dj.base1 >= 0 ? dj.p1 * v[size_t(dj.base1)] : 0);
+            int64_t vj;
+            if constexpr (kCombos)
+              vj = dj.p0 * v[size_t(dj.base0)] + (dj.base1 >= 0 ? dj.p1 * v[size_t(dj.base1)] : 0);
+            else
+              vj = w_abc[j] - w_abd[j][off] + w_acd[j][off] - w_bcd[j][off];
             const int64_t D = dj.one - s * vj;
             Local::Per& P = L.per[j];
             P.neg += D < 0 ? D : 0;
@@ -259,11 +267,20 @@ PricingResult price(int n, const double* xyz, const PricingQuery& q, const Prune
       }
     }
   };
+  bool plain = nt == m;
+  for (size_t j = 0; j < m && plain; ++j)
+    plain = q.duals[j].base0 == int(j) && q.duals[j].base1 < 0 && q.duals[j].p0 == 1;
+  auto run = [&](Local& L) {
+    if (plain)
+      work(L, std::false_type{});
+    else
+      work(L, std::true_type{});
+  };
   if (threads == 1) {
-    work(locals[0]);
+    run(locals[0]);
   } else {
     std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t) pool.emplace_back(work, std::ref(locals[size_t(t)]));
+    for (int t = 0; t < threads; ++t) pool.emplace_back(run, std::ref(locals[size_t(t)]));
     for (auto& th : pool) th.join();
   }
   for (Local& L : locals) {

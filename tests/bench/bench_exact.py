@@ -2,6 +2,7 @@
 the scan on Ray workers, and solver runs with the bound's history.
 
     python tests/bench/bench_exact.py pricing --n 100 150 200 300            # OLD and NEW side by side
+    python tests/bench/bench_exact.py round --n 300 500 --threads 1          # a round's ten duals: OLD vs NEW
     python tests/bench/bench_exact.py ray --n 300 --workers 2                # in-process vs Ray tasks
     python tests/bench/bench_exact.py solve --n 150 200 --seeds 1201 --time-limit 600
     python tests/bench/bench_exact.py solve --n 100 --starts cold warm   # OLD (cold masters) vs NEW (warm)
@@ -85,6 +86,43 @@ def bench_pricing(a) -> None:
                 sp = "-" if old is None else f"{old / dt:.2f}"  # wall-clock ratio
                 print(f"{n},{kind},NEW compiled,{threads},{prune},0.00,{dt:.3f},{cpu:.3f},{sp},{r['columns']},{same},"
                       f"{_load()}", flush=True)
+
+
+def bench_round(a) -> None:
+    """A column-generation round's scan, OLD (each of the ten duals its own table, as many passes as
+    _SCAN_BYTES allows) against NEW (the ten as exact combinations of two tables, one pass), in one run."""
+    from mintet.exact import solve as SOLVE
+
+    print("n,path,tables,passes,scan_s,best_bound,identical,load1")
+    for n in a.n:
+        pb = prepare(sphere(n, a.seed))
+        Mo = M.model(pb)
+        rng = np.random.default_rng(a.seed)
+        y, c = (pricing.Dual(e.rows, e.Y / float(1 << e.bits), e.Z / float(1 << e.bits))
+                for e in (_dual(Mo, rng, 0.05), _dual(Mo, rng, 0.05)))
+        one = 1 << SOLVE._SHIFT
+        bits = min(pricing.dual_bits(y), pricing.dual_bits(c)) - SOLVE._SHIFT
+        bases = [pricing.round_dual(y, bits), pricing.round_dual(c, bits)]
+        coefs = ([(round(t * one), 0) for t in SOLVE._THETAS] + [(round(lam * one), one - round(lam * one))
+                 for lam in SOLVE._LAMBDAS] + [(0, one)])
+        k = min(SOLVE._COLUMNS_PER_ROUND, 3 * n * n)
+        ks = [k] + [0] * (len(coefs) - 2) + [k // 2]
+        made = [pricing.CombinedDual(bases, cf, SOLVE._SHIFT).exact() for cf in coefs]
+        step = max(1, SOLVE._SCAN_BYTES // (8 * Mo.T))
+        t0 = time.perf_counter()
+        old = []
+        for i in range(0, len(made), step):
+            old += pricing.price_many(Mo, made[i:i + step], None, ks[i:i + step], [1] * len(made[i:i + step]),
+                                      threads=a.threads)
+        t_old = time.perf_counter() - t0
+        print(f"{n},OLD one table a dual,{len(made)},{-(-len(made) // step)},{t_old:.2f},"
+              f"{float(max(p.bound for p in old)):.4f},-,{_load()}", flush=True)
+        t0 = time.perf_counter()
+        new = pricing.price_combinations(Mo, bases, coefs, SOLVE._SHIFT, None, ks, [1] * len(coefs), threads=a.threads)
+        t_new = time.perf_counter() - t0
+        same = all(o.numerator == w.numerator and np.array_equal(o.best, w.best) for o, w in zip(old, new))
+        print(f"{n},NEW combinations of two,2,1,{t_new:.2f},{float(max(p.bound for p in new)):.4f},{same},{_load()}",
+              flush=True)
 
 
 def _old_block(points, rows, W, present, args: dict, lo: int, hi: int) -> dict:
@@ -195,7 +233,7 @@ def bench_solve(a) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", choices=["pricing", "ray", "solve"])
+    ap.add_argument("what", choices=["pricing", "round", "ray", "solve"])
     ap.add_argument("--n", type=int, nargs="+", default=[100, 150])
     ap.add_argument("--seed", type=int, default=1201, help="pricing / ray: the sphere set's seed")
     ap.add_argument("--seeds", type=int, nargs="+", default=[1201], help="solve: the sphere sets' seeds")
@@ -215,7 +253,7 @@ def main() -> None:
     a = ap.parse_args()
     if a.what == "ray":
         a.workers = a.workers or 2
-    {"pricing": bench_pricing, "ray": bench_ray, "solve": bench_solve}[a.what](a)
+    {"pricing": bench_pricing, "round": bench_round, "ray": bench_ray, "solve": bench_solve}[a.what](a)
 
 
 if __name__ == "__main__":
