@@ -234,6 +234,43 @@ def test_price_with_an_executor_is_price_in_process():
             want.numerator, want.best.tolist(), want.below.tolist())
 
 
+def test_round_dual_takes_the_most_bits_its_range_allows_and_cleans_the_rest():
+    rows = np.array([0, 3, 7])
+    for m, bits in ((0.0, 40), (1.0, 37), (0.3, 38), (2.0**36, 1), (2.0**37, 1)):
+        d = pricing.Dual(rows, np.array([m, -m / 2, 0.0]), np.zeros(1))
+        assert pricing.dual_bits(d) == bits
+        e = pricing.round_dual(d)
+        assert e.bits == bits and int(np.abs(e.Y).max(initial=0)) <= 1 << 38
+    e = pricing.round_dual(pricing.Dual(rows, np.array([np.nan, np.inf, 0.5]), np.array([-np.inf])))
+    assert (e.rows.tolist(), e.Y.tolist(), e.Z.tolist(), e.bits) == ([7], [1 << 37], [0], 38)
+    e = pricing.round_dual(pricing.Dual(rows, np.array([1e12, 0.75, 1.0]), np.zeros(0)))  # 1e12 clipped to 2**36
+    assert (e.rows.tolist(), e.Y.tolist(), e.bits) == ([0, 3, 7], [1 << 37, 2, 2], 1)
+    e = pricing.round_dual(pricing.Dual(rows, np.array([1.0, 0.5, 0.2]), np.zeros(0)), bits=3)
+    assert (e.Y.tolist(), e.bits) == ([8, 4, 2], 3)
+    with pytest.raises(ValueError, match="bits must be in 0..37"):
+        pricing.round_dual(pricing.Dual(rows, np.array([1.0, 0.5, 0.2]), np.zeros(0)), bits=38)
+
+
+def test_price_many_defaults_the_empty_dual_and_the_first_duals_selection():
+    pb = prepare(sphere(14, 6))
+    Mo = M.model(pb)
+    rng = np.random.default_rng(8)
+    rows = np.flatnonzero(rng.random(Mo.T) < 0.5)
+    e = pricing.ExactDual(rows, rng.integers(-600, 600, len(rows)), np.zeros(Mo.n_cells, dtype=np.int64), 8)
+    empty = pricing.ExactDual(np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64),
+                              np.zeros(Mo.n_cells, dtype=np.int64), 8)
+    plain = pricing.price_many(Mo, [e, empty])
+    zeros = pricing.price_many(Mo, [e, empty], np.zeros(0, dtype=np.int64), [0, 0], [0, 0])
+    assert [p.numerator for p in plain] == [p.numerator for p in zeros] and plain[1].bound == 0
+    assert all(len(p.best) == 0 and len(p.below) == 0 for p in plain)
+    # A threshold beyond int64 selects every column, for the first dual only.
+    sel = pricing.price_many(Mo, [e, empty], None, [3, 3], [0, 0], threshold=1 << 70)
+    assert len(sel[0].below) == sel[0].columns and len(sel[1].below) == 0
+    assert len(sel[0].best) == 3 and len(sel[1].best) == 0  # the empty dual has no negative column
+    none = pricing.price_many(Mo, [e], threshold=-(1 << 70))
+    assert len(none[0].below) == 0
+
+
 def test_the_merge_of_blocks_keeps_the_k_smallest_by_cost_then_column():
     rng = np.random.default_rng(5)
     for m, k, spread in ((50, 7, 3), (400, 100, 20), (1000, 999, 2), (30, 1, 1)):
