@@ -1,11 +1,13 @@
 // Binding of the exact pricing scan (pricing.hpp): plain arrays in, plain arrays out.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
+#include <nanobind/stl/optional.h>
 #include <nanobind/stl/pair.h>
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <tuple>
 
@@ -91,6 +93,7 @@ struct Prepared {
 };
 
 using Combo = std::tuple<int, int64_t, int, int64_t>;  // (base0, p0, base1, p1)
+using Combos = std::optional<std::vector<Combo>>;      // none: dual j = table j
 
 void check_present(Ints present) {
   const int64_t* pr = present.data();
@@ -100,16 +103,16 @@ void check_present(Ints present) {
 
 Prepared* prepare(Points pts, std::vector<Ints> rows, std::vector<Ints> values, std::vector<int64_t> ones,
                   std::vector<int64_t> k_best, std::vector<int64_t> tol, nb::object threshold, bool prune,
-                  nb::object combos) {
+                  const Combos& combos) {
   const int n = checked_n(pts);
   const mintet::Ranks R(n);
   const size_t nt = rows.size(), m = ones.size();
   if (values.size() != nt || nt == 0) throw std::invalid_argument("rows and values must be lists of one length >= 1");
   std::vector<Combo> cs;
-  if (combos.is_none()) {
-    for (size_t j = 0; j < nt; ++j) cs.emplace_back(int(j), 1, -1, 0);
+  if (combos) {
+    cs = *combos;
   } else {
-    cs = nb::cast<std::vector<Combo>>(combos);
+    for (size_t j = 0; j < nt; ++j) cs.emplace_back(int(j), 1, -1, 0);
   }
   if (k_best.size() != m || tol.size() != m || cs.size() != m || m == 0)
     throw std::invalid_argument("ones, k_best, tol (and combos) must be lists of one length >= 1: one entry per dual");
@@ -173,7 +176,7 @@ nb::dict run_scan(const Prepared& p, Ints present, int threads, int first_lo, in
 
 nb::dict price_binding(Points pts, Ints rows, Ints values, int64_t one, int64_t k_best, int64_t tol, Ints present,
                        nb::object threshold, bool prune, int threads, int first_lo, int first_hi) {
-  std::unique_ptr<Prepared> p(prepare(pts, {rows}, {values}, {one}, {k_best}, {tol}, threshold, prune, nb::none()));
+  std::unique_ptr<Prepared> p(prepare(pts, {rows}, {values}, {one}, {k_best}, {tol}, threshold, prune, std::nullopt));
   nb::dict r = run_scan(*p, present, threads, first_lo, first_hi);
   for (const char* key : {"neg_hi", "neg_lo", "best", "best_cost"}) r[key] = nb::list(r[key])[0];
   return r;
@@ -181,7 +184,7 @@ nb::dict price_binding(Points pts, Ints rows, Ints values, int64_t one, int64_t 
 
 nb::dict price_many_binding(Points pts, std::vector<Ints> rows, std::vector<Ints> values, std::vector<int64_t> ones,
                             std::vector<int64_t> k_best, std::vector<int64_t> tol, Ints present, nb::object threshold,
-                            bool prune, int threads, int first_lo, int first_hi, nb::object combos) {
+                            bool prune, int threads, int first_lo, int first_hi, Combos combos) {
   std::unique_ptr<Prepared> p(prepare(pts, rows, values, ones, k_best, tol, threshold, prune, combos));
   return run_scan(*p, present, threads, first_lo, first_hi);
 }
@@ -210,7 +213,7 @@ void bind_pricing(nb::module_& m) {
       .def("__init__",
            [](Prepared* self, Points pts, std::vector<Ints> rows, std::vector<Ints> values, std::vector<int64_t> ones,
               std::vector<int64_t> k_best, std::vector<int64_t> tol, nb::object threshold, bool prune,
-              nb::object combos) {
+              Combos combos) {
              std::unique_ptr<Prepared> p(prepare(pts, rows, values, ones, k_best, tol, threshold, prune, combos));
              new (self) Prepared(std::move(*p));
            },
