@@ -101,7 +101,7 @@ void check_present(Ints present) {
     if (pr[i - 1] >= pr[i]) throw std::invalid_argument("present must be sorted and without repeats");
 }
 
-Prepared* prepare(Points pts, std::vector<Ints> rows, std::vector<Ints> values, std::vector<int64_t> ones,
+std::unique_ptr<Prepared> prepare(Points pts, std::vector<Ints> rows, std::vector<Ints> values, std::vector<int64_t> ones,
                   std::vector<int64_t> k_best, std::vector<int64_t> tol, nb::object threshold, bool prune,
                   const Combos& combos) {
   const int n = checked_n(pts);
@@ -116,8 +116,7 @@ Prepared* prepare(Points pts, std::vector<Ints> rows, std::vector<Ints> values, 
   }
   if (k_best.size() != m || tol.size() != m || cs.size() != m || m == 0)
     throw std::invalid_argument("ones, k_best, tol (and combos) must be lists of one length >= 1: one entry per dual");
-  auto* p = new Prepared;
-  std::unique_ptr<Prepared> own(p);
+  auto p = std::make_unique<Prepared>();
   p->n = n;
   p->xyz.assign(pts.data(), pts.data() + 3 * size_t(n));
   for (size_t t = 0; t < nt; ++t) add_table(p->sc, R, rows[t], values[t]);
@@ -133,7 +132,7 @@ Prepared* prepare(Points pts, std::vector<Ints> rows, std::vector<Ints> values, 
     nb::gil_scoped_release release;
     p->tables = mintet::prune_tables(n, p->sc.q);
   }
-  return own.release();
+  return p;
 }
 
 nb::dict run_scan(const Prepared& p, Ints present, int threads, int first_lo, int first_hi) {
@@ -176,7 +175,7 @@ nb::dict run_scan(const Prepared& p, Ints present, int threads, int first_lo, in
 
 nb::dict price_binding(Points pts, Ints rows, Ints values, int64_t one, int64_t k_best, int64_t tol, Ints present,
                        nb::object threshold, bool prune, int threads, int first_lo, int first_hi) {
-  std::unique_ptr<Prepared> p(prepare(pts, {rows}, {values}, {one}, {k_best}, {tol}, threshold, prune, std::nullopt));
+  auto p = prepare(pts, {rows}, {values}, {one}, {k_best}, {tol}, threshold, prune, std::nullopt);
   nb::dict r = run_scan(*p, present, threads, first_lo, first_hi);
   for (const char* key : {"neg_hi", "neg_lo", "best", "best_cost"}) r[key] = nb::list(r[key])[0];
   return r;
@@ -185,8 +184,8 @@ nb::dict price_binding(Points pts, Ints rows, Ints values, int64_t one, int64_t 
 nb::dict price_many_binding(Points pts, std::vector<Ints> rows, std::vector<Ints> values, std::vector<int64_t> ones,
                             std::vector<int64_t> k_best, std::vector<int64_t> tol, Ints present, nb::object threshold,
                             bool prune, int threads, int first_lo, int first_hi, Combos combos) {
-  std::unique_ptr<Prepared> p(prepare(pts, rows, values, ones, k_best, tol, threshold, prune, combos));
-  return run_scan(*p, present, threads, first_lo, first_hi);
+  return run_scan(*prepare(pts, rows, values, ones, k_best, tol, threshold, prune, combos), present, threads,
+                  first_lo, first_hi);
 }
 
 }  // namespace
@@ -214,12 +213,10 @@ void bind_pricing(nb::module_& m) {
            [](Prepared* self, Points pts, std::vector<Ints> rows, std::vector<Ints> values, std::vector<int64_t> ones,
               std::vector<int64_t> k_best, std::vector<int64_t> tol, nb::object threshold, bool prune,
               Combos combos) {
-             std::unique_ptr<Prepared> p(prepare(pts, rows, values, ones, k_best, tol, threshold, prune, combos));
-             new (self) Prepared(std::move(*p));
+             new (self) Prepared(std::move(*prepare(pts, rows, values, ones, k_best, tol, threshold, prune, combos)));
            },
            "points"_a, "rows"_a, "values"_a, "ones"_a, "k_best"_a, "tol"_a, "threshold"_a = nb::none(),
            "prune"_a = true, "combos"_a = nb::none())
-      .def_prop_ro("n", [](const Prepared& p) { return p.n; })
       .def("scan", &run_scan, "present"_a, "threads"_a = 1, "first_lo"_a = 0, "first_hi"_a = -1,
            "The columns whose first vertex is in [first_lo, first_hi) (first_hi = -1: to n): price_many's dict.");
   m.def("rich_columns",

@@ -31,7 +31,7 @@ from ..errors import InputError
 from .model import Model
 from .pricing import blocks
 
-__all__ = ["RayPricing"]
+__all__ = ["RayPricing", "as_arrays"]
 
 
 # This worker's duals of the scan it last took part in: (scan key, _core.PricingDuals).  Making them
@@ -47,7 +47,11 @@ def _price_block(key: str, points, rows, W, present, args: dict, lo: int, hi: in
     if _READY[0] != key:
         _READY[:] = [None, None]  # free the last scan's duals before making these
         _READY[:] = [key, _core.PricingDuals(points, rows, W, **args)]
-    r = _READY[1].scan(present, threads=1, first_lo=lo, first_hi=hi)
+    return as_arrays(_READY[1].scan(present, threads=1, first_lo=lo, first_hi=hi))
+
+
+def as_arrays(r: dict) -> dict:
+    """A scan's dict with numpy arrays in place of the binding's (plain data for Ray to return)."""
     return {k: ([np.asarray(x) for x in v] if isinstance(v, list) else (np.asarray(v) if hasattr(v, "__array__") else v))
             for k, v in r.items()}
 

@@ -127,11 +127,9 @@ def bench_round(a) -> None:
 
 def _old_block(points, rows, W, present, args: dict, lo: int, hi: int) -> dict:
     """OLD Ray task: the duals made ready (dense, prune tables) again in every block."""
-    from mintet import _core
+    from mintet.exact.distributed import as_arrays
 
-    r = _core.price_many(points, rows, W, present=present, threads=1, first_lo=lo, first_hi=hi, **args)
-    return {k: ([np.asarray(x) for x in v] if isinstance(v, list) else (np.asarray(v) if hasattr(v, "__array__") else v))
-            for k, v in r.items()}
+    return as_arrays(_core.price_many(points, rows, W, present=present, threads=1, first_lo=lo, first_hi=hi, **args))
 
 
 class _OldPool:
