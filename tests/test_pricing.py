@@ -314,6 +314,40 @@ def test_combinations_of_two_duals_price_as_the_duals_they_make(shape):
                                    [(1, 1)], 0)
 
 
+def test_a_rounds_plan_combines_the_dual_and_the_centre_into_the_duals_it_names():
+    """round_plan: theta * y, (1 - lam) c + lam y and c, each exact within one unit of the combined
+    denominator per base (the bases are rounded, then combined exactly), in range like one dual rounded
+    alone, and the k most negative columns asked at y and k // 2 at the centre (or at each scaling)."""
+    rng = np.random.default_rng(3)
+    rows = np.sort(rng.choice(400, 60, replace=False))
+    y = pricing.Dual(rows, rng.normal(size=60) * 0.3, rng.normal(size=2))
+    rc = np.sort(rng.choice(400, 50, replace=False))
+    c = pricing.Dual(rc, rng.normal(size=50) * 2.0, rng.normal(size=2))
+    thetas, lams, shift = (1.0, 0.9, 0.5), (0.7, 0.25), 10
+    plan = pricing.round_plan(y, 1001, thetas, shift, c, lams)
+    assert plan.k_best == [1001, 0, 0, 0, 0, 500]
+    assert plan.coefs == [(1024, 0), (922, 0), (512, 0), (717, 307), (256, 768), (0, 1024)]
+    assert len({b.bits for b in plan.bases}) == 1 and plan.bases[0].bits == min(map(pricing.dual_bits, (y, c))) - shift
+    made = [pricing.CombinedDual(plan.bases, cf, shift).exact() for cf in plan.coefs]
+    one = 1 << shift
+    targets = [y.scaled(cf[0] / one) for cf in plan.coefs[:3]] + c.segment(y, [cf[0] / one for cf in plan.coefs[3:5]])
+    targets.append(c)
+    for e, d in zip(made, targets):
+        assert e.bits == plan.bases[0].bits + shift and int(np.abs(e.Y).max()) <= 1 << 38
+        dense = np.zeros(400)
+        dense[e.rows] = e.Y / float(e.one)
+        want = np.zeros(400)
+        want[d.rows] = d.y
+        # Each base is within half a unit of 2**-bits; a combination of weights summing to one, the same.
+        assert np.abs(dense - want).max() <= 2.0 ** -plan.bases[0].bits
+        assert np.abs(e.Z / float(e.one) - d.z).max() <= 2.0 ** -plan.bases[0].bits
+    assert plan.tol == [max(1, int((1 << made[0].bits) * 1e-9))] * 6
+    alone = pricing.round_plan(y, 9, thetas, shift)
+    assert alone.k_best == [9, 4, 4] and alone.coefs == [(1024,), (922,), (512,)] and len(alone.bases) == 1
+    assert alone.bases[0].bits == pricing.dual_bits(y) - shift
+    assert pricing.round_plan(y, 9, thetas, shift, c).coefs[-1] == (0, 1024)  # no lams: the scalings, the centre
+
+
 def test_the_compiled_combinations_refuse_what_would_overflow():
     pb = prepare(sphere(10, 1))
     z = np.zeros(0, dtype=np.int64)

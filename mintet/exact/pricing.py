@@ -9,7 +9,8 @@ signs on the fly, exact integer reduced costs, threads, sound pruning; see
 mintet/core/pricing.hpp), in this process or split by first vertex over
 Ray workers (:mod:`mintet.exact.distributed`).  :func:`price_combinations`
 prices many exact combinations of two duals (:class:`CombinedDual`) in one
-pass that reads each dual's table once.  It returns the exact bound
+pass that reads each dual's table once; :func:`round_plan` names the ones a
+column-generation round prices.  It returns the exact bound
 y.b + sum_s min(0, d_s) -- the bound of
 :func:`mintet.certificate.lagrangian_bound` --, the most negative new
 columns and the columns below a threshold (reduced-cost fixing).
@@ -30,7 +31,7 @@ from .. import certificate as C
 from .model import Model
 
 __all__ = ["Dual", "ExactDual", "CombinedDual", "Priced", "round_dual", "effective", "price", "price_many",
-           "price_combinations", "dual_bits", "certificate_of",
+           "price_combinations", "RoundPlan", "round_plan", "dual_bits", "certificate_of",
            "certificate_bound",
            "default_threads", "blocks"]
 
@@ -255,6 +256,42 @@ def price_combinations(M: Model, bases: list[ExactDual], coefs: list[tuple[int, 
     base_linear = [_linear(M, r, w, e.Z) for (r, w), e in zip(folded, bases)]
     linear = [sum(int(x) * L for x, L in zip(c, base_linear)) for c in coefs]
     return _scan(M, duals, folded, combos, linear, present, k_best, tol, threshold, threads, prune, executor)
+
+
+@dataclass(frozen=True, eq=False)
+class RoundPlan:
+    """A column-generation round's duals as combinations of two tables (:func:`round_plan`): the
+    ``bases``, ``coefs``, ``k_best`` and ``tol`` arguments of :func:`price_combinations`."""
+
+    bases: list[ExactDual]
+    coefs: list[tuple[int, ...]]
+    k_best: list[int]
+    tol: list[int]
+
+
+def round_plan(dual: Dual, k: int, thetas, shift: int, centre: Dual | None = None, lams=()) -> RoundPlan:
+    """The duals one round prices, as exact combinations over 2**shift of ``dual`` and ``centre`` rounded
+    alike: theta * dual for each theta (the k most negative columns at the first; with no centre, k // 2 at
+    each other), then (1 - lam) centre + lam dual for each lam and the centre itself (k // 2 columns).
+
+    >>> plan = round_plan(y, 1000, (1.0, 0.5), 10, centre=c, lams=(0.25,))
+    >>> plan.coefs, plan.k_best
+    ([(1024, 0), (512, 0), (256, 768), (0, 1024)], [1000, 0, 0, 500])
+    """
+    one = 1 << shift
+    scales = [round(t * one) for t in thetas]
+    steps = [round(lam * one) for lam in lams] if centre is not None else []
+    tables = [dual] + ([centre] if centre is not None else [])
+    # The combinations then have bits + shift, the precision (and range) of one dual rounded alone.
+    bits = max(0, min(dual_bits(d) for d in tables) - shift)
+    bases = [round_dual(d, bits) for d in tables]
+    pad = (0,) * (len(bases) - 1)
+    coefs = [(t, *pad) for t in scales] + [(s, one - s) for s in steps]
+    ks = [k] + [0 if centre is not None else k // 2] * (len(scales) - 1) + [0] * len(steps)
+    if centre is not None:
+        coefs.append((0, one))
+        ks.append(k // 2)
+    return RoundPlan(bases, coefs, ks, [max(1, int((1 << (bits + shift)) * 1e-9))] * len(coefs))
 
 
 def _linear(M: Model, r: np.ndarray, w: np.ndarray, Z) -> int:

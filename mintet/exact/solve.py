@@ -292,37 +292,24 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                 state["cert"] = pr
 
     def price(dual: Dual, present=None, k: int = 0, centre: Dual | None = None, lams=()):
-        """One pass over two tables, the dual and the centre rounded alike: the exact bounds of scalings
-        theta y of the dual, of the points (1 - lam) centre + lam y, and of the centre (combinations with
-        coefficients over 2**_SHIFT); the k most negative columns at y and k // 2 at the centre (with no
-        centre: at each scaling, for the one that becomes the centre).
+        """One pass over two tables, the dual and the centre rounded alike, for the round's duals
+        (:func:`pricing.round_plan`: the scalings _THETAS of the dual, the points at _LAMBDAS between the
+        centre and the dual, the centre).
 
         Returns (bound at the dual, its candidates, the best scaling, [(bound, dual) of the others], the
         centre's candidates)."""
-        one = 1 << _SHIFT
-        thetas = [round(t * one) for t in _THETAS]
-        steps = [round(lam * one) for lam in lams] if centre is not None else []
-        # The combinations then have bits + _SHIFT, the precision (and range) of one dual rounded alone.
-        bits = max(0, min(pricing.dual_bits(d) for d in [dual] + ([centre] if centre is not None else [])) - _SHIFT)
-        bases = [pricing.round_dual(dual, bits)] + ([pricing.round_dual(centre, bits)] if centre is not None else [])
-        pad = (0,) * (len(bases) - 1)
-        coefs = [(t, *pad) for t in thetas] + [(s, one - s) for s in steps]
-        ks = [k] + [0 if centre is not None else k // 2] * (len(thetas) - 1) + [0] * len(steps)
-        if centre is not None:
-            coefs.append((0, one))
-            ks.append(k // 2)
-        tols = [max(1, int((1 << (bits + _SHIFT)) * 1e-9))] * len(coefs)
-        prs = pricing.price_combinations(M, bases, coefs, _SHIFT, present, ks, tols, threads=threads,
-                                         executor=executor)
+        plan = pricing.round_plan(dual, k, _THETAS, _SHIFT, centre, lams)
+        prs = pricing.price_combinations(M, plan.bases, plan.coefs, _SHIFT, present, plan.k_best, plan.tol,
+                                         threads=threads, executor=executor)
         scanned[0] = prs[0].columns / M.N if M.N else 0.0
         for pr in prs:
             record(pr)
-        nt = len(thetas)
+        one, nt = 1 << _SHIFT, len(_THETAS)
         best = max(range(nt), key=lambda i: prs[i].bound)  # (the first of equal bounds, as before)
-        others = [(prs[nt + i].bound, d) for i, d in enumerate(centre.segment(dual, [s / one for s in steps]))
-                  ] if steps else []
+        steps = [c[0] / one for c in plan.coefs[nt:nt + len(lams)]] if centre is not None else []
+        others = [(prs[nt + i].bound, d) for i, d in enumerate(centre.segment(dual, steps))] if steps else []
         cand_centre = prs[-1].best if centre is not None else prs[best].best
-        return prs[0].bound, prs[0].best, thetas[best] / one, others, cand_centre
+        return prs[0].bound, prs[0].best, plan.coefs[best][0] / one, others, cand_centre
 
     scanned = [0.0]  # the share of the 4-subsets the last round's scan computed the signs of (not pruned)
 

@@ -100,13 +100,9 @@ def bench_round(a) -> None:
         rng = np.random.default_rng(a.seed)
         y, c = (pricing.Dual(e.rows, e.Y / float(1 << e.bits), e.Z / float(1 << e.bits))
                 for e in (_dual(Mo, rng, 0.05), _dual(Mo, rng, 0.05)))
-        one = 1 << SOLVE._SHIFT
-        bits = min(pricing.dual_bits(y), pricing.dual_bits(c)) - SOLVE._SHIFT
-        bases = [pricing.round_dual(y, bits), pricing.round_dual(c, bits)]
-        coefs = ([(round(t * one), 0) for t in SOLVE._THETAS] + [(round(lam * one), one - round(lam * one))
-                 for lam in SOLVE._LAMBDAS] + [(0, one)])
         k = min(SOLVE._COLUMNS_PER_ROUND, 3 * n * n)
-        ks = [k] + [0] * (len(coefs) - 2) + [k // 2]
+        plan = pricing.round_plan(y, k, SOLVE._THETAS, SOLVE._SHIFT, c, SOLVE._LAMBDAS)
+        bases, coefs, ks = plan.bases, plan.coefs, plan.k_best
         made = [pricing.CombinedDual(bases, cf, SOLVE._SHIFT).exact() for cf in coefs]
         step = max(1, SOLVE._SCAN_BYTES // (8 * Mo.T))
         t0 = time.perf_counter()
