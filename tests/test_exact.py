@@ -21,6 +21,7 @@ from mintet import certificate as C
 from mintet.exact import STATUSES, solve_exact
 from mintet.exact import lp as LP
 from mintet.exact import model as M
+from mintet.exact import pricing
 from mintet.exact import reference as R
 from mintet.exact import solve as SOLVE
 from mintet.initializers import pulling
@@ -262,6 +263,30 @@ def test_a_warm_started_master_reaches_the_cold_optimum():
     assert abs(warm.objective - cold.objective) < 1e-2
     placed = LP._placed(np.array([1, 4, 7, 9]), np.array([4, 9, 11]), np.array([0.5, 2.0, 3.0]))
     assert placed.tolist() == [0.0, 0.5, 0.0, 2.0]
+
+
+def test_a_capped_master_stops_at_its_cap_and_its_dual_still_bounds(monkeypatch, capsys):
+    """PDLP capped at k iterations: status "iteration limit", at most k iterations, and a dual of the whole
+    master whose exact bound is below the optimum; column generation with every early master capped
+    hard still certifies the same optimum (the cap only changes which dual a round starts from)."""
+    pb = prepare(sphere(16, 2))
+    Mo = M.model(pb)
+    g = Mo.all_columns()
+    g = g[Mo.signs(g) != 0]
+    _, full = LP.solve_master(Mo, g, None)
+    _, capped = LP.solve_master(Mo, g, None, iterations=3)
+    assert full.status == "optimal" and capped.status == "iteration limit"
+    assert 0 < capped.iterations <= 3 < full.iterations and capped.y is not None
+    bound = pricing.price(Mo, pricing.round_dual(LP.dual_of(Mo, capped))).bound
+    assert bound <= full.objective + 1e-6
+    pb = prepare(sphere(18, 5))
+    plain = solve_exact(pb, columns="cg")
+    monkeypatch.setattr(SOLVE, "_EARLY_ITERATIONS", 2)
+    capsys.readouterr()
+    hard = solve_exact(pb, columns="cg", verbose=True)
+    assert "(iteration limit)" in capsys.readouterr().out  # the early masters were capped
+    _check(pb, hard)
+    assert hard.status == plain.status == "certified" and hard.tetrahedra == plain.tetrahedra
 
 
 @pytest.mark.parametrize("old", [dict(warm=False), dict(reduce=False)], ids=["cold-masters", "whole-masters"])

@@ -171,7 +171,8 @@ def _dual_postsolve(indptr, indices, data, y: np.ndarray, cpass: np.ndarray, rpa
     return y
 
 
-def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float, start=None):
+def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float, start=None,
+                iterations: int | None = None):
     """PDLP through HiGHS's own Python binding (highspy); None if highspy is unavailable or refuses the model.
 
     ``scipy.optimize.linprog`` offers HiGHS's simplex and interior point but not
@@ -179,7 +180,9 @@ def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float,
     degenerate LPs (n = 50: all 230k columns in seconds; dual simplex > 5 min).
     ``start`` (x, y) is PDLP's first iterate (HiGHS takes it through
     ``setSolution``): column generation's next master starts from the last
-    one's solution and needs a fraction of the iterations.
+    one's solution and needs a fraction of the iterations.  ``iterations``
+    caps PDLP's iterations (status "iteration limit"; the iterate's dual is
+    returned like any other).
     """
     try:
         import highspy as h
@@ -198,6 +201,8 @@ def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float,
         H.setOptionValue(opt, float(tol))
     if time_left is not None:
         H.setOptionValue("time_limit", max(float(time_left), 1e-3))
+    if iterations is not None:
+        H.setOptionValue("pdlp_iteration_limit", int(iterations))
     lp = h.HighsLp()
     lp.num_col_ = k
     lp.num_row_ = m
@@ -224,8 +229,8 @@ def _highs_pdlp(indptr, indices, data, rhs, time_left: float | None, tol: float,
     H.run()
     st = H.getModelStatus()
     sol = H.getSolution()
-    status = {h.HighsModelStatus.kOptimal: "optimal", h.HighsModelStatus.kTimeLimit: "time limit"}.get(
-        st, H.modelStatusToString(st))
+    status = {h.HighsModelStatus.kOptimal: "optimal", h.HighsModelStatus.kTimeLimit: "time limit",
+              h.HighsModelStatus.kIterationLimit: "iteration limit"}.get(st, H.modelStatusToString(st))
     # Any dual is usable: the bound is recomputed exactly from it, whatever its quality.
     y = np.asarray(sol.row_dual) if sol.dual_valid else None
     x = np.asarray(sol.col_value) if sol.value_valid else None
@@ -249,10 +254,10 @@ def _without(indptr, indices, data, rhs, rows, dead):
 
 def solve_master(M: Model, g: np.ndarray, deadline: float | None,
                  tol: float = PDLP_TOLERANCE, start: Start | None = None,
-                 reduce: bool = True, outside: tuple[np.ndarray, np.ndarray] | None = None
-                 ) -> tuple[np.ndarray, LPResult]:
+                 reduce: bool = True, outside: tuple[np.ndarray, np.ndarray] | None = None,
+                 iterations: int | None = None) -> tuple[np.ndarray, LPResult]:
     """min sum x over the columns g, x in [0, 1], the model's equalities; PDLP (to ``tol``, from ``start``
-    when given) or linprog.
+    when given, for at most ``iterations`` iterations when given) or linprog.
 
     ``reduce``: PDLP sees only the columns :func:`implied_zero` leaves (the others get x = 0) and the
     rows they touch; the one-sided rows' duals start from ``outside`` ((global row ids, duals); 0 for
@@ -264,7 +269,7 @@ def solve_master(M: Model, g: np.ndarray, deadline: float | None,
         dead = cpass >= 0
         if dead.any():
             r_ip, r_idx, r_data, r_rhs, r_rows, keep = _without(indptr, indices, data, rhs, rows, dead)
-            _, lp = _solve_built(g[keep], r_ip, r_idx, r_data, r_rhs, r_rows, deadline, tol, start)
+            _, lp = _solve_built(g[keep], r_ip, r_idx, r_data, r_rhs, r_rows, deadline, tol, start, iterations)
             if lp.x is not None:
                 x = np.zeros(len(g))
                 x[keep] = lp.x
@@ -275,13 +280,13 @@ def solve_master(M: Model, g: np.ndarray, deadline: float | None,
                 lp.y = _dual_postsolve(indptr, indices, data, y, cpass, rpass)
             lp.rows = rows
             return g, lp
-    return _solve_built(g, indptr, indices, data, rhs, rows, deadline, tol, start)
+    return _solve_built(g, indptr, indices, data, rhs, rows, deadline, tol, start, iterations)
 
 
-def _solve_built(g, indptr, indices, data, rhs, rows, deadline, tol, start):
+def _solve_built(g, indptr, indices, data, rhs, rows, deadline, tol, start, iterations=None):
     time_left = None if deadline is None else deadline - time.perf_counter()
     x0 = None if start is None else (_placed(g, start.cols, start.x), _placed(rows, start.rows, start.y))
-    res = _highs_pdlp(indptr, indices, data, rhs, time_left, tol, x0)
+    res = _highs_pdlp(indptr, indices, data, rhs, time_left, tol, x0, iterations)
     if res is None:
         # Public fallback: linprog's interior point without crossover (central duals;
         # run_crossover is a HiGHS option linprog hands over verbatim, with a warning).

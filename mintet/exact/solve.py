@@ -87,6 +87,10 @@ _INCUMBENT_MIP_SECONDS = 60.0
 # columns (PDLP_TOLERANCE afterwards, and always before convergence is declared).
 _EARLY_TOLERANCE = 1e-3
 _EARLY_GROWTH = 0.1
+# In those rounds PDLP also stops after this many iterations: such a round's dual only has to
+# move the stability centre, which the exact scan of the segment does whatever the dual's
+# accuracy (measured: results/exact-scale/, "Early masters capped").
+_EARLY_ITERATIONS = 300
 # Up to this many 4-subsets the non-degenerate ones are counted before the solve; above,
 # total_columns is C(n, 4): counting them would take an unpruned scan, which at n = 1000
 # (4.1e10 subsets, several passes for a round's duals) costs most of a 30-minute budget.
@@ -367,7 +371,8 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                 outside = None if ybar is None else (
                     np.concatenate([1 + ybar.rows, 1 + M.T + np.arange(M.n_cells)]), np.concatenate([ybar.y, ybar.z]))
                 gk, lp = solve_master(M, g, deadline, tol, start if warm and tol == PDLP_TOLERANCE else None,
-                                      reduce=reduce, outside=outside)
+                                      reduce=reduce, outside=outside,
+                                      iterations=_EARLY_ITERATIONS if tol == _EARLY_TOLERANCE else None)
                 t_master = time.perf_counter() - t0
                 timings["master"] = timings.get("master", 0.0) + t_master
                 rounds += 1
