@@ -13,7 +13,9 @@
    negative, with in-out stabilisation -- the dual with the best exact bound
    so far is a stability centre, each round evaluates points between it and
    the master's dual exactly (a pricing scan over all C(n, 4) columns costs
-   ~0.1 s at n = 100) and adds the columns most negative at both.  PDLP sees
+   ~0.1 s at n = 100) and adds the columns most negative at both.  While the
+   master still grows fast, PDLP runs to a loose tolerance and at most
+   _EARLY_ITERATIONS iterations: such a dual only has to move the centre.  PDLP sees
    only the master's columns that no one-sided triangle row forces to 0
    (:func:`mintet.exact.lp.implied_zero`), the dual completed on the rest.  The
    loop stops as soon as the bound certifies the incumbent.  (Measured on sphere
