@@ -291,8 +291,9 @@ _LOSSY_CLUSTER = textwrap.dedent("""
 @pytest.mark.cluster
 def test_a_suite_survives_a_lost_node(tmp_path):
     """A suite on a 3-node ray.cluster_utils.Cluster (loopback, joined by address); a node is removed
-    while it runs a task of several jobs.  Each of those jobs is run again elsewhere, every job is
-    stored once, and the tables are those of an undisturbed in-process run."""
+    while it runs a task of several jobs.  Each of those jobs is run again elsewhere (or, when the node
+    goes just after its task ended, Ray recovers the task's result), every job is stored once, and the
+    tables are those of an undisturbed in-process run."""
     toml = tmp_path / "lossy.toml"
     # Jobs of about half a second (GA at n = 60), so the removed node is caught working.
     toml.write_text(textwrap.dedent("""
@@ -340,11 +341,17 @@ def test_a_suite_survives_a_lost_node(tmp_path):
             cluster.wait()
     assert done.returncode == 0, done.stderr[-3000:]
     assert "Traceback" not in done.stderr
-    # What the user sees: a RETRY line for each job of the lost task, and the summary says so.
+    # What the user sees: a RETRY line for each job of the lost task, and the summary says so.  Under
+    # load the node can go just after its task ended, holding the task's result: then Ray itself
+    # recovers the result (it says so) and no job needs running again -- the lost node still held our
+    # work, and the store must be whole all the same.
     retry = [line for line in done.stderr.splitlines() if line.startswith("RETRY ")]
-    assert len(retry) >= 2 and all("(attempt 2 of 3) after a system failure: NodeDiedError" in line for line in retry), done.stderr[-3000:]
+    recovered = "lost objects by resubmitting their tasks" in done.stderr
+    assert len(retry) >= 2 or (recovered and not retry), done.stderr[-3000:]
+    assert all("(attempt 2 of 3) after a system failure: NodeDiedError" in line for line in retry), done.stderr[-3000:]
     assert "12 of 12 jobs stored" in done.stdout and "none failed" in done.stdout, done.stdout
-    assert f"{len(retry)} job{'s' if len(retry) > 1 else ''} lost to a system failure and run again" in done.stdout
+    if retry:
+        assert f"{len(retry)} job{'s' if len(retry) > 1 else ''} lost to a system failure and run again" in done.stdout
     assert _content(out) == _content(undisturbed)
 
 
