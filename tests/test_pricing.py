@@ -346,6 +346,11 @@ def test_a_rounds_plan_combines_the_dual_and_the_centre_into_the_duals_it_names(
     assert alone.k_best == [9, 4, 4] and alone.coefs == [(1024,), (922,), (512,)] and len(alone.bases) == 1
     assert alone.bases[0].bits == pricing.dual_bits(y) - shift
     assert pricing.round_plan(y, 9, thetas, shift, c).coefs[-1] == (0, 1024)  # no lams: the scalings, the centre
+    assert pricing.round_plan(y, 9, thetas, shift, lams=(0.5,)).coefs == alone.coefs  # no centre: no segment
+    # A dual too large for shift more bits: the bases keep 0 bits, and the tolerance its floor of one unit.
+    huge = pricing.Dual(rows, y.y * 2.0**34, y.z)
+    wide = pricing.round_plan(huge, 9, thetas, shift, c, lams)
+    assert pricing.dual_bits(huge) < shift and [b.bits for b in wide.bases] == [0, 0] and wide.tol == [1] * 6
 
 
 def test_the_compiled_combinations_refuse_what_would_overflow():
