@@ -287,30 +287,8 @@ _LOSSY_CLUSTER = textwrap.dedent("""
 """)
 
 
-@pytest.mark.ray
-@pytest.mark.cluster
-def test_a_suite_survives_a_lost_node(tmp_path):
-    """A suite on a 3-node ray.cluster_utils.Cluster (loopback, joined by address); a node is removed
-    while it runs a task of several jobs.  Each of those jobs is run again elsewhere (or, when the node
-    goes just after its task ended, Ray recovers the task's result), every job is stored once, and the
-    tables are those of an undisturbed in-process run."""
-    toml = tmp_path / "lossy.toml"
-    # Jobs of about half a second (GA at n = 60), so the removed node is caught working.
-    toml.write_text(textwrap.dedent("""
-        seed = 11
-        [ga]
-        generations = 3000
-        population = 40
-        [[instances]]
-        kind = "sphere"
-        n = [60]
-        sets = 12
-        [methods.ga_rp_random]
-        kind = "ga"
-    """))
-    undisturbed = tmp_path / "undisturbed"
-    assert run_suite(str(toml), undisturbed, executor="local", progress=False).failed == 0
-    out = tmp_path / "lossy"
+def _lossy_run(toml, out) -> subprocess.CompletedProcess:
+    """The suite on Ray on a 3-node loopback cluster whose first node is removed mid-run (_LOSSY_CLUSTER)."""
     # RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0: every node, the driver included, on 127.0.0.1.
     env = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0"}
     cluster = subprocess.Popen([sys.executable, "-c", _LOSSY_CLUSTER, str(out)], stdin=subprocess.PIPE,
@@ -341,18 +319,49 @@ def test_a_suite_survives_a_lost_node(tmp_path):
             cluster.wait()
     assert done.returncode == 0, done.stderr[-3000:]
     assert "Traceback" not in done.stderr
-    # What the user sees: a RETRY line for each job of the lost task, and the summary says so.  Under
-    # load the node can go just after its task ended, holding the task's result: then Ray itself
-    # recovers the result (it says so) and no job needs running again -- the lost node still held our
-    # work, and the store must be whole all the same.
-    retry = [line for line in done.stderr.splitlines() if line.startswith("RETRY ")]
-    recovered = "lost objects by resubmitting their tasks" in done.stderr
-    assert len(retry) >= 2 or (recovered and not retry), done.stderr[-3000:]
-    assert all("(attempt 2 of 3) after a system failure: NodeDiedError" in line for line in retry), done.stderr[-3000:]
     assert "12 of 12 jobs stored" in done.stdout and "none failed" in done.stdout, done.stdout
-    if retry:
-        assert f"{len(retry)} job{'s' if len(retry) > 1 else ''} lost to a system failure and run again" in done.stdout
-    assert _content(out) == _content(undisturbed)
+    return done
+
+
+@pytest.mark.ray
+@pytest.mark.cluster
+def test_a_suite_survives_a_lost_node(tmp_path):
+    """A suite on a 3-node ray.cluster_utils.Cluster (loopback, joined by address); a node is removed
+    while it runs a task of several jobs.  Each of those jobs is run again elsewhere, every job is
+    stored once, and the tables are those of an undisturbed in-process run."""
+    toml = tmp_path / "lossy.toml"
+    # Jobs of about half a second (GA at n = 60), so the removed node is caught working.
+    toml.write_text(textwrap.dedent("""
+        seed = 11
+        [ga]
+        generations = 3000
+        population = 40
+        [[instances]]
+        kind = "sphere"
+        n = [60]
+        sets = 12
+        [methods.ga_rp_random]
+        kind = "ga"
+    """))
+    undisturbed = tmp_path / "undisturbed"
+    assert run_suite(str(toml), undisturbed, executor="local", progress=False).failed == 0
+    # The helper removes the node once Ray reports it busy and two parts are stored; on a loaded machine
+    # that can be as a task ends (the node goes holding only a finished result, which Ray recovers
+    # itself) or while one of the first one-job tasks runs.  Then the removal missed a task of several
+    # jobs, which is what this test is about, and the scenario runs again (up to three times); every
+    # run's store must be whole and every RETRY line right all the same.
+    for attempt in range(3):
+        out = tmp_path / f"lossy{attempt}"
+        done = _lossy_run(toml, out)
+        # What the user sees: a RETRY line for each job of the lost task, and the summary says so.
+        retry = [line for line in done.stderr.splitlines() if line.startswith("RETRY ")]
+        assert all("(attempt 2 of 3) after a system failure: NodeDiedError" in line for line in retry), done.stderr[-3000:]
+        if retry:
+            assert f"{len(retry)} job{'s' if len(retry) > 1 else ''} lost to a system failure and run again" in done.stdout
+        assert _content(out) == _content(undisturbed)
+        if len(retry) >= 2:
+            break
+    assert len(retry) >= 2, done.stderr[-3000:]
 
 
 def _free_port() -> int:
