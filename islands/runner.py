@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from importlib import metadata
 from pathlib import Path
+from typing import Any, Callable
 
 import numpy as np
 
@@ -184,6 +185,31 @@ def run_suite(
                            batch_seconds, task_seconds)
 
 
+class _Background:
+    """``fn()`` in a thread of its own; :meth:`result` waits for it and returns its value or raises its error."""
+
+    def __init__(self, fn: Callable[[], Any]) -> None:
+        self._value: Any = None
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, args=(fn,), name="mintet-compaction", daemon=True)
+        self._thread.start()
+
+    def _run(self, fn: Callable[[], Any]) -> None:
+        try:
+            self._value = fn()
+        except BaseException as exc:  # handed to result()'s caller
+            self._error = exc
+
+    def wait(self) -> None:
+        self._thread.join()
+
+    def result(self) -> Any:
+        self.wait()
+        if self._error is not None:
+            raise self._error
+        return self._value
+
+
 def _file_digests(jobs: list[Job]) -> dict[str, str | None]:
     """Each file instance's SHA-256 (None for a file that could not be read)."""
     return {j.instance_id: j.digest for j in jobs if j.kind == FILE_KIND}
@@ -301,6 +327,7 @@ def _run_locked(suite: Suite, jobs: list[Job], notes: list[str], store: Store, e
     n_workers = 1 if executor == "local" else (workers or 1)
     interrupted = False
     lane = None
+    compaction = None
     try:
         if executor == "local":
             run_local(pending, sink, execute_job)
@@ -311,7 +338,12 @@ def _run_locked(suite: Suite, jobs: list[Job], notes: list[str], store: Store, e
                 pool = ray_pool(ray, workers, execute_batch)
                 n_workers = pool.slots
                 run_ray(list(lane.queue), sink_batch, pool, failed_batch, on_retry, tick, chunk_seconds=task_seconds)
-            lane.join()
+                lane.join()
+                with shared:
+                    writer.flush()
+                # A private Ray's shutdown waits a second or more on its processes, the CPUs idle:
+                # the store is compacted meanwhile (ARCHITECTURE.md, "The batch runner on Ray").
+                compaction = _Background(store.compact)
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -326,9 +358,11 @@ def _run_locked(suite: Suite, jobs: list[Job], notes: list[str], store: Store, e
                 _quietly(writer.flush)
             else:
                 writer.flush()
+        if compaction is not None:
+            compaction.wait()  # atomic and idempotent, but the folder's lock must outlive it
     merged = 0
     if not interrupted:
-        merged, _ = store.compact()
+        merged, _ = compaction.result() if compaction is not None else store.compact()
     session.update(interrupted=interrupted, ran=ran, failed=len(failures), retried=len(retried), commits=writer.commits,
                    compacted=merged, finished=datetime.now(timezone.utc).isoformat(timespec="seconds"))
     summary = Summary(suite.name, out_dir, executor, n_workers, len(jobs), len(done), ran,

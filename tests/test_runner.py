@@ -128,6 +128,31 @@ def test_ray_matches_local(reference, ray_local, tmp_path, workers):
     assert _content(tmp_path / "ray") == _content(reference)
 
 
+@pytest.mark.ray
+def test_on_ray_the_store_is_compacted_beside_the_shutdown_and_its_failure_reaches_the_caller(
+        reference, ray_local, tmp_path, monkeypatch):
+    """On Ray the store is compacted in a thread while Ray shuts down: a run of a commit a task ends in
+    one part, and a compaction that fails still ends the run with its error, after every finished job was
+    committed (a rerun has nothing to do and compacts)."""
+    whole = run_suite("smoke", tmp_path / "whole", executor="ray", workers=2, progress=False, batch_seconds=0)
+    assert whole.ran == SMOKE_JOBS and _parts(tmp_path / "whole") == 1
+    assert read_manifest(tmp_path / "whole")["sessions"][-1]["compacted"] > 1
+    assert _content(tmp_path / "whole") == _content(reference)
+
+    def broken(self, small=0):
+        raise OSError(28, "No space left on device")
+
+    out = tmp_path / "ray"
+    with monkeypatch.context() as m:
+        m.setattr(Store, "compact", broken)
+        with pytest.raises(OSError, match="No space left"):
+            run_suite("smoke", out, executor="ray", workers=2, progress=False, batch_seconds=0)
+    assert _parts(out) > 1  # one part a commit, none merged
+    again = run_suite("smoke", out, executor="ray", workers=2, progress=False)
+    assert again.ran == 0 and again.resumed == SMOKE_JOBS
+    assert _content(out) == _content(reference) and _parts(out) == 1
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["ctrl-c", "kill"])
 def test_interrupted_run_resumes_to_the_same_tables(reference, tmp_path, sig):
     out = tmp_path / "smoke"

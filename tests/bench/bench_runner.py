@@ -10,7 +10,7 @@ Suites (written to a scratch folder, like every result folder here):
 
 - ``small``: sphere n = 12, N/2 sets x {pulling baseline, local search of 200
   flips}: each job's own work is about a millisecond, so what is left is the runner's;
-- ``medium``: sphere n = 30, N/2 sets x {local search of 8000 flips from rp and
+- ``medium``: sphere n = 30, N/2 sets x {local search of 16,000 flips from rp and
   from op}: jobs of some 20 ms, where 2 Ray workers should beat one process.
 
 Every measurement is a fresh interpreter running one command of one code
@@ -74,11 +74,11 @@ sets = {sets}
 [methods.ls_rp]
 kind = "local_search"
 init = "rp"
-flips = 8000
+flips = 16000
 [methods.ls_op]
 kind = "local_search"
 init = "op"
-flips = 8000
+flips = 16000
 """
 
 # One run of a suite inside a fresh interpreter; Ray's start and stop timed where they happen.
