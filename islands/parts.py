@@ -20,6 +20,7 @@ from typing import Callable
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from mintet.errors import InputError
@@ -335,9 +336,18 @@ def sorted_runs(t: pa.Table) -> pa.Table:
 
 
 def sorted_generations(t: pa.Table, job_index: dict[str, int]) -> pa.Table:
-    # Job order (as the runs), then island, then generation.
-    idx = pa.array([job_index[j] for j in t.column("job_id").to_pylist()], type=_i32)
-    t = t.append_column("_job", idx)
-    return t.sort_by([("_job", "ascending"), ("island", "ascending"), ("generation", "ascending")]).drop_columns(["_job"])
+    """Rows in job order (``job_index`` of each job id), then island, then generation."""
+    # Vectorised: a compaction sorts ~10^6 rows, and a Python list of their job ids cost 0.2 s of it.
+    pos = pc.index_in(t.column("job_id"), value_set=pa.array(list(job_index), pa.string()))
+    if pos.null_count:
+        missing = t.column("job_id").filter(pc.is_null(pos))[0].as_py()
+        raise KeyError(missing)
+    key = pc.take(pa.array(list(job_index.values()), _i32), pos)
+    order = pc.sort_indices(pa.table({"_job": key, "island": t.column("island"), "generation": t.column("generation")}),
+                            sort_keys=[("_job", "ascending"), ("island", "ascending"), ("generation", "ascending")])
+    # Parts written in job order (any in-process run) are sorted already: the gather of every column is most of the cost.
+    if pc.all(pc.equal(order, pa.array(np.arange(len(order), dtype=np.uint64)))).as_py():
+        return t
+    return t.take(order)
 
 

@@ -178,3 +178,26 @@ def test_a_damage_record_is_a_value():
     with pytest.raises(dataclasses.FrozenInstanceError):
         d.reason = "fine"  # type: ignore[misc]
 
+
+
+def _generation_rows(keys: list[tuple[str, int, int]]) -> pa.Table:
+    return P.generations_table([{"suite": "s", "job_id": j, "instance_id": "i", "n": 8, "method": "m", "island": isl,
+                                 "generation": g, "best": 0, "worst": 0, "mean": 0.0} for j, isl, g in keys])
+
+
+def test_generation_rows_sort_in_job_order_then_island_then_generation():
+    """Job order is the runs' job_index (not the ids' order); rows already in order come back as they are,
+    without a gather; a row of a job the runs lack is an error naming the first such job."""
+    job_index = {"b": 0, "a": 1, "c": 2}
+    want = [("b", 0, 0), ("b", 0, 1), ("b", 1, 0), ("a", 0, 0), ("a", 0, 2), ("a", 1, 1), ("c", 0, 5)]
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        shuffled = [want[i] for i in rng.permutation(len(want))]
+        got = P.sorted_generations(_generation_rows(shuffled), job_index)
+        assert list(zip(*(got.column(c).to_pylist() for c in ("job_id", "island", "generation")))) == want
+    ordered = _generation_rows(want)
+    assert P.sorted_generations(ordered, job_index) is ordered
+    empty = _generation_rows([])
+    assert P.sorted_generations(empty, job_index).num_rows == 0
+    with pytest.raises(KeyError, match="'x'"):
+        P.sorted_generations(_generation_rows([("b", 0, 0), ("x", 0, 0), ("y", 0, 0), ("z", 0, 1)]), job_index)
