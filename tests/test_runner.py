@@ -31,7 +31,6 @@ import pyarrow.parquet as pq
 import pytest
 
 from mintet.errors import InputError
-from mintet.islands import store as S
 from mintet.islands.runner import run_suite
 from mintet.islands.store import (
     TIMING_COLUMNS,
@@ -130,6 +129,10 @@ def test_ray_matches_local(reference, ray_local, tmp_path, workers):
     assert _content(tmp_path / "ray") == _content(reference)
 
 
+def _no_space(*args, **kwargs):
+    raise OSError(28, "No space left on device")
+
+
 def test_the_background_compaction_hands_back_its_value_or_its_error_and_never_holds_the_exit():
     """The thread the Ray path compacts in: result() waits and returns the value, or raises the error
     (a failed compaction must end the run); a daemon, so a Ctrl-C'd interpreter can still exit."""
@@ -140,45 +143,29 @@ def test_the_background_compaction_hands_back_its_value_or_its_error_and_never_h
     assert job._thread.daemon and job._thread.is_alive()
     gate.set()
     assert job.result() == (3, "part") and not job._thread.is_alive()
-
-    def broken():
-        raise OSError(28, "No space left on device")
-
-    failed = _Background(broken)
-    failed.wait()
     with pytest.raises(OSError, match="No space left"):
-        failed.result()
+        _Background(_no_space).result()
 
 
 @pytest.mark.ray
 def test_on_ray_the_store_is_compacted_beside_the_shutdown_and_its_failure_reaches_the_caller(
         reference, ray_local, tmp_path, monkeypatch):
-    """On Ray the store is compacted in a thread while Ray shuts down: a run of a commit a task ends in
-    one part, and a compaction that fails still ends the run with its error, after every finished job was
-    committed (a rerun has nothing to do and compacts)."""
-    seen = []
-    real = Store.compact
-
-    def watched(self, small=S.SMALL_PART_BYTES):
-        seen.append(sum(len(p.jobs) for p in self.parts.values()))  # what the compaction finds committed
-        return real(self, small)
-
-    with monkeypatch.context() as m:
-        m.setattr(Store, "compact", watched)
-        # No batch is due before the end: the last flush must come before the compaction starts.
+    """On Ray the store is compacted in a thread while Ray shuts down: it finds every job committed (the
+    last batch too), a run of a commit a task ends in one part, and a compaction that fails still ends
+    the run with its error, every finished job committed (a rerun has nothing to do and compacts)."""
+    seen, real = [], Store.compact
+    with monkeypatch.context() as m:  # no batch due before the end: the last flush precedes the compaction
+        m.setattr(Store, "compact", lambda self, *a: seen.append(sum(len(p.jobs) for p in self.parts.values()))
+                  or real(self, *a))
         run_suite("smoke", tmp_path / "tail", executor="ray", workers=2, progress=False, batch_seconds=1000)
     assert seen == [SMOKE_JOBS] and _content(tmp_path / "tail") == _content(reference)
     whole = run_suite("smoke", tmp_path / "whole", executor="ray", workers=2, progress=False, batch_seconds=0)
     assert whole.ran == SMOKE_JOBS and _parts(tmp_path / "whole") == 1
     assert read_manifest(tmp_path / "whole")["sessions"][-1]["compacted"] > 1
     assert _content(tmp_path / "whole") == _content(reference)
-
-    def broken(self, small=0):
-        raise OSError(28, "No space left on device")
-
     out = tmp_path / "ray"
     with monkeypatch.context() as m:
-        m.setattr(Store, "compact", broken)
+        m.setattr(Store, "compact", _no_space)
         with pytest.raises(OSError, match="No space left"):
             run_suite("smoke", out, executor="ray", workers=2, progress=False, batch_seconds=0)
     assert _parts(out) > 1  # one part a commit, none merged
