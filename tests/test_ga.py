@@ -307,3 +307,32 @@ def test_a_chromosome_in_several_places_evolves_as_separate_copies(init):
         rows = ga(generations=6).evolve(pop)
         runs.append(([r["distinct"] for r in rows], [r["mean"] for r in rows], tets_of(pop.best_ever)))
     assert runs[0] == runs[1]
+
+
+@pytest.mark.parametrize("init", ["rp", "op"])
+def test_children_made_when_needed_equal_children_made_at_once(init):
+    """evolve makes a mutated child only when it is chosen as a parent, kept as the best or asked for,
+    in its parent's storage when nobody else holds the parent (ARCHITECTURE.md, "Children made when needed");
+    taking every member after each generation makes them all at once.  Both runs must be the same, the
+    fitness and distinct counts those of the chromosomes made, and what Python held left unchanged."""
+    pr = prepare(sphere(20, 2))
+    runs = []
+    for at_once in (False, True):
+        pop = population(pr, init, 16, 5)
+        held = pop.members
+        before = [tets_of(T) for T in held]
+        algorithm = ga(generations=80, crossover_rate=0.3, target=-1)
+        if at_once:
+            rows = []
+            for _ in range(80):
+                rows.append(algorithm.step(pop))
+                assert rows[-1]["distinct"] == len({frozenset(tets_of(T)) for T in pop.members})
+        else:
+            rows = algorithm.evolve(pop)
+        assert [tets_of(T) for T in held] == before
+        members = pop.members
+        assert list(pop.fit) == [T.internal_edges for T in members]
+        for T in members:
+            assert_valid_compiled(pr, T)
+        runs.append((rows, [tets_of(T) for T in members], tets_of(pop.best_ever)))
+    assert runs[0] == runs[1] and len(runs[0][0]) == 80

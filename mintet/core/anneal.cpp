@@ -66,7 +66,7 @@ AnnealResult Anneal::walk(TetraPtr cur, Rng& rng, Cloner clone, void* ctx) const
 GenStats Anneal::evolve(Population& pop) const {
   int64_t n23 = 0, n32 = 0;
   for (size_t i = 0; i < pop.size(); ++i) {
-    AnnealResult r = walk(pop.clone(*pop.members[i]), pop.rng, Population::clone_into, &pop);
+    AnnealResult r = walk(pop.clone(*pop.member(i)), pop.rng, Population::clone_into, &pop);
     n23 += r.flips_23;
     n32 += r.flips_32;
     pop.set_member(i, r.best);

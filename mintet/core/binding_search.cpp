@@ -79,7 +79,7 @@ void bind_search(nb::module_& m) {
            },
            "members"_a, "rng"_a, "Copies of the members (one per distinct object) and a generator.")
       .def("__len__", &Population::size)
-      .def_ro("members", &Population::members)
+      .def_prop_ro("members", [](const Population& p) { return p.members(); }, "Every member (a list of chromosomes).")
       .def_ro("fit", &Population::fit, "Internal edges of each member.")
       .def_rw("rng", &Population::rng)
       .def_ro("generation", &Population::generation)

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "mutation.hpp"
+#include "population.hpp"
 
 namespace mintet {
 
@@ -23,9 +24,8 @@ GA::GA(const GAParams& p) : params(p) {
 GenStats GA::step(Population& pop) const {
   const size_t size = pop.size();
   const std::vector<size_t> order = pop.ranking();
-  std::vector<TetraPtr> next;
-  next.reserve(size);
-  for (size_t i = 0; i < size_t(params.elitism) && i < size; ++i) next.push_back(pop.members[order[i]]);
+  Population::Next next;
+  for (size_t i = 0; i < size_t(params.elitism) && i < size; ++i) next.add(pop.member(order[i]));
   // Roulette wheel: weight worst - e + 1, so the worst keeps weight 1.
   const std::vector<int64_t>& fit = pop.fit;
   const int64_t worst = *std::max_element(fit.begin(), fit.end());
@@ -43,8 +43,8 @@ GenStats GA::step(Population& pop) const {
   };
   int64_t n23 = 0, n32 = 0, attempts = 0, effective = 0;
   while (next.size() < size) {
-    TetraPtr p1 = pop.members[pick()];
-    TetraPtr p2 = pop.members[pick()];
+    TetraPtr p1 = pop.member(pick());
+    TetraPtr p2 = pop.member(pick());
     TetraPtr kids[2];
     bool fresh;
     if (rng.random() < params.crossover_rate) {
@@ -62,12 +62,19 @@ GenStats GA::step(Population& pop) const {
     for (int k = 0; k < 2 && next.size() < size; ++k) {
       TetraPtr t = kids[k];
       if (rng.random() < params.mutation_rate) {
-        if (!fresh) t = pop.clone(*t);
-        FlipKind kind = mutate(*t, rng, params.flip_rate, params.ranking);
-        n23 += kind == k23;
-        n32 += kind == k32;
+        const Flip f = choose_flip(*t, rng, params.flip_rate, params.ranking);
+        n23 += f.kind == k23;
+        n32 += f.kind == k32;
+        if (f.kind == k23 || f.kind == k32) {
+          next.defer(std::move(t), f);
+          continue;
+        }
+        if (f.kind != kNone) {  // the rare neutral flips of degenerate problems are made at once
+          if (!fresh) t = pop.clone(*t);
+          make_flip(*t, f);
+        }
       }
-      next.push_back(std::move(t));
+      next.add(std::move(t));
     }
   }
   pop.replace_all(std::move(next));

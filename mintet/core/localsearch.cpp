@@ -14,7 +14,7 @@ LocalSearch::LocalSearch(const LocalSearchParams& p) : params(p) {
 std::vector<GenStats> LocalSearch::evolve(Population& pop, const Observer& observe) const {
   const int64_t flips = params.flips, block = params.block, target = params.target;
   Rng& rng = pop.rng;
-  auto cur = std::make_shared<Tetra>(*pop.members[0]);
+  auto cur = std::make_shared<Tetra>(*pop.member(0));
   TetraPtr best = std::make_shared<Tetra>(*cur);
   const uint64_t n = uint64_t(cur->n());
   const int64_t g0 = pop.generation;

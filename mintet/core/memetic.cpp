@@ -46,11 +46,11 @@ GenStats Memetic::step(Population& pop) const {
   std::vector<TetraPtr> kids;
   if (size >= 2 && a != b && rng.random() < mp.crossover_rate) {
     ++attempts;
-    Crossed x = crossover(pop.members[a], pop.members[b], rng, int(mp.region_limit), Population::clone_into, &pop);
+    Crossed x = crossover(pop.member(a), pop.member(b), rng, int(mp.region_limit), Population::clone_into, &pop);
     effective += x.effective;
     kids = {x.child1, x.child2};
   } else {
-    kids = {pop.clone(*pop.members[a])};
+    kids = {pop.clone(*pop.member(a))};
   }
   const int64_t before = pop.best_ever->internal_edges();
   for (TetraPtr& kid : kids) {
@@ -60,7 +60,7 @@ GenStats Memetic::step(Population& pop) const {
     kid = r.best;
     // Replacement: distinct chromosomes only; the best member is never replaced.
     bool present = false;
-    for (const auto& m : pop.members) present |= m->zkey == kid->zkey;
+    for (const auto& m : pop.members()) present |= m->zkey == kid->zkey;
     if (present) continue;
     const size_t keep = pop.best_index();
     int64_t worst = -1;
@@ -84,7 +84,7 @@ GenStats Memetic::step(Population& pop) const {
     const size_t keep = pop.best_index();
     for (size_t i = 0; i < size; ++i) {
       if (i == keep) continue;
-      AnnealResult r = restart.walk(pop.clone(*pop.members[keep]), rng, Population::clone_into, &pop);
+      AnnealResult r = restart.walk(pop.clone(*pop.member(keep)), rng, Population::clone_into, &pop);
       n23 += r.flips_23;
       n32 += r.flips_32;
       pop.set_member(i, r.best);

@@ -6,16 +6,20 @@
 
 namespace mintet {
 
-Population::Population(std::vector<TetraPtr> members_, Rng rng_) : members(std::move(members_)), rng(rng_) {
-  if (members.empty()) throw std::invalid_argument("a population needs at least one member");
-  for (const auto& m : members)
-    if (!m || m->P != members.front()->P) throw std::invalid_argument("members of different problems");
-  fit.reserve(members.size());
-  for (const auto& m : members) fit.push_back(m->internal_edges());
-  best_ever = members[best_index()];
+Population::Population(std::vector<TetraPtr> members_in, Rng rng_) : rng(rng_), members_(std::move(members_in)) {
+  if (members_.empty()) throw std::invalid_argument("a population needs at least one member");
+  for (const auto& m : members_)
+    if (!m || m->P != members_.front()->P) throw std::invalid_argument("members of different problems");
+  fit.reserve(members_.size());
+  for (const auto& m : members_) {
+    fit.push_back(m->internal_edges());
+    zkey_.push_back(m->zkey);
+  }
+  deferred_.resize(members_.size());
+  best_ever = members_[best_index()];
 }
 
-TetraPtr Population::clone(const Tetra& t) {
+TetraPtr Population::clone(const Tetra& t) const {
   if (spare_.empty()) return std::make_shared<Tetra>(t);
   TetraPtr p = std::move(spare_.back());
   spare_.pop_back();
@@ -23,18 +27,64 @@ TetraPtr Population::clone(const Tetra& t) {
   return p;
 }
 
-void Population::set_member(size_t i, TetraPtr t) {
-  if (i >= members.size()) throw std::out_of_range("no such member");
-  if (!t || t->P != members.front()->P) throw std::invalid_argument("a member of another problem");
-  fit[i] = t->internal_edges();
-  members[i] = std::move(t);
+const TetraPtr& Population::member(size_t i) const {
+  Deferred& d = deferred_[i];
+  if (!d.base) return members_[i];
+  // Nobody else holds the parent (its population moved on, no sibling is left):
+  // the child is made in its storage.
+  TetraPtr t = d.base.use_count() == 1 ? std::move(d.base) : clone(*d.base);
+  d.base.reset();
+  make_flip(*t, d.flip);
+  // The fitness and fingerprint were taken from the flip when the child was deferred;
+  // a disagreement would steer the search by values no chromosome has.
+  if (t->internal_edges() != fit[i] || t->zkey != zkey_[i])
+    throw std::logic_error("a deferred child differs from what its flip promised");
+  members_[i] = std::move(t);
+  return members_[i];
 }
 
-void Population::replace_all(std::vector<TetraPtr> next) {
-  for (TetraPtr& old : members)
-    if (old.use_count() == 1) spare_.push_back(std::move(old));
-  members = std::move(next);
-  for (size_t i = 0; i < members.size(); ++i) fit[i] = members[i]->internal_edges();
+const std::vector<TetraPtr>& Population::members() const {
+  for (size_t i = 0; i < members_.size(); ++i) member(i);
+  return members_;
+}
+
+void Population::set_member(size_t i, TetraPtr t) {
+  if (i >= members_.size()) throw std::out_of_range("no such member");
+  if (!t || t->P != best_ever->P) throw std::invalid_argument("a member of another problem");
+  fit[i] = t->internal_edges();
+  zkey_[i] = t->zkey;
+  deferred_[i].base.reset();
+  members_[i] = std::move(t);
+}
+
+void Population::Next::add(TetraPtr t) {
+  fit.push_back(t->internal_edges());
+  zkey.push_back(t->zkey);
+  members.push_back(std::move(t));
+  deferred.emplace_back();
+}
+
+void Population::Next::defer(TetraPtr parent, const Flip& f) {
+  fit.push_back(parent->internal_edges() + edge_change(f));
+  zkey.push_back(zkey_after(*parent, f));
+  members.emplace_back();
+  deferred.push_back(Deferred{std::move(parent), f});
+}
+
+void Population::retire(TetraPtr& t) const {
+  if (t && t.use_count() == 1) spare_.push_back(std::move(t));
+}
+
+void Population::replace_all(Next next) {
+  if (next.size() != members_.size()) throw std::invalid_argument("a generation must keep the population's size");
+  for (size_t i = 0; i < members_.size(); ++i) {
+    retire(members_[i]);
+    retire(deferred_[i].base);
+  }
+  members_ = std::move(next.members);
+  deferred_ = std::move(next.deferred);
+  fit = std::move(next.fit);
+  zkey_ = std::move(next.zkey);
 }
 
 std::vector<size_t> Population::ranking() const {
@@ -47,9 +97,7 @@ std::vector<size_t> Population::ranking() const {
 size_t Population::best_index() const { return size_t(std::min_element(fit.begin(), fit.end()) - fit.begin()); }
 
 GenStats Population::stats(int64_t f23, int64_t f32, int64_t cx, int64_t att) const {
-  std::vector<uint64_t> keys;
-  keys.reserve(members.size());
-  for (const auto& m : members) keys.push_back(m->zkey);
+  std::vector<uint64_t> keys = zkey_;
   std::sort(keys.begin(), keys.end());
   keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
   int64_t sum = 0;
@@ -68,7 +116,7 @@ GenStats Population::stats(int64_t f23, int64_t f32, int64_t cx, int64_t att) co
 void Population::note_best() {
   const size_t b = best_index();
   if (fit[b] < best_ever->internal_edges()) {
-    best_ever = members[b];
+    best_ever = member(b);
     best_generation = generation;
   }
 }

@@ -55,6 +55,11 @@ uint64_t tet_hash(int n, const Tet& t) {
   return splitmix(((uint64_t(t[0]) * m + t[1]) * m + t[2]) * m + t[3]);
 }
 
+uint64_t five_key(int n, int a, int b, int c, int d, int e) {
+  return tet_hash(n, sort4(a, b, c, d)) ^ tet_hash(n, sort4(a, b, c, e)) ^ tet_hash(n, sort4(a, b, d, e)) ^
+         tet_hash(n, sort4(b, c, d, e)) ^ tet_hash(n, sort4(a, c, d, e));
+}
+
 Tetra::Tetra(std::shared_ptr<const Problem> problem, std::vector<Tet> tets)
     : P(std::move(problem)),
       // A tetrahedralization with t tets has 2t + n - 2 faces and t + 2n - 3 edges (Euler).
@@ -563,8 +568,7 @@ void Tetra::flip23(const Cand23& cand) {
     edge_inc_ref(d, e);
   }
   ntets += 1;
-  zkey ^= tet_hash(n, sort4(a, b, c, d)) ^ tet_hash(n, sort4(a, b, c, e)) ^ tet_hash(n, sort4(a, b, d, e)) ^
-          tet_hash(n, sort4(b, c, d, e)) ^ tet_hash(n, sort4(a, c, d, e));
+  zkey ^= five_key(n, a, b, c, d, e);
   // What else can have changed: the new faces and the six outer faces have new
   // apexes; de is new and its 3-2 (the reverse flip) is legal; ab, bc, ca lost
   // a link vertex.
@@ -626,8 +630,7 @@ void Tetra::flip32(const Cand32& cand) {
       if (EdgeRec* r = edge_inc_ref(abc[i], abc[j]); r->pos32 >= 0) drop_at(c32, edges, r, &EdgeRec::pos32);
     }
   ntets -= 1;
-  zkey ^= tet_hash(n, sort4(a, b, c, d)) ^ tet_hash(n, sort4(a, b, c, e)) ^ tet_hash(n, sort4(a, b, d, e)) ^
-          tet_hash(n, sort4(b, c, d, e)) ^ tet_hash(n, sort4(a, c, d, e));
+  zkey ^= five_key(n, a, b, c, d, e);
   // The mirror image of flip23: ade, bde, cde and de are gone; abc is new and its
   // 2-3 is the reverse flip; the six edges from a, b, c to d, e lost a link vertex.
   put_at(c23, abc_rec, &FaceRec::pos, Cand23{fc, a, b, c, d, e});

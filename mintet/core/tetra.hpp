@@ -139,6 +139,9 @@ class Tetra {
 };
 
 uint64_t tet_hash(int n, const Tet& t);
+// The XOR of tet_hash over the five tets on five points: what a 2-3 or 3-2 flip on
+// them does to zkey (the two tets on one side and the three on the other).
+uint64_t five_key(int n, int a, int b, int c, int d, int e);
 Tet sort4(int a, int b, int c, int d);
 
 }  // namespace mintet
