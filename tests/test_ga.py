@@ -151,6 +151,7 @@ def test_generations_keep_the_best_and_stay_valid(pr, seed, ranking):
 def test_evolve_runs_to_the_budget_or_the_target_and_stops_on_request():
     pr = problem_of("sphere", 12, 1)
     pop = population(pr, "rp", 6, 0)
+    assert ga(generations=0, target=-1).evolve(pop) == [] and pop.generation == 0  # a budget of 0, not the default
     algorithm = ga(generations=25, target=-1)
     assert len(algorithm.evolve(pop, 10)) == 10 and pop.generation == 10
     rows = algorithm.evolve(pop)
