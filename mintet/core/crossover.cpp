@@ -144,6 +144,30 @@ std::vector<uint64_t> edges_missing(const Tetra& a, const Tetra& b) {
   return out;
 }
 
+// The tets of t around its internal edge ec, from its link walked in cyclic order.
+std::vector<Tet> tets_around(const Tetra& t, uint64_t ec) {
+  const int n = t.n(), d = int(ec / uint64_t(n)), e = int(ec % uint64_t(n));
+  const int k = t.edges.find(ec)->count;
+  std::vector<int> ring(size_t(k) + 1);
+  t.link(d, e, t.link_vertex(ec), ring.data(), k);
+  std::vector<Tet> out;
+  out.reserve(size_t(k));
+  for (int i = 0; i < k; ++i) out.push_back(sort4(d, e, ring[size_t(i)], ring[size_t((i + 1) % k)]));
+  return out;
+}
+
+// How many tets of a are absent from b (one pass over a's faces: a tet is apex w > c of its face abc).
+size_t tets_missing(const Tetra& a, const Tetra& b) {
+  const uint64_t n = uint64_t(a.n());
+  size_t diff = 0;
+  a.faces.each([&](uint64_t key, const FaceRec& f) {
+    const int x = int(key / (n * n)), y = int((key / n) % n), z = int(key % n);
+    for (int w : {f.a0, f.a1})
+      if (w > z && !b.has_tet(Tet{x, y, z, w})) ++diff;
+  });
+  return diff;
+}
+
 }  // namespace
 
 std::shared_ptr<Tetra> plain_clone(const Tetra& t, void*) { return std::make_shared<Tetra>(t); }
@@ -159,28 +183,18 @@ Crossed crossover(const std::shared_ptr<const Tetra>& t1, const std::shared_ptr<
     cand = edges_missing(*first, *second);
   }
   if (cand.empty()) return copies();
-  const uint64_t n = uint64_t(first->n());
   const uint64_t ec = cand[size_t(rng.below(int64_t(cand.size())))];
-  const int d = int(ec / n), e = int(ec % n);
-  // The tets of first absent from second (counted) and the seeds among them, by
-  // one pass over first's faces (a tet is apex d > c of its face abc; no sort).
-  std::vector<Tet> seeds;
-  size_t diff = 0;
-  first->faces.each([&](uint64_t key, const FaceRec& f) {
-    const int a = int(key / (n * n)), b = int((key / n) % n), c = int(key % n);
-    for (int w : {f.a0, f.a1}) {
-      if (w <= c) continue;
-      const Tet t{a, b, c, w};
-      if (second->has_tet(t)) continue;
-      ++diff;
-      const bool hd = a == d || b == d || c == d || w == d;
-      const bool he = a == e || b == e || c == e || w == e;
-      if (hd && he) seeds.push_back(t);
-    }
-  });
+  // Second lacks the edge, so it has none of first's tets around it: those are the seeds.
+  std::vector<Tet> seeds = tets_around(*first, ec);
   Region r = component(*first, *second, seeds, limit);
-  // The whole difference would just exchange the parents.
-  if (r.too_large || r.c1.size() == diff) return copies();
+  if (r.too_large) return copies();
+  // The whole difference would just exchange the parents, and then first with c1 swapped
+  // for c2 is second, fingerprint and all: unequal fingerprints rule it out exactly, and
+  // equal ones are confirmed by counting the difference.
+  uint64_t key = first->zkey;
+  for (const Tet& t : r.c1) key ^= tet_hash(first->n(), t);
+  for (const Tet& t : r.c2) key ^= tet_hash(first->n(), t);
+  if (key == second->zkey && r.c1.size() == tets_missing(*first, *second)) return copies();
   // Valid by construction on any input (see component): no verify needed.
   auto a = swapped(*first, r.c1, r.c2, clone, ctx);
   auto b = swapped(*second, r.c2, r.c1, clone, ctx);

@@ -418,16 +418,17 @@ void Tetra::check_neutral(int u, int w, int x0) {
 }
 
 int Tetra::link_vertex(uint64_t ec) const {
-  const uint64_t n = uint64_t(P->n);
-  int u = int(ec / n), w = int(ec % n);
-  int found = -1;
-  faces.each([&](uint64_t key, const FaceRec&) {
-    if (found >= 0) return;
-    int a = int(key / (n * n)), b = int((key / n) % n), c = int(key % n);
-    int hits = (a == u || a == w) + (b == u || b == w) + (c == u || c == w);
-    if (hits == 2) found = (a != u && a != w) ? a : (b != u && b != w) ? b : c;
-  });
-  return found;
+  const int n = P->n;
+  const int u = int(ec / uint64_t(n)), w = int(ec % uint64_t(n));
+  // x is a link vertex iff face uwx exists: at most n probes, where a pass over the
+  // faces decoded every face's three vertices (two 64-bit divisions each).
+  for (int x = 0; x < n; ++x) {
+    if (x == u || x == w) continue;
+    int a = u, b = w, c = x;
+    sort3(a, b, c);
+    if (faces.contains(P->face_code(a, b, c))) return x;
+  }
+  return -1;
 }
 
 namespace {

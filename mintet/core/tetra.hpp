@@ -130,7 +130,7 @@ class Tetra {
   // The link of edge uw in cyclic (internal) or path (boundary) order, walked
   // from link vertex x0; returns its size, or -1 when it exceeds `maxk`.
   int link(int u, int w, int x0, int* out, int maxk) const;
-  int link_vertex(uint64_t ec) const;  // any vertex of the edge's link (a scan; for tests and rare cases)
+  int link_vertex(uint64_t ec) const;  // the least vertex of the edge's link, -1 if none (up to n probes: for rare cases)
 
  private:
   // The same tests on a record already found (its code and corners given).
