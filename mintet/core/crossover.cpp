@@ -1,6 +1,7 @@
 #include "crossover.hpp"
 
 #include <algorithm>
+#include <stdexcept>
 
 namespace mintet {
 
@@ -148,8 +149,9 @@ std::vector<uint64_t> edges_missing(const Tetra& a, const Tetra& b) {
 std::vector<Tet> tets_around(const Tetra& t, uint64_t ec) {
   const int n = t.n(), d = int(ec / uint64_t(n)), e = int(ec % uint64_t(n));
   const int k = t.edges.find(ec)->count;
-  std::vector<int> ring(size_t(k) + 1);
-  t.link(d, e, t.link_vertex(ec), ring.data(), k);
+  std::vector<int> ring(static_cast<size_t>(k));
+  if (t.link(d, e, t.link_vertex(ec), ring.data(), k) != k)
+    throw std::logic_error("an edge's link walk disagrees with its face count");
   std::vector<Tet> out;
   out.reserve(size_t(k));
   for (int i = 0; i < k; ++i) out.push_back(sort4(d, e, ring[size_t(i)], ring[size_t((i + 1) % k)]));

@@ -59,9 +59,7 @@ GenStats Memetic::step(Population& pop) const {
     n32 += r.flips_32;
     kid = r.best;
     // Replacement: distinct chromosomes only; the best member is never replaced.
-    bool present = false;
-    for (const auto& m : pop.members()) present |= m->zkey == kid->zkey;
-    if (present) continue;
+    if (pop.holds(kid->zkey)) continue;
     const size_t keep = pop.best_index();
     int64_t worst = -1;
     size_t at = 0;

@@ -48,6 +48,8 @@ const std::vector<TetraPtr>& Population::members() const {
   return members_;
 }
 
+bool Population::holds(uint64_t key) const { return std::find(zkey_.begin(), zkey_.end(), key) != zkey_.end(); }
+
 void Population::set_member(size_t i, TetraPtr t) {
   if (i >= members_.size()) throw std::out_of_range("no such member");
   if (!t || t->P != best_ever->P) throw std::invalid_argument("a member of another problem");

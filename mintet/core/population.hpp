@@ -45,6 +45,7 @@ class Population {
   // Member i, made now if it was deferred (see defer).
   const TetraPtr& member(size_t i) const;
   const std::vector<TetraPtr>& members() const;  // every member made
+  bool holds(uint64_t zkey) const;  // some member (made or deferred) has this fingerprint
   // The state now, with the given counts of what the last generation did.
   GenStats stats(int64_t f23 = 0, int64_t f32 = 0, int64_t cx = 0, int64_t att = 0) const;
   std::vector<size_t> ranking() const;  // best to worst, ties by index
