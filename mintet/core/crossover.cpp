@@ -138,7 +138,7 @@ std::shared_ptr<Tetra> swapped(const Tetra& t, const std::vector<Tet>& out, cons
 // Internal edges of a absent from b, sorted.
 std::vector<uint64_t> edges_missing(const Tetra& a, const Tetra& b) {
   std::vector<uint64_t> out;
-  a.edges.each([&](uint64_t key, const EdgeRec&) {
+  a.edges.each_unshared(b.edges, [&](uint64_t key, const EdgeRec&) {
     if (!b.edges.contains(key) && !a.P->is_hull_edge(key)) out.push_back(key);
   });
   std::sort(out.begin(), out.end());
@@ -162,7 +162,7 @@ std::vector<Tet> tets_around(const Tetra& t, uint64_t ec) {
 size_t tets_missing(const Tetra& a, const Tetra& b) {
   const uint64_t n = uint64_t(a.n());
   size_t diff = 0;
-  a.faces.each([&](uint64_t key, const FaceRec& f) {
+  a.faces.each_unshared(b.faces, [&](uint64_t key, const FaceRec& f) {
     const int x = int(key / (n * n)), y = int((key / n) % n), z = int(key % n);
     for (int w : {f.a0, f.a1})
       if (w > z && !b.has_tet(Tet{x, y, z, w})) ++diff;

@@ -43,8 +43,8 @@ struct ChunkPool {
     pool.pop_back();
     return c;
   }
-  static void give(Chunk* c) {
-    std::vector<Chunk*>& pool = spare();
+  static void give(Chunk* c) { give(spare(), c); }
+  static void give(std::vector<Chunk*>& pool, Chunk* c) {
     if (pool.size() < 16384)
       pool.push_back(c);
     else
@@ -120,6 +120,21 @@ class FlatMap {
         if (c->slots[i].key() != kEmpty) f(c->slots[i].key(), c->slots[i].val);
   }
 
+  // The same for the slots this map does not share with `other`: a chunk both
+  // hold is one piece of memory, so its keys are other's keys too (a GA's parents
+  // share most of theirs).
+  template <class F>
+  void each_unshared(const FlatMap& other, F f) const {
+    const size_t per = size_t(1) << cshift_;
+    const bool aligned = other.mask_ == mask_ && other.cshift_ == cshift_;
+    for (size_t ci = 0; ci < chunks_.size(); ++ci) {
+      const Chunk* c = chunks_[ci];
+      if (aligned && other.chunks_[ci] == c) continue;
+      for (size_t i = 0; i < per; ++i)
+        if (c->slots[i].key() != kEmpty) f(c->slots[i].key(), c->slots[i].val);
+    }
+  }
+
   const V* find(uint64_t key) const {
     for (size_t i = home(key);; i = (i + 1) & mask_) {
       const Slot& s = at(i);
@@ -189,8 +204,10 @@ class FlatMap {
     static thread_local std::vector<Chunk*> pools[kWhole + 1];
     return pools[cshift];
   }
-  static Chunk* take(int cshift) {
-    std::vector<Chunk*>& pool = spare(cshift);
+  // The pool is passed in where one call takes or gives many chunks: each lookup of
+  // a thread_local in a shared library is a call (__tls_get_addr), not a load.
+  static Chunk* take(int cshift) { return take(spare(cshift), cshift); }
+  static Chunk* take(std::vector<Chunk*>& pool, int cshift) {
     if (!pool.empty()) {
       Chunk* c = pool.back();
       pool.pop_back();
@@ -198,8 +215,7 @@ class FlatMap {
     }
     return static_cast<Chunk*>(::operator new(sizeof(Chunk) + (size_t(1) << cshift) * sizeof(Slot)));
   }
-  static void give(Chunk* c, int cshift) {
-    std::vector<Chunk*>& pool = spare(cshift);
+  static void give(std::vector<Chunk*>& pool, Chunk* c, int cshift) {
     if (pool.size() < (size_t(16384) >> (cshift - kShift)))
       pool.push_back(c);
     else
@@ -234,8 +250,12 @@ class FlatMap {
     for (Chunk* c : chunks_) ++c->refs;
   }
   void release() {
+    std::vector<Chunk*>* pool = nullptr;
     for (Chunk* c : chunks_)
-      if (--c->refs == 0) give(c, cshift_);
+      if (--c->refs == 0) {
+        if (!pool) pool = &spare(cshift_);
+        give(*pool, c, cshift_);
+      }
     chunks_.clear();
   }
   void allocate(size_t cap) {
@@ -244,8 +264,9 @@ class FlatMap {
     chunks_.resize(cap >> cshift_);
     const Slot e = empty_slot();
     const size_t per = size_t(1) << cshift_;
+    std::vector<Chunk*>& pool = spare(cshift_);
     for (Chunk*& c : chunks_) {
-      c = take(cshift_);
+      c = take(pool, cshift_);
       c->refs = 1;
       for (size_t i = 0; i < per; ++i) c->slots[i] = e;
     }
@@ -262,8 +283,9 @@ class FlatMap {
     for (Chunk* c : old)
       for (size_t i = 0; i < per; ++i)
         if (c->slots[i].key() != kEmpty) insert(c->slots[i].key(), c->slots[i].val);
+    std::vector<Chunk*>& pool = spare(old_cshift);
     for (Chunk* c : old)
-      if (--c->refs == 0) give(c, old_cshift);
+      if (--c->refs == 0) give(pool, c, old_cshift);
   }
 
   std::vector<Chunk*> chunks_;
@@ -339,8 +361,12 @@ class CowVec {
     return c->items[i & (kChunk - 1)];
   }
   void release() {
+    std::vector<Chunk*>* pool = nullptr;
     for (Chunk* c : chunks_)
-      if (--c->refs == 0) Pool::give(c);
+      if (--c->refs == 0) {
+        if (!pool) pool = &Pool::spare();
+        Pool::give(*pool, c);
+      }
     chunks_.clear();
   }
 

@@ -159,10 +159,10 @@ void Tetra::edge_inc(int u, int w) {
   ++degree[w];
 }
 
-void Tetra::edge_dec(int u, int w) {
+void Tetra::edge_dec(int u, int w, int32_t by) {
   uint64_t ec = P->edge_code(u, w);
   EdgeRec* e = edges.find_mut(ec);
-  if (--e->count > 0) return;
+  if ((e->count -= by) > 0) return;
   const bool in32 = e->pos32 >= 0, inn = e->posn >= 0;
   if (in32) drop_at(c32, edges, e, &EdgeRec::pos32);  // e is not used after this
   if (inn) cn_drop(ec, P->diagonals.contains(ec));
@@ -213,15 +213,6 @@ void Tetra::remove_tet(const Tet& t) {
       r->a1 = -1;
     }
   }
-}
-
-void Tetra::swap_apex(int x, int y, int z, int old_apex, int new_apex) {
-  sort3(x, y, z);
-  FaceRec* f = faces.find_mut(P->face_code(x, y, z));
-  if (f->a0 == old_apex)
-    f->a0 = new_apex;
-  else
-    f->a1 = new_apex;
 }
 
 // -- candidate sets ----------------------------------------------------------
@@ -382,11 +373,39 @@ void Tetra::check_face(int a, int b, int c) {
   // this face, so find_mut clones nothing that find would not).
   FaceRec* f = faces.find_mut(fc);
   if (!f) return;  // an erased face has left c23 already
+  check_face_at(f, fc, a, b, c);
+}
+
+void Tetra::check_face_at(FaceRec* f, uint64_t fc, int a, int b, int c) {
   Cand23 cand;
   if (legal23_at(*f, fc, a, b, c, cand))
     put_at(c23, f, &FaceRec::pos, cand);
   else if (f->pos >= 0)
     drop_at(c23, faces, f, &FaceRec::pos);
+}
+
+void Tetra::reapex_outer(const int abc[3], int d, int e, bool to_de) {
+  // Outer face (abc[i], abc[j], z), z one of d, e: its tet on the flip's side has
+  // the third of abc as apex before a 2-3 and the other of d, e after it (a 3-2
+  // the other way).  Swapped and re-examined in one lookup, in the order the
+  // candidate set has always seen them.
+  for (int i = 0; i < 3; ++i)
+    for (int j = i + 1; j < 3; ++j) {
+      const int third = abc[3 - i - j];
+      for (int z : {d, e}) {
+        const int across = z == d ? e : d;
+        const int old_apex = to_de ? third : across, new_apex = to_de ? across : third;
+        int p = abc[i], q = abc[j], r = z;
+        sort3(p, q, r);
+        const uint64_t fc = P->face_code(p, q, r);
+        FaceRec* f = faces.find_mut(fc);
+        if (f->a0 == old_apex)
+          f->a0 = new_apex;
+        else
+          f->a1 = new_apex;
+        check_face_at(f, fc, p, q, r);
+      }
+    }
 }
 
 void Tetra::check_edge(int u, int w, int x0) {
@@ -433,47 +452,55 @@ int Tetra::link_vertex(uint64_t ec) const {
 
 namespace {
 
-// Every edge of the given tets once (u < w), with one of its link vertices,
-// in (u, w) order.  The order is kept in one 64-bit key: comparing it is one
-// instruction where the pair took two compares and branches.
+// Point indices are below 2^21 (Problem allows 2,000,000), so three of them pack
+// into one 64-bit key and the sorts below move and compare plain integers.
+constexpr int kBits = 21;
+constexpr uint64_t kLow = (uint64_t(1) << kBits) - 1;
+inline uint64_t pack3(int x, int y, int z) {
+  return uint64_t(x) << (2 * kBits) | uint64_t(y) << kBits | uint64_t(z);
+}
+
+// Every edge of the given tets once (u < w), with one of its link vertices (the
+// least: which one does not matter, a link walked from any of them is the same
+// link), in (u, w) order; `key` orders by (u, w).
 struct EdgeWithLink {
-  uint64_t key;  // u << 32 | w
+  uint64_t key;  // u << 21 | w
   int u, w, x0;
 };
 std::vector<EdgeWithLink> edges_of(const std::vector<Tet>& tets) {
-  std::vector<EdgeWithLink> out;
-  out.reserve(6 * tets.size());
+  std::vector<uint64_t> keys;
+  keys.reserve(6 * tets.size());
   for (const Tet& t : tets)
-    for (const auto& k : kEdgeOf) {
-      const int u = t[k[0]], w = t[k[1]];
-      out.push_back({uint64_t(uint32_t(u)) << 32 | uint32_t(w), u, w, t[k[2]]});
-    }
-  std::sort(out.begin(), out.end(), [](const EdgeWithLink& x, const EdgeWithLink& y) { return x.key < y.key; });
-  out.erase(std::unique(out.begin(), out.end(),
-                        [](const EdgeWithLink& x, const EdgeWithLink& y) { return x.key == y.key; }),
-            out.end());
+    for (const auto& k : kEdgeOf) keys.push_back(pack3(t[k[0]], t[k[1]], t[k[2]]));
+  std::sort(keys.begin(), keys.end());
+  std::vector<EdgeWithLink> out;
+  out.reserve(keys.size());
+  for (uint64_t k : keys) {
+    const uint64_t uw = k >> kBits;
+    if (!out.empty() && out.back().key == uw) continue;
+    out.push_back({uw, int(uw >> kBits), int(uw & kLow), int(k & kLow)});
+  }
   return out;
 }
 
-// Every face of the given tets once, as sorted corners, in corner order (one
-// 64-bit key again: 21 bits a corner, as point indices are below 2^21).
+// Every face of the given tets once, as sorted corners, in corner order.
 struct FaceCorners {
-  uint64_t key;
   std::array<int, 3> v;
   const int& operator[](size_t i) const { return v[i]; }
 };
 std::vector<FaceCorners> faces_of_tets(const std::vector<Tet>& tets) {
-  std::vector<FaceCorners> out;
-  out.reserve(4 * tets.size());
+  std::vector<uint64_t> keys;
+  keys.reserve(4 * tets.size());
   for (const Tet& t : tets) {
     FaceOf fs[4];
     faces_of(t, fs);
-    for (const FaceOf& f : fs)
-      out.push_back({uint64_t(f.x) << 42 | uint64_t(f.y) << 21 | uint64_t(f.z), {f.x, f.y, f.z}});
+    for (const FaceOf& f : fs) keys.push_back(pack3(f.x, f.y, f.z));
   }
-  std::sort(out.begin(), out.end(), [](const FaceCorners& x, const FaceCorners& y) { return x.key < y.key; });
-  out.erase(std::unique(out.begin(), out.end(), [](const FaceCorners& x, const FaceCorners& y) { return x.key == y.key; }),
-            out.end());
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  std::vector<FaceCorners> out;
+  out.reserve(keys.size());
+  for (uint64_t k : keys) out.push_back({{int(k >> (2 * kBits)), int((k >> kBits) & kLow), int(k & kLow)}});
   return out;
 }
 
@@ -510,15 +537,15 @@ Tetra::Codes Tetra::recompute() const {
 
 // -- flips -------------------------------------------------------------------
 
-EdgeRec* Tetra::edge_inc_ref(int u, int w) {
+EdgeRec* Tetra::edge_inc_ref(int u, int w, int32_t by) {
   uint64_t ec = P->edge_code(u, w);
   if (EdgeRec* e = edges.find_mut(ec)) {
-    ++e->count;
+    e->count += by;
     return e;
   }
   ++degree[u];
   ++degree[w];
-  return &edges.insert(ec, EdgeRec{1, -1, -1});
+  return &edges.insert(ec, EdgeRec{by, -1, -1});
 }
 
 namespace {
@@ -546,13 +573,6 @@ void Tetra::flip23(const Cand23& cand) {
     const int v[5] = {a, b, c, d, e};
     if (faces.capacity() > kPrefetchFrom) prefetch_five(*P, faces, edges, v);
   }
-  // The six outer faces keep their tet across and change the apex on this side.
-  swap_apex(a, b, d, c, e);
-  swap_apex(b, c, d, a, e);
-  swap_apex(a, c, d, b, e);
-  swap_apex(a, b, e, c, d);
-  swap_apex(b, c, e, a, d);
-  swap_apex(a, c, e, b, d);
   face_erase(cand.code);
   edge_dec(a, b);
   edge_dec(b, c);
@@ -566,26 +586,18 @@ void Tetra::flip23(const Cand23& cand) {
     faces.insert(P->face_code(x, y, z), FaceRec{t[1], t[2], -1});
     if (EdgeRec* r = edge_inc_ref(t[0], d); r->pos32 >= 0) drop_at(c32, edges, r, &EdgeRec::pos32);
     if (EdgeRec* r = edge_inc_ref(t[0], e); r->pos32 >= 0) drop_at(c32, edges, r, &EdgeRec::pos32);
-    edge_inc_ref(d, e);
   }
+  edge_inc_ref(d, e, 3);  // the only edge inserted: its place in the table is what one insert gives
   ntets += 1;
   zkey ^= five_key(n, a, b, c, d, e);
-  // What else can have changed: the new faces and the six outer faces have new
-  // apexes; de is new and its 3-2 (the reverse flip) is legal; ab, bc, ca lost
-  // a link vertex.
+  // What else can have changed: the six outer faces keep their tet across and
+  // change the apex on this side (made and re-examined here); de is new and its
+  // 3-2 (the reverse flip) is legal; ab, bc, ca lost a link vertex.  The new
+  // faces xde are never legal: de crossing abc and, say, bc crossing ade would be
+  // two affine dependencies of the five points with incompatible signs, where
+  // five points spanning space have only one (Radon's partition is unique).
   const int abc[3] = {a, b, c};
-  for (int x : abc) {
-    int p = x, q = d, r = e;
-    sort3(p, q, r);
-    check_face(p, q, r);
-  }
-  for (int i = 0; i < 3; ++i)
-    for (int j = i + 1; j < 3; ++j)
-      for (int z : {d, e}) {
-        int p = abc[i], q = abc[j], r = z;
-        sort3(p, q, r);
-        check_face(p, q, r);
-      }
+  reapex_outer(abc, d, e, true);
   const uint64_t de = P->edge_code(d, e);
   put_at(c32, edges.find_mut(de), &EdgeRec::pos32, Cand32{de, d, e, a, b, c});
   check_edge(a, b, d);
@@ -608,12 +620,6 @@ void Tetra::flip32(const Cand32& cand) {
     const int v[5] = {a, b, c, d, e};
     if (faces.capacity() > kPrefetchFrom) prefetch_five(*P, faces, edges, v);
   }
-  swap_apex(a, b, d, e, c);
-  swap_apex(b, c, d, e, a);
-  swap_apex(a, c, d, e, b);
-  swap_apex(a, b, e, d, c);
-  swap_apex(b, c, e, d, a);
-  swap_apex(a, c, e, d, b);
   const int abc[3] = {a, b, c};
   for (int x : abc) {
     int p = x, q = d, r = e;
@@ -621,8 +627,8 @@ void Tetra::flip32(const Cand32& cand) {
     face_erase(P->face_code(p, q, r));
     edge_dec(x, d);
     edge_dec(x, e);
-    edge_dec(d, e);
   }
+  edge_dec(d, e, 3);  // the only edge erased, and the flip's own candidate: it leaves c32 here
   const uint64_t fc = P->face_code(a, b, c);
   FaceRec* abc_rec = &faces.insert(fc, FaceRec{d, e, -1});  // valid until the next write to faces
   // ab, bc, ca gained a link vertex (four or more now): they leave c32.
@@ -633,15 +639,10 @@ void Tetra::flip32(const Cand32& cand) {
   ntets -= 1;
   zkey ^= five_key(n, a, b, c, d, e);
   // The mirror image of flip23: ade, bde, cde and de are gone; abc is new and its
-  // 2-3 is the reverse flip; the six edges from a, b, c to d, e lost a link vertex.
+  // 2-3 is the reverse flip; the six outer faces change the apex across abc;
+  // the six edges from a, b, c to d, e lost a link vertex.
   put_at(c23, abc_rec, &FaceRec::pos, Cand23{fc, a, b, c, d, e});
-  for (int i = 0; i < 3; ++i)
-    for (int j = i + 1; j < 3; ++j)
-      for (int z : {d, e}) {
-        int p = abc[i], q = abc[j], r = z;
-        sort3(p, q, r);
-        check_face(p, q, r);
-      }
+  reapex_outer(abc, d, e, false);
   for (int x : abc) {
     int other = x == a ? b : a;  // in tet abcd and abce with x
     check_edge(x, d, other);

@@ -103,16 +103,18 @@ class Tetra {
   void add_tet(const Tet& t);
   void remove_tet(const Tet& t);
   void edge_inc(int u, int w);
-  void edge_dec(int u, int w);
+  void edge_dec(int u, int w, int32_t by = 1);
   void face_erase(uint64_t code);
-  void swap_apex(int x, int y, int z, int old_apex, int new_apex);
 
   // Candidates.
   void build_candidates();
   void check_face(int a, int b, int c);             // sorted
+  void check_face_at(FaceRec* f, uint64_t fc, int a, int b, int c);
+  // A 2-3 (to_de) or 3-2 flip's six outer faces: new apexes, then check_face.
+  void reapex_outer(const int abc[3], int d, int e, bool to_de);
   void check_edge(int u, int w, int x0);           // u < w; x0: a link vertex of uw
   void check_neutral(int u, int w, int x0);
-  EdgeRec* edge_inc_ref(int u, int w);
+  EdgeRec* edge_inc_ref(int u, int w, int32_t by = 1);
   void c23_put(uint64_t code, const Cand23& c);
   void c23_drop(uint64_t code);
   void c32_put(uint64_t code, const Cand32& c);
