@@ -37,9 +37,12 @@ GenStats GA::step(Population& pop) const {
   }
   Rng& rng = pop.rng;
   auto pick = [&]() {
-    double u = rng.random() * total;
-    size_t i = size_t(std::upper_bound(cum.begin(), cum.end(), u) - cum.begin());
-    return std::min(i, size - 1);
+    const double u = rng.random() * total;
+    // std::upper_bound without branches (a pick is a coin the predictor cannot learn):
+    // the first i with cum[i] > u lies in [lo, lo + len] throughout.
+    size_t lo = 0;
+    for (size_t len = size; len > 1; len -= len / 2) lo = cum[lo + len / 2] <= u ? lo + len / 2 : lo;
+    return std::min(lo + (cum[lo] <= u), size - 1);
   };
   int64_t n23 = 0, n32 = 0, attempts = 0, effective = 0;
   while (next.size() < size) {
@@ -51,16 +54,16 @@ GenStats GA::step(Population& pop) const {
       ++attempts;
       Crossed x = crossover(p1, p2, rng, int(params.region_limit), Population::clone_into, &pop);
       effective += x.effective;
-      kids[0] = x.child1;
-      kids[1] = x.child2;
+      kids[0] = std::move(x.child1);
+      kids[1] = std::move(x.child2);
       fresh = true;
     } else {
-      kids[0] = p1;
-      kids[1] = p2;
+      kids[0] = std::move(p1);
+      kids[1] = std::move(p2);
       fresh = false;
     }
     for (int k = 0; k < 2 && next.size() < size; ++k) {
-      TetraPtr t = kids[k];
+      TetraPtr t = std::move(kids[k]);
       if (rng.random() < params.mutation_rate) {
         const Flip f = choose_flip(*t, rng, params.flip_rate, params.ranking);
         n23 += f.kind == k23;
