@@ -113,6 +113,27 @@ def test_the_same_draws_make_the_same_children(pr, seed, limit):
         A, B, TA, TB = c1, c2, x.child1, x.child2
 
 
+@pytest.mark.parametrize("flips", [1, 4, 30])
+def test_parents_that_share_storage_cross_as_the_reference_does(flips):
+    """A parent and its copy a few flips on share most of their tables' chunks (n = 120: tables of
+    many chunks); the edges one lacks skip the shared ones, and the same draws still make the
+    reference's children."""
+    pr = prepare(generate("sphere", 120, 3))
+    A = cpp(pr, cases.random_peeling(pr, np.random.default_rng(3)).tets)
+    B = A.copy()
+    B.walk(rng(5), flips)
+    assert tets_of(A) != tets_of(B)
+    TA, TB = py(pr, A.tet_array()), py(pr, B.tet_array())
+    r = rng(flips)
+    for _ in range(3):
+        replay = r.copy()
+        c1, c2, effective = _core.crossover(A, B, r, -1)
+        x = X.crossover(TA, TB, replay, None)
+        assert effective == x.effective
+        assert tets_of(c1) == sorted(x.child1.tets) and tets_of(c2) == sorted(x.child2.tets)
+        assert replay.random() == r.random()
+
+
 def test_core_component_on_the_cube_needs_the_facet_move():
     """Two cube tetrahedralizations that share no interior face are joined only through the facet move
     (tests/test_crossover.py pins it in the reference): the compiled region is the whole of both."""
