@@ -171,11 +171,24 @@ class FlatMap {
   }
 
   bool erase(uint64_t key) {
-    size_t i = home(key);
-    for (;; i = (i + 1) & mask_) {
-      if (at(i).key() == key) break;
-      if (at(i).key() == kEmpty) return false;
+    const size_t i = slot_of(key);
+    if (i == capacity()) return false;
+    erase_slot(i);
+    return true;
+  }
+
+  // The slot of `key` (capacity() when absent), its value, and erasing it: a record
+  // looked at before it goes is searched for once.  Slot numbers stay valid until the
+  // next insert or erase.
+  size_t slot_of(uint64_t key) const {
+    for (size_t i = home(key);; i = (i + 1) & mask_) {
+      const uint64_t k = at(i).key();
+      if (k == key) return i;
+      if (k == kEmpty) return capacity();
     }
+  }
+  V& value_mut(size_t i) { return mut(i).val; }
+  void erase_slot(size_t i) {
     // Backward shift: move later members of the probe run into the hole when
     // their home position does not lie cyclically in (hole, their slot].
     size_t j = i;
@@ -191,7 +204,6 @@ class FlatMap {
     }
     mut(i).set_key(kEmpty);
     --size_;
-    return true;
   }
 
  private:

@@ -1,8 +1,8 @@
 #include "population.hpp"
 
 #include <algorithm>
-#include <numeric>
 #include <stdexcept>
+#include <utility>
 
 namespace mintet {
 
@@ -90,9 +90,13 @@ void Population::replace_all(Next next) {
 }
 
 std::vector<size_t> Population::ranking() const {
+  // (fitness, index) pairs sort to the stable order by fitness directly, without a
+  // comparator that looks each index up.
+  std::vector<std::pair<int64_t, size_t>> keyed(fit.size());
+  for (size_t i = 0; i < fit.size(); ++i) keyed[i] = {fit[i], i};
+  std::sort(keyed.begin(), keyed.end());
   std::vector<size_t> order(fit.size());
-  std::iota(order.begin(), order.end(), size_t(0));
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return fit[a] < fit[b]; });
+  for (size_t i = 0; i < fit.size(); ++i) order[i] = keyed[i].second;
   return order;
 }
 

@@ -160,21 +160,24 @@ void Tetra::edge_inc(int u, int w) {
 }
 
 void Tetra::edge_dec(int u, int w, int32_t by) {
-  uint64_t ec = P->edge_code(u, w);
-  EdgeRec* e = edges.find_mut(ec);
+  const uint64_t ec = P->edge_code(u, w);
+  const size_t slot = edges.slot_of(ec);
+  EdgeRec* e = &edges.value_mut(slot);
   if ((e->count -= by) > 0) return;
   const bool in32 = e->pos32 >= 0, inn = e->posn >= 0;
-  if (in32) drop_at(c32, edges, e, &EdgeRec::pos32);  // e is not used after this
+  // The drops write other records (no slot moves), and e is not used after them.
+  if (in32) drop_at(c32, edges, e, &EdgeRec::pos32);
   if (inn) cn_drop(ec, P->diagonals.contains(ec));
-  edges.erase(ec);
+  edges.erase_slot(slot);
   --degree[u];
   --degree[w];
 }
 
 void Tetra::face_erase(uint64_t code) {
-  FaceRec* f = faces.find_mut(code);
-  if (f->pos >= 0) drop_at(c23, faces, f, &FaceRec::pos);
-  faces.erase(code);
+  const size_t slot = faces.slot_of(code);
+  FaceRec* f = &faces.value_mut(slot);
+  if (f->pos >= 0) drop_at(c23, faces, f, &FaceRec::pos);  // writes another record, moves no slot
+  faces.erase_slot(slot);
 }
 
 void Tetra::add_tet(const Tet& t) {
@@ -587,7 +590,9 @@ void Tetra::flip23(const Cand23& cand) {
     if (EdgeRec* r = edge_inc_ref(t[0], d); r->pos32 >= 0) drop_at(c32, edges, r, &EdgeRec::pos32);
     if (EdgeRec* r = edge_inc_ref(t[0], e); r->pos32 >= 0) drop_at(c32, edges, r, &EdgeRec::pos32);
   }
-  edge_inc_ref(d, e, 3);  // the only edge inserted: its place in the table is what one insert gives
+  // The only edge inserted (its place in the table is what one insert gives); nothing
+  // below inserts or erases an edge before its record is used.
+  EdgeRec* de_rec = edge_inc_ref(d, e, 3);
   ntets += 1;
   zkey ^= five_key(n, a, b, c, d, e);
   // What else can have changed: the six outer faces keep their tet across and
@@ -598,8 +603,7 @@ void Tetra::flip23(const Cand23& cand) {
   // five points spanning space have only one (Radon's partition is unique).
   const int abc[3] = {a, b, c};
   reapex_outer(abc, d, e, true);
-  const uint64_t de = P->edge_code(d, e);
-  put_at(c32, edges.find_mut(de), &EdgeRec::pos32, Cand32{de, d, e, a, b, c});
+  put_at(c32, de_rec, &EdgeRec::pos32, Cand32{P->edge_code(d, e), d, e, a, b, c});
   check_edge(a, b, d);
   check_edge(b, c, d);
   check_edge(a, c, d);
