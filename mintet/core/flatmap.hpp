@@ -121,8 +121,8 @@ class FlatMap {
   }
 
   // The same for the slots this map does not share with `other`: a chunk both
-  // hold is one piece of memory, so its keys are other's keys too (a GA's parents
-  // share most of theirs).
+  // hold is one piece of memory, so its keys are other's keys too (a chromosome
+  // shares with its copy every chunk the copy's flips have not written).
   template <class F>
   void each_unshared(const FlatMap& other, F f) const {
     const size_t per = size_t(1) << cshift_;

@@ -109,7 +109,7 @@ class Tetra {
   // Candidates.
   void build_candidates();
   void check_face(int a, int b, int c);             // sorted
-  void check_face_at(FaceRec* f, uint64_t fc, int a, int b, int c);
+  void check_face_at(FaceRec* f, uint64_t fc, int a, int b, int c);  // the same on its record (from find_mut)
   // A 2-3 (to_de) or 3-2 flip's six outer faces: new apexes, then check_face.
   void reapex_outer(const int abc[3], int d, int e, bool to_de);
   void check_edge(int u, int w, int x0);           // u < w; x0: a link vertex of uw
