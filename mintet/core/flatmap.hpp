@@ -114,10 +114,7 @@ class FlatMap {
   // Visits every (key, value) in slot order.
   template <class F>
   void each(F f) const {
-    const size_t per = size_t(1) << cshift_;
-    for (const Chunk* c : chunks_)
-      for (size_t i = 0; i < per; ++i)
-        if (c->slots[i].key() != kEmpty) f(c->slots[i].key(), c->slots[i].val);
+    for (const Chunk* c : chunks_) each_in(c, f);
   }
 
   // The same for the slots this map does not share with `other`: a chunk both
@@ -125,14 +122,9 @@ class FlatMap {
   // shares with its copy every chunk the copy's flips have not written).
   template <class F>
   void each_unshared(const FlatMap& other, F f) const {
-    const size_t per = size_t(1) << cshift_;
     const bool aligned = other.mask_ == mask_ && other.cshift_ == cshift_;
-    for (size_t ci = 0; ci < chunks_.size(); ++ci) {
-      const Chunk* c = chunks_[ci];
-      if (aligned && other.chunks_[ci] == c) continue;
-      for (size_t i = 0; i < per; ++i)
-        if (c->slots[i].key() != kEmpty) f(c->slots[i].key(), c->slots[i].val);
-    }
+    for (size_t ci = 0; ci < chunks_.size(); ++ci)
+      if (!aligned || other.chunks_[ci] != chunks_[ci]) each_in(chunks_[ci], f);
   }
 
   const V* find(uint64_t key) const {
@@ -234,6 +226,12 @@ class FlatMap {
       ::operator delete(c);
   }
 
+  template <class F>
+  void each_in(const Chunk* c, F& f) const {
+    const size_t per = size_t(1) << cshift_;
+    for (size_t i = 0; i < per; ++i)
+      if (c->slots[i].key() != kEmpty) f(c->slots[i].key(), c->slots[i].val);
+  }
   static Slot empty_slot() {
     Slot s{};
     s.set_key(kEmpty);

@@ -148,17 +148,6 @@ void set_drop(CowVec<C>& set, FlatMap<Rec>& map, int32_t Rec::*pos, uint64_t cod
 
 // -- incidence ---------------------------------------------------------------
 
-void Tetra::edge_inc(int u, int w) {
-  uint64_t ec = P->edge_code(u, w);
-  if (EdgeRec* e = edges.find_mut(ec)) {
-    ++e->count;
-    return;
-  }
-  edges.insert(ec, EdgeRec{1, -1, -1});
-  ++degree[u];
-  ++degree[w];
-}
-
 void Tetra::edge_dec(int u, int w, int32_t by) {
   const uint64_t ec = P->edge_code(u, w);
   const size_t slot = edges.slot_of(ec);
@@ -191,9 +180,9 @@ void Tetra::add_tet(const Tet& t) {
       r->a1 = f.apex;
     } else {
       faces.insert(code, FaceRec{f.apex, -1, -1});
-      edge_inc(f.x, f.y);
-      edge_inc(f.x, f.z);
-      edge_inc(f.y, f.z);
+      edge_inc_ref(f.x, f.y);
+      edge_inc_ref(f.x, f.z);
+      edge_inc_ref(f.y, f.z);
     }
   }
 }

@@ -102,7 +102,6 @@ class Tetra {
   // Incidence.
   void add_tet(const Tet& t);
   void remove_tet(const Tet& t);
-  void edge_inc(int u, int w);
   void edge_dec(int u, int w, int32_t by = 1);
   void face_erase(uint64_t code);
 
