@@ -90,7 +90,7 @@ void bind_search(nb::module_& m) {
       .def_ro("idle", &Population::idle)
       .def_ro("restarts", &Population::restarts)
       .def("stats", [](const Population& p) { return stats_dict(p.stats()); }, "The row of the population now.")
-      .def("ranking", &Population::ranking, "Member indices from best to worst, ties by index.")
+      .def("ranking", [](const Population& p) { return p.ranking(); }, "Member indices from best to worst, ties by index.")
       .def("set_member", [](Population& p, size_t i, const TetraPtr& t) { p.set_member(i, owned({t})[0]); },
            "i"_a, "member"_a, "Put a copy of a chromosome in place i (best_ever follows at note_best).")
       .def("note_best", &Population::note_best, "best_ever <- the best member, if strictly better.");

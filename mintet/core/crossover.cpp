@@ -176,7 +176,7 @@ std::shared_ptr<Tetra> plain_clone(const Tetra& t, void*) { return std::make_sha
 
 Crossed crossover(const std::shared_ptr<const Tetra>& t1, const std::shared_ptr<const Tetra>& t2, Rng& rng, int limit,
                   Cloner clone, void* ctx) {
-  auto copies = [&]() { return Crossed{clone(*t1, ctx), clone(*t2, ctx), false}; };
+  const Crossed copies{nullptr, nullptr, false};
   const Tetra* first = t1.get();
   const Tetra* second = t2.get();
   std::vector<uint64_t> cand = edges_missing(*first, *second);
@@ -184,19 +184,19 @@ Crossed crossover(const std::shared_ptr<const Tetra>& t1, const std::shared_ptr<
     std::swap(first, second);
     cand = edges_missing(*first, *second);
   }
-  if (cand.empty()) return copies();
+  if (cand.empty()) return copies;
   const uint64_t ec = cand[size_t(rng.below(int64_t(cand.size())))];
   // Second lacks the edge, so it has none of first's tets around it: those are the seeds.
   std::vector<Tet> seeds = tets_around(*first, ec);
   Region r = component(*first, *second, seeds, limit);
-  if (r.too_large) return copies();
+  if (r.too_large) return copies;
   // The whole difference would just exchange the parents, and then first with c1 swapped
   // for c2 is second, fingerprint and all: unequal fingerprints rule it out exactly, and
   // equal ones are confirmed by counting the difference.
   uint64_t key = first->zkey;
   for (const Tet& t : r.c1) key ^= tet_hash(first->n(), t);
   for (const Tet& t : r.c2) key ^= tet_hash(first->n(), t);
-  if (key == second->zkey && r.c1.size() == tets_missing(*first, *second)) return copies();
+  if (key == second->zkey && r.c1.size() == tets_missing(*first, *second)) return copies;
   // Valid by construction on any input (see component): no verify needed.
   auto a = swapped(*first, r.c1, r.c2, clone, ctx);
   auto b = swapped(*second, r.c2, r.c1, clone, ctx);

@@ -21,7 +21,7 @@ struct Region {
 Region component(const Tetra& t1, const Tetra& t2, const std::vector<Tet>& seeds, int limit);
 
 struct Crossed {
-  std::shared_ptr<Tetra> child1, child2;
+  std::shared_ptr<Tetra> child1, child2;  // null when not effective: the children are the parents
   bool effective;
 };
 
@@ -30,8 +30,9 @@ using Cloner = std::shared_ptr<Tetra> (*)(const Tetra& t, void* ctx);
 std::shared_ptr<Tetra> plain_clone(const Tetra& t, void* ctx);
 
 // Picks a random internal edge of T1 absent from T2 (or of T2 absent from T1),
-// grows its component and swaps it; copies of the parents when there is no
-// such edge, the component is the whole difference, or it exceeds `limit`.
+// grows its component and swaps it; not effective (no children made: they are the
+// parents) when there is no such edge, the component is the whole difference, or it
+// exceeds `limit`.
 Crossed crossover(const std::shared_ptr<const Tetra>& t1, const std::shared_ptr<const Tetra>& t2, Rng& rng, int limit,
                   Cloner clone = plain_clone, void* ctx = nullptr);
 

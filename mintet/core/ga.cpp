@@ -23,9 +23,10 @@ GA::GA(const GAParams& p) : params(p) {
 
 GenStats GA::step(Population& pop) const {
   const size_t size = pop.size();
-  const std::vector<size_t> order = pop.ranking();
+  const std::vector<size_t> order = pop.ranking(size_t(params.elitism));
   Population::Next next;
-  for (size_t i = 0; i < size_t(params.elitism) && i < size; ++i) next.add(pop.member(order[i]));
+  next.reserve(size);
+  for (size_t i : order) next.add(pop.member(i));
   // Roulette wheel: weight worst - e + 1, so the worst keeps weight 1.
   const std::vector<int64_t>& fit = pop.fit;
   const int64_t worst = *std::max_element(fit.begin(), fit.end());
@@ -54,9 +55,9 @@ GenStats GA::step(Population& pop) const {
       ++attempts;
       Crossed x = crossover(p1, p2, rng, int(params.region_limit), Population::clone_into, &pop);
       effective += x.effective;
-      kids[0] = std::move(x.child1);
-      kids[1] = std::move(x.child2);
-      fresh = true;
+      fresh = x.effective;
+      kids[0] = fresh ? std::move(x.child1) : std::move(p1);
+      kids[1] = fresh ? std::move(x.child2) : std::move(p2);
     } else {
       kids[0] = std::move(p1);
       kids[1] = std::move(p2);

@@ -48,7 +48,10 @@ GenStats Memetic::step(Population& pop) const {
     ++attempts;
     Crossed x = crossover(pop.member(a), pop.member(b), rng, int(mp.region_limit), Population::clone_into, &pop);
     effective += x.effective;
-    kids = {x.child1, x.child2};
+    if (x.effective)
+      kids = {x.child1, x.child2};
+    else
+      kids = {pop.clone(*pop.member(a)), pop.clone(*pop.member(b))};
   } else {
     kids = {pop.clone(*pop.member(a))};
   }

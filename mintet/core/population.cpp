@@ -73,6 +73,13 @@ void Population::Next::defer(TetraPtr parent, const Flip& f) {
   deferred.push_back(Deferred{std::move(parent), f});
 }
 
+void Population::Next::reserve(size_t k) {
+  members.reserve(k);
+  deferred.reserve(k);
+  fit.reserve(k);
+  zkey.reserve(k);
+}
+
 void Population::retire(TetraPtr& t) const {
   if (t && t.use_count() == 1) spare_.push_back(std::move(t));
 }
@@ -89,34 +96,53 @@ void Population::replace_all(Next next) {
   zkey_ = std::move(next.zkey);
 }
 
-std::vector<size_t> Population::ranking() const {
+std::vector<size_t> Population::ranking(size_t k) const {
   // (fitness, index) pairs sort to the stable order by fitness directly, without a
-  // comparator that looks each index up.
+  // comparator that looks each index up; a generation needs only its few elites.
+  k = std::min(k, fit.size());
   std::vector<std::pair<int64_t, size_t>> keyed(fit.size());
   for (size_t i = 0; i < fit.size(); ++i) keyed[i] = {fit[i], i};
-  std::sort(keyed.begin(), keyed.end());
-  std::vector<size_t> order(fit.size());
-  for (size_t i = 0; i < fit.size(); ++i) order[i] = keyed[i].second;
+  std::partial_sort(keyed.begin(), keyed.begin() + std::ptrdiff_t(k), keyed.end());
+  std::vector<size_t> order(k);
+  for (size_t i = 0; i < k; ++i) order[i] = keyed[i].second;
   return order;
 }
 
 size_t Population::best_index() const { return size_t(std::min_element(fit.begin(), fit.end()) - fit.begin()); }
 
 GenStats Population::stats(int64_t f23, int64_t f32, int64_t cx, int64_t att) const {
-  std::vector<uint64_t> keys = zkey_;
-  std::sort(keys.begin(), keys.end());
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  return GenStats{generation, *std::min_element(fit.begin(), fit.end()), *std::max_element(fit.begin(), fit.end()),
+                  mean_fitness(), distinct(), f23, f32, cx, att};
+}
+
+double Population::mean_fitness() const {
   int64_t sum = 0;
   for (int64_t f : fit) sum += f;
-  return GenStats{generation,
-                  *std::min_element(fit.begin(), fit.end()),
-                  *std::max_element(fit.begin(), fit.end()),
-                  double(sum) / double(fit.size()),
-                  int64_t(keys.size()),
-                  f23,
-                  f32,
-                  cx,
-                  att};
+  return double(sum) / double(fit.size());
+}
+
+int64_t Population::distinct() const {
+  // Fingerprints are mixed 64-bit hashes: their low bits index an open-addressing
+  // set of at least twice the population's size (a sort was 3 % of a GA run at n = 30).
+  size_t cap = 16;
+  while (cap < 2 * zkey_.size()) cap *= 2;
+  std::vector<uint64_t> slot(cap);  // 0: empty (the fingerprint 0 is counted apart)
+  bool zero = false;
+  int64_t count = 0;
+  for (uint64_t key : zkey_) {
+    if (key == 0) {
+      count += !zero;
+      zero = true;
+      continue;
+    }
+    size_t i = size_t(key) & (cap - 1);
+    while (slot[i] != 0 && slot[i] != key) i = (i + 1) & (cap - 1);
+    if (slot[i] == 0) {
+      slot[i] = key;
+      ++count;
+    }
+  }
+  return count;
 }
 
 void Population::note_best() {

@@ -48,7 +48,8 @@ class Population {
   bool holds(uint64_t zkey) const;  // some member (made or deferred) has this fingerprint
   // The state now, with the given counts of what the last generation did.
   GenStats stats(int64_t f23 = 0, int64_t f32 = 0, int64_t cx = 0, int64_t att = 0) const;
-  std::vector<size_t> ranking() const;  // best to worst, ties by index
+  // The k best member indices (all: k >= size), best to worst, ties by index.
+  std::vector<size_t> ranking(size_t k = SIZE_MAX) const;
   size_t best_index() const;            // the first member of least fitness
   void set_member(size_t i, TetraPtr t);  // best_ever is updated by note_best, after a batch
   void note_best();  // best_ever <- the best member if strictly better (at this generation)
@@ -66,6 +67,7 @@ class Population {
     void add(TetraPtr t);
     void defer(TetraPtr parent, const Flip& f);  // f: k23 or k32
     size_t size() const { return members.size(); }
+    void reserve(size_t k);
   };
   // Replace every member (a generation); retired members nobody else holds are recycled.
   void replace_all(Next next);
@@ -86,6 +88,8 @@ class Population {
 
  private:
   void retire(TetraPtr& t) const;
+  double mean_fitness() const;
+  int64_t distinct() const;  // how many different fingerprints the members have
   // Making a deferred member changes storage, not the population's value: the
   // accessors stay const.
   mutable std::vector<TetraPtr> members_;

@@ -56,8 +56,18 @@ uint64_t tet_hash(int n, const Tet& t) {
 }
 
 uint64_t five_key(int n, int a, int b, int c, int d, int e) {
-  return tet_hash(n, sort4(a, b, c, d)) ^ tet_hash(n, sort4(a, b, c, e)) ^ tet_hash(n, sort4(a, b, d, e)) ^
-         tet_hash(n, sort4(b, c, d, e)) ^ tet_hash(n, sort4(a, c, d, e));
+  // Sorted once (a network of nine min/max, no branches to mispredict), each of the
+  // five tets is the sorted five less one point.
+  int v[5] = {a, b, c, d, e};
+  auto cx = [&](int i, int j) {
+    const int lo = std::min(v[i], v[j]), hi = std::max(v[i], v[j]);
+    v[i] = lo;
+    v[j] = hi;
+  };
+  cx(0, 1), cx(3, 4), cx(2, 4), cx(2, 3), cx(0, 3), cx(0, 2), cx(1, 4), cx(1, 3), cx(1, 2);
+  return tet_hash(n, {v[1], v[2], v[3], v[4]}) ^ tet_hash(n, {v[0], v[2], v[3], v[4]}) ^
+         tet_hash(n, {v[0], v[1], v[3], v[4]}) ^ tet_hash(n, {v[0], v[1], v[2], v[4]}) ^
+         tet_hash(n, {v[0], v[1], v[2], v[3]});
 }
 
 Tetra::Tetra(std::shared_ptr<const Problem> problem, std::vector<Tet> tets)
