@@ -15,10 +15,13 @@ constexpr double kPNeutral = 0.3;
 
 // A chosen flip of one chromosome, to be made on it (or on a copy of it) later.
 struct Flip {
-  FlipKind kind = kNone;  // kNone: no legal flip
-  Cand23 c23{};
-  Cand32 c32{};
-  CandN cn{};
+  FlipKind kind = kNone;  // kNone: no legal flip; otherwise it names the member that is set
+  // One candidate's storage (a deferred child keeps a Flip: 40 bytes, not 104, to zero and move).
+  union {
+    Cand23 c23{};
+    Cand32 c32;
+    CandN cn;
+  };
 };
 
 // One flip: 3-2 with probability p32, else 2-3 (the other kind if the chosen has
