@@ -122,22 +122,18 @@ double Population::mean_fitness() const {
 }
 
 int64_t Population::distinct() const {
-  // Fingerprints are mixed 64-bit hashes: their low bits index an open-addressing
-  // set of at least twice the population's size (a sort was 3 % of a GA run at n = 30).
+  // Fingerprints are mixed 64-bit hashes, so their low bits can index an
+  // open-addressing set of at least twice the population's size: no sort of a copy.
   size_t cap = 16;
   while (cap < 2 * zkey_.size()) cap *= 2;
-  std::vector<uint64_t> slot(cap);  // 0: empty (the fingerprint 0 is counted apart)
-  bool zero = false;
+  std::vector<uint64_t> slot(cap);
+  std::vector<char> used(cap, 0);
   int64_t count = 0;
   for (uint64_t key : zkey_) {
-    if (key == 0) {
-      count += !zero;
-      zero = true;
-      continue;
-    }
     size_t i = size_t(key) & (cap - 1);
-    while (slot[i] != 0 && slot[i] != key) i = (i + 1) & (cap - 1);
-    if (slot[i] == 0) {
+    while (used[i] && slot[i] != key) i = (i + 1) & (cap - 1);
+    if (!used[i]) {
+      used[i] = 1;
       slot[i] = key;
       ++count;
     }
