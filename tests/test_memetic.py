@@ -166,3 +166,38 @@ def test_a_migrant_built_from_tets_is_a_fresh_chromosome():
     T.walk(rng(0), 20)
     U = cpp(pr, T.tet_array())
     assert tets_of(U) == tets_of(T) and sorted(U.c23().tolist()) == U.c23().tolist()
+
+
+@pytest.mark.parametrize("points,improve,crossover_rate", [(sphere(20, 8), 60, 0.0), (stacked(20, 1), 0, 0.6)])
+def test_a_generation_replaces_its_worst_by_distinct_kids_as_good_and_keeps_its_best(points, improve, crossover_rate):
+    """The steady-state replacement, watched from outside: the best member stays, a
+    changed member was one of the two worst and is no worse, and its chromosome is new."""
+    # (A kid exactly as good as the worst also replaces it; distinct ties are too rare to watch.)
+    pr = prepare(points)
+    cfg = MemeticConfig(population=5, improve=improve, generations=40, patience=40, restart=0, target=None,
+                        crossover_rate=crossover_rate).resolved(20)
+    algorithm, pop = memetic_population(pr, cfg, Stream(np.random.default_rng(4)))
+    replaced = 0
+    for _ in range(40):
+        fit, keys = list(pop.fit), [m.zkey for m in pop.members]
+        keep = fit.index(min(fit))
+        algorithm.step(pop)
+        changed = [i for i in range(5) if pop.members[i].zkey != keys[i]]
+        # (keep may go only to a second kid once a first one has beaten it)
+        assert (keep not in changed or min(pop.fit) < fit[keep]) and len(changed) <= 2
+        two_worst = sorted(f for i, f in enumerate(fit) if i != keep)[-2]
+        for i in changed:
+            assert pop.fit[i] <= fit[i] and fit[i] >= two_worst and pop.members[i].zkey not in keys
+        replaced += len(changed)
+    assert pop.restarts == 0 and replaced > 0
+
+
+def test_restarts_come_after_restart_stale_generations_and_need_two_members():
+    pr = prepare(sphere(16, 2))
+    for size, restart in ((2, 2), (4, 3)):
+        cfg = MemeticConfig(population=size, improve=30, generations=30, patience=30, restart=restart,
+                            target=None).resolved(16)
+        algorithm, pop = memetic_population(pr, cfg, Stream(np.random.default_rng(1)))
+        for _ in range(30):
+            algorithm.step(pop)
+        assert 1 <= pop.restarts <= pop.generation // restart
