@@ -177,11 +177,12 @@ def test_a_generation_replaces_its_worst_by_distinct_kids_as_good_and_keeps_its_
     cfg = MemeticConfig(population=5, improve=improve, generations=40, patience=40, restart=0, target=None,
                         crossover_rate=crossover_rate).resolved(20)
     algorithm, pop = memetic_population(pr, cfg, Stream(np.random.default_rng(4)))
-    replaced = 0
+    replaced = attempts = 0
     for _ in range(40):
         fit, keys = list(pop.fit), [m.zkey for m in pop.members]
         keep = fit.index(min(fit))
-        algorithm.step(pop)
+        row = algorithm.step(pop)
+        attempts += row["crossover_attempts"]
         changed = [i for i in range(5) if pop.members[i].zkey != keys[i]]
         # (keep may go only to a second kid once a first one has beaten it)
         assert (keep not in changed or min(pop.fit) < fit[keep]) and len(changed) <= 2
@@ -189,7 +190,7 @@ def test_a_generation_replaces_its_worst_by_distinct_kids_as_good_and_keeps_its_
         for i in changed:
             assert pop.fit[i] <= fit[i] and fit[i] >= two_worst and pop.members[i].zkey not in keys
         replaced += len(changed)
-    assert pop.restarts == 0 and replaced > 0
+    assert pop.restarts == 0 and replaced > 0 and (attempts > 0) == (crossover_rate > 0)
 
 
 def test_restarts_come_after_restart_stale_generations_and_need_two_members():
