@@ -99,8 +99,8 @@ MODULES = {
     "certificate": dict(
         path="mintet/certificate.py",
         targets=None,
-        quick=["tests/test_certificate.py"],
-        tests=["tests/test_certificate.py"],
+        quick=["tests/test_certificate_reasons.py"],
+        tests=["tests/test_certificate.py", "tests/test_certificate_reasons.py", "tests/test_certificate_solver.py"],
     ),
     "exact": dict(
         # The solver's certificate parts: the exact dual, the cell-row fold, the merge of the
@@ -109,8 +109,8 @@ MODULES = {
         path="mintet/exact/pricing.py",
         targets=None,
         quick=["tests/test_pricing.py", "-m", "not ray"],
-        tests=["tests/test_pricing.py", "tests/test_certificate.py", "tests/test_exact.py", "-m", "not ray",
-               "-k", "not brute_force and not time_limit and not linprog"],
+        tests=["tests/test_pricing.py", "tests/test_certificate.py", "tests/test_certificate_solver.py",
+               "tests/test_exact.py", "-m", "not ray", "-k", "not brute_force and not time_limit and not linprog"],
     ),
     # The timed anneal and solve's choice of it (the chains on Ray: tests/test_anytime.py's ray test).
     "anytime": dict(
