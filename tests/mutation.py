@@ -83,7 +83,8 @@ MODULES = {
         targets=None,  # every function
         quick=["tests/test_flips.py"],
         tests=[
-            "tests/test_flips.py", "tests/test_flips_core.py", "tests/test_degenerate.py", "-k",
+            "tests/test_flips.py", "tests/test_flips_oracle.py", "tests/test_flips_core.py", "tests/test_degenerate.py",
+            "-k",
             "flip or choose or mutate or refresh or bipyramid or copy or walks or square or octahedron",
         ],
     ),

@@ -2,7 +2,7 @@
 
 (Initializers, flips and crossover on degenerate solids are also among the
 subjects' own tests: tests/test_initializers.py, tests/test_flips.py,
-tests/test_crossover.py.)
+tests/test_flips_oracle.py, tests/test_crossover.py.)
 """
 
 import itertools
