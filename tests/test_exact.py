@@ -22,13 +22,14 @@ from mintet.exact import STATUSES, solve_exact
 from mintet.exact import lp as LP
 from mintet.exact import model as M
 from mintet.exact import pricing
-from mintet.exact import reference as R
 from mintet.exact import solve as SOLVE
 from mintet.initializers import pulling
 from mintet.points import bi_umbrella, sphere, stacked, write_points
 from mintet.problem import prepare
 from mintet.solids import solid
 from mintet.reference.verify import verify
+
+from certificate_cases import solver_bound
 
 PROVEN = STATUSES[:2]  # ("certified", "optimal")
 
@@ -45,16 +46,6 @@ def proves(pb, cert, tets) -> bool:
         return False
     c = C.check(pb.points, cert, len(tets))
     return c.ok and c.lower_bound == len(tets)
-
-
-def solver_bound(pb, Y, bits, Z=None) -> Fraction:
-    """The solver's own exact bound of the dense dual (Y, Z) / 2**bits: its limits, its fold, its scan."""
-    M.check_supported(pb)
-    S = R.space(pb)
-    Y, Z = R.check_exact(S, Y, bits, Z)
-    Ye = R.effective(S, Y, Z)
-    neg, _, _ = R.scan(S, Ye, bits)
-    return Fraction(R.bound_numerator(S, Ye, bits, neg, Z), 1 << bits)
 
 
 def dense(pb, cert):
