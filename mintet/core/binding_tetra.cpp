@@ -135,7 +135,7 @@ void bind_tetra(nb::module_& m) {
         [](std::shared_ptr<Tetra> a, std::shared_ptr<Tetra> b, Rng& rng, int limit) {
           if (a->P != b->P) throw std::invalid_argument("parents of different problems");
           Crossed x = crossover(a, b, rng, limit);
-          if (!x.effective) return nb::make_tuple(std::make_shared<Tetra>(*a), std::make_shared<Tetra>(*b), false);
+          if (!x.effective) return nb::make_tuple(plain_clone(*a, nullptr), plain_clone(*b, nullptr), false);
           return nb::make_tuple(x.child1, x.child2, x.effective);
         },
         "t1"_a, "t2"_a, "rng"_a, "limit"_a = kRegionLimit, "SUB crossover: (child 1, child 2, effective).");
