@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import logging
 import os
+import re
 import socket
 from contextlib import AbstractContextManager, contextmanager, nullcontext
 from typing import Any, Iterator
 
 from mintet.errors import InputError, one_line
 
-__all__ = ["ray_session", "PRIVATE_RAY_CONFIG"]
+__all__ = ["ray_session", "check_workers", "PRIVATE_RAY_CONFIG"]
 
 
 def _check_reachable(address: str, timeout: float = 5.0) -> None:
@@ -63,7 +64,11 @@ def _init(ray, address: str | None, workers: int | None) -> None:
         else:
             _check_reachable(address)
             ray.init(address=address, **quiet)
+        if address is not None:
+            check_workers(ray, address)
     except InputError:
+        if address is not None and ray.is_initialized():
+            ray.shutdown()  # ray_session's own shutdown runs only for a session that started
         raise
     except ray.exceptions.AuthenticationError as exc:
         if address is None:  # e.g. RAY_AUTH_TOKEN_PATH naming a missing file
@@ -76,6 +81,60 @@ def _init(ray, address: str | None, workers: int | None) -> None:
     except (ConnectionError, ValueError, RuntimeError) as exc:
         where = f"the Ray cluster at {address!r}" if address else "a local Ray"
         raise InputError(f"cannot start or join {where}: {one_line(exc)}") from None
+
+
+def _probe(module: str) -> tuple[str, str]:
+    """What a worker runs to show it can run mintet: its host name and mintet's version, ``module`` imported."""
+    import importlib
+
+    from mintet.results import mintet_version
+
+    importlib.import_module(module)
+    return socket.gethostname(), mintet_version()
+
+
+def _worker_error(exc: BaseException) -> str:
+    """The line of a Ray error that says what went wrong on the worker (Ray's own text is a traceback)."""
+    lines = [ln.strip() for ln in str(exc).splitlines()]
+    found = [ln for ln in lines if re.match(r"^[A-Za-z_.]*(Error|Exception): ", ln)]
+    return re.sub(r"\x1b\[[0-9;]*m", "", found[-1] if found else one_line(exc))
+
+
+def check_workers(ray, address: str, module: str = "mintet._core", timeout: float = 120.0) -> None:
+    """InputError (one line) unless a worker on every CPU node of the joined cluster imports ``module``.
+
+    A cluster's nodes have their own Python: a node without mintet (or with
+    another version) would fail every task sent to it, each after Ray's
+    retries, and say so in a traceback.  Each node with CPUs runs one small
+    task first (its worker then serves the run); a node that has not answered
+    within ``timeout`` seconds is left to the runner's retries.
+
+    >>> check_workers(ray, "auto")                     # doctest: +SKIP
+    """
+    remote = ray.remote(num_cpus=0, max_retries=0)(_probe)
+    nodes = [] if address.startswith("ray://") else [  # through Ray Client: one task, wherever it runs
+        nd for nd in ray.nodes() if nd.get("Alive") and nd.get("Resources", {}).get("CPU", 0) > 0]
+    if not nodes:
+        refs = {remote.remote(module): "a worker"}
+    else:
+        from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
+
+        refs = {remote.options(scheduling_strategy=NodeAffinitySchedulingStrategy(nd["NodeID"], soft=False))
+                .remote(module): f"node {nd.get('NodeManagerAddress', nd['NodeID'])}" for nd in nodes}
+    from mintet.results import mintet_version
+
+    ready, _ = ray.wait(list(refs), num_returns=len(refs), timeout=timeout)
+    mine = mintet_version()
+    for ref in ready:
+        try:
+            host, theirs = ray.get(ref)
+        except ray.exceptions.RayError as exc:
+            raise InputError(f"the workers of the Ray cluster at {address} cannot run mintet ({refs[ref]}: "
+                             f"{_worker_error(exc)}): install mintet{'' if mine == 'unknown' else ' ' + mine} "
+                             "in the Python its nodes run") from None
+        if "unknown" not in (mine, theirs) and theirs != mine:
+            raise InputError(f"the Ray cluster at {address} runs mintet {theirs} on {host}, this command "
+                             f"{mine}: install the same version on every node")
 
 
 @contextmanager

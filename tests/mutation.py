@@ -147,6 +147,13 @@ MODULES = {
         tests=["tests/test_executors.py", "tests/test_resume.py", "tests/test_runner.py", "-m", "not ray", "-k",
                "not interrupted"],
     ),
+    "raysession": dict(
+        # The join's checks; one local Ray a mutant (the module's fixture), about 10 s each.
+        path="mintet/raysession.py",
+        targets=("_init", "_probe", "_worker_error", "check_workers"),
+        quick=["tests/test_executors.py", "-k", "worker or joins"],
+        tests=["tests/test_executors.py"],
+    ),
     "progress": dict(
         path="islands/progress.py",
         targets=None,

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import logging
 import os
+import re
 import secrets
 import subprocess
 import sys
@@ -13,7 +14,9 @@ from types import SimpleNamespace
 
 import pytest
 
+import mintet.results
 from mintet.errors import InputError
+from mintet.results import mintet_version
 from mintet.islands import executors as E
 from mintet import raysession as RS
 from mintet.islands.executors import ATTEMPTS, ray_session
@@ -231,9 +234,8 @@ def test_the_private_local_ray_refuses_clients_without_its_token(tmp_path):
 def test_a_session_joins_ray_address_when_no_address_is_given(monkeypatch):
     """RAY_ADDRESS names the cluster to join (as `ray job submit` sets it); an explicit address wins."""
     ray = pytest.importorskip("ray")
-    if ray.is_initialized():
-        pytest.skip("a Ray is running in this process")
     calls = []
+    monkeypatch.setattr(ray, "is_initialized", lambda: False)  # whether or not this module's Ray runs
     monkeypatch.setattr(ray, "init", lambda **kw: calls.append(kw))
     monkeypatch.setattr(ray, "shutdown", lambda: calls.append("shutdown"))
     monkeypatch.setenv("RAY_ADDRESS", "127.0.0.1:1")  # nothing listens on port 1
@@ -242,16 +244,134 @@ def test_a_session_joins_ray_address_when_no_address_is_given(monkeypatch):
             pass
     assert calls == []  # refused before ray.init would retry for minutes
     monkeypatch.setattr(RS, "_check_reachable", lambda address: None)
+    monkeypatch.setattr(RS, "check_workers", lambda ray, address: calls.append(("check", address)))
     with ray_session(workers=3):
         pass
-    assert calls == [dict(address="127.0.0.1:1", logging_level=logging.WARNING, log_to_driver=False), "shutdown"]
+    assert calls == [dict(address="127.0.0.1:1", logging_level=logging.WARNING, log_to_driver=False),
+                     ("check", "127.0.0.1:1"), "shutdown"]
     calls.clear()
     with ray_session("ray://elsewhere:10001"):
         pass
-    assert calls == [dict(address="ray://elsewhere:10001"), "shutdown"]
+    assert calls == [dict(address="ray://elsewhere:10001"), ("check", "ray://elsewhere:10001"), "shutdown"]
     calls.clear()
+
+    def refuse(ray, address):
+        calls.append(("check", address))
+        raise InputError("no mintet there")
+    monkeypatch.setattr(RS, "check_workers", refuse)
+    monkeypatch.setattr(ray, "is_initialized", lambda: bool(calls))  # joined once ray.init was called
+    with pytest.raises(InputError, match="^no mintet there$"):
+        with ray_session("10.0.0.1:6379"):
+            pass
+    assert calls == [dict(address="10.0.0.1:6379", logging_level=logging.WARNING, log_to_driver=False),
+                     ("check", "10.0.0.1:6379"), "shutdown"]  # a refused cluster is left at once
+    calls.clear()
+    monkeypatch.setattr(ray, "is_initialized", lambda: False)
+
+    def fail(**kw):
+        raise ConnectionError("GCS went away\nand more lines")
+    monkeypatch.setattr(ray, "init", fail)
+    for address, where in (("10.0.0.1:6379", "the Ray cluster at '10.0.0.1:6379'"), (None, "a local Ray")):
+        monkeypatch.setenv("RAY_ADDRESS", address or "")
+        with pytest.raises(InputError, match=rf"^cannot start or join {re.escape(where)}: ConnectionError: GCS went away$"):
+            with ray_session():
+                pass
+
+    def unauthorised(**kw):
+        raise ray.exceptions.AuthenticationError("bad token")
+    monkeypatch.setattr(ray, "init", unauthorised)
+    with pytest.raises(InputError, match="^the Ray cluster at '10.0.0.1:6379' did not accept this client's authentication token"):
+        with ray_session("10.0.0.1:6379"):
+            pass
     monkeypatch.delenv("RAY_ADDRESS")
+    with pytest.raises(InputError, match="^cannot start a local Ray: AuthenticationError: bad token"):
+        with ray_session():
+            pass
+    assert calls == []
+    monkeypatch.setattr(ray, "init", lambda **kw: calls.append(kw))
     with ray_session(workers=3):  # the private Ray: fresh, sized, minimal
         pass
     assert calls == [dict(address="local", num_cpus=3, include_dashboard=False, _system_config=E.PRIVATE_RAY_CONFIG,
                           logging_level=logging.WARNING, log_to_driver=False), "shutdown"]
+
+
+def test_a_joined_cluster_whose_nodes_cannot_run_mintet_is_refused_in_one_line(ray_local, monkeypatch):
+    """check_workers runs a task on every CPU node: a node that cannot import what the jobs need,
+    or runs another mintet, stops the command before any job is sent (a job would fail on it three
+    times, each with a traceback)."""
+    RS.check_workers(ray_local, "auto")  # this machine's workers import the compiled core
+    theirs = mintet_version()
+    hint = "install mintet in" if theirs == "unknown" else f"install mintet {theirs} in"
+    with pytest.raises(InputError, match=r"^the workers of the Ray cluster at HOST:1 cannot run mintet \(node [^:]+: "
+                       rf"ModuleNotFoundError: No module named 'mintet_nowhere'\): {re.escape(hint)} the Python its nodes run$"):
+        RS.check_workers(ray_local, "HOST:1", module="mintet_nowhere")
+    monkeypatch.setattr(mintet.results, "mintet_version", lambda: "0.0.0+other")  # the driver's; workers say theirs
+    if theirs == "unknown":
+        RS.check_workers(ray_local, "HOST:1")  # a tree that is not installed has no version to compare
+    else:
+        with pytest.raises(InputError, match=rf"^the Ray cluster at HOST:1 runs mintet {re.escape(theirs)} on .+, "
+                           r"this command 0.0.0\+other: install the same version on every node$"):
+            RS.check_workers(ray_local, "HOST:1")
+
+
+def test_the_worker_error_is_the_last_error_line_of_rays_text():
+    """What a worker without mintet makes Ray raise (its text, abridged, colour codes included)."""
+    text = ("\x1b[36mray::execute_batch()\x1b[39m (pid=24947, ip=192.0.2.2)\n"
+            "  At least one of the input arguments for this task could not be computed:\n"
+            "ray.exceptions.RaySystemError: System error: No module named 'mintet'\n"
+            "traceback: Traceback (most recent call last):\n"
+            "  File \"/venv/lib/python3.11/site-packages/ray/_private/serialization.py\", line 378, in x\n"
+            "    obj = pickle.loads(in_band)\n"
+            "ModuleNotFoundError: No module named 'mintet'\n")
+    assert RS._worker_error(RuntimeError(text)) == "ModuleNotFoundError: No module named 'mintet'"
+    assert RS._worker_error(RuntimeError("\x1b[31mno error line here\x1b[0m")) == "RuntimeError: no error line here"
+
+
+class _ProbedRay:
+    """A stand-in Ray for check_workers: records where each probe was sent; every probe answers."""
+
+    exceptions = SimpleNamespace(RayError=RuntimeError)
+
+    def __init__(self, nodes: list[dict]):
+        self._nodes, self.sent = nodes, []
+
+    def nodes(self) -> list[dict]:
+        return self._nodes
+
+    def remote(self, **options):
+        ray = self
+
+        class Remote:
+            def options(self, scheduling_strategy):
+                return SimpleNamespace(remote=lambda module: ray._send(scheduling_strategy, module))
+
+            def remote(self, module):
+                return ray._send(None, module)
+        return lambda fn: Remote()
+
+    def _send(self, strategy, module):
+        self.sent.append(None if strategy is None else (strategy.node_id, strategy.soft))
+        return len(self.sent)
+
+    def wait(self, refs, num_returns, timeout):
+        return refs, []
+
+    def get(self, ref):
+        return "host", mintet_version()
+
+
+def test_every_alive_node_with_cpus_is_probed_once_and_a_client_probes_once():
+    pytest.importorskip("ray")
+    a, b, c, d, e, f = (x * 56 for x in "123456")  # node ids: 28 bytes in hex (all f: the nil id)
+    nodes = [dict(NodeID=a, Alive=True, Resources=dict(CPU=2.0)), dict(NodeID=b, Alive=False, Resources=dict(CPU=4.0)),
+             dict(NodeID=c, Alive=True, Resources=dict(CPU=0.0)), dict(NodeID=d, Alive=True, Resources={}),
+             dict(NodeID=e, Alive=True, Resources=dict(CPU=0.5)), dict(NodeID=f, Alive=True, Resources=dict(CPU=1.0))]
+    fake = _ProbedRay(nodes)
+    RS.check_workers(fake, "HEAD:6379")
+    assert fake.sent == [(a, False), (e, False), (f, False)]  # pinned to the node: no other may answer for it
+    fake = _ProbedRay(nodes)
+    RS.check_workers(fake, "ray://HEAD:10001")
+    assert fake.sent == [None]
+    fake = _ProbedRay([dict(NodeID=c, Alive=True, Resources=dict(CPU=0.0))])
+    RS.check_workers(fake, "HEAD:6379")  # no node with CPUs (an autoscaler's head): a task wherever Ray puts it
+    assert fake.sent == [None]
