@@ -151,7 +151,7 @@ MODULES = {
         # The join's checks; one local Ray a mutant (the module's fixture), about 10 s each.
         path="mintet/raysession.py",
         targets=("_init", "_probe", "_worker_error", "check_workers"),
-        quick=["tests/test_executors.py", "-k", "worker or joins"],
+        quick=["tests/test_executors.py", "-k", "worker or joins or probed"],
         tests=["tests/test_executors.py"],
     ),
     "progress": dict(
