@@ -77,7 +77,8 @@ def _as_float_array(points) -> np.ndarray:
         raise InputError(f"{shape_msg}, got {what.get(arr.dtype.kind, f'dtype {arr.dtype}')}")
     if arr.ndim != 2 or arr.shape[1] != 3:
         raise InputError(f"{shape_msg}, got shape {arr.shape}")
-    return np.ascontiguousarray(arr, dtype=np.float64)
+    with np.errstate(invalid="ignore"):  # a float32 signalling NaN: refused by name in check_points
+        return np.ascontiguousarray(arr, dtype=np.float64)
 
 
 def _duplicate_groups(P: np.ndarray) -> list[list[int]]:

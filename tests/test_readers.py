@@ -15,6 +15,7 @@ import json
 import os
 import struct
 import tempfile
+import warnings
 from fractions import Fraction
 from pathlib import Path
 
@@ -255,6 +256,22 @@ def test_stl_ascii_and_binary_by_content_each_corner_merged(tmp_path):
         assert got.format == fmt and got.vertices == 60 and got.merged == 48
         assert np.array_equal(got.points, P[order]), path.name
         assert got.note == f"merged 48 exact repeats of vertices (60 vertices in the {fmt} file, 12 distinct points)"
+
+
+def test_a_signalling_nan_is_one_error_line_and_no_warning(tmp_path):
+    """A float32 signalling NaN warns when numpy widens it to float64; the user gets the error line only."""
+    one = 0x3F800000  # 1.0 in float32; 0x7F800001 a signalling NaN
+    P = np.array([[0x7F800001, 0, 0], [one, 0, 0], [0, one, 0], [0, 0, one]], dtype="<u4").view("<f4")
+    stl = tmp_path / "snan.stl"  # what binary_stl writes, its float32 corners given as they are
+    body = b"".join(struct.pack("<3f", 0, 0, 0) + c.tobytes() + b"\0\0" for c in (P[:3], P[1:]))
+    stl.write_bytes(b"solid".ljust(80, b" ") + struct.pack("<I", 2) + body)
+    npy = tmp_path / "snan.npy"
+    np.save(npy, P)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        raises_one_line(lambda: load(stl), "non-finite coordinates (NaN or infinity) at vertex 0 of the file")
+        raises_one_line(lambda: load(npy), "non-finite coordinates (NaN or infinity) at point 0")
+        raises_one_line(lambda: check_points(np.load(npy)), "non-finite coordinates (NaN or infinity) at point 0")
 
 
 def test_mesh_repeats_merge_with_signed_zero_and_unused_vertices_are_kept(tmp_path):

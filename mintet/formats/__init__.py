@@ -153,7 +153,9 @@ def load(path: str | os.PathLike) -> PointFile:
     try:
         if fmt is None:
             raise Malformed(f"unknown extension {ext or '(none)'!r}; use one of {', '.join(READ_FORMATS)}")
-        raw, detail = fmt.read(name)
+        # A float32 signalling NaN warns when widened; the check below names the vertex instead.
+        with np.errstate(invalid="ignore", over="ignore"):
+            raw, detail = fmt.read(name)
     except Malformed as e:
         raise InputError(f"{prefix}: {e}") from None
     except FileNotFoundError:
@@ -168,7 +170,8 @@ def load(path: str | os.PathLike) -> PointFile:
     try:
         P = raw
         if fmt.mesh:
-            P = _as_float_array(raw) if len(raw) else np.zeros((0, 3))
+            with np.errstate(invalid="ignore", over="ignore"):
+                P = _as_float_array(raw) if len(raw) else np.zeros((0, 3))
             bad = np.flatnonzero(~np.isfinite(P).all(axis=1))
             if len(bad):
                 raise InputError(f"non-finite coordinates (NaN or infinity) at vertex {int(bad[0])} of the file"
