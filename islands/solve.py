@@ -220,6 +220,13 @@ def solve(
         raise InputError(f"a Ray address runs the island methods (memetic, islands) on a cluster, not {method}")
     if asynchronous and method not in ("memetic", "islands"):
         raise InputError(f"the asynchronous archipelago runs the island methods (memetic, islands), not {method}")
+    # The single-population methods would ignore these silently: a user asking for them meant another method.
+    if seconds is not None and method not in ("memetic", "islands"):
+        raise InputError(f"a time budget is for the anytime methods (memetic, islands); {method} runs to its own end")
+    if islands is not None and method not in ("memetic", "islands"):
+        raise InputError(f"a number of islands is for the island methods (memetic, islands), not {method}")
+    if workers > 1 and method not in ("memetic", "islands"):
+        raise InputError(f"several workers run the island methods (memetic, islands), not {method}")
     if islands is not None and islands < 1:
         raise InputError(f"islands must be at least 1, got {islands}")
     if seconds is not None and not seconds > 0:

@@ -71,10 +71,16 @@ def test_bad_options_are_one_line_errors():
 
 
 def test_a_ray_address_is_checked_before_anything_runs(tmp_path, capsys):
-    """--address with a method that has no islands, or naming nothing listening: one error line, exit 2."""
+    """--address, --time, --islands or --workers with a method that has no islands, or an address naming
+    nothing listening: one error line, exit 2."""
     pts = tmp_path / "s.csv"
     write_points(pts, sphere(12, 1))
     for argv, said in ((["--method", "ga", "--address", "127.0.0.1:1"], "island methods"),
+                       (["--method", "ga", "--time", "2"], "a time budget is for the anytime methods (memetic, "
+                                                            "islands); ga runs to its own end"),
+                       (["--method", "local-search", "--islands", "2"], "a number of islands is for the island "
+                                                                       "methods (memetic, islands), not local-search"),
+                       (["--method", "ga", "--workers", "2"], "several workers run the island methods"),
                        (["--address", "127.0.0.1:1", "--prove", "no"], "cannot reach the Ray cluster at 127.0.0.1:1")):
         assert _run(["solve", str(pts), *argv]) == 2
         err = capsys.readouterr().err.strip().splitlines()
