@@ -25,7 +25,6 @@ if TYPE_CHECKING:
 __all__ = ["tetrahedralize", "TetrahedralizeResult", "load_points", "verify"]
 
 _PROVE = {"auto": "auto", "yes": "yes", "no": "no", True: "yes", False: "no"}
-_ANYTIME = ("memetic", "islands")  # the methods a time budget applies to
 _PROVE_SECONDS = 60  # the exact solver's limit; the bound it proved by then is kept
 
 
@@ -102,8 +101,6 @@ def tetrahedralize(points: ArrayLike, *, method: str = "memetic", seconds: float
     mode = _PROVE.get(prove) if isinstance(prove, (str, bool)) else None
     if mode is None:
         raise InputError(f"prove must be 'auto', 'yes', 'no', True or False, got {prove!r}")
-    if seconds is not None and method not in _ANYTIME:
-        raise InputError(f"seconds is a budget of the anytime methods ({', '.join(_ANYTIME)}), not of {method!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise InputError(f"seed must be an integer, got {seed!r}")
     problem = prepare(points)
