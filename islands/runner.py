@@ -341,7 +341,7 @@ def _run_locked(suite: Suite, jobs: list[Job], notes: list[str], store: Store, e
                 lane.join()
                 with shared:
                     writer.flush()
-                # A private Ray's shutdown waits a second or more on its processes, the CPUs idle:
+                # A private Ray's shutdown waits on its processes, the CPUs idle:
                 # the store is compacted meanwhile (ARCHITECTURE.md, "The batch runner on Ray").
                 compaction = _Background(store.compact)
     except KeyboardInterrupt:

@@ -137,6 +137,24 @@ def check_workers(ray, address: str, module: str = "mintet._core", timeout: floa
                              f"{mine}: install the same version on every node")
 
 
+def _shutdown(ray) -> None:
+    """``ray.shutdown()``, the private Ray's autoscaler monitor killed first.
+
+    Ray stops a private Ray's processes one after another, the GCS before the
+    monitor; the monitor's SIGTERM handler then blocks on reporting to the
+    stopped GCS until Ray kills it, one second later.  Killing it first is
+    what Ray ends up doing, a second sooner; where Ray's process table has
+    moved, the plain shutdown is left.
+    """
+    try:
+        node = ray._private.worker._global_node
+        for info in node.all_processes.get("monitor", ()) if node is not None and node.is_head() else ():
+            info.process.kill()
+    except Exception:
+        pass
+    ray.shutdown()
+
+
 @contextmanager
 def ray_session(address: str | None = None, workers: int | None = None,
                 meanwhile: AbstractContextManager | None = None) -> Iterator[Any]:
@@ -182,6 +200,6 @@ def ray_session(address: str | None = None, workers: int | None = None,
         if owned:
             # On Ctrl-C (or an unexpected error) a failing shutdown must not hide the cause.
             try:
-                ray.shutdown()
+                _shutdown(ray)
             except BaseException:
                 pass

@@ -295,6 +295,29 @@ def test_a_session_joins_ray_address_when_no_address_is_given(monkeypatch):
                           logging_level=logging.WARNING, log_to_driver=False), "shutdown"]
 
 
+def test_a_private_rays_monitor_is_killed_before_ray_stops_the_rest():
+    """Ray stops the GCS before the autoscaler's monitor, whose SIGTERM handler then blocks on the
+    stopped GCS until Ray kills it a second later: the session kills the monitor first, and only it.
+    A joined driver's node has no processes of its own; a Ray whose process table moved just shuts down."""
+    events = []
+
+    class Process:
+        def __init__(self, kind):
+            self.kill = lambda: events.append(f"kill {kind}")
+
+    def fake_ray(node):
+        return SimpleNamespace(_private=SimpleNamespace(worker=SimpleNamespace(_global_node=node)),
+                               shutdown=lambda: events.append("shutdown"))
+
+    table = {kind: [SimpleNamespace(process=Process(kind))] for kind in ("raylet", "gcs_server", "monitor", "log_monitor")}
+    RS._shutdown(fake_ray(SimpleNamespace(is_head=lambda: True, all_processes=table)))
+    assert events == ["kill monitor", "shutdown"]
+    for node in (SimpleNamespace(is_head=lambda: False, all_processes=table), None, SimpleNamespace()):
+        events.clear()
+        RS._shutdown(fake_ray(node))
+        assert events == ["shutdown"]
+
+
 def test_a_joined_cluster_whose_nodes_cannot_run_mintet_is_refused_in_one_line(ray_local, monkeypatch):
     """check_workers runs a task on every CPU node: a node that cannot import what the jobs need,
     or runs another mintet, stops the command before any job is sent (a job would fail on it three
