@@ -169,8 +169,19 @@ def verify(points: str, result: str, hull: bool) -> None:
         click.echo(f"optimal: no internal edge, so t = n - 3 = {t}, the least possible")
 
 
-# The GA options' defaults are GAConfig's (read from the compiled GAParams), not restated here.
-_GA_DEFAULT = "mintet.ga.GAConfig's"
+class _GADefault(click.Option):
+    """A GA option left unset here (GAConfig's default applies); its help shows GAConfig's value.
+
+    The defaults live once, in the compiled GAParams (ARCHITECTURE.md); they are read only when the
+    help is printed, so a plain command does not import the core to parse its options.
+    """
+
+    def get_help_extra(self, ctx: click.Context):
+        from mintet.ga import GAConfig
+
+        extra = super().get_help_extra(ctx)
+        extra["default"] = str(getattr(GAConfig, self.name))
+        return extra
 
 
 class _Progress:
@@ -214,13 +225,13 @@ class _Progress:
               help="check optimality with the exact solver (auto: n <= 40)")
 @click.option("--init", type=click.Choice(["rp", "op", "pulling", "islands"]), default="rp", show_default=True,
               help="ga / local-search: the initializer (islands: the same as --method islands)")
-@click.option("--mutation", type=click.Choice(["random", "ranking"]), show_default=_GA_DEFAULT)
+@click.option("--mutation", type=click.Choice(["random", "ranking"]), cls=_GADefault)
 @click.option("--population", type=click.IntRange(min=1), help="ga: population size [40 if n <= 15, else 50]")
 @click.option("--generations", type=click.IntRange(min=0), help="ga: generation budget [20 n]")
-@click.option("--crossover-rate", type=click.FloatRange(0, 1), show_default=_GA_DEFAULT)
-@click.option("--elitism", type=click.IntRange(min=0), show_default=_GA_DEFAULT)
-@click.option("--mutation-rate", type=click.FloatRange(0, 1), show_default=_GA_DEFAULT)
-@click.option("--flip-rate", type=click.FloatRange(0, 1), show_default=_GA_DEFAULT, help="P(3-2 flip) per mutation")
+@click.option("--crossover-rate", type=click.FloatRange(0, 1), cls=_GADefault)
+@click.option("--elitism", type=click.IntRange(min=0), cls=_GADefault)
+@click.option("--mutation-rate", type=click.FloatRange(0, 1), cls=_GADefault)
+@click.option("--flip-rate", type=click.FloatRange(0, 1), cls=_GADefault, help="P(3-2 flip) per mutation")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False), help="result JSON")
 @click.option("--bound/--no-bound", "bound", default=None,

@@ -112,6 +112,22 @@ def test_cli_solve_default_and_methods(tmp_path, capsys):
     assert "annealing" in capsys.readouterr().err
 
 
+def test_the_help_shows_the_ga_defaults_the_compiled_params_hold(capsys):
+    """The GA options' defaults are the compiled GAParams' (through GAConfig), shown as values, and an
+    option left out of a command still means that default (None reaches GAConfig)."""
+    from mintet import _core
+
+    assert _run(["solve", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    core = _core.GAParams()
+    for option, value in (("--crossover-rate FLOAT RANGE", core.crossover_rate), ("--elitism INTEGER RANGE", core.elitism),
+                          ("--mutation-rate FLOAT RANGE", core.mutation_rate),
+                          ("--flip-rate FLOAT RANGE P(3-2 flip) per mutation", core.flip_rate),
+                          ("--mutation [random|ranking]", "ranking" if core.ranking else "random")):
+        assert f"{option} [default: {value};" in text or f"{option} [default: {value}]" in text, option
+    assert "GAConfig" not in text
+
+
 @pytest.mark.ray
 def test_solve_on_ray_workers_matches_in_process():
     pr = prepare(sphere(24, 9))
