@@ -142,7 +142,7 @@ def load_points(path: str | os.PathLike) -> np.ndarray:
 
     Meshes (.obj, .stl, .ply, .off, .vtk, .vtu, .msh, .xdmf) give their vertices,
     exact repeats merged (the first occurrence kept, in file order); point lists
-    (.csv, .npy, .json, .topcom, .node) give their points as listed.
+    (.csv, .xyz, .txt, .npy, .json, .topcom, .node) give their points as listed.
 
     >>> import os, tempfile, mintet
     >>> path = os.path.join(tempfile.mkdtemp(), "tet.json")

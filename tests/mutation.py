@@ -15,8 +15,9 @@ mutated line) and the kill rate per module.
 Python modules: the reference kernels (mintet/reference/verify.py,
 flips.py, crossover.py), the certificate check (mintet/certificate.py, the certificate
 pricing of mintet/exact/pricing.py), the timed anneal (mintet/anytime.py) and
-``solve``'s choice of it (islands/solve.py), and the batch runner (islands/*.py, seven entries
-below).  Each mutant changes one AST node of the module -- a
+``solve``'s choice of it (islands/solve.py), the batch runner (islands/*.py, seven entries
+below), the Ray session (mintet/raysession.py) and the point-list readers of
+mintet/formats/text.py.  Each mutant changes one AST node of the module -- a
 comparison operator, and/or, a dropped ``not``, an ``if`` test forced to True
 or False, an integer constant +-1, an arithmetic operator, a dropped call
 statement or ``continue`` / ``break``, min/max, any/all, True/False -- and
@@ -173,6 +174,13 @@ MODULES = {
         quick=["tests/test_store.py"],
         tests=["tests/test_store.py", "tests/test_parts.py", "tests/test_resume.py", "tests/test_runner.py",
                "tests/test_tables.py", "-m", "not ray", "-k", "not interrupted"],
+    ),
+    "text": dict(
+        # The point-list readers, and the numbers and rows every text format shares.
+        path="mintet/formats/text.py",
+        targets=("number", "is_number", "_row", "_array", "read_csv", "read_xyz"),
+        quick=["tests/test_readers.py"],
+        tests=["tests/test_readers.py", "tests/test_readers_fuzz.py"],
     ),
     "parts": dict(
         path="islands/parts.py",

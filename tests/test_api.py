@@ -135,7 +135,7 @@ def test_load_points_reads_every_format_like_read_points(tmp_path):
     for ext in (".csv", ".npy", ".json", ".off"):
         write_points(tmp_path / f"p{ext}", P)
         assert np.array_equal(mintet.load_points(tmp_path / f"p{ext}"), P)
-    raises_one_line(lambda: mintet.load_points(tmp_path / "p.txt"), "unknown extension '.txt'")
+    raises_one_line(lambda: mintet.load_points(tmp_path / "p.dat"), "unknown extension '.dat'")
     # A mesh: its vertices, the exact repeat (vertex 5 = vertex 1) merged, the unused vertex 4 kept.
     (tmp_path / "m.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 1 1 1\nv 1 0 0\nf 1 2 3\nf 1 6 4\n")
     assert mintet.load_points(tmp_path / "m.obj").tolist() == [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1]]

@@ -127,6 +127,10 @@ def test_readers_accept_variants(tmp_path):
     assert np.array_equal(read_points(tmp_path / "d.json"), TET)
     (tmp_path / "E.CSV").write_text("x,y,z\n0,0,0\n1,0,0\n0,1,0\n0,0,1\n")
     assert np.array_equal(read_points(tmp_path / "E.CSV"), TET)
+    (tmp_path / "f.xyz").write_text("# a cloud\nX Y Z\n0 0 0\n1\t0 0  # a tab\n\n0, 1, 0\n 0 0 1e0\n")
+    assert np.array_equal(read_points(tmp_path / "f.xyz"), TET)
+    (tmp_path / "g.TXT").write_text("0 0 0\n1 0 0\n0 1 0\n0 0 1")
+    assert np.array_equal(read_points(tmp_path / "g.TXT"), TET)
 
 
 @pytest.mark.parametrize(
@@ -148,7 +152,9 @@ def test_readers_accept_variants(tmp_path):
         ("f.off", "OFF\nfour 0 0\n", ["line 2", "counts"]),
         ("f.off", "OFF\n5 0 0\n0 0 0\n1 0 0\n", ["5 vertices"]),
         ("f.off", "OFF\n4 0 0\n0 0 0\n1 0 0 7\n0 1 0\n0 0 1\n", ["line 4 has 4 values, expected 3"]),
-        ("f.txt", "0 0 0\n", ["unknown extension '.txt'"]),
+        ("f.xyz", "0 0 0\n1 0 0 255 0 0\n", ["line 2 has 6 values, expected 3"]),
+        ("f.txt", "x y z\n0 0 0\n1 0 zero\n", ["line 3", "'zero' is not a number"]),
+        ("f.dat", "0 0 0\n", ["unknown extension '.dat'"]),
         ("f", "0 0 0\n", ["unknown extension"]),
         ("f.npy", "not numpy", ["not a .npy file"]),
         ("f.npy", "", ["not a .npy file"]),
@@ -385,7 +391,7 @@ def test_binary_details(tmp_path):
 
 
 def test_extensions_and_their_names():
-    assert set(READ_FORMATS) == {".csv", ".npy", ".json", ".topcom", ".node", ".off", ".obj", ".stl", ".ply",
+    assert set(READ_FORMATS) == {".csv", ".xyz", ".txt", ".npy", ".json", ".topcom", ".node", ".off", ".obj", ".stl", ".ply",
                                  ".vtk", ".vtu", ".msh", ".xdmf"}
     assert set(FORMATS) <= set(READ_FORMATS)
     assert [e for e, f in READ_FORMATS.items() if f.mesh] == [".off", ".obj", ".stl", ".ply", ".vtk", ".vtu",

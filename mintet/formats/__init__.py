@@ -6,7 +6,7 @@ vertices of a mesh it merged).  :func:`write_points` writes .csv, .npy,
 .json or .off atomically, with floats in their shortest round-trip form, so
 a write/read cycle is bit-exact.
 
-Point lists (.csv, .npy, .json, .topcom, .node) state each point once: a
+Point lists (.csv, .xyz / .txt, .npy, .json, .topcom, .node) state each point once: a
 repeated point is refused, as it is from an array.  Meshes (.obj, .stl,
 .ply, .off, .vtk, .vtu, .msh, .xdmf) store vertices for their faces: exact
 repeats (an STL lists every triangle's three corners) are merged, keeping
@@ -101,6 +101,8 @@ def _meshio_reader(ext: str) -> Callable[[str], tuple[np.ndarray, str]]:
 #: Every extension :func:`read_points` knows, with the format's name.
 READ_FORMATS: dict[str, _Format] = {
     ".csv": _Format("CSV", False, _text_reader(text.read_csv)),
+    ".xyz": _Format("XYZ text", False, _text_reader(text.read_xyz)),
+    ".txt": _Format("XYZ text", False, _text_reader(text.read_xyz)),
     ".npy": _Format("NumPy .npy", False, _read_npy),
     ".json": _Format("JSON", False, _text_reader(text.read_json)),
     ".topcom": _Format("TOPCOM", False, _text_reader(text.read_topcom)),

@@ -1,4 +1,4 @@
-"""Readers of the plain-text point formats: CSV, OFF, OBJ, mintet and polymake JSON, TOPCOM, TetGen .node.
+"""Readers of the plain-text point formats: CSV, XYZ, OFF, OBJ, mintet and polymake JSON, TOPCOM, TetGen .node.
 
 Each reader takes the file's text and returns the coordinates it states as
 a float64 (m, 3) array, unvalidated (NaN, repeats and degeneracy are
@@ -19,7 +19,7 @@ from fractions import Fraction
 
 import numpy as np
 
-__all__ = ["Malformed", "number", "is_number", "read_csv", "read_off", "read_obj", "read_json", "read_topcom", "read_node"]
+__all__ = ["Malformed", "number", "is_number", "read_csv", "read_xyz", "read_off", "read_obj", "read_json", "read_topcom", "read_node"]
 
 
 class Malformed(Exception):
@@ -73,6 +73,25 @@ def read_csv(text: str) -> np.ndarray:
         if not line.strip():
             continue
         values = [v.strip() for v in line.split(",")]
+        if first:
+            first = False
+            if [v.lower() for v in values] == ["x", "y", "z"]:
+                continue
+        rows.append(_row(values, line_no))
+    return _array(rows)
+
+
+def read_xyz(text: str) -> np.ndarray:
+    """Rows ``x y z`` (blanks or commas between), ``#`` comments, an optional header ``x y z``.
+
+    A point cloud's extra columns (colours, normals) are refused by line rather than guessed at.
+    """
+    rows: list[list[float]] = []
+    first = True
+    for line_no, line in enumerate(text.splitlines(), 1):
+        values = [v for v in re.split(r"[\s,]+", line.split("#", 1)[0].strip()) if v]
+        if not values:
+            continue
         if first:
             first = False
             if [v.lower() for v in values] == ["x", "y", "z"]:
