@@ -79,7 +79,7 @@ _HULL = click.option("--hull", is_flag=True,
 @cli.command()
 @click.argument("kind")
 @click.option("--n", "n", type=click.IntRange(min=1), help="number of points (solids: fixed, prisms: 2k)")
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
 @click.option("--perturb", type=click.FloatRange(min=0, min_open=True), help="move coordinates by up to this fraction of the size")
 @click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), help=".csv, .npy, .json or .off")
 def gen(kind: str, n: int | None, seed: int, perturb: float | None, out: str) -> None:
@@ -99,7 +99,7 @@ def gen(kind: str, n: int | None, seed: int, perturb: float | None, out: str) ->
 @cli.command()
 @click.argument("points", type=click.Path(dir_okay=False))
 @click.option("--method", type=click.Choice(["rp", "op", "pulling", "delaunay"]), default="pulling", show_default=True)
-@click.option("--seed", type=int, default=0, show_default=True, help="seed of random peeling")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="seed of random peeling")
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False), help="result JSON")
 @_HULL
 def baseline(points: str, method: str, seed: int, out: str | None, hull: bool) -> None:
@@ -232,7 +232,7 @@ class _Progress:
 @click.option("--elitism", type=click.IntRange(min=0), cls=_GADefault)
 @click.option("--mutation-rate", type=click.FloatRange(0, 1), cls=_GADefault)
 @click.option("--flip-rate", type=click.FloatRange(0, 1), cls=_GADefault, help="P(3-2 flip) per mutation")
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False), help="result JSON")
 @click.option("--bound/--no-bound", "bound", default=None,
               help="prove a lower bound (exact LP dual) beside the search within --time and print the gap "

@@ -231,6 +231,8 @@ def solve(
         raise InputError(f"islands must be at least 1, got {islands}")
     if seconds is not None and not seconds > 0:
         raise InputError(f"the time budget must be positive seconds, got {seconds}")
+    if seed < 0:  # numpy's SeedSequence refuses it, deep inside a search, with a ValueError
+        raise InputError(f"seed must be a non-negative integer, got {seed}")
     problem = prepare(points)
     n = problem.n
     t0 = time.perf_counter()

@@ -102,7 +102,7 @@ def tetrahedralize(points: ArrayLike, *, method: str = "memetic", seconds: float
     if mode is None:
         raise InputError(f"prove must be 'auto', 'yes', 'no', True or False, got {prove!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-        raise InputError(f"seed must be an integer, got {seed!r}")
+        raise InputError(f"seed must be a non-negative integer, got {seed!r}")
     problem = prepare(points)
     r = solve(problem, method, int(seed), seconds, prove="no")
     best, lower, cert = r.best, None, None

@@ -113,7 +113,8 @@ def test_tetrahedralize_methods_euler_and_bad_input():
     raises_one_line(lambda: mintet.tetrahedralize(S, prove="maybe"), "prove must be")
     raises_one_line(lambda: mintet.tetrahedralize(S, method="ga", seconds=1.0),
                     "a time budget is for the anytime methods (memetic, islands); ga runs to its own end")
-    raises_one_line(lambda: mintet.tetrahedralize(S, seed=1.5), "seed must be an integer")
+    raises_one_line(lambda: mintet.tetrahedralize(S, seed=1.5), "seed must be a non-negative integer, got 1.5")
+    raises_one_line(lambda: mintet.tetrahedralize(S, seed=-1), "seed must be a non-negative integer, got -1")
     raises_one_line(lambda: mintet.tetrahedralize([[0, 0, 0]] * 4), "duplicate points")
     corners = mintet.hull_corners(inside)
     assert corners.tolist() == list(range(8))

@@ -68,6 +68,9 @@ def test_bad_options_are_one_line_errors():
     for kw in (dict(method="sa"), dict(prove="maybe"), dict(workers=0), dict(seconds=-1.0), dict(islands=0)):
         with pytest.raises(InputError):
             solve(pr, **kw)
+    for method in ("memetic", "islands", "ga", "local-search"):
+        with pytest.raises(InputError, match="^seed must be a non-negative integer, got -1$"):
+            solve(pr, method, seed=-1)
 
 
 def test_a_ray_address_is_checked_before_anything_runs(tmp_path, capsys):
@@ -85,6 +88,12 @@ def test_a_ray_address_is_checked_before_anything_runs(tmp_path, capsys):
         assert _run(["solve", str(pts), *argv]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("mintet: error:") and said in err[0], err
+    # numpy's seeding refuses a negative seed with a traceback, deep inside the search
+    for argv in (["solve", str(pts), "--seed", "-1"], ["baseline", str(pts), "--method", "rp", "--seed", "-1"],
+                 ["gen", "sphere", "--n", "9", "--seed", "-1", "-o", str(tmp_path / "g.csv")]):
+        assert _run(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert err == ["mintet: error: Invalid value for '--seed': -1 is not in the range x>=0."], err
 
 
 def _run(argv) -> int:
