@@ -55,6 +55,7 @@ class TimedAnneal:
     """What :func:`timed_anneal` found: the best chromosome (verified) and how the chain went.
 
     ``completed``: the schedule reached ``t_cold`` (else the deadline cut it);
+    ``cooled``: the share of the schedule run (1.0 when completed);
     ``history``: (seconds, internal edges) at the start and at each new best.
     """
 
@@ -67,6 +68,7 @@ class TimedAnneal:
     seconds: float
     completed: bool
     history: list = field(default_factory=list)
+    cooled: float = 1.0
 
 
 def timed_anneal(points, seconds: float, seed: int | Sequence[int] = 0, *, start: _core.Tetra | None = None,
@@ -137,4 +139,4 @@ def timed_anneal(points, seconds: float, seed: int | Sequence[int] = 0, *, start
     best = verified(problem, best, "the timed anneal")
     return TimedAnneal(best=best, internal_edges=best.internal_edges, tetrahedra=best.tetrahedra,
                        initial_best=initial, steps=steps, pieces=pieces, seconds=time.perf_counter() - t0,
-                       completed=f >= 1.0 - 1e-12, history=history)
+                       completed=f >= 1.0 - 1e-12, history=history, cooled=1.0 if f >= 1.0 - 1e-12 else f)

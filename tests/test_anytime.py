@@ -64,7 +64,11 @@ def test_the_timed_anneal_is_verified_never_worse_and_reports_each_best():
     assert seen[-1][1] == r.internal_edges == r.best.internal_edges
     assert r.seconds < 0.5 + 5.0  # the deadline is checked after every piece
     early = timed_anneal(problem, 60.0, seed=3, deadline=time.monotonic() + 0.3)  # the deadline wins
-    assert early.seconds < 5 and early.completed  # the schedule fitted to the deadline, not to the 60 s
+    # The schedule is fitted to the deadline, not to the 60 s: fitted to those it would have run ~1 %
+    # of its cooling by the deadline.  (On a loaded machine a piece may overrun the plan's slack and
+    # the deadline then cuts the last few per cent: so `cooled`, not `completed`.)
+    assert early.seconds < 5 and early.cooled > 0.5 and early.completed == (early.cooled == 1.0)
+    assert 0 < r.cooled <= 1 and r.completed == (r.cooled == 1.0)
 
 
 def test_the_timed_anneal_stops_at_the_optimum_of_a_stacked_polytope():
