@@ -22,12 +22,12 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Callable
 
 from mintet.errors import InputError, one_line
-from mintet.raysession import PRIVATE_RAY_CONFIG, ray_session  # noqa: F401  (re-exported: the runner's names)
+from mintet.raysession import PRIVATE_RAY_CONFIG, ray_session, starts_private  # noqa: F401  (re-exported: the runner's names)
 
 if TYPE_CHECKING:
     from .suite import Job
 
-__all__ = ["ray_session", "RayPool", "ray_pool", "run_local", "LocalLane", "run_ray", "one_line", "ATTEMPTS", "SYSTEM_FAILURES"]
+__all__ = ["ray_session", "starts_private", "RayPool", "ray_pool", "run_local", "LocalLane", "run_ray", "one_line", "ATTEMPTS", "SYSTEM_FAILURES"]
 
 Sink = Callable[["Job", dict, list], None]  # (job, its runs row, its generation rows)
 BatchSink = Callable[[list, Any], None]  # (jobs, the result of running them)
@@ -106,14 +106,41 @@ class LocalLane:
     def __init__(self, queue: deque, sink: Sink, execute: Callable, lock: threading.Lock):
         self.queue, self.sink, self.execute, self.lock = queue, sink, execute, lock
         self.ran = 0
+        self.busy = 0.0  # seconds the lane's finished jobs took
+        self._running_since: float | None = None  # when the job it runs now started
         self._taking = threading.Lock()  # held while a job leaves the queue, so stop() leaves none half-taken
         self._stopped = self._closed = False
         self._error: BaseException | None = None
         self._thread = threading.Thread(target=self._run, name="mintet-local-lane", daemon=True)
 
     def __enter__(self) -> "LocalLane":
-        self._thread.start()
+        self.start()
         return self
+
+    def start(self) -> None:
+        """Start taking jobs (once; a lane already started goes on)."""
+        if self._thread.ident is None:
+            self._thread.start()
+
+    def work_left(self) -> float:
+        """Seconds of one core the queued jobs would take, by the mean of the jobs run so far (the one
+        running now counted at its time so far, a lower bound)."""
+        since = self._running_since
+        running = 0.0 if since is None else time.monotonic() - since
+        count = self.ran + (since is not None)
+        return (self.busy + running) / count * len(self.queue) if count else 0.0
+
+    def run_until(self, seconds: float, poll: float = 0.01) -> bool:
+        """Let the lane run until its queued jobs look like more than ``seconds`` of work (True) or it
+        has run them all (False, after :meth:`join`).  The runner asks it before starting a private Ray,
+        which costs seconds of its own: a suite with less work than that ends here without one."""
+        self.start()
+        while self._thread.is_alive():
+            if self.work_left() > seconds:
+                return True
+            self._thread.join(poll)
+        self.join()
+        return False
 
     def __exit__(self, *exc) -> None:
         self.stop()
@@ -144,12 +171,15 @@ class LocalLane:
     def _run(self) -> None:
         try:
             while (job := self._next()) is not None:
+                self._running_since = start = time.monotonic()
                 row, gens = self.execute(job)
                 with self.lock:
                     if self._closed:
                         return
                     self.sink(job, row, gens)
+                    self.busy += time.monotonic() - start
                     self.ran += 1
+                    self._running_since = None
         except BaseException as exc:  # e.g. the store failed: the main thread re-raises it at join()
             self._error = exc
 

@@ -39,7 +39,7 @@ import numpy as np
 
 from mintet.errors import InputError
 
-from .executors import ATTEMPTS, LocalLane, ray_pool, ray_session, run_local, run_ray
+from .executors import ATTEMPTS, LocalLane, ray_pool, ray_session, run_local, run_ray, starts_private
 from .jobs import execute_batch, execute_job, failed_batch
 from .progress import Progress
 from .store import BatchWriter, Store
@@ -76,6 +76,8 @@ class Summary:
     retried: list[tuple[str, str]] = field(default_factory=list)  # (job id, error) of each rerun after a system failure
     retried_failed: int = 0  # jobs stored as failed before this run, rerun now (retry_failed)
     while_starting: int = 0  # of those run now, run in the driver while a private Ray started (the local lane)
+    ray_started: bool = True  # executor ray: whether Ray was started or joined (not when the lane ran every job)
+    lane_seconds: float = 0.0  # the lane's jobs' own seconds
 
     @property
     def stored(self) -> int:
@@ -87,6 +89,8 @@ class Summary:
         head = "interrupted" if self.interrupted else "done"
         parts = [f"suite {self.suite} {head}: {self.stored} of {self.total} jobs stored in {self.out_dir}"]
         lane = f"; {self.while_starting} of them here while Ray started" if self.while_starting else ""
+        if self.executor == "ray" and not self.ray_started and self.ran:
+            where, lane = "ray not started", f": {self.lane_seconds:.1f} s of work, run here"
         parts.append(f"{self.ran} run now in {self.seconds:.1f} s ({where}{lane})")
         if self.resumed:
             parts.append(f"{self.resumed} kept from an earlier run")
@@ -146,6 +150,7 @@ def run_suite(
     retry_failed: bool = False,
     batch_seconds: float = 2.0,
     task_seconds: float = 0.5,
+    ray_after: float = 0.0,
 ) -> Summary:
     """Run every job of ``suite`` not yet stored in ``out_dir``; return a Summary.
 
@@ -160,6 +165,10 @@ def run_suite(
     loses at most that much finished work besides the jobs in flight.
     ``task_seconds``: on Ray, about this much work goes into one task (by the
     time the jobs have taken so far; the first tasks hold one job each).
+    ``ray_after``: where a private Ray would be started, the jobs first run
+    here until what is left looks like more than this many seconds of work
+    (one core's); a suite that ends before that never starts Ray, whose start
+    and stop cost seconds (``mintet run`` uses 6; 0: start Ray at once).
 
     Raises InputError for a bad suite/executor/folder (one line) and
     RunInterrupted on Ctrl-C (after cancelling pending work; parts kept).
@@ -170,8 +179,9 @@ def run_suite(
         raise InputError("--address joins a Ray cluster: it needs --executor ray")
     if workers is not None and workers < 1:
         raise InputError(f"workers must be at least 1, got {workers}")
-    if not batch_seconds >= 0 or not task_seconds >= 0:
-        raise InputError(f"batch and task seconds must be >= 0, got {batch_seconds} and {task_seconds}")
+    if not batch_seconds >= 0 or not task_seconds >= 0 or not ray_after >= 0:
+        raise InputError(f"batch, task and ray-after seconds must be >= 0, got {batch_seconds}, {task_seconds} "
+                         f"and {ray_after}")
     if not isinstance(suite, Suite):
         suite = load_suite(suite)
     jobs, notes = expand(suite)
@@ -182,7 +192,7 @@ def run_suite(
         raise InputError(f"output {str(out_dir)!r} exists and is not a folder")
     with store.lock():
         return _run_locked(suite, jobs, notes, store, executor, address, workers, resume, progress, retry_failed,
-                           batch_seconds, task_seconds)
+                           batch_seconds, task_seconds, ray_after)
 
 
 class _Background:
@@ -241,7 +251,7 @@ def _new_manifest(suite: Suite, jobs: list[Job], notes: list[str], started: str)
 
 def _run_locked(suite: Suite, jobs: list[Job], notes: list[str], store: Store, executor: str, address: str | None,
                 workers: int | None, resume: bool, progress: bool, retry_failed: bool, batch_seconds: float,
-                task_seconds: float) -> Summary:
+                task_seconds: float, ray_after: float) -> Summary:
     out_dir = str(store.root)
     old = store.read_manifest() if resume else None
     if old is not None and (old.get("definition") != _normal(suite.definition) or old.get("job_ids") != [j.job_id for j in jobs]):
@@ -325,6 +335,7 @@ def _run_locked(suite: Suite, jobs: list[Job], notes: list[str], store: Store, e
         bar.note(f"RETRY {job.job_id} (attempt {attempt} of {ATTEMPTS}) after a system failure: {error}")
 
     n_workers = 1 if executor == "local" else (workers or 1)
+    ray_started = False
     interrupted = False
     lane = None
     compaction = None
@@ -332,18 +343,24 @@ def _run_locked(suite: Suite, jobs: list[Job], notes: list[str], store: Store, e
         if executor == "local":
             run_local(pending, sink, execute_job)
         elif pending:
-            # The first jobs run here while Ray starts (ARCHITECTURE.md, "The batch runner on Ray").
+            # The first jobs run here while Ray starts, and before it while the work left is too little
+            # to pay for its start (ARCHITECTURE.md, "The batch runner on Ray").
             lane = LocalLane(deque(pending), sink, execute_job, shared)
-            with ray_session(address, workers, meanwhile=lane) as ray:
-                pool = ray_pool(ray, workers, execute_batch)
-                n_workers = pool.slots
-                run_ray(list(lane.queue), sink_batch, pool, failed_batch, on_retry, tick, chunk_seconds=task_seconds)
-                lane.join()
-                with shared:
-                    writer.flush()
-                # A private Ray's shutdown waits on its processes, the CPUs idle:
-                # the store is compacted meanwhile (ARCHITECTURE.md, "The batch runner on Ray").
-                compaction = _Background(store.compact)
+            if ray_after > 0 and starts_private(address) and not lane.run_until(ray_after):
+                n_workers = 1  # all done here: Ray would not have paid for its start
+            else:
+                with ray_session(address, workers, meanwhile=lane) as ray:
+                    ray_started = True
+                    pool = ray_pool(ray, workers, execute_batch)
+                    n_workers = pool.slots
+                    lane.stop()  # (the session stopped it already, if it ran it): no job taken twice
+                    run_ray(list(lane.queue), sink_batch, pool, failed_batch, on_retry, tick, chunk_seconds=task_seconds)
+                    lane.join()
+                    with shared:
+                        writer.flush()
+                    # A private Ray's shutdown waits on its processes, the CPUs idle:
+                    # the store is compacted meanwhile (ARCHITECTURE.md, "The batch runner on Ray").
+                    compaction = _Background(store.compact)
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -363,12 +380,15 @@ def _run_locked(suite: Suite, jobs: list[Job], notes: list[str], store: Store, e
     merged = 0
     if not interrupted:
         merged, _ = compaction.result() if compaction is not None else store.compact()
+    if executor == "ray" and pending:
+        session["ray_started"] = ray_started
     session.update(interrupted=interrupted, ran=ran, failed=len(failures), retried=len(retried), commits=writer.commits,
                    compacted=merged, finished=datetime.now(timezone.utc).isoformat(timespec="seconds"))
     summary = Summary(suite.name, out_dir, executor, n_workers, len(jobs), len(done), ran,
                       failed_before + len(failures), time.perf_counter() - t0, notes, failures, interrupted,
                       damaged=[d.text() for d in scan.damaged], damaged_dir=None if damaged_dir is None else str(damaged_dir),
-                      retried=retried, retried_failed=len(again), while_starting=0 if lane is None else lane.ran)
+                      retried=retried, retried_failed=len(again), while_starting=0 if lane is None else lane.ran,
+                      ray_started=ray_started, lane_seconds=0.0 if lane is None else lane.busy)
     if interrupted:
         _quietly(store.write_index)
         _quietly(store.write_manifest, manifest)

@@ -17,7 +17,7 @@ from typing import Any, Iterator
 
 from mintet.errors import InputError, one_line
 
-__all__ = ["ray_session", "check_workers", "PRIVATE_RAY_CONFIG"]
+__all__ = ["ray_session", "starts_private", "check_workers", "PRIVATE_RAY_CONFIG"]
 
 
 def _check_reachable(address: str, timeout: float = 5.0) -> None:
@@ -153,6 +153,14 @@ def _shutdown(ray) -> None:
     except Exception:
         pass
     ray.shutdown()
+
+
+def starts_private(address: str | None = None) -> bool:
+    """Whether :func:`ray_session` with this ``address`` would start a private local Ray (no Ray running
+    in this process, no address given, none in ``$RAY_ADDRESS``)."""
+    import ray
+
+    return not ray.is_initialized() and not (address or os.environ.get("RAY_ADDRESS"))
 
 
 @contextmanager

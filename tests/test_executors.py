@@ -295,6 +295,19 @@ def test_a_session_joins_ray_address_when_no_address_is_given(monkeypatch):
                           logging_level=logging.WARNING, log_to_driver=False), "shutdown"]
 
 
+def test_a_private_ray_is_started_only_without_a_running_ray_an_address_or_ray_address(monkeypatch):
+    ray = pytest.importorskip("ray")
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    monkeypatch.setattr(ray, "is_initialized", lambda: False)
+    assert RS.starts_private(None) and not RS.starts_private("auto") and not RS.starts_private("ray://h:10001")
+    monkeypatch.setenv("RAY_ADDRESS", "10.0.0.1:6379")
+    assert not RS.starts_private(None)
+    monkeypatch.setenv("RAY_ADDRESS", "")
+    assert RS.starts_private(None)
+    monkeypatch.setattr(ray, "is_initialized", lambda: True)
+    assert not RS.starts_private(None)
+
+
 def test_a_private_rays_monitor_is_killed_before_ray_stops_the_rest():
     """Ray stops the GCS before the autoscaler's monitor, whose SIGTERM handler then blocks on the
     stopped GCS until Ray kills it a second later: the session kills the monitor first, and only it.

@@ -354,6 +354,68 @@ def test_a_failure_in_the_lane_is_the_runs_failure(tiny, tmp_path, monkeypatch):
         run_suite(tiny[0], tmp_path / "out", executor="ray", workers=2, progress=False)
 
 
+def test_a_suite_with_less_work_than_a_private_rays_start_never_starts_one(tiny, tmp_path, monkeypatch):
+    """With ``ray_after`` the jobs run here first; a suite done before its work left looked like more than
+    that never enters a Ray session (its start and stop would cost more than they save): the folder holds
+    the in-process tables and the summary says so.  A Ray already running, an address or $RAY_ADDRESS
+    (nothing private to start) is used at once."""
+    toml, ref = tiny
+    fake = FakeRay({})
+    monkeypatch.setattr(R, "ray_session", fake_session(fake, seen := []))
+    monkeypatch.setattr(R, "starts_private", lambda address: True)
+    out = tmp_path / "out"
+    s = run_suite(toml, out, executor="ray", workers=2, progress=False, ray_after=60)
+    assert seen == [] and fake.submitted == [] and (s.ran, s.failed, s.ray_started) == (6, 2, False)
+    assert s.workers == 1 and "(ray not started: " in s.text() and "s of work, run here)" in s.text()
+    assert content(out) == content(ref) and read_manifest(out)["sessions"][-1]["ray_started"] is False
+    monkeypatch.setattr(R, "starts_private", lambda address: address is None)
+    s = run_suite(toml, tmp_path / "joined", executor="ray", address="10.0.0.1:6379", workers=2, progress=False,
+                  ray_after=60)
+    assert seen == [("10.0.0.1:6379", 2), "closed"] and fake.submitted == JOBS and s.ray_started
+    assert content(tmp_path / "joined") == content(ref)
+    with pytest.raises(InputError, match="ray-after seconds must be >= 0"):
+        run_suite(toml, tmp_path / "bad", executor="ray", ray_after=-1)
+
+
+def test_a_private_ray_starts_once_the_work_left_looks_like_more_than_ray_after(tiny, tmp_path, monkeypatch):
+    """Jobs of 0.1 s, 6 of them: after the first, the five left look like 0.5 s, more than 0.25: Ray is
+    started (the lane goes on while it starts) and gets the rest; every job is stored once."""
+    toml, ref = tiny
+    real = R.execute_job
+    monkeypatch.setattr(R, "execute_job", lambda job: (time.sleep(0.1), real(job))[1])
+    fake = FakeRay({})
+    monkeypatch.setattr(R, "ray_session", fake_session(fake, seen := []))
+    monkeypatch.setattr(R, "starts_private", lambda address: True)
+    s = run_suite(toml, tmp_path / "out", executor="ray", workers=2, progress=False, ray_after=0.25)
+    lane = [j for j in JOBS if j not in fake.submitted]
+    assert seen == [(None, 2), "closed"] and s.ray_started and 1 <= len(lane) < 5
+    assert lane == JOBS[:len(lane)] and fake.submitted == JOBS[len(lane):] and s.while_starting == len(lane)
+    assert content(tmp_path / "out") == content(ref)
+
+
+def test_ctrl_c_before_ray_is_started_keeps_what_the_lane_finished(tiny, tmp_path, monkeypatch):
+    toml, ref = tiny
+    real_job = R.execute_job
+    monkeypatch.setattr(R, "execute_job", lambda job: (time.sleep(0.05), real_job(job))[1])  # asked between jobs
+    monkeypatch.setattr(R, "ray_session", fake_session(fake := FakeRay({}), seen := []))
+    monkeypatch.setattr(R, "starts_private", lambda address: True)
+    real = R.LocalLane.work_left
+
+    def work_left(self):
+        if self.ran >= 2:
+            raise KeyboardInterrupt
+        return real(self)
+    monkeypatch.setattr(R.LocalLane, "work_left", work_left)
+    out = tmp_path / "out"
+    with pytest.raises(RunInterrupted) as info:
+        run_suite(toml, out, executor="ray", workers=2, progress=False, ray_after=60, batch_seconds=1000)
+    assert seen == [] and fake.submitted == [] and info.value.summary.interrupted
+    stored = read_runs_table(out).column("job_id").to_pylist()
+    assert len(stored) >= 2 and sorted(stored) == sorted(JOBS[:len(stored)])
+    again = run_local(toml, out)
+    assert (again.resumed, again.ran) == (len(stored), 6 - len(stored)) and content(out) == content(ref)
+
+
 def test_summary_texts():
     s = Summary("smoke", "out", "local", 1, 6, 0, 6, 0, 1.5)
     assert s.stored == 6

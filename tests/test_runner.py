@@ -529,13 +529,19 @@ def test_cli_joins_a_running_local_cluster(reference, ray_head, tmp_path):
 @pytest.mark.ray
 def test_commands_on_their_own_private_ray_give_the_in_process_results(reference, tmp_path):
     """`mintet run` on a private Ray runs its first jobs in the driver while Ray starts (a local lane)
-    and stores the in-process tables; `mintet solve --workers 2` (the synchronous islands as actors of
-    its own Ray) finds the in-process tetrahedralization."""
+    and stores the in-process tables; so does a run whose work is too little to start Ray for (the
+    default --ray-after); `mintet solve --workers 2` (the synchronous islands as actors of its own Ray)
+    finds the in-process tetrahedralization."""
     out = tmp_path / "lane"
-    done = subprocess.run(_mintet("run", "smoke", "--workers", "2", "--out", str(out)), capture_output=True,
-                          text=True, timeout=300)
+    done = subprocess.run(_mintet("run", "smoke", "--workers", "2", "--ray-after", "0", "--out", str(out)),
+                          capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert _content(out) == _content(reference)
+    assert "(ray, 2 workers" in done.stdout and _content(out) == _content(reference)
+    out = tmp_path / "small"
+    done = subprocess.run(_mintet("run", "smoke", "--workers", "2", "--ray-after", "1000", "--out", str(out)),
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "(ray not started: " in done.stdout and _content(out) == _content(reference)
     pts = tmp_path / "s.csv"
     write_points(pts, sphere(16, 4))
     outs = []
