@@ -107,6 +107,7 @@ class LocalLane:
         self.queue, self.sink, self.execute, self.lock = queue, sink, execute, lock
         self.ran = 0
         self.busy = 0.0  # seconds the lane's finished jobs took
+        self._first = 0.0  # of them, the first one's
         self._running_since: float | None = None  # when the job it runs now started
         self._taking = threading.Lock()  # held while a job leaves the queue, so stop() leaves none half-taken
         self._stopped = self._closed = False
@@ -122,13 +123,19 @@ class LocalLane:
         if self._thread.ident is None:
             self._thread.start()
 
+    #: What a process's first job may spend on warming up (imports, first allocations: ~0.3 s seen
+    #: against ~1 ms for the jobs after it), not counted as work when only that job is known.
+    WARM_UP = 0.3
+
     def work_left(self) -> float:
-        """Seconds of one core the queued jobs would take, by the mean of the jobs run so far (the one
-        running now counted at its time so far, a lower bound)."""
+        """Seconds of one core the queued jobs would take: as many times the mean of the jobs run so far
+        (the first left out, for its warm-up), and what the job running now has taken beyond that mean."""
         since = self._running_since
         running = 0.0 if since is None else time.monotonic() - since
-        count = self.ran + (since is not None)
-        return (self.busy + running) / count * len(self.queue) if count else 0.0
+        if self.ran < 2:  # only the first job known: its time beyond a warm-up, for each job queued
+            return max(0.0, (self._first if self.ran else running) - self.WARM_UP) * len(self.queue)
+        mean = (self.busy - self._first) / (self.ran - 1)
+        return mean * len(self.queue) + max(0.0, running - mean)
 
     def run_until(self, seconds: float, poll: float = 0.01) -> bool:
         """Let the lane run until its queued jobs look like more than ``seconds`` of work (True) or it
@@ -173,13 +180,15 @@ class LocalLane:
             while (job := self._next()) is not None:
                 self._running_since = start = time.monotonic()
                 row, gens = self.execute(job)
+                took = time.monotonic() - start
+                self._running_since = None  # a commit in the sink below (an fsync) is not the job's work
                 with self.lock:
                     if self._closed:
                         return
                     self.sink(job, row, gens)
-                    self.busy += time.monotonic() - start
+                    self._first = took if not self.ran else self._first
+                    self.busy += took
                     self.ran += 1
-                    self._running_since = None
         except BaseException as exc:  # e.g. the store failed: the main thread re-raises it at join()
             self._error = exc
 

@@ -378,8 +378,9 @@ def test_a_suite_with_less_work_than_a_private_rays_start_never_starts_one(tiny,
 
 
 def test_a_private_ray_starts_once_the_work_left_looks_like_more_than_ray_after(tiny, tmp_path, monkeypatch):
-    """Jobs of 0.1 s, 6 of them: after the first, the five left look like 0.5 s, more than 0.25: Ray is
-    started (the lane goes on while it starts) and gets the rest; every job is stored once."""
+    """Jobs of 0.1 s, 6 of them: after the second (the first may be a warm-up), the four left look like
+    0.4 s, more than 0.25: Ray is started (the lane goes on while it starts) and gets the rest; every
+    job is stored once."""
     toml, ref = tiny
     real = R.execute_job
     monkeypatch.setattr(R, "execute_job", lambda job: (time.sleep(0.1), real(job))[1])
@@ -388,7 +389,7 @@ def test_a_private_ray_starts_once_the_work_left_looks_like_more_than_ray_after(
     monkeypatch.setattr(R, "starts_private", lambda address: True)
     s = run_suite(toml, tmp_path / "out", executor="ray", workers=2, progress=False, ray_after=0.25)
     lane = [j for j in JOBS if j not in fake.submitted]
-    assert seen == [(None, 2), "closed"] and s.ray_started and 1 <= len(lane) < 5
+    assert seen == [(None, 2), "closed"] and s.ray_started and 2 <= len(lane) < 5
     assert lane == JOBS[:len(lane)] and fake.submitted == JOBS[len(lane):] and s.while_starting == len(lane)
     assert content(tmp_path / "out") == content(ref)
 
