@@ -123,8 +123,9 @@ class LocalLane:
         if self._thread.ident is None:
             self._thread.start()
 
-    #: What a process's first job may spend on warming up (imports, first allocations: ~0.3 s seen
-    #: against ~1 ms for the jobs after it), not counted as work when only that job is known.
+    #: What a process's first job may spend warming up (its imports and first allocations take tenths
+    #: of a second, where the next jobs of a small suite take milliseconds): not counted as work while
+    #: only that job is known.
     WARM_UP = 0.3
 
     def work_left(self) -> float:
@@ -186,7 +187,8 @@ class LocalLane:
                     if self._closed:
                         return
                     self.sink(job, row, gens)
-                    self._first = took if not self.ran else self._first
+                    if not self.ran:
+                        self._first = took
                     self.busy += took
                     self.ran += 1
         except BaseException as exc:  # e.g. the store failed: the main thread re-raises it at join()

@@ -178,7 +178,7 @@ MODULES = {
     "text": dict(
         # The point-list readers, and the numbers and rows every text format shares.
         path="mintet/formats/text.py",
-        targets=("number", "is_number", "_row", "_array", "read_csv", "read_xyz"),
+        targets=("number", "is_number", "_row", "_array", "_header_and_rows", "read_csv", "read_xyz"),
         quick=["tests/test_readers.py"],
         tests=["tests/test_readers.py", "tests/test_readers_fuzz.py"],
     ),

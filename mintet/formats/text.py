@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import re
 from fractions import Fraction
+from typing import Callable
 
 import numpy as np
 
@@ -65,31 +66,13 @@ def _array(rows: list[list[float]]) -> np.ndarray:
     return np.array(rows, dtype=np.float64).reshape(-1, 3)
 
 
-def read_csv(text: str) -> np.ndarray:
-    """Rows ``x,y,z``; an optional header ``x,y,z``; blank lines skipped."""
+def _header_and_rows(text: str, split: Callable[[str], list[str]]) -> np.ndarray:
+    """Rows of three numbers, one a line (``split`` gives a line's values; none: skipped), after an
+    optional first line ``x y z`` (any case)."""
     rows: list[list[float]] = []
     first = True
     for line_no, line in enumerate(text.splitlines(), 1):
-        if not line.strip():
-            continue
-        values = [v.strip() for v in line.split(",")]
-        if first:
-            first = False
-            if [v.lower() for v in values] == ["x", "y", "z"]:
-                continue
-        rows.append(_row(values, line_no))
-    return _array(rows)
-
-
-def read_xyz(text: str) -> np.ndarray:
-    """Rows ``x y z`` (blanks or commas between), ``#`` comments, an optional header ``x y z``.
-
-    A point cloud's extra columns (colours, normals) are refused by line rather than guessed at.
-    """
-    rows: list[list[float]] = []
-    first = True
-    for line_no, line in enumerate(text.splitlines(), 1):
-        values = [v for v in re.split(r"[\s,]+", line.split("#", 1)[0].strip()) if v]
+        values = split(line)
         if not values:
             continue
         if first:
@@ -98,6 +81,19 @@ def read_xyz(text: str) -> np.ndarray:
                 continue
         rows.append(_row(values, line_no))
     return _array(rows)
+
+
+def read_csv(text: str) -> np.ndarray:
+    """Rows ``x,y,z``; an optional header ``x,y,z``; blank lines skipped."""
+    return _header_and_rows(text, lambda line: [v.strip() for v in line.split(",")] if line.strip() else [])
+
+
+def read_xyz(text: str) -> np.ndarray:
+    """Rows ``x y z`` (blanks or commas between), ``#`` comments, an optional header ``x y z``.
+
+    A point cloud's extra columns (colours, normals) are refused by line rather than guessed at.
+    """
+    return _header_and_rows(text, lambda line: [v for v in re.split(r"[\s,]+", line.split("#", 1)[0].strip()) if v])
 
 
 def _token_lines(text: str) -> list[tuple[int, list[str]]]:
