@@ -152,7 +152,7 @@ MODULES = {
         # The join's checks and the private Ray's stop; one local Ray a mutant (the module's fixture), about 10 s each.
         path="mintet/raysession.py",
         targets=("_init", "_probe", "_worker_error", "check_workers", "_shutdown", "starts_private"),
-        quick=["tests/test_executors.py", "-k", "worker or joins or probed or monitor"],
+        quick=["tests/test_executors.py", "-k", "worker or joins or probed or monitor or started_only"],
         tests=["tests/test_executors.py"],
     ),
     "progress": dict(
