@@ -153,6 +153,10 @@ def test_readers_accept_variants(tmp_path):
         ("f.off", "OFF\n5 0 0\n0 0 0\n1 0 0\n", ["5 vertices"]),
         ("f.off", "OFF\n4 0 0\n0 0 0\n1 0 0 7\n0 1 0\n0 0 1\n", ["line 4 has 4 values, expected 3"]),
         ("f.xyz", "0 0 0\n1 0 0 255 0 0\n", ["line 2 has 6 values, expected 3"]),
+        ("f.xyz", "0 0 0\nx y z\n", ["line 2: 'x' is not a number"]),  # a header only on the first line
+        ("f.csv", "\n0,0,0\nx,y,z\n", ["line 3: 'x' is not a number"]),
+        ("f.csv", "0,0," + "7" * 39 + "e\n", ["line 1: '" + "7" * 39 + "e' is not a number"]),
+        ("f.txt", "0 0 " + "7" * 45 + "e\n", ["line 1: '" + "7" * 40 + "' is not a number"]),  # cut at 40
         ("f.txt", "x y z\n0 0 0\n1 0 zero\n", ["line 3", "'zero' is not a number"]),
         ("f.dat", "0 0 0\n", ["unknown extension '.dat'"]),
         ("f", "0 0 0\n", ["unknown extension"]),
