@@ -133,6 +133,45 @@ def test_ctrl_c_on_ray_cancels_what_is_in_flight():
         assert fake.cancelled == JOBS[1:4]
 
 
+def test_the_lanes_estimate_of_the_work_left_leaves_the_first_jobs_warm_up_out(monkeypatch):
+    """work_left on a clock the jobs advance: while only the first job is known, its time beyond the
+    warm-up for each job queued; then the mean of the jobs after it for each queued, plus the running
+    job's time beyond that mean, once."""
+    import threading
+    from collections import deque
+
+    now = [100.0]
+    monkeypatch.setattr(E.time, "monotonic", lambda: now[0])
+    took = {"a": 0.5, "b": 0.02, "c": 0.04}
+    lane = E.LocalLane(deque(["a", "b", "c", "d", "e", "f"]), lambda *a: None, None, threading.Lock())
+
+    def execute(job):
+        now[0] += took[job]
+        if job == "c":
+            lane.stop()  # the lane stops here: d, e, f stay queued
+        return {}, []
+    lane.execute = execute
+    assert lane.work_left() == 0.0  # nothing run, nothing running
+    lane._running_since = now[0] - 0.5  # the first job, running for 0.5 s
+    assert lane.work_left() == pytest.approx((0.5 - E.LocalLane.WARM_UP) * 6)
+    lane._running_since = None
+    lane.start()
+    lane.start()  # a started lane goes on (the session enters it again)
+    lane.join()
+    assert (lane.ran, list(lane.queue)) == (3, ["d", "e", "f"])
+    assert (lane.busy, lane._first) == (pytest.approx(0.56), 0.5)
+    assert lane.work_left() == pytest.approx(0.03 * 3)  # the mean of b and c for each of d, e, f
+    lane._running_since = now[0] - 0.1  # d running longer than that mean: its excess, once
+    assert lane.work_left() == pytest.approx(0.03 * 3 + 0.07)
+    lane._running_since = now[0] - 0.01
+    assert lane.work_left() == pytest.approx(0.03 * 3)
+    first_only = E.LocalLane(deque(["x"]), None, None, threading.Lock())
+    first_only.ran, first_only.busy, first_only._first = 1, 0.2, 0.2
+    assert first_only.work_left() == 0.0  # a first job within the warm-up counts for nothing
+    first_only._first = 0.9
+    assert first_only.work_left() == pytest.approx(0.9 - E.LocalLane.WARM_UP)
+
+
 def test_system_failure_names_are_rays():
     ray = pytest.importorskip("ray")
     missing = [n for n in E.SYSTEM_FAILURES if not isinstance(getattr(ray.exceptions, n, None), type)]

@@ -385,11 +385,11 @@ def test_a_private_ray_starts_once_the_work_left_looks_like_more_than_ray_after(
     real = R.execute_job
     monkeypatch.setattr(R, "execute_job", lambda job: (time.sleep(0.1), real(job))[1])
     fake = FakeRay({})
-    monkeypatch.setattr(R, "ray_session", fake_session(fake, seen := []))
+    monkeypatch.setattr(R, "ray_session", fake_session(fake, seen := [], lane_jobs=3))  # its start: 3 jobs long
     monkeypatch.setattr(R, "starts_private", lambda address: True)
     s = run_suite(toml, tmp_path / "out", executor="ray", workers=2, progress=False, ray_after=0.25)
     lane = [j for j in JOBS if j not in fake.submitted]
-    assert seen == [(None, 2), "closed"] and s.ray_started and 2 <= len(lane) < 5
+    assert seen == [(None, 2), "closed"] and s.ray_started and 3 <= len(lane) < 5
     assert lane == JOBS[:len(lane)] and fake.submitted == JOBS[len(lane):] and s.while_starting == len(lane)
     assert content(tmp_path / "out") == content(ref)
 
@@ -415,6 +415,22 @@ def test_ctrl_c_before_ray_is_started_keeps_what_the_lane_finished(tiny, tmp_pat
     assert len(stored) >= 2 and sorted(stored) == sorted(JOBS[:len(stored)])
     again = run_local(toml, out)
     assert (again.resumed, again.ran) == (len(stored), 6 - len(stored)) and content(out) == content(ref)
+
+
+def test_a_failure_in_the_lane_before_ray_is_started_is_the_runs_failure(tiny, tmp_path, monkeypatch):
+    real = S.BatchWriter.add
+
+    def add(self, row, gens):
+        if row["job_id"] == JOBS[3]:
+            raise OSError("disk full")
+        return real(self, row, gens)
+
+    monkeypatch.setattr(S.BatchWriter, "add", add)
+    monkeypatch.setattr(R, "ray_session", fake_session(FakeRay({}), seen := []))
+    monkeypatch.setattr(R, "starts_private", lambda address: True)
+    with pytest.raises(OSError, match="disk full"):
+        run_suite(tiny[0], tmp_path / "out", executor="ray", workers=2, progress=False, ray_after=60)
+    assert seen == []
 
 
 def test_summary_texts():
