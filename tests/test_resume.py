@@ -373,8 +373,11 @@ def test_a_suite_with_less_work_than_a_private_rays_start_never_starts_one(tiny,
                   ray_after=60)
     assert seen == [("10.0.0.1:6379", 2), "closed"] and fake.submitted == JOBS and s.ray_started
     assert content(tmp_path / "joined") == content(ref)
-    with pytest.raises(InputError, match="ray-after seconds must be >= 0"):
-        run_suite(toml, tmp_path / "bad", executor="ray", ray_after=-1)
+    for bad in (dict(ray_after=-1), dict(batch_seconds=-0.5), dict(task_seconds=-0.5)):
+        with pytest.raises(InputError, match="batch, task and ray-after seconds must be >= 0"):
+            run_suite(toml, tmp_path / "bad", executor="ray", **bad)
+    s = run_local(toml, tmp_path / "zero", batch_seconds=0, task_seconds=0)  # 0 s: every job its own commit
+    assert (s.ran, s.while_starting) == (6, 0) and "while Ray started" not in s.text()
 
 
 def test_a_private_ray_starts_once_the_work_left_looks_like_more_than_ray_after(tiny, tmp_path, monkeypatch):
@@ -392,6 +395,14 @@ def test_a_private_ray_starts_once_the_work_left_looks_like_more_than_ray_after(
     assert seen == [(None, 2), "closed"] and s.ray_started and 3 <= len(lane) < 5
     assert lane == JOBS[:len(lane)] and fake.submitted == JOBS[len(lane):] and s.while_starting == len(lane)
     assert content(tmp_path / "out") == content(ref)
+    # A session that does not run the lane (as a joined one would not): the runner stops it itself
+    # before Ray gets the queue, so no job runs twice.
+    fake = FakeRay({})
+    monkeypatch.setattr(R, "ray_session", fake_session(fake, []))
+    s = run_suite(toml, tmp_path / "again", executor="ray", workers=2, progress=False, ray_after=0.25)
+    lane = [j for j in JOBS if j not in fake.submitted]
+    assert 2 <= len(lane) < 5 and fake.submitted == JOBS[len(lane):] and s.while_starting == len(lane)
+    assert content(tmp_path / "again") == content(ref)
 
 
 def test_ctrl_c_before_ray_is_started_keeps_what_the_lane_finished(tiny, tmp_path, monkeypatch):
