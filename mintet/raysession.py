@@ -57,8 +57,10 @@ def _init(ray, address: str | None, workers: int | None) -> None:
         if address is None:
             # "local": always a fresh instance, even where a `ray start`
             # cluster (or a stale address file of one) is around.
+            # A copy: ray.init writes its session's spill folder into the dict it is given, and a
+            # second private start in this process would spill into the first one's (and warn).
             ray.init(address="local", num_cpus=workers or os.cpu_count() or 1, include_dashboard=False,
-                     _system_config=PRIVATE_RAY_CONFIG, **quiet)
+                     _system_config=dict(PRIVATE_RAY_CONFIG), **quiet)
         elif address.startswith("ray://"):
             ray.init(address=address)  # Ray Client forwards unknown kwargs to the server
         else:

@@ -332,6 +332,8 @@ def test_a_session_joins_ray_address_when_no_address_is_given(monkeypatch):
         pass
     assert calls == [dict(address="local", num_cpus=3, include_dashboard=False, _system_config=E.PRIVATE_RAY_CONFIG,
                           logging_level=logging.WARNING, log_to_driver=False), "shutdown"]
+    # A copy each start: Ray writes the session's spill folder into it, which a later start would reuse.
+    assert calls[0]["_system_config"] is not RS.PRIVATE_RAY_CONFIG
 
 
 def test_a_private_ray_is_started_only_without_a_running_ray_an_address_or_ray_address(monkeypatch):
