@@ -199,10 +199,11 @@ def ray_session(address: str | None = None, workers: int | None = None,
 
     owned = not ray.is_initialized()
     if owned:
-        address = address or os.environ.get("RAY_ADDRESS") or None
+        private = starts_private(address)  # the one rule, which the runner asks too
+        address = None if private else address or os.environ.get("RAY_ADDRESS")
         # Only a private start: a cluster is joined in a second, and its driver may sit on a
         # login node that should not compute.
-        with meanwhile if meanwhile is not None and address is None else nullcontext():
+        with meanwhile if meanwhile is not None and private else nullcontext():
             _init(ray, address, workers)
     try:
         yield ray
