@@ -120,16 +120,18 @@ def _exact_ints(P: np.ndarray) -> list[tuple[int, int, int]]:
 def _signs(P: np.ndarray, ints, q: np.ndarray) -> np.ndarray:
     """sign det[b - a, c - a, d - a] for the rows (a, b, c, d) of q: float filter, exact fallback."""
     a, b, c, d = (P[q[:, i]] for i in range(4))
-    ad, bd, cd = a - d, b - d, c - d
-    x1, y1, z1 = ad[:, 0], ad[:, 1], ad[:, 2]
-    x2, y2, z2 = bd[:, 0], bd[:, 1], bd[:, 2]
-    x3, y3, z3 = cd[:, 0], cd[:, 1], cd[:, 2]
-    det = x1 * (y2 * z3 - z2 * y3) + x2 * (y3 * z1 - z3 * y1) + x3 * (y1 * z2 - z1 * y2)
-    perm = ((np.abs(y2 * z3) + np.abs(z2 * y3)) * np.abs(x1) + (np.abs(y3 * z1) + np.abs(z3 * y1)) * np.abs(x2)
-            + (np.abs(y1 * z2) + np.abs(z1 * y2)) * np.abs(x3))
-    sure = (np.abs(det) > _ERRBOUND * perm) & (perm > _TINY)
+    # An overflow makes det or perm inf or NaN, and `sure` False: the exact integers decide.
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+        ad, bd, cd = a - d, b - d, c - d
+        x1, y1, z1 = ad[:, 0], ad[:, 1], ad[:, 2]
+        x2, y2, z2 = bd[:, 0], bd[:, 1], bd[:, 2]
+        x3, y3, z3 = cd[:, 0], cd[:, 1], cd[:, 2]
+        det = x1 * (y2 * z3 - z2 * y3) + x2 * (y3 * z1 - z3 * y1) + x3 * (y1 * z2 - z1 * y2)
+        perm = ((np.abs(y2 * z3) + np.abs(z2 * y3)) * np.abs(x1) + (np.abs(y3 * z1) + np.abs(z3 * y1)) * np.abs(x2)
+                + (np.abs(y1 * z2) + np.abs(z1 * y2)) * np.abs(x3))
+        sure = (np.abs(det) > _ERRBOUND * perm) & (perm > _TINY)
     # det[a - d, b - d, c - d] = -det[b - a, c - a, d - a]
-    out = np.where(sure, -np.sign(det), 0).astype(np.int8)
+    out = np.where(sure, -np.sign(np.where(sure, det, 0.0)), 0).astype(np.int8)
     for i in np.flatnonzero(~sure):
         pa, pb, pc, pd = (ints[int(v)] for v in q[i])
         u = [pb[j] - pa[j] for j in range(3)]

@@ -153,6 +153,19 @@ def ear_tets(problem: Problem) -> np.ndarray | None:
     return np.array(tets, dtype=np.int64)
 
 
+def _unit_scale(P: np.ndarray) -> np.ndarray:
+    """P scaled by a power of two to at most 1 in absolute value (exact), then centred on its box.
+
+    Delaunay tetrahedralizations are invariant under similarities, and Qhull's
+    float arithmetic fails at the ends of the float range (it cannot scale
+    coordinates near 1e300 or 1e-300).  Only the result's indices are used,
+    and they are verified exactly on the input's own coordinates.
+    """
+    top = float(np.abs(P).max()) if P.size else 0.0
+    Q = np.ldexp(P, -np.frexp(top)[1]) if top > 0 else np.array(P, dtype=np.float64)
+    return Q - (Q.min(axis=0) + Q.max(axis=0)) / 2
+
+
 def delaunay(problem: Problem) -> Tetra:
     """scipy's (Qhull's) Delaunay tetrahedralization, reported only if it passes ``verify``.
 
@@ -163,7 +176,7 @@ def delaunay(problem: Problem) -> Tetra:
     from scipy.spatial import Delaunay, QhullError
 
     try:
-        simplices = Delaunay(problem.points).simplices
+        simplices = Delaunay(_unit_scale(problem.points)).simplices
     except QhullError as exc:
         raise InputError(f"scipy's Delaunay failed on these points: {str(exc).splitlines()[0]}") from None
     verdict = verify(problem, simplices)

@@ -96,18 +96,20 @@ def orient3d_signs(points: np.ndarray, quads: np.ndarray) -> np.ndarray:
         return out
     P = points
     a, b, c, d = (P[quads[:, i]] for i in range(4))
-    ad, bd, cd = a - d, b - d, c - d
-    adx, ady, adz = ad[:, 0], ad[:, 1], ad[:, 2]
-    bdx, bdy, bdz = bd[:, 0], bd[:, 1], bd[:, 2]
-    cdx, cdy, cdz = cd[:, 0], cd[:, 1], cd[:, 2]
-    det = adx * (bdy * cdz - bdz * cdy) + bdx * (cdy * adz - cdz * ady) + cdx * (ady * bdz - adz * bdy)
-    perm = (
-        (np.abs(bdy * cdz) + np.abs(bdz * cdy)) * np.abs(adx)
-        + (np.abs(cdy * adz) + np.abs(cdz * ady)) * np.abs(bdx)
-        + (np.abs(ady * bdz) + np.abs(adz * bdy)) * np.abs(cdx)
-    )
-    bound = _O3D_ERRBOUND_A * perm
-    sure = (np.abs(det) > bound) & (perm > _TINY)
+    # An overflow makes det or perm inf or NaN, and the comparisons below False: exact fallback.
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+        ad, bd, cd = a - d, b - d, c - d
+        adx, ady, adz = ad[:, 0], ad[:, 1], ad[:, 2]
+        bdx, bdy, bdz = bd[:, 0], bd[:, 1], bd[:, 2]
+        cdx, cdy, cdz = cd[:, 0], cd[:, 1], cd[:, 2]
+        det = adx * (bdy * cdz - bdz * cdy) + bdx * (cdy * adz - cdz * ady) + cdx * (ady * bdz - adz * bdy)
+        perm = (
+            (np.abs(bdy * cdz) + np.abs(bdz * cdy)) * np.abs(adx)
+            + (np.abs(cdy * adz) + np.abs(cdz * ady)) * np.abs(bdx)
+            + (np.abs(ady * bdz) + np.abs(adz * bdy)) * np.abs(cdx)
+        )
+        bound = _O3D_ERRBOUND_A * perm
+        sure = (np.abs(det) > bound) & (perm > _TINY)
     out[sure & (det > 0)] = -1
     out[sure & (det < 0)] = 1
     qs = np.sort(quads, axis=1)
@@ -144,28 +146,32 @@ def plane_signs(points: np.ndarray, tris: np.ndarray, idx: np.ndarray | None = N
     idx = np.arange(len(P)) if idx is None else np.asarray(idx)
     tris = np.asarray(tris, dtype=np.int64).reshape(-1, 3)
     A, B, C = P[tris[:, 0]], P[tris[:, 1]], P[tris[:, 2]]
-    v, w = B - A, C - A
-    nrm = np.cross(v, w)
-    # |N_i| bounds |n_i| including its rounding: |v_j w_k| + |v_k w_j|.
-    absn = np.stack(
-        [
-            np.abs(v[:, 1] * w[:, 2]) + np.abs(v[:, 2] * w[:, 1]),
-            np.abs(v[:, 2] * w[:, 0]) + np.abs(v[:, 0] * w[:, 2]),
-            np.abs(v[:, 0] * w[:, 1]) + np.abs(v[:, 1] * w[:, 0]),
-        ],
-        axis=1,
-    )
-    off = np.einsum("ij,ij->i", nrm, A)
-    absoff = np.einsum("ij,ij->i", absn, np.abs(A))
+    # Coordinates near the float range overflow here; such entries fail the filter below.
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+        v, w = B - A, C - A
+        nrm = np.cross(v, w)
+        # |N_i| bounds |n_i| including its rounding: |v_j w_k| + |v_k w_j|.
+        absn = np.stack(
+            [
+                np.abs(v[:, 1] * w[:, 2]) + np.abs(v[:, 2] * w[:, 1]),
+                np.abs(v[:, 2] * w[:, 0]) + np.abs(v[:, 0] * w[:, 2]),
+                np.abs(v[:, 0] * w[:, 1]) + np.abs(v[:, 1] * w[:, 0]),
+            ],
+            axis=1,
+        )
+        off = np.einsum("ij,ij->i", nrm, A)
+        absoff = np.einsum("ij,ij->i", absn, np.abs(A))
     Q = P[idx]
     out = np.empty((len(tris), len(idx)), dtype=np.int8)
     chunk = max(1, 4_000_000 // max(1, len(idx)))
     for s in range(0, len(tris), chunk):
         e = min(len(tris), s + chunk)
-        val = nrm[s:e] @ Q.T - off[s:e, None]
-        bound = 64.0 * _EPS * (absn[s:e] @ np.abs(Q).T + absoff[s:e, None]) + 1e-300
-        blk = np.sign(val).astype(np.int8)
-        unsure = np.abs(val) <= bound
+        with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+            val = nrm[s:e] @ Q.T - off[s:e, None]
+            bound = 64.0 * _EPS * (absn[s:e] @ np.abs(Q).T + absoff[s:e, None]) + 1e-300
+            # ~(|val| > bound), not |val| <= bound: an overflowed (inf or NaN) value is unsure.
+            unsure = ~(np.abs(val) > bound)
+        blk = np.sign(np.where(unsure, 0.0, val)).astype(np.int8)
         # A triangle's own vertices are on its plane: sign 0 without arithmetic.
         own = (tris[s:e, :, None] == idx[None, None, :]).any(axis=1)
         blk[own] = 0

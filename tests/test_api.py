@@ -101,6 +101,23 @@ def test_tetrahedralize_gives_positive_verified_proven_tets_with_a_certificate_t
     assert "no proof attempted" in repr(again)
 
 
+@pytest.mark.parametrize("k", [-1000, 1000])
+def test_tetrahedralize_at_the_ends_of_the_float_range_is_the_unit_run_and_warns_nothing(k):
+    """Scaling by 2**k keeps every orientation sign, so the run, its proof and its certificate are the
+    unscaled ones; the float filters overflow or underflow there and must hand those signs to exact
+    arithmetic quietly (a NaN compared as "sure" once gave a wrong hull facet)."""
+    import warnings
+
+    P = sphere(16, 2)
+    unit = mintet.tetrahedralize(P, seed=1)
+    Q = np.ldexp(P, k)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = mintet.tetrahedralize(Q, seed=1)
+        assert np.array_equal(r.tets, unit.tets) and r.proven and r.lower_bound == unit.lower_bound
+        assert mintet.verify(Q, r.tets) and check(Q, r.certificate, r.tetrahedra).ok
+
+
 def test_tetrahedralize_methods_euler_and_bad_input():
     S = stacked(9, 2)
     r = mintet.tetrahedralize(S, prove="no")  # no internal edge: Euler proves it without the solver

@@ -288,6 +288,10 @@ def test_baselines_by_name():
     assert tets_of(I.baseline(pr, "op")) == sorted(cases.ordered_peeling(pr, "x").tets)
     assert tets_of(I.baseline(pr, "pulling")) == sorted(cases.pulling(pr).tets)
     assert_valid_compiled(pr, I.baseline(pr, "delaunay"))
+    # Qhull cannot scale coordinates near 1e300 or 1e-300; it is given them at unit scale.
+    for k in (-1000, 1000):
+        big = prepare(np.ldexp(pr.points, k))
+        assert_valid_compiled(big, I.baseline(big, "delaunay"))
     with pytest.raises(InputError, match="unknown baseline method 'peel'"):
         I.baseline(pr, "peel")
 

@@ -20,7 +20,14 @@ from cases import (
     ulp_shift,
 )
 from mintet import _core
-from mintet.predicates import SignCache, has_coplanar_quadruple, orient3d, orient3d_exact, orient3d_signs
+from mintet.predicates import (
+    SignCache,
+    has_coplanar_quadruple,
+    orient3d,
+    orient3d_exact,
+    orient3d_signs,
+    plane_signs,
+)
 
 coord = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)
 vec = st.tuples(coord, coord, coord)
@@ -336,6 +343,24 @@ def test_core_orient_exact_any_magnitudes(xs, k):
     xs = [y if np.isfinite(y) else x for x, y in zip(xs, scaled)]
     pts = [tuple(xs[i : i + 3]) for i in range(0, 12, 3)]
     assert _core.orient_exact(*pts) == frac_orient(*pts)
+
+
+@pytest.mark.parametrize("k", [-1000, 1000, 1021])
+def test_the_array_filters_hand_overflowed_entries_to_exact_arithmetic(k):
+    """plane_signs' BLAS filter and orient3d_signs at 2**k: the unscaled signs (scaling by a power of two
+    keeps them), no warning.  Near 2**1021 the products overflow to inf and their differences to NaN."""
+    import warnings
+
+    rng = np.random.default_rng(5)
+    P = rng.normal(size=(12, 3))
+    P[8:] = P[:4] + P[4:8]  # affine combinations: some planes through exact points, zero signs
+    tris = np.array(list(itertools.combinations(range(12), 3))[:60])
+    quads = np.column_stack([tris, np.arange(60) % 12])
+    Q = np.ldexp(P, k)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert np.array_equal(plane_signs(Q, tris), plane_signs(P, tris))
+        assert np.array_equal(orient3d_signs(Q, quads), orient3d_signs(P, quads))
 
 
 def test_core_orient_coplanar_and_repeated():
