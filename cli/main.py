@@ -285,7 +285,9 @@ def solve(points, method, seconds, islands, workers, address, asynchronous, prov
         a = r.details["anneal"]
         click.echo(f"one anneal over the budget ({n} points are too many for a population in {seconds:g} s; "
                    f"--islands K runs islands): {a['steps']} steps{'' if a['completed'] else ', cut by the deadline'}")
-    if r.proven is True:
+    if r.details.get("proof") == "euler":
+        click.echo(f"proven optimal: no internal edge, so t = n - 3 = {t}, the least possible")
+    elif r.proven is True:
         click.echo(f"proven optimal: every tetrahedralization has at least {r.lower_bound} tetrahedra (exact solver, "
                    f"{r.details['prove_seconds']:.2f} s)")
     elif r.proven is False:

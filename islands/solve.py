@@ -84,8 +84,8 @@ class Solved:
     initial_best: int
     pulling: int  # internal edges of the max-degree pulling
     generations: int
-    proven: bool | None = None  # None: no proof attempted
-    lower_bound: int | None = None  # tetrahedra, when a proof was attempted
+    proven: bool | None = None  # None: no proof attempted (a result without internal edges is proven: Euler)
+    lower_bound: int | None = None  # tetrahedra, when a proof was attempted or is Euler's n - 3
     details: dict = field(default_factory=dict)
 
 
@@ -96,6 +96,12 @@ def _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchr
         return run_async(problem, cfg, seed, on_generation=watch, deadline=deadline, workers=workers, address=address)
     return run_archipelago(problem, cfg, seed, executor=executor, on_generation=watch, deadline=deadline,
                            workers=workers, address=address)
+
+
+def _euler(out: Solved, n: int) -> None:
+    """No internal edge: t = e + n - 3 is the least possible (n - 3), proven by the count alone."""
+    out.proven, out.lower_bound = True, n - 3
+    out.details["proof"] = "euler"
 
 
 def _no_internal_edge(problem) -> _core.Tetra | None:
@@ -251,6 +257,7 @@ def solve(
     if ears is not None:  # no internal edge: the minimum, nothing to search (nor to prove: t = n - 3 always)
         out = Solved(best=ears, method=method, seconds=time.perf_counter() - t0, initial_best=0,
                      pulling=pulling(problem).internal_edges, generations=0, details={"ears": True})
+        _euler(out, n)
         if bound is not None:
             out.details["bound"] = bound.finish(out.best)
         return out
@@ -299,7 +306,9 @@ def solve(
     best = r.best
     out = Solved(best=best, method=method, seconds=time.perf_counter() - t0, initial_best=r.initial_best,
                  pulling=pulling(problem).internal_edges, generations=r.generations, details=details)
-    if prove == "yes" or (prove == "auto" and n <= PROVE_MAX_N):
+    if best.internal_edges == 0:
+        _euler(out, n)
+    elif prove == "yes" or (prove == "auto" and n <= PROVE_MAX_N):
         from mintet.exact import solve_exact
 
         t1 = time.perf_counter()

@@ -105,10 +105,8 @@ def tetrahedralize(points: ArrayLike, *, method: str = "memetic", seconds: float
         raise InputError(f"seed must be a non-negative integer, got {seed!r}")
     problem = prepare(points)
     r = solve(problem, method, int(seed), seconds, prove="no")
-    best, lower, cert = r.best, None, None
-    if best.internal_edges == 0:
-        lower = problem.n - 3  # Euler: t = e + n - 3 >= n - 3, no certificate needed
-    elif mode == "yes" or (mode == "auto" and problem.n <= _prove_max_n()):
+    best, lower, cert = r.best, r.lower_bound, None  # no internal edge: solve's Euler bound n - 3, no certificate
+    if lower is None and (mode == "yes" or (mode == "auto" and problem.n <= _prove_max_n())):
         best, lower, cert = _prove(problem, best)
     verdict = exact_verify(problem, best.tet_array())
     if not verdict:  # never hand out an unverified tetrahedralization

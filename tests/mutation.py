@@ -13,8 +13,9 @@ takes tens of minutes).  It prints each surviving mutant (line, operator, the
 mutated line) and the kill rate per module.
 
 Python modules: the reference kernels (mintet/reference/verify.py,
-flips.py, crossover.py), the certificate check (mintet/certificate.py, the certificate
-pricing of mintet/exact/pricing.py), the timed anneal (mintet/anytime.py) and
+flips.py, crossover.py), the exact predicates (mintet/predicates.py), the
+certificate check (mintet/certificate.py, the certificate pricing of
+mintet/exact/pricing.py), the timed anneal (mintet/anytime.py) and
 ``solve``'s choice of it (islands/solve.py), the batch runner (islands/*.py, seven entries
 below), the Ray session (mintet/raysession.py) and the point-list readers of
 mintet/formats/text.py.  Each mutant changes one AST node of the module -- a
@@ -98,6 +99,14 @@ MODULES = {
         targets=None,
         quick=["tests/test_certificate_reasons.py"],
         tests=["tests/test_certificate.py", "tests/test_certificate_reasons.py", "tests/test_certificate_solver.py"],
+    ),
+    # The Python predicates: the scalar filter, the array filters (plane_signs' BLAS one) and their
+    # exact fallbacks.
+    "predicates": dict(
+        path="mintet/predicates.py",
+        targets=("_filtered", "orient3d", "orient3d_exact", "_det_int", "orient3d_signs", "plane_signs"),
+        quick=["tests/test_predicates.py"],
+        tests=["tests/test_predicates.py", "tests/test_hull.py"],
     ),
     "exact": dict(
         # The solver's certificate parts: the exact dual, the cell-row fold, the merge of the

@@ -156,6 +156,25 @@ def test_a_stacked_polytope_is_cut_to_its_minimum_without_a_search(n, seed):
     r = solve(pr)
     assert r.best.internal_edges == 0 and r.best.tetrahedra == n - 3 and r.generations == 0 and r.details["ears"]
     assert verify(pr, r.best.tet_array()).ok
+    assert r.proven is True and r.lower_bound == n - 3 and r.details["proof"] == "euler"
+
+
+def test_a_result_without_internal_edges_is_proven_by_euler_not_by_the_exact_solver(tmp_path, capsys):
+    """t = e + n - 3 >= n - 3 for every tetrahedralization: e = 0 is the minimum, whatever ``prove`` says
+    (a cube has no degree-3 cut, so its 5 tets come from the search)."""
+    pr = prepare(generate("cube"))
+    for prove in ("yes", "no"):
+        r = solve(pr, prove=prove)
+        assert r.best.tetrahedra == 5 and r.proven is True and r.lower_bound == 5
+        assert r.details["proof"] == "euler" and "prove_seconds" not in r.details
+    r = solve(prepare(sphere(12, 0)), prove="yes")  # internal edges: the exact solver proves it
+    assert r.best.internal_edges > 0 and r.proven is True and "proof" not in r.details
+    pts, out = tmp_path / "five.csv", tmp_path / "r.json"
+    write_points(pts, [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1]])
+    assert _run(["solve", str(pts), "-o", str(out)]) == 0
+    assert "proven optimal: no internal edge, so t = n - 3 = 2, the least possible" in capsys.readouterr().out
+    data = json.loads(out.read_text())
+    assert data["proven"] is True and data["lower_bound"] == 2 and data["proof"] == "euler"
 
 
 def test_ears_cut_what_they_can_and_pull_the_rest():
