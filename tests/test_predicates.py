@@ -345,6 +345,22 @@ def test_core_orient_exact_any_magnitudes(xs, k):
     assert _core.orient_exact(*pts) == frac_orient(*pts)
 
 
+def test_plane_signs_is_exact_where_the_float_plane_test_is_wrong():
+    """plane_signs' BLAS filter against Fractions on points a few ulps off the planes of triangles
+    (each case's d against its plane abc, and every other case's point besides)."""
+    cases = list(nearly_coplanar_cases(4242, 120))
+    P = np.array([p for case in cases for p in case])
+    tris = np.arange(len(P)).reshape(-1, 4)[:, :3]
+    idx = np.arange(3, len(P), 4)  # the d of every case
+    got = plane_signs(P, tris, idx)
+    want = np.array([[frac_orient(*P[t], P[j]) for j in idx] for t in tris])
+    assert np.array_equal(got, want)
+    own = np.array([frac_orient(*P[t], P[t[2] + 1]) for t in tris])
+    naive = np.array([naive_sign(*P[t], P[t[2] + 1]) for t in tris])
+    assert (naive != own).sum() > 10  # the plain float test is wrong there: the filter must notice
+    assert np.array_equal(plane_signs(P, tris[:2]), [[frac_orient(*P[t], p) for p in P] for t in tris[:2]])
+
+
 @pytest.mark.parametrize("k", [-1000, 1000, 1021])
 def test_the_array_filters_hand_overflowed_entries_to_exact_arithmetic(k):
     """plane_signs' BLAS filter and orient3d_signs at 2**k: the unscaled signs (scaling by a power of two
