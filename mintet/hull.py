@@ -568,7 +568,10 @@ def _convex_hull(P: np.ndarray) -> Hull:
             "or edge without being a corner of it: not a vertex of the polyhedron"
         )
     if isinstance(res[0], str):
-        raise InputError(f"points {_fmt(res[1])} are not in convex position (they lie inside the hull)")
+        what = res[1]
+        raise InputError(f"point{'s' if len(what) > 1 else ''} {_fmt(what)} "
+                         f"{'are' if len(what) > 1 else 'is'} not in convex position "
+                         f"({'they lie' if len(what) > 1 else 'it lies'} inside the hull)")
     T, label, twin = res
     polygons = tuple(_polygons(P, T, label, twin))
     simplicial = len(polygons) == len(T)

@@ -170,7 +170,9 @@ def convex_hull(points: np.ndarray) -> Hull:
                 f"point{'s' if len(what) > 1 else ''} {_fmt(what)} lie{'' if len(what) > 1 else 's'} on a hull facet "
                 "or edge without being a corner of it: not a vertex of the polyhedron"
             )
-        raise InputError(f"points {_fmt(what)} are not in convex position (they lie inside the hull)")
+        raise InputError(f"point{'s' if len(what) > 1 else ''} {_fmt(what)} "
+                         f"{'are' if len(what) > 1 else 'is'} not in convex position "
+                         f"({'they lie' if len(what) > 1 else 'it lies'} inside the hull)")
     polygons = tuple(res)
     tris = [(p[0], p[i], p[i + 1]) for p in polygons for i in range(1, len(p) - 1)]
     facets = np.array(tris, dtype=np.int64)

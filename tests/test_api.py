@@ -125,7 +125,7 @@ def test_tetrahedralize_methods_euler_and_bad_input():
     ga = mintet.tetrahedralize(sphere(10, 1), method="ga", prove=False)
     assert ga.method == "ga" and mintet.verify(sphere(10, 1), ga.tets)
     inside = np.vstack([solid("cube"), [[0.5, 0.5, 0.5]]])
-    raises_one_line(lambda: mintet.tetrahedralize(inside), "8 are not in convex position")
+    raises_one_line(lambda: mintet.tetrahedralize(inside), "point 8 is not in convex position (it lies inside the hull)")
     raises_one_line(lambda: mintet.tetrahedralize(S, method="annealing"), "unknown method 'annealing'")
     raises_one_line(lambda: mintet.tetrahedralize(S, prove="maybe"), "prove must be")
     raises_one_line(lambda: mintet.tetrahedralize(S, method="ga", seconds=1.0),

@@ -146,7 +146,9 @@ def check_against_brute(P: np.ndarray) -> None:
         elif boundary:
             assert "on a hull facet or edge" in msg and got == boundary, (msg, boundary, inside)
         else:
-            assert "lie inside the hull" in msg and got == inside, (msg, boundary, inside)
+            one = len(inside) == 1
+            assert (f"point{'' if one else 's'} " in msg and f"{'it lies' if one else 'they lie'} inside the hull" in msg
+                    and got == inside), (msg, boundary, inside)
         return
     assert not boundary and not inside
     event("accepted, polygonal facets" if h.degenerate else "accepted, simplicial")
