@@ -181,6 +181,21 @@ def test_the_checkers_signs_are_exact_on_near_degenerate_points():
     assert 0 < np.count_nonzero(got == 0) < len(q) and np.count_nonzero(got) > 0
 
 
+@pytest.mark.parametrize("axes", [(0, 0, 0), (-30, 0, 30), (30, -30, 0), (0, 30, -30)])
+def test_the_checkers_signs_are_exact_a_few_ulps_off_a_plane_and_at_any_scale(axes):
+    """Points a few ulps off a triangle's plane, the axes scaled by different powers of two (every sign
+    kept, the rounding errors made to differ by 2^60: an error bound from the wrong products fails),
+    and the whole set at 2^1000 (products overflow: the exact integers decide)."""
+    from cases import frac_orient, nearly_coplanar_cases
+
+    P = np.ldexp(np.array([p for case in nearly_coplanar_cases(4242, 120) for p in case]), np.array(axes))
+    q = np.arange(len(P)).reshape(-1, 4)
+    want = np.array([frac_orient(*P[r]) for r in q])
+    assert np.array_equal(C._signs(P, C._exact_ints(P), q), want)
+    big = np.ldexp(P, 1000 - max(axes))
+    assert np.array_equal(C._signs(big, C._exact_ints(big), q), want)
+
+
 def test_verify_checks_the_certificate_in_the_file(tmp_path, sphere_cert):
     from mintet.cli.main import cli
 

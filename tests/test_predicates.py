@@ -345,11 +345,14 @@ def test_core_orient_exact_any_magnitudes(xs, k):
     assert _core.orient_exact(*pts) == frac_orient(*pts)
 
 
-def test_plane_signs_is_exact_where_the_float_plane_test_is_wrong():
-    """plane_signs' BLAS filter against Fractions on points a few ulps off the planes of triangles
-    (each case's d against its plane abc, and every other case's point besides)."""
+@pytest.mark.parametrize("axes", [(0, 0, 0), (-30, 0, 30), (30, -30, 0), (0, 30, -30)])
+def test_the_array_filters_are_exact_where_the_float_plane_test_is_wrong(axes):
+    """plane_signs' BLAS filter and orient3d_signs against Fractions on points a few ulps off the planes
+    of triangles (each case's d against its plane abc, and every other case's point besides).  The
+    axes scaled by different powers of two keep every sign and make the rounding errors of the
+    coordinates differ by 2^60, so an error bound built from the wrong products fails somewhere."""
     cases = list(nearly_coplanar_cases(4242, 120))
-    P = np.array([p for case in cases for p in case])
+    P = np.ldexp(np.array([p for case in cases for p in case]), np.array(axes))
     tris = np.arange(len(P)).reshape(-1, 4)[:, :3]
     idx = np.arange(3, len(P), 4)  # the d of every case
     got = plane_signs(P, tris, idx)
@@ -359,6 +362,8 @@ def test_plane_signs_is_exact_where_the_float_plane_test_is_wrong():
     naive = np.array([naive_sign(*P[t], P[t[2] + 1]) for t in tris])
     assert (naive != own).sum() > 10  # the plain float test is wrong there: the filter must notice
     assert np.array_equal(plane_signs(P, tris[:2]), [[frac_orient(*P[t], p) for p in P] for t in tris[:2]])
+    quads = np.column_stack([tris, tris[:, 2] + 1])
+    assert np.array_equal(orient3d_signs(P, quads), own)
 
 
 @pytest.mark.parametrize("k", [-1000, 1000, 1021])
