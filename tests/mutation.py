@@ -127,7 +127,7 @@ MODULES = {
     ),
     "solve": dict(
         path="islands/solve.py",
-        targets=("one_chain", "solve"),
+        targets=("one_chain", "_euler", "solve"),
         quick=["tests/test_anytime.py", "-m", "not ray"],
         tests=["tests/test_anytime.py", "tests/test_solve.py", "-m", "not ray"],
     ),
