@@ -49,10 +49,15 @@ def test_paper_ga_is_reachable_and_can_end_worse_than_pulling():
     assert mem.best.internal_edges <= ga.best.internal_edges
 
 
-def test_solve_proves_small_results():
+def test_solve_proves_small_results(monkeypatch):
     r = solve(prepare(sphere(20, 3)))
     assert r.proven is True and r.lower_bound == r.best.tetrahedra
     assert solve(prepare(sphere(20, 3)), prove="no").proven is None
+    import mintet.islands.solve as S
+
+    monkeypatch.setattr(S, "PROVE_MAX_N", 20)  # "auto" proves up to and including PROVE_MAX_N points
+    assert solve(prepare(sphere(20, 3))).proven is True
+    assert solve(prepare(sphere(21, 3))).proven is None
 
 
 def test_time_budget_reports_improvements_and_stops(monkeypatch):
