@@ -137,6 +137,7 @@ def timed_anneal(points, seconds: float, seed: int | Sequence[int] = 0, *, start
         if made < piece or (stop is not None and stop()):  # the target was reached, no flip is left, or asked
             break
     best = verified(problem, best, "the timed anneal")
+    completed = f >= 1.0 - 1e-12  # the pieces' shares add up to 1 up to rounding
     return TimedAnneal(best=best, internal_edges=best.internal_edges, tetrahedra=best.tetrahedra,
                        initial_best=initial, steps=steps, pieces=pieces, seconds=time.perf_counter() - t0,
-                       completed=f >= 1.0 - 1e-12, history=history, cooled=1.0 if f >= 1.0 - 1e-12 else f)
+                       completed=completed, history=history, cooled=1.0 if completed else f)
