@@ -332,6 +332,10 @@ def _run_local_search(job: "Job", problem: "Problem") -> Outcome:
 
 
 def _resolve_exact(suite_ga: dict, p: dict, n: int, optimum: int | None) -> dict:
+    limit = p.get("time_limit", 60)
+    # inf is allowed (no limit), as `mintet exact --time-limit inf` allows it.
+    if isinstance(limit, bool) or not isinstance(limit, (int, float)) or not limit >= 0:
+        raise InputError(f"exact: time_limit must be a number of seconds >= 0, got {limit!r}")
     return dict(p)
 
 

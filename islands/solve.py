@@ -33,6 +33,7 @@ islands as Ray actors on a private local Ray.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field, replace
 from typing import Callable
@@ -235,8 +236,8 @@ def solve(
         raise InputError(f"several workers run the island methods (memetic, islands), not {method}")
     if islands is not None and islands < 1:
         raise InputError(f"islands must be at least 1, got {islands}")
-    if seconds is not None and not seconds > 0:
-        raise InputError(f"the time budget must be positive seconds, got {seconds}")
+    if seconds is not None and not (seconds > 0 and math.isfinite(seconds)):
+        raise InputError(f"the time budget must be a positive, finite number of seconds, got {seconds}")
     if seed < 0:  # numpy's SeedSequence refuses it, deep inside a search, with a ValueError
         raise InputError(f"seed must be a non-negative integer, got {seed}")
     problem = prepare(points)

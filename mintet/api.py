@@ -9,6 +9,7 @@ Bad input raises :class:`mintet.InputError` with a one-line message.
 
 from __future__ import annotations
 
+import numbers
 import os
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -103,8 +104,10 @@ def tetrahedralize(points: ArrayLike, *, method: str = "memetic", seconds: float
         raise InputError(f"prove must be 'auto', 'yes', 'no', True or False, got {prove!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise InputError(f"seed must be a non-negative integer, got {seed!r}")
+    if seconds is not None and (isinstance(seconds, bool) or not isinstance(seconds, numbers.Real)):
+        raise InputError(f"seconds must be a number of seconds or None, got {seconds!r}")
     problem = prepare(points)
-    r = solve(problem, method, int(seed), seconds, prove="no")
+    r = solve(problem, method, int(seed), None if seconds is None else float(seconds), prove="no")
     best, lower, cert = r.best, r.lower_bound, None  # no internal edge: solve's Euler bound n - 3, no certificate
     if lower is None and (mode == "yes" or (mode == "auto" and problem.n <= _prove_max_n())):
         best, lower, cert = _prove(problem, best)

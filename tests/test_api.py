@@ -13,6 +13,8 @@ import hashlib
 import importlib
 import io
 import json
+import math
+import os
 import re
 import struct
 import subprocess
@@ -132,6 +134,12 @@ def test_tetrahedralize_methods_euler_and_bad_input():
                     "a time budget is for the anytime methods (memetic, islands); ga runs to its own end")
     raises_one_line(lambda: mintet.tetrahedralize(S, seed=1.5), "seed must be a non-negative integer, got 1.5")
     raises_one_line(lambda: mintet.tetrahedralize(S, seed=-1), "seed must be a non-negative integer, got -1")
+    for seconds in ("1", True):  # a string compared with 0 deep in solve was a TypeError; True would be 1 s
+        raises_one_line(lambda: mintet.tetrahedralize(S, seconds=seconds), "seconds must be a number of seconds or None")
+    for seconds in (math.inf, math.nan, 0):  # inf reached int() in the anneal sizing: an OverflowError
+        raises_one_line(lambda: mintet.tetrahedralize(S, seconds=seconds),
+                        f"the time budget must be a positive, finite number of seconds, got {seconds}")
+    assert mintet.tetrahedralize(S, seconds=np.float32(0.5)).internal_edges == 0
     raises_one_line(lambda: mintet.tetrahedralize([[0, 0, 0]] * 4), "duplicate points")
     corners = mintet.hull_corners(inside)
     assert corners.tolist() == list(range(8))
@@ -146,6 +154,16 @@ def test_verify_says_why_and_refuses_bad_points():
     assert mintet.verify(cube, [[0, 1, 2]]).reason == "tets must be a list of 4 indices each, got shape (1, 3)"
     assert mintet.verify(cube, [[0, 1, 2, 99]]).reason == "a tet refers to a point index outside 0..7"
     raises_one_line(lambda: mintet.verify(cube[:3], good), "at least 4 points")
+
+
+def test_load_points_takes_a_path_of_any_kind_and_refuses_anything_else(tmp_path):
+    path = tmp_path / "cube.csv"
+    write_points(path, solid("cube"))
+    for given in (path, str(path), os.fsencode(path)):
+        assert np.array_equal(mintet.load_points(given), solid("cube"))
+    for bad, name in ((None, "NoneType"), (5, "int"), (solid("cube"), "ndarray")):  # were TypeErrors from os.fspath
+        raises_one_line(lambda: mintet.load_points(bad),
+                        f"a points file must be given by its path (str or os.PathLike), got {name}")
 
 
 def test_load_points_reads_every_format_like_read_points(tmp_path):

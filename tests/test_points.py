@@ -174,6 +174,8 @@ def test_generate_errors():
         assert generate(kind, m, 0).shape == (m, 3)
     raises_one_line(lambda: generate("sphere", 10.5, 0), "integer")
     raises_one_line(lambda: bi_umbrella(2, 0), "k >= 3")
+    for eps in (0.0, -1e-3, float("nan"), float("inf")):  # inf was an OverflowError in numpy's uniform
+        raises_one_line(lambda: generate("cube", None, 0, perturb=eps), "perturbation must be a positive, finite")
 
 
 def test_sphere_unit_norm():

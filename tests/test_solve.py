@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 
@@ -73,6 +74,9 @@ def test_bad_options_are_one_line_errors():
     for kw in (dict(method="sa"), dict(prove="maybe"), dict(workers=0), dict(seconds=-1.0), dict(islands=0)):
         with pytest.raises(InputError):
             solve(pr, **kw)
+    for seconds in (math.inf, math.nan):  # inf reached int() when sizing the anneal: an OverflowError
+        with pytest.raises(InputError, match="^the time budget must be a positive, finite number of seconds, got "):
+            solve(pr, seconds=seconds)
     for method in ("memetic", "islands", "ga", "local-search"):
         with pytest.raises(InputError, match="^seed must be a non-negative integer, got -1$"):
             solve(pr, method, seed=-1)
@@ -89,6 +93,7 @@ def test_a_ray_address_is_checked_before_anything_runs(tmp_path, capsys):
                        (["--method", "local-search", "--islands", "2"], "a number of islands is for the island "
                                                                        "methods (memetic, islands), not local-search"),
                        (["--method", "ga", "--workers", "2"], "several workers run the island methods"),
+                       (["--time", "inf"], "the time budget must be a positive, finite number of seconds, got inf"),
                        (["--address", "127.0.0.1:1", "--prove", "no"], "cannot reach the Ray cluster at 127.0.0.1:1")):
         assert _run(["solve", str(pts), *argv]) == 2
         err = capsys.readouterr().err.strip().splitlines()

@@ -65,6 +65,14 @@ def test_suite_errors_and_exact_jobs(tmp_path):
     jobs, notes = expand(suite)
     assert [j.method for j in jobs] == ["x", "g"] and notes == []
     assert jobs[0].params == {"time_limit": 5} and jobs[0].method_kind == "exact"
+    # A time limit that is no number of seconds fails its jobs with the reason, before anything runs
+    # (a string reached a comparison in the solver: a TypeError).
+    for bad in ('"soon"', "-1", "nan", "true"):
+        suite = parse_suite(f'[[instances]]\nkind="sphere"\nn=[8]\n[methods.x]\nkind="exact"\ntime_limit={bad}\n')
+        [job] = suite.jobs()
+        assert job.error.startswith("exact: time_limit must be a number of seconds >= 0, got "), job.error
+    suite = parse_suite('[[instances]]\nkind="sphere"\nn=[8]\n[methods.x]\nkind="exact"\ntime_limit=inf\n')
+    assert suite.jobs()[0].error is None  # no limit, as `mintet exact --time-limit inf`
 
 
 def test_the_registry_is_the_one_place_of_each_kind():

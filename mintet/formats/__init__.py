@@ -148,7 +148,9 @@ def load(path: str | os.PathLike) -> PointFile:
     unknown extension or malformed content; ("invalid points in 'f': ...")
     when the points themselves are refused (check_points).
     """
-    name = os.fspath(path)
+    if not isinstance(path, (str, bytes, os.PathLike)):
+        raise InputError(f"a points file must be given by its path (str or os.PathLike), got {type(path).__name__}")
+    name = os.fsdecode(path)
     ext = _extension(name)
     prefix = f"cannot read points from {name!r}"
     fmt = READ_FORMATS.get(ext)
@@ -211,7 +213,9 @@ def write_points(path: str | os.PathLike, points: ArrayLike, *, check: bool = Tr
     With ``check`` (the default) the points must pass check_points, so every
     written file reads back; floats are written so the round trip is bit-exact.
     """
-    name = os.fspath(path)
+    if not isinstance(path, (str, bytes, os.PathLike)):
+        raise InputError(f"a points file must be given by its path (str or os.PathLike), got {type(path).__name__}")
+    name = os.fsdecode(path)
     ext = _extension(name)
     prefix = f"cannot write points to {name!r}"
     if ext not in FORMATS:
