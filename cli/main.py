@@ -261,10 +261,15 @@ def solve(points, method, seconds, islands, workers, address, asynchronous, prov
 
     from mintet.cli.exact import bound_lines, start_bound, write_bound_certificate  # --bound (mintet.exact.bound)
 
+    from mintet.cli.interrupt import FirstInterrupt
+
     bounder = start_bound(problem, bound, seconds, workers)
+    stop = FirstInterrupt()  # the island methods end with their best so far on the first Ctrl-C
     try:
-        r = run_solve(problem, method, seed, seconds, islands, workers, ga, prove, on_improvement=improved,
-                      bound=bounder, asynchronous=asynchronous, address=address)
+        with stop:
+            r = run_solve(problem, method, seed, seconds, islands, workers, ga, prove, on_improvement=improved,
+                          bound=bounder, asynchronous=asynchronous, address=address,
+                          stop=stop if method in ("memetic", "islands") else None)
     except KeyboardInterrupt:
         if bounder is None:
             raise
@@ -283,21 +288,27 @@ def solve(points, method, seconds, islands, workers, address, asynchronous, prov
     click.echo(f"initial best {r.initial_best + n - 3} tetrahedra; max-degree pulling {r.pulling + n - 3}")
     if "anneal" in r.details:
         a = r.details["anneal"]
+        cut = ", cut by Ctrl-C" if r.details.get("interrupted") else ", cut by the deadline"
         click.echo(f"one anneal over the budget ({n} points are too many for a population in {seconds:g} s; "
-                   f"--islands K runs islands): {a['steps']} steps{'' if a['completed'] else ', cut by the deadline'}")
+                   f"--islands K runs islands): {a['steps']} steps{'' if a['completed'] else cut}")
     if r.details.get("proof") == "euler":
         click.echo(f"proven optimal: no internal edge, so t = n - 3 = {t}, the least possible")
+    elif r.details.get("proof") == "bound":
+        when = "the search stopped there" if r.details.get("stopped_by_bound") else "at the budget's end"
+        click.echo(f"proven optimal: the LP-dual bound beside the search reached {r.lower_bound} tetrahedra ({when})")
     elif r.proven is True:
         click.echo(f"proven optimal: every tetrahedralization has at least {r.lower_bound} tetrahedra (exact solver, "
                    f"{r.details['prove_seconds']:.2f} s)")
     elif r.proven is False:
         click.echo(f"not proven: the exact solver's lower bound is {r.lower_bound} tetrahedra "
                    f"(gap {t - r.lower_bound})")
-    elif bounder is None:
+    elif bounder is None and not r.details.get("interrupted"):
         click.echo("not proven optimal (no proof attempted; --prove yes runs the exact solver)")
     if bounder is not None:
         for line in bound_lines(r.details["bound"], t):
             click.echo(line)
+    if r.details.get("interrupted"):
+        click.echo("interrupted (Ctrl-C): the best found until then, verified; no proof was started")
     if out:
         cert = write_bound_certificate(out, bounder, r.details.get("bound"))
         write_json(out, result_dict(r.best, method, seed, seconds=r.seconds, initial_best=r.initial_best,
@@ -305,6 +316,8 @@ def solve(points, method, seconds, islands, workers, address, asynchronous, prov
                                     generations=r.generations, **{k: v for k, v in r.details.items()
                                                                    if k != "config"}, config=r.details.get("config"),
                                     **inp.mapping(), **cert), compact=bool(cert))
+    if r.details.get("interrupted"):
+        sys.exit(130)
 
 
 from mintet.cli.run import compact as _compact, run as _run  # noqa: E402

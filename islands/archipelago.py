@@ -253,6 +253,7 @@ def run_archipelago(
     deadline: float | None = None,
     workers: int | None = None,
     address: str | None = None,
+    stop: Callable[[], bool] | None = None,
 ) -> ArchipelagoResult:
     """Run the island model on ``points`` and return the best tetrahedralization found (verified).
 
@@ -263,7 +264,8 @@ def run_archipelago(
     is the same under both executors for the same seed.
     ``deadline`` (a time.monotonic() value) ends the run at the first generation
     after it (every island finishes that generation and emigrates): an anytime
-    budget, so the result then depends on speed.
+    budget, so the result then depends on speed.  ``stop()``, asked at the
+    same points, ends the run the same way once it is true.
     ``workers``: the CPUs of the local Ray started for executor "ray" (default 2);
     ``address``: the Ray cluster to join instead (:func:`mintet.raysession.ray_session`).
     """
@@ -304,16 +306,19 @@ def run_archipelago(
         record(pool.call("initial", [()] * k))
         gen = epoch = 0
         out: list[list] = [[] for _ in range(k)]  # each island's emigrants from the last epoch
+        def over() -> bool:
+            return (deadline is not None and time.monotonic() >= deadline) or (stop is not None and stop())
+
         while gen < generations and not reached():
-            if deadline is not None and time.monotonic() >= deadline:
+            if over():
                 break
             step = min(config.interval, generations - gen)
             inbound = sources(links.edges(epoch, topology_rng), k)
             incoming = [[t for s in inbound[i] for t in out[s]] for i in range(k)]
-            if deadline is None:
+            if deadline is None and stop is None:
                 results = pool.call("epoch", [(incoming[i], step) for i in range(k)])
             else:
-                results = _epoch_until(pool, incoming, step, deadline)
+                results = _epoch_until(pool, incoming, step, over)
             for rows, _ in results:
                 record(rows)
             out = [emigrants for _, emigrants in results]
@@ -328,8 +333,8 @@ def run_archipelago(
     return gather(problem, reports, history, t0)
 
 
-def _epoch_until(pool, incoming: list, step: int, deadline: float) -> list[tuple[list[dict], list]]:
-    """An epoch as ``Island.epoch`` runs it, the deadline checked after every generation.
+def _epoch_until(pool, incoming: list, step: int, over: Callable[[], bool]) -> list[tuple[list[dict], list]]:
+    """An epoch as ``Island.epoch`` runs it, ``over()`` (the deadline, a stop) asked after every generation.
 
     The same calls in the same order (immigrate, one generation at a time,
     emigrants), so before the deadline the islands go exactly as in one call;
@@ -342,7 +347,7 @@ def _epoch_until(pool, incoming: list, step: int, deadline: float) -> list[tuple
         got = pool.call("evolve", [(1,)] * k)
         for i in range(k):
             rows[i].extend(got[i])
-        if not any(got) or time.monotonic() >= deadline:
+        if not any(got) or over():
             break
     return list(zip(rows, pool.call("emigrants", [()] * k)))
 

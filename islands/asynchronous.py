@@ -79,6 +79,10 @@ class MigrantBoard:
                 out.extend(self.latest[s])
         return out, self.stopped
 
+    def stop(self) -> None:
+        """Every island stops at its next take (the driver was asked to stop)."""
+        self.stopped = True
+
     def rows(self) -> list[dict]:
         """The statistics rows posted since the last call (for progress and the history)."""
         out, self.pending = self.pending, []
@@ -210,6 +214,7 @@ def run_async(
     workers: int | None = None,
     address: str | None = None,
     driver_island: bool | None = None,
+    stop: Callable[[], bool] | None = None,
 ) -> ArchipelagoResult:
     """The island model with asynchronous migration on Ray; same arguments and result as ``run_archipelago``.
 
@@ -220,6 +225,8 @@ def run_async(
     start (:class:`_DriverIsland`) and the others as actors; None (default):
     exactly when a private Ray is started (so the driver's CPU does the work
     the start would leave idle; a cluster's driver computes nothing).
+    ``stop()``, asked every half second, stops every island at its next
+    migration once it is true (as the target does).
     """
     from .executors import ray_session
 
@@ -265,7 +272,13 @@ def run_async(
                     lead.connect(board)
                 runs = [a.run.remote(board, *loop_args(i)) for i, a in zip(range(first, k), actors)]
                 pending = list(runs)
+                asked = False
                 while pending or (lead is not None and lead.thread.is_alive()):
+                    if not asked and stop is not None and stop():
+                        asked = True
+                        board.stop.remote()
+                        if lead is not None:
+                            lead.halt()
                     if pending:
                         _, pending = ray.wait(pending, num_returns=len(pending), timeout=0.5)
                     else:

@@ -90,13 +90,14 @@ class Solved:
     details: dict = field(default_factory=dict)
 
 
-def _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchronous, address):
+def _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchronous, address, stop):
     if asynchronous:
         from .asynchronous import run_async
 
-        return run_async(problem, cfg, seed, on_generation=watch, deadline=deadline, workers=workers, address=address)
+        return run_async(problem, cfg, seed, on_generation=watch, deadline=deadline, workers=workers, address=address,
+                         stop=stop)
     return run_archipelago(problem, cfg, seed, executor=executor, on_generation=watch, deadline=deadline,
-                           workers=workers, address=address)
+                           workers=workers, address=address, stop=stop)
 
 
 def _euler(out: Solved, n: int) -> None:
@@ -131,13 +132,15 @@ def _chain(problem, seconds: float, submitted: float, seed) -> tuple | None:
     return a.internal_edges, a.best.tet_array(), a.steps, a.completed
 
 
-def _chains(problem, start, seconds, seed, workers, address, deadline, watch) -> list[tuple]:
+def _chains(problem, start, seconds, seed, workers, address, deadline, watch, asked=None) -> list[tuple]:
     """Independent timed anneals, one per worker: (internal edges, best, steps, completed) of each that ran
     (best: a chromosome from this process, a tets array from a task).
 
     On a private Ray chain 0 runs in this process, from before Ray starts to the
     deadline, and the others are Ray tasks (workers - 1 of them); on a cluster
     (an address) all are tasks, one per worker (default: the cluster's CPUs).
+    Once ``asked()`` is true, chain 0 ends after its current piece and the
+    tasks still running are cancelled (their chains are lost, the others kept).
     """
     import threading
 
@@ -150,7 +153,8 @@ def _chains(problem, start, seconds, seed, workers, address, deadline, watch) ->
     if address is None:
         def run_here() -> None:
             try:
-                a = timed_anneal(problem, seconds, seed, start=start, deadline=deadline, stop=stop.is_set,
+                a = timed_anneal(problem, seconds, seed, start=start, deadline=deadline,
+                                 stop=lambda: stop.is_set() or (asked is not None and asked()),
                                  on_improvement=lambda t, e: watch({"best": e, "island": 0}))
                 mine.append((a.internal_edges, a.best, a.steps, a.completed))
             except BaseException as exc:  # raised in the caller's thread, after the join
@@ -165,8 +169,14 @@ def _chains(problem, start, seconds, seed, workers, address, deadline, watch) ->
             first = 1 if here is not None else 0
             task = ray.remote(num_cpus=1, max_retries=0)(_chain)
             left = deadline - time.monotonic()
-            refs = [task.remote(problem, left, time.time(), [seed, i]) for i in range(first, k)]
-            found = [c for c in ray.get(refs) if c is not None]
+            refs = [] if asked is not None and asked() else [
+                task.remote(problem, left, time.time(), [seed, i]) for i in range(first, k)]
+            pending = list(refs)
+            while pending and not (asked is not None and asked()):
+                _, pending = ray.wait(pending, num_returns=len(pending), timeout=0.2)
+            for ref in pending:
+                ray.cancel(ref, force=True)
+            found = [c for c in ray.get([r for r in refs if r not in pending]) if c is not None]
     except BaseException:
         stop.set()  # Ctrl-C or a failed Ray: chain 0 ends after its current piece
         raise
@@ -198,6 +208,7 @@ def solve(
     bound=None,
     asynchronous: bool = False,
     address: str | None = None,
+    stop: Callable[[], bool] | None = None,
 ) -> Solved:
     """Run ``method`` on ``points``; the result is verified, compared with pulling and, if cheap, proven.
 
@@ -216,6 +227,10 @@ def solve(
     private local Ray when ``workers`` > 1).
     ``bound``: a :class:`mintet.exact.bound.Bounder` started beside the search;
     its report (lower bound, gap) lands in ``details["bound"]``.
+    ``stop``: asked between anneal pieces and generations of memetic and
+    islands; once it is true the search ends as at a deadline, with its best
+    so far (verified), no proof is started, and ``details["interrupted"]`` is
+    True (``mintet solve`` sets it on the first Ctrl-C).
     """
     if method not in METHODS:
         raise InputError(f"unknown method {method!r}; choose from: {', '.join(METHODS)}")
@@ -254,12 +269,23 @@ def solve(
 
     executor = "ray" if workers > 1 or address is not None else "local"
     details: dict = {}
+    proved = [False]  # the bound beside the search reached its best: nothing left to find
+
+    def asked() -> bool:
+        if stop is not None and stop():
+            return True
+        if bound is not None and best_seen[0] is not None and bound.proves(best_seen[0] + n - 3):
+            proved[0] = True
+        return proved[0]
+
+    halt = asked if stop is not None or bound is not None else None
     ears = _no_internal_edge(problem)
     if ears is not None:  # no internal edge: the minimum, nothing to search (nor to prove: t = n - 3 always)
         out = Solved(best=ears, method=method, seconds=time.perf_counter() - t0, initial_best=0,
                      pulling=pulling(problem).internal_edges, generations=0, details={"ears": True})
         _euler(out, n)
         if bound is not None:
+            bound.stop()  # nothing to prove: its bound so far, now, not at the budget's end
             out.details["bound"] = bound.finish(out.best)
         return out
     chain = (method == "memetic" and seconds is not None and memetic is None and islands is None
@@ -268,11 +294,11 @@ def solve(
     if chain:
         start = pulling(problem)  # every chain's start (the tasks pull it again, from the same problem)
         if workers == 1 and address is None:
-            a = timed_anneal(problem, seconds, seed, start=start, deadline=deadline,
+            a = timed_anneal(problem, seconds, seed, start=start, deadline=deadline, stop=halt,
                              on_improvement=lambda t, e: watch({"best": e, "island": 0}))
             chains = [(a.internal_edges, a.best, a.steps, a.completed)]
         else:
-            chains = _chains(problem, start, seconds, seed, workers, address, deadline, watch)
+            chains = _chains(problem, start, seconds, seed, workers, address, deadline, watch, halt)
         # (No chain at all: joining the cluster took the whole budget; the max-degree pulling stands.)
         e, best, steps, completed = min(chains, key=lambda c: c[0]) if chains else (None, start, 0, False)
         if not isinstance(best, _core.Tetra):  # a Ray task's tets
@@ -291,13 +317,13 @@ def solve(
             mem = replace(mem, generations=10**9, patience=10**9, improve=improve)
         cfg = ArchipelagoConfig(islands=_specs(islands, ga.mutation), topology="ring", interval=2, migrants=1,
                                 generations=mem.generations, target=0, algorithm="memetic", memetic=mem)
-        r = _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchronous, address)
+        r = _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchronous, address, halt)
         details.update(islands=islands, per_island_best=r.per_island_best, best_island=r.best_island)
     elif method == "islands":
         gens = ga.resolved(n).generations if seconds is None else 10**9
         cfg = ArchipelagoConfig(islands=_specs(islands, ga.mutation), generations=gens,
                                 population=ga.population, ga=ga, target=ga.target)
-        r = _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchronous, address)
+        r = _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchronous, address, halt)
         details.update(islands=islands, per_island_best=r.per_island_best, best_island=r.best_island)
     elif method == "ga":
         r = evolve(problem, ga, seed, callback=watch)
@@ -305,11 +331,16 @@ def solve(
     else:
         r = local_search(problem, ga_flip_budget(ga, n), init=ga.init, seed=seed, callback=watch)
     best = r.best
+    stopped = stop is not None and method in ("memetic", "islands") and bool(stop())
+    if stopped:
+        details["interrupted"] = True
+    elif proved[0]:
+        details["stopped_by_bound"] = True
     out = Solved(best=best, method=method, seconds=time.perf_counter() - t0, initial_best=r.initial_best,
                  pulling=pulling(problem).internal_edges, generations=r.generations, details=details)
     if best.internal_edges == 0:
         _euler(out, n)
-    elif prove == "yes" or (prove == "auto" and n <= PROVE_MAX_N):
+    elif not stopped and (prove == "yes" or (prove == "auto" and n <= PROVE_MAX_N)):
         from mintet.exact import solve_exact
 
         t1 = time.perf_counter()
@@ -320,5 +351,10 @@ def solve(
             out.best = ex.tetrahedralization
         out.proven = out.lower_bound >= out.best.tetrahedra
     if bound is not None:  # the anytime LP bound that ran beside the search (mintet.exact.bound)
-        out.details["bound"] = bound.finish(out.best)
+        if stopped or proved[0] or out.proven:
+            bound.stop()  # its bound so far, now (it would run to the budget's end)
+        out.details["bound"] = report = bound.finish(out.best)
+        if out.proven is None and report["lower_bound"] >= out.best.tetrahedra:  # exact: the certificate's
+            out.proven, out.lower_bound = True, report["lower_bound"]
+            out.details["proof"] = "bound"
     return out

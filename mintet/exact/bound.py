@@ -46,6 +46,8 @@ def _child(points, seconds: float, threads: int, conn) -> None:
 
     try:
         r = solve_exact(points, time_limit=seconds, bound_only=True, threads=threads, on_bound=rose)
+        # A second SIGINT (Ctrl-C reaches this process and the parent's stop() follows) must not cut the answer.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         conn.send(("done", dict(lower_bound=int(r.exact_lower_bound), bound=None if r.certificate is None
                                 else float(r.certificate.bound), tets=np.asarray(r.tets), history=r.history,
                                 seconds=r.seconds, rounds=r.lp_rounds, columns=r.columns,
@@ -80,6 +82,27 @@ class Bounder:
         self.certificate = None
         self.tets = None
         self.rises: list[tuple[float, float]] = []
+        self._answer: tuple | None = None  # the child's ("done", data, certificate), once it came
+
+    def _receive(self, msg: tuple) -> None:
+        if msg[0] == "bound":
+            self.rises.append((msg[1], msg[2]))
+        else:
+            self._answer = msg
+
+    def proves(self, tetrahedra: int) -> bool:
+        """Whether the bound proven so far reaches ``tetrahedra`` (what the child has sent; never waits).
+
+        The rises come as floats of exact bounds, and rounding to a double is
+        monotone, so their ceiling never exceeds the exact one: a true answer
+        is one :meth:`finish` confirms exactly.
+        """
+        try:
+            while self._answer is None and self._conn.poll():
+                self._receive(self._conn.recv())
+        except (EOFError, OSError):
+            pass
+        return bool(self.rises) and math.ceil(max(b for _, b in self.rises)) >= tetrahedra
 
     def finish(self, best=None, grace: float | None = None) -> dict:
         """The bound's report beside the search's ``best`` (anything with ``.tetrahedra``; None: the
@@ -91,8 +114,8 @@ class Bounder:
         """
         grace = max(5.0, 0.1 * self.seconds) if grace is None else grace
         end = self.t0 + self.seconds + grace
-        data, interrupted = None, False
-        while data is None:
+        interrupted = False
+        while self._answer is None:
             left = end - time.perf_counter()
             if left <= 0 and not interrupted and self._proc.is_alive():
                 os.kill(self._proc.pid, signal.SIGINT)  # the child returns its best bound so far
@@ -106,15 +129,12 @@ class Bounder:
                     if not self._proc.is_alive() and not self._conn.poll():
                         break
                     continue
-                msg = self._conn.recv()
+                self._receive(self._conn.recv())
             except (EOFError, OSError):
                 break
-            if msg[0] == "bound":
-                self.rises.append((msg[1], msg[2]))
-            else:
-                data, self.certificate = msg[1], msg[2]
-                if data is None:
-                    break
+        data = None
+        if self._answer is not None:
+            data, self.certificate = self._answer[1], self._answer[2]
         self._proc.join(timeout=5)
         if self._proc.is_alive():
             self._proc.kill()

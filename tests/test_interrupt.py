@@ -1,0 +1,137 @@
+"""Ending an island search early: ``solve``'s ``stop``, Ctrl-C in ``mintet solve``, and the bound beside it."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from mintet.cli.main import main
+from mintet.exact.bound import Bounder
+from mintet.islands.solve import one_chain, solve
+from mintet.points import sphere, write_points
+from mintet.problem import prepare
+from mintet.reference.verify import verify
+
+
+def _after(seconds: float):
+    """A stop() that turns true ``seconds`` after its first call (the search's first check)."""
+    start: list[float] = []
+
+    def stop() -> bool:
+        if not start:
+            start.append(time.monotonic())
+        return time.monotonic() - start[0] >= seconds
+
+    return stop
+
+
+def _exit_code(argv) -> int:
+    try:
+        main(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    return 0
+
+
+def test_a_stop_ends_each_island_search_at_once_with_its_best_verified_and_no_proof():
+    small = prepare(sphere(30, 4))  # n <= 40: "auto" would prove it, a stopped search does not
+    # Without a budget the searches may end on their own within a second: those are asked to stop at once.
+    for method, seconds, wait in (("memetic", 60.0, 0.3), ("islands", 60.0, 0.3), ("memetic", None, 0.0),
+                                  ("islands", None, 0.0)):
+        t = time.monotonic()
+        r = solve(small, method, seed=1, seconds=seconds, stop=_after(wait))
+        assert time.monotonic() - t < 15, method
+        assert r.details["interrupted"] is True and r.lower_bound is None and r.proven is None
+        assert verify(small, r.best.tet_array()) and r.best.internal_edges <= r.pulling
+        assert wait > 0 or r.generations == 0  # asked before the first generation: none ran
+    big = prepare(sphere(1000, 2))
+    assert one_chain(1000, 30.0)  # one anneal over the budget: cut after a piece
+    r = solve(big, seconds=30.0, prove="no", stop=_after(0.5))
+    assert r.details["interrupted"] and not r.details["anneal"]["completed"] and r.seconds < 15
+    assert verify(big, r.best.tet_array()) and r.best.internal_edges <= r.pulling
+    # The methods without islands are not stopped: they run to their own end.
+    assert "interrupted" not in solve(small, "local-search", seed=1, prove="no", stop=lambda: True).details
+
+
+def test_a_stop_that_never_comes_changes_nothing():
+    """Asking after every generation instead of every epoch makes the same calls in the same order."""
+    problem = prepare(sphere(14, 5))
+    for method in ("memetic", "islands"):
+        plain = solve(problem, method, seed=3, prove="no")
+        asked = solve(problem, method, seed=3, prove="no", stop=lambda: False)
+        assert np.array_equal(plain.best.tet_array(), asked.best.tet_array()) and "interrupted" not in asked.details
+        assert plain.generations == asked.generations
+
+
+@pytest.mark.ray
+def test_a_stop_ends_the_ray_searches_too():
+    """The synchronous and asynchronous archipelagos and the chains as Ray tasks (inside a running Ray)."""
+    from mintet.raysession import ray_session
+
+    small, big = prepare(sphere(30, 4)), prepare(sphere(1000, 2))
+    with ray_session(workers=2):
+        for problem, kw in ((small, {}), (small, dict(asynchronous=True)), (big, {})):
+            t = time.monotonic()
+            r = solve(problem, seed=1, seconds=60.0, prove="no", workers=2, stop=_after(1.0), **kw)
+            assert time.monotonic() - t < 30, kw
+            assert r.details["interrupted"] and verify(problem, r.best.tet_array())
+            assert ("anneal" in r.details) == (problem is big)
+
+
+def test_ctrl_c_in_solve_writes_the_best_so_far_and_exits_130(tmp_path, capsys):
+    pts, out = tmp_path / "s.csv", tmp_path / "r.json"
+    write_points(pts, sphere(30, 4))
+    # SIGINT to this process, as a terminal's Ctrl-C: the first one asks the search to stop.
+    timer = threading.Timer(1.5, os.kill, (os.getpid(), signal.SIGINT))
+    before = signal.getsignal(signal.SIGINT)
+    timer.start()
+    t = time.monotonic()
+    try:
+        code = _exit_code(["solve", str(pts), "--time", "120", "--no-bound", "-o", str(out)])
+    finally:
+        timer.cancel()
+    assert code == 130 and time.monotonic() - t < 30
+    assert signal.getsignal(signal.SIGINT) is before  # the handler was only there during the search
+    said = capsys.readouterr()
+    assert "interrupted (Ctrl-C): the best found until then, verified; no proof was started" in said.out
+    assert said.err.strip() == "mintet: stopping with the best found so far (Ctrl-C again to abandon it)"
+    data = json.loads(out.read_text())
+    assert data["interrupted"] is True and data["method"] == "memetic" and data["proven"] is None
+    assert _exit_code(["verify", str(pts), str(out)]) == 0
+
+
+def test_the_search_stops_once_the_bound_beside_it_proves_its_best(tmp_path, capsys):
+    pts, out = tmp_path / "s.csv", tmp_path / "r.json"
+    write_points(pts, sphere(60, 2))  # the LP-dual bound reaches the optimum within a second
+    t = time.monotonic()
+    assert _exit_code(["solve", str(pts), "--time", "120", "-o", str(out)]) == 0
+    assert time.monotonic() - t < 60  # not the budget: the proof ended it
+    text = capsys.readouterr().out
+    data = json.loads(out.read_text())
+    L = data["bound"]["lower_bound"]
+    assert data["proven"] is True and data["proof"] == "bound" and data["stopped_by_bound"] is True
+    assert L == data["lower_bound"] == data["tetrahedra"]
+    assert f"proven optimal: the LP-dual bound beside the search reached {L} tetrahedra (the search stopped there)" in text
+    assert _exit_code(["verify", str(pts), str(out)]) == 0
+    assert "optimal (certificate checks)" in capsys.readouterr().out
+
+
+def test_the_bounder_says_proven_only_up_to_the_ceiling_of_its_rises():
+    b = Bounder(prepare(sphere(60, 2)), 20.0)
+    try:
+        deadline = time.monotonic() + 60
+        while b._answer is None and time.monotonic() < deadline:  # every rise read, until the child's answer
+            b.proves(10**9)
+            time.sleep(0.05)
+        L = math.ceil(max(x for _, x in b.rises))
+        assert b.proves(L) and b.proves(L - 5) and not b.proves(L + 1)
+    finally:
+        report = b.finish()
+    assert report["lower_bound"] == L  # the exact bound, from the child's certificate, agrees
