@@ -306,6 +306,7 @@ def run_archipelago(
         record(pool.call("initial", [()] * k))
         gen = epoch = 0
         out: list[list] = [[] for _ in range(k)]  # each island's emigrants from the last epoch
+
         def over() -> bool:
             return (deadline is not None and time.monotonic() >= deadline) or (stop is not None and stop())
 

@@ -16,7 +16,8 @@ Python modules: the reference kernels (mintet/reference/verify.py,
 flips.py, crossover.py), the exact predicates (mintet/predicates.py), the
 certificate check (mintet/certificate.py, the certificate pricing of
 mintet/exact/pricing.py), the timed anneal (mintet/anytime.py) and
-``solve``'s choice of it (islands/solve.py), the batch runner (islands/*.py, seven entries
+``solve``'s choice of it and its stop (islands/solve.py), the bound beside
+it (mintet/exact/bound.py), the batch runner (islands/*.py, seven entries
 below), the Ray session (mintet/raysession.py) and the point-list readers of
 mintet/formats/text.py.  Each mutant changes one AST node of the module -- a
 comparison operator, and/or, a dropped ``not``, an ``if`` test forced to True
@@ -129,7 +130,14 @@ MODULES = {
         path="islands/solve.py",
         targets=("one_chain", "_euler", "solve"),
         quick=["tests/test_anytime.py", "-m", "not ray"],
-        tests=["tests/test_anytime.py", "tests/test_solve.py", "-m", "not ray"],
+        tests=["tests/test_anytime.py", "tests/test_solve.py", "tests/test_interrupt.py", "-m", "not ray"],
+    ),
+    # The bound beside solve: its child, the rises read as they come, the report.
+    "bound": dict(
+        path="mintet/exact/bound.py",
+        targets=("_child", "Bounder"),
+        quick=["tests/test_interrupt.py", "-m", "not ray"],
+        tests=["tests/test_interrupt.py", "tests/test_exact.py", "-m", "not ray", "-k", "bound"],
     ),
     # The batch runner, one entry per module (their kill rates add up to the runner's).
     "methods": dict(

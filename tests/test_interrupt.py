@@ -12,6 +12,7 @@ import time
 import numpy as np
 import pytest
 
+from mintet.cli.interrupt import FirstInterrupt
 from mintet.cli.main import main
 from mintet.exact.bound import Bounder
 from mintet.islands.solve import one_chain, solve
@@ -85,18 +86,29 @@ def test_a_stop_ends_the_ray_searches_too():
             assert ("anneal" in r.details) == (problem is big)
 
 
-def test_ctrl_c_in_solve_writes_the_best_so_far_and_exits_130(tmp_path, capsys):
+def test_ctrl_c_in_solve_writes_the_best_so_far_and_exits_130(tmp_path, capsys, monkeypatch):
     pts, out = tmp_path / "s.csv", tmp_path / "r.json"
     write_points(pts, sphere(30, 4))
-    # SIGINT to this process, as a terminal's Ctrl-C: the first one asks the search to stop.
-    timer = threading.Timer(1.5, os.kill, (os.getpid(), signal.SIGINT))
+    # SIGINT to this process, as a terminal's Ctrl-C, a second after the search's handler is in place
+    # (sooner, it would be Python's KeyboardInterrupt, before the search).
+    timers: list[threading.Timer] = []
+    enter = FirstInterrupt.__enter__
+
+    def entered(self):
+        got = enter(self)
+        timers.append(threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT)))
+        timers[-1].start()
+        return got
+
+    monkeypatch.setattr(FirstInterrupt, "__enter__", entered)
     before = signal.getsignal(signal.SIGINT)
-    timer.start()
     t = time.monotonic()
     try:
         code = _exit_code(["solve", str(pts), "--time", "120", "--no-bound", "-o", str(out)])
     finally:
-        timer.cancel()
+        for timer in timers:
+            timer.cancel()
+    assert len(timers) == 1
     assert code == 130 and time.monotonic() - t < 30
     assert signal.getsignal(signal.SIGINT) is before  # the handler was only there during the search
     said = capsys.readouterr()
@@ -126,12 +138,27 @@ def test_the_search_stops_once_the_bound_beside_it_proves_its_best(tmp_path, cap
 def test_the_bounder_says_proven_only_up_to_the_ceiling_of_its_rises():
     b = Bounder(prepare(sphere(60, 2)), 20.0)
     try:
+        # Right after the start nothing has come (the child is still importing), and asking never waits.
+        assert not b.proves(10**9) and b._answer is None and b.top is None
         deadline = time.monotonic() + 60
         while b._answer is None and time.monotonic() < deadline:  # every rise read, until the child's answer
             b.proves(10**9)
             time.sleep(0.05)
-        L = math.ceil(max(x for _, x in b.rises))
+        L = math.ceil(b.top)
         assert b.proves(L) and b.proves(L - 5) and not b.proves(L + 1)
     finally:
         report = b.finish()
-    assert report["lower_bound"] == L  # the exact bound, from the child's certificate, agrees
+    # The exact bound, from the child's certificate, agrees; the child ended on its own.
+    assert report["lower_bound"] == L and report["interrupted"] is False
+
+
+def test_the_bounder_waits_for_its_answer_and_survives_a_lost_child():
+    problem = prepare(sphere(60, 2))
+    best = solve(problem, seed=0, prove="no")
+    b = Bounder(problem, 20.0)
+    report = b.finish(best.best)  # at once: it waits for the child's own answer (a second or two)
+    assert report["lower_bound"] == best.best.tetrahedra > problem.n - 3 and b.certificate is not None
+    lost = Bounder(problem, 20.0)
+    lost._proc.kill()  # no answer will come: Euler's bound, no error
+    report = lost.finish(best.best)
+    assert report["lower_bound"] == problem.n - 3 and report["bound"] is None and lost.certificate is None

@@ -81,12 +81,12 @@ class Bounder:
         child.close()
         self.certificate = None
         self.tets = None
-        self.rises: list[tuple[float, float]] = []
+        self.top: float | None = None  # the highest bound the child has reported so far
         self._answer: tuple | None = None  # the child's ("done", data, certificate), once it came
 
     def _receive(self, msg: tuple) -> None:
         if msg[0] == "bound":
-            self.rises.append((msg[1], msg[2]))
+            self.top = msg[2] if self.top is None else max(self.top, msg[2])
         else:
             self._answer = msg
 
@@ -102,7 +102,7 @@ class Bounder:
                 self._receive(self._conn.recv())
         except (EOFError, OSError):
             pass
-        return bool(self.rises) and math.ceil(max(b for _, b in self.rises)) >= tetrahedra
+        return self.top is not None and math.ceil(self.top) >= tetrahedra
 
     def finish(self, best=None, grace: float | None = None) -> dict:
         """The bound's report beside the search's ``best`` (anything with ``.tetrahedra``; None: the
