@@ -307,6 +307,9 @@ def solve(points, method, seconds, islands, workers, address, asynchronous, prov
     if bounder is not None:
         for line in bound_lines(r.details["bound"], t):
             click.echo(line)
+    if r.details.get("best_from") == "bound":
+        click.echo(f"the best is the bound's own incumbent (the search's best had "
+                   f"{r.details['search_tetrahedra']} tetrahedra)")
     if r.details.get("interrupted"):
         click.echo("interrupted (Ctrl-C): the best found until then, verified; no proof was started")
     if out:

@@ -354,6 +354,9 @@ def solve(
         if stopped or proved[0] or out.proven:
             bound.stop()  # its bound so far, now (it would run to the budget's end)
         out.details["bound"] = report = bound.finish(out.best)
+        if bound.tets is not None and len(bound.tets) < out.best.tetrahedra:  # its incumbent beat the search
+            out.details.update(best_from="bound", search_tetrahedra=int(out.best.tetrahedra))
+            out.best = verified(problem, chromosome(problem, bound.tets), "the bound's incumbent")
         if out.proven is None and report["lower_bound"] >= out.best.tetrahedra:  # exact: the certificate's
             out.proven, out.lower_bound = True, report["lower_bound"]
             out.details["proof"] = "bound"

@@ -162,3 +162,33 @@ def test_the_bounder_waits_for_its_answer_and_survives_a_lost_child():
     lost._proc.kill()  # no answer will come: Euler's bound, no error
     report = lost.finish(best.best)
     assert report["lower_bound"] == problem.n - 3 and report["bound"] is None and lost.certificate is None
+
+
+def test_the_bounds_own_incumbent_is_kept_where_it_beats_the_search():
+    """Early in a hot anneal the exact bound's incumbent can be the better tetrahedralization: solve keeps it."""
+    from mintet.exact import solve_exact
+    from mintet.ga import GAConfig
+
+    problem = prepare(sphere(24, 3))
+    optimum = solve_exact(problem, time_limit=60).tetrahedralization
+
+    class Beside:  # a Bounder whose child's incumbent is the optimum and whose bound is Euler's
+        tets = optimum.tet_array()
+
+        def proves(self, tetrahedra: int) -> bool:
+            return False
+
+        def stop(self) -> None:
+            pass
+
+        def finish(self, best=None) -> dict:
+            t = min(best.tetrahedra, len(self.tets))
+            return dict(lower_bound=problem.n - 3, gap=t - problem.n + 3, gap_percent=0.0, bound=None, seconds=0.0,
+                        history=[], threads=1, interrupted=False)
+
+    weak = GAConfig(generations=1, population=2)
+    plain = solve(problem, "ga", seed=1, ga=weak, prove="no")
+    assert plain.best.tetrahedra > optimum.tetrahedra  # the search alone does not find it
+    r = solve(problem, "ga", seed=1, ga=weak, prove="no", bound=Beside())
+    assert r.best.tetrahedra == optimum.tetrahedra and verify(problem, r.best.tet_array())
+    assert r.details["best_from"] == "bound" and r.details["search_tetrahedra"] == plain.best.tetrahedra

@@ -105,8 +105,8 @@ class Bounder:
         return self.top is not None and math.ceil(self.top) >= tetrahedra
 
     def finish(self, best=None, grace: float | None = None) -> dict:
-        """The bound's report beside the search's ``best`` (anything with ``.tetrahedra``; None: the
-        child's own incumbent, kept in :attr:`tets`), as plain JSON data.
+        """The bound's report beside the better of the search's ``best`` (anything with ``.tetrahedra``,
+        or None) and the child's own incumbent (kept in :attr:`tets`), as plain JSON data.
 
         Waits until the budget (plus ``grace``, default 10 % or at least 5 s,
         for the scan under way) is over, then interrupts the child, which
@@ -140,12 +140,10 @@ class Bounder:
             self._proc.kill()
         self.tets = None if data is None else data["tets"]
         n = self.problem.n
-        if best is not None:
-            t = int(best.tetrahedra)
-        elif self.tets is not None:
-            t = len(self.tets)
-        else:
+        counts = ([int(best.tetrahedra)] if best is not None else []) + ([len(self.tets)] if self.tets is not None else [])
+        if not counts:
             raise KeyboardInterrupt  # nothing to report: neither a search result nor a bound
+        t = min(counts)  # the child's own incumbent can be the better one (early in a hot anneal)
 
         if data is None:  # nothing beyond Euler's t >= n - 3
             L, hist, seconds = n - 3, [], time.perf_counter() - self.t0
