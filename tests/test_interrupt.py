@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 
 from mintet.cli.interrupt import FirstInterrupt
-from mintet.cli.main import main
 from mintet.exact.bound import Bounder
 from mintet.islands.solve import one_chain, solve
 from mintet.points import sphere, write_points
 from mintet.problem import prepare
 from mintet.reference.verify import verify
+from report_rows import run_main
 
 
 def _after(seconds: float):
@@ -31,14 +31,6 @@ def _after(seconds: float):
         return time.monotonic() - start[0] >= seconds
 
     return stop
-
-
-def _exit_code(argv) -> int:
-    try:
-        main(argv)
-    except SystemExit as exc:
-        return int(exc.code or 0)
-    return 0
 
 
 def test_a_stop_ends_each_island_search_at_once_with_its_best_verified_and_no_proof():
@@ -104,7 +96,7 @@ def test_ctrl_c_in_solve_writes_the_best_so_far_and_exits_130(tmp_path, capsys, 
     before = signal.getsignal(signal.SIGINT)
     t = time.monotonic()
     try:
-        code = _exit_code(["solve", str(pts), "--time", "120", "--no-bound", "-o", str(out)])
+        code = run_main(["solve", str(pts), "--time", "120", "--no-bound", "-o", str(out)])
     finally:
         for timer in timers:
             timer.cancel()
@@ -116,14 +108,14 @@ def test_ctrl_c_in_solve_writes_the_best_so_far_and_exits_130(tmp_path, capsys, 
     assert said.err.strip() == "mintet: stopping with the best found so far (Ctrl-C again to abandon it)"
     data = json.loads(out.read_text())
     assert data["interrupted"] is True and data["method"] == "memetic" and data["proven"] is None
-    assert _exit_code(["verify", str(pts), str(out)]) == 0
+    assert run_main(["verify", str(pts), str(out)]) == 0
 
 
 def test_the_search_stops_once_the_bound_beside_it_proves_its_best(tmp_path, capsys):
     pts, out = tmp_path / "s.csv", tmp_path / "r.json"
     write_points(pts, sphere(60, 2))  # the LP-dual bound reaches the optimum within a second
     t = time.monotonic()
-    assert _exit_code(["solve", str(pts), "--time", "120", "-o", str(out)]) == 0
+    assert run_main(["solve", str(pts), "--time", "120", "-o", str(out)]) == 0
     assert time.monotonic() - t < 60  # not the budget: the proof ended it
     text = capsys.readouterr().out
     data = json.loads(out.read_text())
@@ -131,7 +123,7 @@ def test_the_search_stops_once_the_bound_beside_it_proves_its_best(tmp_path, cap
     assert data["proven"] is True and data["proof"] == "bound" and data["stopped_by_bound"] is True
     assert L == data["lower_bound"] == data["tetrahedra"]
     assert f"proven optimal: the LP-dual bound beside the search reached {L} tetrahedra (the search stopped there)" in text
-    assert _exit_code(["verify", str(pts), str(out)]) == 0
+    assert run_main(["verify", str(pts), str(out)]) == 0
     assert "optimal (certificate checks)" in capsys.readouterr().out
 
 
