@@ -184,3 +184,14 @@ def test_the_bounds_own_incumbent_is_kept_where_it_beats_the_search():
     r = solve(problem, "ga", seed=1, ga=weak, prove="no", bound=Beside())
     assert r.best.tetrahedra == optimum.tetrahedra and verify(problem, r.best.tet_array())
     assert r.details["best_from"] == "bound" and r.details["search_tetrahedra"] == plain.best.tetrahedra
+    # Its bound (Euler's) is below the result: not proven, and not stopped by it.
+    assert r.proven is None and r.lower_bound is None and "proof" not in r.details
+    assert "stopped_by_bound" not in r.details and "interrupted" not in r.details
+
+
+def test_a_stopped_search_stops_the_bound_beside_it_too():
+    problem = prepare(sphere(200, 1))  # a bound that would run for the whole budget
+    t = time.monotonic()
+    r = solve(problem, seed=0, seconds=120.0, prove="no", bound=Bounder(problem, 120.0), stop=_after(0.5))
+    assert time.monotonic() - t < 60 and r.details["interrupted"] and r.details["bound"]["interrupted"]
+    assert problem.n - 3 <= r.details["bound"]["lower_bound"] <= r.best.tetrahedra

@@ -71,7 +71,8 @@ def test_time_budget_reports_improvements_and_stops(monkeypatch):
 
 def test_bad_options_are_one_line_errors():
     pr = prepare(sphere(10, 0))
-    for kw in (dict(method="sa"), dict(prove="maybe"), dict(workers=0), dict(seconds=-1.0), dict(islands=0)):
+    for kw in (dict(method="sa"), dict(prove="maybe"), dict(workers=0), dict(seconds=-1.0), dict(seconds=0.0),
+               dict(islands=0)):
         with pytest.raises(InputError):
             solve(pr, **kw)
     for seconds in (math.inf, math.nan):  # inf reached int() when sizing the anneal: an OverflowError
