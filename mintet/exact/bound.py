@@ -83,6 +83,7 @@ class Bounder:
         self.tets = None
         self.top: float | None = None  # the highest bound the child has reported so far
         self._answer: tuple | None = None  # the child's ("done", data, certificate), once it came
+        self._stopped = False  # stop() was called: the bound is cut short, even if the child had not begun
 
     def _receive(self, msg: tuple) -> None:
         if msg[0] == "bound":
@@ -152,9 +153,10 @@ class Bounder:
         return dict(lower_bound=L, gap=t - L, gap_percent=100.0 * (t - L) / L if L > 0 else math.inf,
                     bound=None if data is None else data["bound"], seconds=seconds,
                     history=[[round(a, 3), b, c] for a, b, c in hist], threads=self.threads,
-                    interrupted=bool(interrupted or (data or {}).get("interrupted")))
+                    interrupted=bool(self._stopped or interrupted or (data or {}).get("interrupted")))
 
     def stop(self) -> None:
         """Interrupt the child at once (Ctrl-C in the parent reaches it too)."""
+        self._stopped = True
         if self._proc.is_alive():
             os.kill(self._proc.pid, signal.SIGINT)
