@@ -284,11 +284,12 @@ def solve(points, method, seconds, islands, workers, address, asynchronous, prov
                                         **write_bound_certificate(out, bounder, report)), compact=True)
         sys.exit(130)
     e, t = r.best.internal_edges, r.best.tetrahedra
+    interrupted = bool(r.details.get("interrupted"))
     click.echo(f"{method}: n={n}  tetrahedra={t}  internal_edges={e}  ({r.seconds:.2f} s, seed {seed}, verified)")
     click.echo(f"initial best {r.initial_best + n - 3} tetrahedra; max-degree pulling {r.pulling + n - 3}")
     if "anneal" in r.details:
         a = r.details["anneal"]
-        cut = ", cut by Ctrl-C" if r.details.get("interrupted") else ", cut by the deadline"
+        cut = ", cut by Ctrl-C" if interrupted else ", cut by the deadline"
         click.echo(f"one anneal over the budget ({n} points are too many for a population in {seconds:g} s; "
                    f"--islands K runs islands): {a['steps']} steps{'' if a['completed'] else cut}")
     if r.details.get("proof") == "euler":
@@ -302,7 +303,7 @@ def solve(points, method, seconds, islands, workers, address, asynchronous, prov
     elif r.proven is False:
         click.echo(f"not proven: the exact solver's lower bound is {r.lower_bound} tetrahedra "
                    f"(gap {t - r.lower_bound})")
-    elif bounder is None and not r.details.get("interrupted"):
+    elif bounder is None and not interrupted:
         click.echo("not proven optimal (no proof attempted; --prove yes runs the exact solver)")
     if bounder is not None:
         for line in bound_lines(r.details["bound"], t):
@@ -310,7 +311,7 @@ def solve(points, method, seconds, islands, workers, address, asynchronous, prov
     if r.details.get("best_from") == "bound":
         click.echo(f"the best is the bound's own incumbent (the search's best had "
                    f"{r.details['search_tetrahedra']} tetrahedra)")
-    if r.details.get("interrupted"):
+    if interrupted:
         click.echo("interrupted (Ctrl-C): the best found until then, verified; no proof was started")
     if out:
         cert = write_bound_certificate(out, bounder, r.details.get("bound"))
@@ -319,7 +320,7 @@ def solve(points, method, seconds, islands, workers, address, asynchronous, prov
                                     generations=r.generations, **{k: v for k, v in r.details.items()
                                                                    if k != "config"}, config=r.details.get("config"),
                                     **inp.mapping(), **cert), compact=bool(cert))
-    if r.details.get("interrupted"):
+    if interrupted:
         sys.exit(130)
 
 

@@ -269,14 +269,15 @@ def solve(
 
     executor = "ray" if workers > 1 or address is not None else "local"
     details: dict = {}
-    proved = [False]  # the bound beside the search reached its best: nothing left to find
+    proved = False  # the bound beside the search reached its best: nothing left to find
 
     def asked() -> bool:
+        nonlocal proved
         if stop is not None and stop():
             return True
         if bound is not None and best_seen[0] is not None and bound.proves(best_seen[0] + n - 3):
-            proved[0] = True
-        return proved[0]
+            proved = True
+        return proved
 
     halt = asked if stop is not None or bound is not None else None
     ears = _no_internal_edge(problem)
@@ -334,7 +335,7 @@ def solve(
     stopped = stop is not None and method in ("memetic", "islands") and bool(stop())
     if stopped:
         details["interrupted"] = True
-    elif proved[0]:
+    elif proved:
         details["stopped_by_bound"] = True
     out = Solved(best=best, method=method, seconds=time.perf_counter() - t0, initial_best=r.initial_best,
                  pulling=pulling(problem).internal_edges, generations=r.generations, details=details)
@@ -351,7 +352,7 @@ def solve(
             out.best = ex.tetrahedralization
         out.proven = out.lower_bound >= out.best.tetrahedra
     if bound is not None:  # the anytime LP bound that ran beside the search (mintet.exact.bound)
-        if stopped or proved[0] or out.proven:
+        if stopped or proved or out.proven:
             bound.stop()  # its bound so far, now (it would run to the budget's end)
         out.details["bound"] = report = bound.finish(out.best)
         if bound.tets is not None and len(bound.tets) < out.best.tetrahedra:  # its incumbent beat the search
