@@ -4,10 +4,10 @@ The algorithm is the compiled ``mintet._core.Memetic`` (mintet/core/memetic.hpp)
 One generation: two parents by binary tournament; with probability
 ``crossover_rate`` the SUB crossover of the two, else a copy of one; every child
 is improved by a short simulated anneal (``mintet._core.Anneal``: rejection-free,
-a 2-3 flip weighs exp(-1/T) against 1 for a 3-2, T falling geometrically from
-``t_hot`` to ``t_cold``); a child enters if it is no worse than the worst member
-and not already present (the best member is never replaced, and distinct
-chromosomes keep the population diverse).  After ``restart`` generations
+a 2-3 flip or a count-neutral 2-2 / 4-4 weighs exp(-1/T) against 1 for a 3-2,
+T falling geometrically from ``t_hot`` to ``t_cold``); a child enters if it is
+no worse than the worst member and not already present (the best member is
+never replaced, and distinct chromosomes keep the population diverse).  After ``restart`` generations
 without a new best, every member but the best restarts from a hot anneal of
 the best.  The initial population (any initializer, cycled as in the GA) is
 annealed once before the first generation.

@@ -202,3 +202,16 @@ def test_restarts_come_after_restart_stale_generations_and_need_two_members():
         for _ in range(30):
             algorithm.step(pop)
         assert 1 <= pop.restarts <= pop.generation // restart
+
+
+@pytest.mark.parametrize("k,seed", [(20, 3), (30, 0)])
+def test_default_search_reaches_the_optimum_of_a_prism_over_a_polygon(k, seed):
+    """A prism over a regular k-gon (two polygonal facets, k square ones) needs 5k/2 - 5 tets (k even; mintet exact
+    certifies 45 at k = 20 and 70 at k = 30).  When neutral 2-2 flips weighed as much as a 3-2 in the anneal, these
+    seeds ended one tetrahedron above it: the cold chains only re-triangulated the two k-gons."""
+    from mintet.islands.solve import solve
+    from mintet.solids import prism
+
+    out = solve(prism(k), seed=seed, prove="no")
+    assert out.best.tetrahedra == 5 * k // 2 - 5
+    assert_valid_compiled(prepare(prism(k)), out.best)

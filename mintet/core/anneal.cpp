@@ -22,7 +22,7 @@ AnnealResult Anneal::walk(TetraPtr cur, Rng& rng, Cloner clone, void* ctx) const
     if (target >= 0 && best_e <= target) break;
     const double up = std::exp(-1.0 / (t0 * std::exp(ratio * double(s))));
     const double k32 = double(cur->c32.size());
-    const double kn = double(cur->c22.size() + cur->c44.size());
+    const double kn = up * double(cur->c22.size() + cur->c44.size());
     const double total = k32 + kn + up * double(cur->c23.size());
     if (total <= 0) break;
     const double u = rng.random() * total;

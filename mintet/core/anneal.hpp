@@ -1,7 +1,12 @@
 // Simulated annealing on the internal-edge count, as a rejection-free chain: each
-// step makes one flip, a 3-2 (or count-neutral 2-2 / 4-4) with weight 1 and a 2-3
+// step makes one flip, a 3-2 with weight 1 and a 2-3 or a count-neutral 2-2 / 4-4
 // with weight exp(-1 / temperature); the temperature falls geometrically from
 // t_hot to t_cold over `steps`.  The memetic algorithm improves its children so.
+// Neutral flips weigh what a 2-3 weighs, not 1: a polygonal facet has dozens of
+// them at every state, and at weight 1 a cold chain spends nearly every step
+// re-triangulating its facets without testing the result by a 2-3 / 3-2 move
+// (on prisms over 20- to 40-gons the search then ended one or two tetrahedra
+// above the optimum; see results/degenerate-anneal/).
 #pragma once
 
 #include <cstdint>
