@@ -3,9 +3,10 @@
 A hull is a list of outward-oriented facets: convex polygons (triangles in
 general position) whose every other point p has ``orient(a, b, c, p) < 0`` for
 three consecutive corners a, b, c.  ``facets`` is a fan triangulation of them,
-``facet_codes`` every triangle on one facet's corners (the possible boundary
-faces of a tetrahedralization), ``edge_codes`` every segment between corners
-of one facet (the possible boundary edges).  Every point must be a corner of
+:meth:`Hull.on_facet` says which triangles lie on one facet's corners (the
+possible boundary faces of a tetrahedralization; they are never listed, since a
+facet with k corners has C(k, 3) of them), ``edge_codes`` holds every segment
+between corners of one facet (the possible boundary edges).  Every point must be a corner of
 the polyhedron: a point inside it, inside a facet or in the middle of a hull
 edge is rejected by name.
 
@@ -142,7 +143,6 @@ class Hull:
 
     points: np.ndarray
     facets: np.ndarray  # (F, 3) int64, outward oriented
-    facet_codes: frozenset[int]
     edge_codes: frozenset[int]
     degree: np.ndarray  # hull (surface graph) degree of each vertex
     exact_ints: list  # points as exact integer triples, = ints / 2**shift
@@ -160,10 +160,55 @@ class Hull:
     def n(self) -> int:
         return len(self.points)
 
+    def on_facet(self, codes) -> np.ndarray:
+        """Which triangle codes ``(a * n + b) * n + c`` (a < b < c) have their three corners on one facet.
+
+        Linear in the codes and in the facets' sizes.  Example: on the cube, a
+        square's half is on a facet, a diagonal section is not::
+
+            >>> from mintet.solids import cube
+            >>> h = convex_hull(cube())
+            >>> h.on_facet([face_code(8, 0, 1, 2), face_code(8, 0, 3, 5)]).tolist()
+            [True, False]
+        """
+        codes = np.asarray(codes, dtype=np.int64).reshape(-1)
+        if not self.degenerate:
+            keys = self._facet_keys
+            at = np.minimum(np.searchsorted(keys, codes), max(len(keys) - 1, 0))
+            return keys[at] == codes if len(keys) else np.zeros(len(codes), dtype=bool)
+        n = self.n
+        abc = np.stack([codes // (n * n), (codes // n) % n, codes % n], axis=1)
+        start, polygon, keys = self._corner_index
+        deg = np.diff(start)
+        # Try the facets of the corner on fewest of them; the other two must be on one of those.
+        pick = np.argmin(deg[abc], axis=1)
+        v = abc[np.arange(len(abc)), pick]
+        rows = np.repeat(np.arange(len(abc)), deg[v])
+        offs = np.arange(len(rows)) - np.repeat(np.cumsum(deg[v]) - deg[v], deg[v])
+        pid = polygon[start[v][rows] + offs]
+        hit = np.ones(len(rows), dtype=bool)
+        for col in range(3):
+            key = abc[rows, col] * len(self.polygons) + pid
+            at = np.minimum(np.searchsorted(keys, key), len(keys) - 1)
+            hit &= keys[at] == key
+        return np.bincount(rows[hit], minlength=len(abc)) > 0
+
     @cached_property
-    def facet_code_array(self) -> np.ndarray:
-        """``facet_codes`` as a sorted int64 array (for vectorised membership tests)."""
-        return np.array(sorted(self.facet_codes), dtype=np.int64)
+    def _facet_keys(self) -> np.ndarray:
+        """The facets' triangle codes, sorted (a simplicial hull's boundary faces)."""
+        S = np.sort(np.asarray(self.facets, dtype=np.int64).reshape(-1, 3), axis=1)
+        return np.sort((S[:, 0] * self.n + S[:, 1]) * self.n + S[:, 2])
+
+    @cached_property
+    def _corner_index(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each vertex's facets (CSR: start, facet ids) and the sorted keys vertex * F + facet."""
+        F = len(self.polygons)
+        vert = np.concatenate([np.asarray(p, dtype=np.int64) for p in self.polygons])
+        pid = np.repeat(np.arange(F, dtype=np.int64), [len(p) for p in self.polygons])
+        keys = vert * F + pid
+        order = np.argsort(keys, kind="stable")
+        start = np.r_[0, np.cumsum(np.bincount(vert, minlength=self.n))]
+        return start, pid[order], keys[order]
 
     @cached_property
     def int_coords(self) -> np.ndarray:
@@ -535,8 +580,8 @@ def convex_hull(points: np.ndarray) -> Hull:
     ``points`` must already have passed :func:`mintet.points.check_points`.
     Linear in the number of points and facets apart from Qhull's and the
     sorts' n log n (see the module docstring for what is checked and why it
-    suffices); a polygonal facet with k corners adds its C(k, 3) triangles to
-    ``facet_codes`` and C(k, 2) segments to ``edge_codes``.
+    suffices); a polygonal facet with k corners adds its C(k, 2) segments to
+    ``edge_codes``.
     """
     # Huge or tiny coordinates may overflow or underflow the float filters; every
     # such sign is then decided exactly, so the warnings are noise.
@@ -580,7 +625,6 @@ def _convex_hull(P: np.ndarray) -> Hull:
         facets = np.array(polygons, dtype=np.int64).reshape(-1, 3)
         S = np.sort(facets, axis=1)
         code_array = np.sort((S[:, 0] * n + S[:, 1]) * n + S[:, 2])
-        facet_codes = frozenset(code_array.tolist())
         E = np.concatenate([S[:, [0, 1]], S[:, [0, 2]], S[:, [1, 2]]])
         edges = frozenset((E[:, 0] * n + E[:, 1]).tolist())
         diagonals: frozenset[int] = frozenset()
@@ -588,27 +632,24 @@ def _convex_hull(P: np.ndarray) -> Hull:
     else:
         tris = [(p[0], p[i], p[i + 1]) for p in polygons for i in range(1, len(p) - 1)]
         facets = np.array(tris, dtype=np.int64)
-        fc: set[int] = set()
         ec_all: set[int] = set()
         dg: set[int] = set()
         for p in polygons:
             k = len(p)
             for i in range(k):
                 degree[p[i]] += 1
-            # Any triangle or segment on a facet's corners lies in the facet: boundary faces
-            # and edges of some triangulation of it (all of them, for triangular facets).
-            for x, y, z in combinations(p, 3):
-                fc.add(face_code(n, x, y, z))
+            # Any segment on a facet's corners lies in the facet: a boundary edge of some
+            # triangulation of it (all of them, for triangular facets).
             for i, j in combinations(range(k), 2):
                 ec = edge_code(n, p[i], p[j])
                 ec_all.add(ec)
                 if (j - i) % k not in (1, k - 1):
                     dg.add(ec)
-        facet_codes, edges, diagonals = frozenset(fc), frozenset(ec_all), frozenset(dg)
+        edges, diagonals = frozenset(ec_all), frozenset(dg)
     I = int_array(ints)
     vol6 = _volume6(I, facets)
-    hull = Hull(P, facets, facet_codes, edges, degree, ints, shift, vol6, polygons, diagonals)
+    hull = Hull(P, facets, edges, degree, ints, shift, vol6, polygons, diagonals)
     hull.__dict__["int_coords"] = I  # cached_property's slots: computed once, here
     if simplicial:
-        hull.__dict__["facet_code_array"] = code_array
+        hull.__dict__["_facet_keys"] = code_array
     return hull

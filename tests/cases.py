@@ -190,6 +190,12 @@ def snapshot(T: Tetrahedralization):
     return (set(T.tets), dict(T.faces), dict(T.links), list(T.degree), getattr(T, "zkey", None), cands)
 
 
+def facet_codes(hull) -> set[int]:
+    """Every triangle on one facet's corners, listed (C(k, 3) a facet): the definition ``Hull.on_facet`` tests."""
+    n = hull.n
+    return {(a * n + b) * n + c for p in hull.polygons for a, b, c in itertools.combinations(sorted(p), 3)}
+
+
 def edge_set(T: Tetrahedralization) -> set[int]:
     return set(T.links)
 

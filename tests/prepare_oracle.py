@@ -176,7 +176,6 @@ def convex_hull(points: np.ndarray) -> Hull:
     polygons = tuple(res)
     tris = [(p[0], p[i], p[i + 1]) for p in polygons for i in range(1, len(p) - 1)]
     facets = np.array(tris, dtype=np.int64)
-    facet_codes = set()
     edges = set()
     diagonals = set()
     degree = np.zeros(n, dtype=np.int64)
@@ -184,10 +183,8 @@ def convex_hull(points: np.ndarray) -> Hull:
         k = len(p)
         for i in range(k):
             degree[p[i]] += 1
-        # Any triangle or segment on a facet's corners lies in the facet: boundary faces
-        # and edges of some triangulation of it (all of them, for triangular facets).
-        for x, y, z in combinations(p, 3):
-            facet_codes.add(face_code(n, x, y, z))
+        # Any segment on a facet's corners lies in the facet: a boundary edge of some
+        # triangulation of it (all of them, for triangular facets).
         for i, j in combinations(range(k), 2):
             ec = edge_code(n, p[i], p[j])
             edges.add(ec)
@@ -197,7 +194,7 @@ def convex_hull(points: np.ndarray) -> Hull:
     # Cone from vertex 0 to the facets not containing it: every det has the same sign.
     cone = [(a, b, c, 0) for a, b, c in facets.tolist() if 0 not in (a, b, c)]
     vol6 = -sum(det6_exact(ints, cone))
-    return Hull(P, facets, frozenset(facet_codes), frozenset(edges), degree, ints, shift, vol6,
+    return Hull(P, facets, frozenset(edges), degree, ints, shift, vol6,
                 polygons, frozenset(diagonals))
 
 
@@ -240,7 +237,9 @@ def verify(problem: Problem, tets) -> Verdict:
     if (counts > 2).any():
         f = F[order[start[np.flatnonzero(counts > 2)[0]]]]
         return Verdict(False, f"face {f.tolist()} is shared by more than two tets")
-    hull_codes = np.array(sorted(hull.facet_codes), dtype=np.int64)
+    # Every triangle on one facet's corners, listed (quadratic, as the rest of this oracle).
+    hull_codes = np.array(sorted({face_code(n, x, y, z) for p in hull.polygons for x, y, z in combinations(p, 3)}),
+                          dtype=np.int64)
     single = uniq[counts == 1]
     on_hull = np.isin(single, hull_codes)
     if not on_hull.all():

@@ -147,11 +147,12 @@ def test_core_component_on_the_cube_needs_the_facet_move():
             assert set(map(tuple, got[0].tolist())) == set(X1) and set(map(tuple, got[1].tolist())) == set(X2)
 
 
-@pytest.mark.parametrize("kind,n", [("prism", 10), ("prism", 12), ("truncated-octahedron", None), ("antiprism", 12)])
+@pytest.mark.parametrize("kind,n", [("prism", 10), ("prism", 12), ("prism", 40), ("truncated-octahedron", None), ("antiprism", 12)])
 def test_core_components_on_polygons_of_five_and_more_corners(kind, n):
     """On pentagons and hexagons the facet move's arc test has all three of its arcs to decide (on a
-    square one of them only meets triangles the other parent cannot have): every component of pairs of
-    random tetrahedralizations, compiled against the reference."""
+    square one of them only meets triangles the other parent cannot have), and on 20-gons the compiled
+    move walks the other parent's triangles of the facet from triangle to triangle: every component of
+    pairs of random tetrahedralizations, compiled against the reference."""
     pr = prepare(generate(kind, n) if n else generate(kind))
     assert max(len(p) for p in pr.hull.polygons) >= 5
     compared = 0

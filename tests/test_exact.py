@@ -29,6 +29,7 @@ from mintet.problem import prepare
 from mintet.solids import solid
 from mintet.reference.verify import verify
 
+from cases import facet_codes
 from certificate_cases import solver_bound
 
 PROVEN = STATUSES[:2]  # ("certified", "optimal")
@@ -84,7 +85,7 @@ def enumerate_tetrahedralizations(problem, prune: bool = False, facets=None):
     """
     n = problem.n
     sc = problem.signs
-    hull = set(problem.hull.facet_codes)
+    hull = facet_codes(problem.hull)
 
     def code(a, b, c):
         return (a * n + b) * n + c

@@ -62,7 +62,7 @@ def frac_orient(a, b, c, d) -> int:
 
 
 def fields(h):
-    return (h.facets.tolist(), h.polygons, h.facet_codes, h.edge_codes, h.degree.tolist(), h.exact_ints,
+    return (h.facets.tolist(), h.polygons, h.edge_codes, h.degree.tolist(), h.exact_ints,
             h.shift, h.volume6, h.diagonals)
 
 
@@ -215,6 +215,21 @@ def _cases():
 def test_same_hull_as_all_pairs_check(kind, n, seed):
     P = generate(kind, n, seed)
     assert outcome(H.convex_hull, P) == outcome(old.convex_hull, P)
+
+
+@pytest.mark.parametrize("kind,n", [("sphere", 12), ("stacked", 9), ("cube", None), ("prism", 14), ("antiprism", 10),
+                                    ("truncated-octahedron", None), ("cuboctahedron", None), ("dodecahedron", None)])
+def test_on_facet_is_every_triangle_on_one_facets_corners(kind, n):
+    """``on_facet`` against its definition, on all C(n, 3) triangles (in random order, and none)."""
+    h = H.convex_hull(generate(kind, n))
+    N = h.n
+    tris = np.array(list(itertools.combinations(range(N), 3)), dtype=np.int64)
+    codes = np.random.default_rng(N).permutation((tris[:, 0] * N + tris[:, 1]) * N + tris[:, 2])
+    want = {(a * N + b) * N + c for p in h.polygons for a, b, c in itertools.combinations(sorted(p), 3)}
+    got = h.on_facet(codes)
+    assert got.dtype == bool and got.tolist() == [int(c) in want for c in codes]
+    assert int(got.sum()) == len(want) >= 2 * N - 4
+    assert h.on_facet([]).tolist() == []
 
 
 @settings(max_examples=40, **SLOW_OK)

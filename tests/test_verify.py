@@ -33,7 +33,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import cases
-from cases import SLOW_OK, assert_candidates_fresh, assert_valid, problem_of, problems, seeds, stream
+from cases import SLOW_OK, assert_candidates_fresh, assert_valid, facet_codes, problem_of, problems, seeds, stream
 from mintet.points import generate, sphere
 from mintet.predicates import orient3d_signs
 from mintet.problem import Problem, prepare
@@ -160,7 +160,7 @@ def test_gap_reason_names_the_smallest_face(s12):
     n = pr.n
     t = tets[5]
     r = reason(pr, tets[:5] + tets[6:])
-    inner = sorted(f for f in itertools.combinations(t, 3) if (f[0] * n + f[1]) * n + f[2] not in pr.hull.facet_codes)
+    inner = sorted(f for f in itertools.combinations(t, 3) if (f[0] * n + f[1]) * n + f[2] not in facet_codes(pr.hull))
     assert r == f"face {list(inner[0])} bounds one tet but is not a hull facet (a gap)"
 
 
@@ -209,7 +209,7 @@ def _pocket(pr, T, sign: int, places: tuple):
     verify names, has both apexes on the ``sign`` side, at the given places.
     """
     n = pr.n
-    used = set(T.faces) | set(pr.hull.facet_codes)
+    used = set(T.faces) | facet_codes(pr.hull)
     for a, b, c, d, e in itertools.permutations(range(n), 5):
         if not (a < b < c and d < e) or not pr.signs.crosses(a, b, c, d, e):
             continue

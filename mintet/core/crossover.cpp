@@ -36,23 +36,114 @@ inline Tet with_apex(int x, int y, int z, int w) {  // x < y < z
   return w < z ? Tet{x, y, w, z} : Tet{x, y, z, w};
 }
 
-// The other parent's tets on triangles of fc's polygonal facet that overlap fc
-// (corners of a convex polygon: two corner triangles have disjoint interiors iff
-// one's corners lie on a single closed arc between two corners of the other).
+// Facets of up to this many corners are searched by looking up each of their C(k, 3)
+// triangles in the other parent (at most 120 lookups); larger ones by the walk.
+constexpr int kListCorners = 10;
+
+// The other parent's tets on triangles of fc's polygonal facet that overlap fc, in
+// the order of their triangles' codes.  Corners of a convex polygon: two corner
+// triangles (or a chord and a triangle) have disjoint interiors iff one's corners
+// lie on a single closed arc between two corners of the other.  On a large facet
+// the other parent's triangles that overlap fc are found by a walk, never by
+// listing the facet's C(k, 3) triangles: first around fc's corner i (a fan that
+// covers fc's angle there), then from triangle to triangle across the chords that
+// meet fc's interior (they cover fc, and no corner lies inside it, so the walk
+// reaches every one).
 void facet_overlaps(const Problem& P, uint64_t fc, const Tetra& other, std::vector<Tet>& out) {
-  const FacetTri* ft = P.facet_tris.find(fc);
-  if (!ft) return;
-  const int i = ft->pos[0], j = ft->pos[1], k = ft->pos[2];
   const uint64_t n = uint64_t(P.n);
-  for (const auto& [code, q] : P.poly_tris[size_t(ft->polygon)]) {
-    const FaceRec* f = other.faces.find(code);
-    if (!f) continue;
-    auto all = [&](auto pred) { return pred(q[0]) && pred(q[1]) && pred(q[2]); };
-    if (all([&](int v) { return i <= v && v <= j; }) || all([&](int v) { return j <= v && v <= k; }) ||
-        all([&](int v) { return v >= k || v <= i; }))
-      continue;
-    out.push_back(with_apex(int(code / (n * n)), int((code / n) % n), int(code % n), f->a0));
+  int pos[3];
+  const int id = P.facet_of(int(fc / (n * n)), int((fc / n) % n), int(fc % n), pos);
+  if (id < 0) return;
+  const std::vector<int>& C = P.polys[size_t(id)];
+  const int K = int(C.size());
+  std::sort(pos, pos + 3);
+  const int i = pos[0], j = pos[1], k = pos[2];
+  auto arc = [&](int v, int which) {  // v on the closed arc [i, j], [j, k] or [k, i]
+    return which == 0 ? (i <= v && v <= j) : which == 1 ? (j <= v && v <= k) : (v >= k || v <= i);
+  };
+  auto outside = [&](std::initializer_list<int> vs) {
+    for (int which = 0; which < 3; ++which) {
+      bool all = true;
+      for (int v : vs) all = all && arc(v, which);
+      if (all) return true;
+    }
+    return false;
+  };
+  auto code = [&](int a, int b, int c) {
+    int x = C[size_t(a)], y = C[size_t(b)], z = C[size_t(c)];
+    if (x > y) std::swap(x, y);
+    if (y > z) std::swap(y, z);
+    if (x > y) std::swap(x, y);
+    return P.face_code(x, y, z);
+  };
+  static thread_local std::vector<std::pair<uint64_t, Tet>> found;
+  found.clear();
+  auto emit = [&](uint64_t tc, const FaceRec* f) {
+    found.emplace_back(tc, with_apex(int(tc / (n * n)), int((tc / n) % n), int(tc % n), f->a0));
+  };
+  auto flush = [&] {
+    std::sort(found.begin(), found.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    for (const auto& [c, tet] : found) out.push_back(tet);
+  };
+  if (K <= kListCorners) {
+    for (int a = 0; a < K; ++a)
+      for (int b = a + 1; b < K; ++b)
+        for (int c = b + 1; c < K; ++c) {
+          if (outside({a, b, c})) continue;
+          const uint64_t tc = code(a, b, c);
+          if (const FaceRec* f = other.faces.find(tc)) emit(tc, f);
+        }
+    flush();
+    return;
   }
+  // The third corner (a position) of the other triangle of this facet on chord ab,
+  // across from corner c: the far end of the chord's link, a path from C[c].
+  static thread_local std::vector<int> path;
+  if (path.size() < size_t(P.n)) path.resize(size_t(P.n));
+  auto across = [&](int a, int b, int c) {
+    const int len = other.link(C[size_t(a)], C[size_t(b)], C[size_t(c)], path.data(), P.n);
+    if (len < 2 || path[0] != C[size_t(c)]) throw std::logic_error("a facet chord's link is not a path from its triangle");
+    const int w = P.position_on(path[size_t(len - 1)], id);
+    if (w < 0) throw std::logic_error("a facet chord's other triangle leaves the facet");
+    return w;
+  };
+  // The fan at corner i, from the side (i, i + 1): its first triangle by lookups.
+  const int s = (i + 1) % K;
+  int b = -1;
+  for (int t = (i + 2) % K; t != i; t = (t + 1) % K)
+    if (other.faces.find(code(i, s, t))) {
+      b = t;
+      break;
+    }
+  if (b < 0) throw std::logic_error("the other parent has no triangle on a facet side");
+  int a = s;  // the fan triangle (i, a, b), positions counted from i
+  auto rel = [&](int v) { return (v - i + K) % K; };
+  while (outside({i, a, b})) {
+    if (rel(b) >= rel(k)) throw std::logic_error("the fan at a facet corner misses the triangle's angle");
+    const int w = across(i, b, a);
+    a = b;
+    b = w;
+  }
+  static thread_local std::vector<std::array<int, 3>> todo;
+  static thread_local std::vector<uint64_t> seen;
+  todo.assign(1, {i, a, b});
+  seen.assign(1, code(i, a, b));
+  while (!todo.empty()) {
+    const std::array<int, 3> t = todo.back();
+    todo.pop_back();
+    const uint64_t tc = code(t[0], t[1], t[2]);
+    emit(tc, other.faces.find(tc));
+    for (int e = 0; e < 3; ++e) {
+      const int u = t[size_t(e)], v = t[size_t((e + 1) % 3)], opp = t[size_t((e + 2) % 3)];
+      if ((u - v + K) % K == 1 || (v - u + K) % K == 1 || outside({u, v})) continue;  // a side, or a chord off fc
+      const int w = across(u, v, opp);
+      const uint64_t wc = code(u, v, w);
+      if (std::find(seen.begin(), seen.end(), wc) != seen.end()) continue;
+      seen.push_back(wc);
+      todo.push_back({u, v, w});
+    }
+  }
+  flush();
 }
 
 }  // namespace

@@ -30,25 +30,46 @@ Problem::Problem(std::vector<double> xyz_, const std::vector<uint64_t>& hull_edg
     if (!hull_edges.contains(e)) hull_edges.insert(e, Empty{});
   for (uint64_t e : diagonals_)
     if (!diagonals.contains(e)) diagonals.insert(e, Empty{});
+  std::vector<int> count(size_t(n) + 1, 0);
   for (const auto& poly : polygons) {
     if (poly.size() < 4) continue;
-    int id = int(poly_tris.size());
-    poly_tris.emplace_back();
-    auto& tris = poly_tris.back();
-    std::vector<int> corners(poly.begin(), poly.end());
-    std::sort(corners.begin(), corners.end());
-    auto pos = [&](int v) { return int(std::find(poly.begin(), poly.end(), v) - poly.begin()); };
-    const int k = int(corners.size());
-    for (int i = 0; i < k; ++i)
-      for (int j = i + 1; j < k; ++j)
-        for (int l = j + 1; l < k; ++l) {
-          std::array<int, 3> ps = {pos(corners[i]), pos(corners[j]), pos(corners[l])};
-          std::sort(ps.begin(), ps.end());
-          uint64_t code = face_code(corners[i], corners[j], corners[l]);
-          tris.emplace_back(code, ps);
-          facet_tris.insert(code, FacetTri{ps, id});
-        }
+    for (int v : poly) {
+      if (v < 0 || v >= n) throw std::invalid_argument("a polygon corner is not a point index");
+      ++count[size_t(v) + 1];
+    }
+    polys.push_back(poly);
   }
+  corner_start.assign(size_t(n) + 1, 0);
+  for (int v = 0; v < n; ++v) corner_start[size_t(v) + 1] = corner_start[size_t(v)] + count[size_t(v) + 1];
+  corners.resize(size_t(corner_start[size_t(n)]));
+  std::vector<int> fill(corner_start.begin(), corner_start.end() - 1);
+  for (int id = 0; id < int(polys.size()); ++id)
+    for (int i = 0; i < int(polys[size_t(id)].size()); ++i)
+      corners[size_t(fill[size_t(polys[size_t(id)][size_t(i)])]++)] = PolyCorner{id, i};
+}
+
+int Problem::position_on(int v, int polygon) const {
+  for (int i = corner_start[size_t(v)]; i < corner_start[size_t(v) + 1]; ++i)
+    if (corners[size_t(i)].polygon == polygon) return corners[size_t(i)].pos;
+  return -1;
+}
+
+int Problem::facet_of(int a, int b, int c, int pos[3]) const {
+  if (polys.empty()) return -1;
+  auto find = [&](int v, int id) { return position_on(v, id); };
+  // Two facets share at most an edge, so the facet of three corners is unique.
+  for (int i = corner_start[size_t(a)]; i < corner_start[size_t(a) + 1]; ++i) {
+    const int id = corners[size_t(i)].polygon;
+    const int pb = find(b, id);
+    if (pb < 0) continue;
+    const int pc = find(c, id);
+    if (pc < 0) continue;
+    pos[0] = corners[size_t(i)].pos;
+    pos[1] = pb;
+    pos[2] = pc;
+    return id;
+  }
+  return -1;
 }
 
 size_t Problem::QuadHash::operator()(const std::array<int, 4>& q) const {

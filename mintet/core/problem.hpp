@@ -13,10 +13,10 @@
 
 namespace mintet {
 
-// A triangle on the corners of a polygonal facet (four or more corners).
-struct FacetTri {
-  std::array<int, 3> pos;  // sorted positions of its corners around the polygon
-  int polygon;             // index into Problem::poly_tris
+// A corner of a polygonal facet (four or more corners): which facet, and where on it.
+struct PolyCorner {
+  int polygon;  // index into Problem::polys
+  int pos;      // its position in that facet's cyclic order
 };
 
 class Problem {
@@ -33,13 +33,20 @@ class Problem {
   FlatSet hull_edges;
   FlatSet diagonals;
   bool degenerate;
-  FlatMap<FacetTri> facet_tris;  // triangle code -> its polygon, for polygonal facets only
-  std::vector<std::vector<std::pair<uint64_t, std::array<int, 3>>>> poly_tris;
+  // Polygonal facets (four or more corners) in cyclic order, and each vertex's
+  // corners of them (vertex v's are corners[corner_start[v] .. corner_start[v + 1]]).
+  // Linear in the facets' sizes: a facet's C(k, 3) triangles are never listed.
+  std::vector<std::vector<int>> polys;
+  std::vector<int> corner_start;
+  std::vector<PolyCorner> corners;
 
   const double* p(int i) const { return &xyz[3 * size_t(i)]; }
   uint64_t face_code(int a, int b, int c) const { return (uint64_t(a) * n + b) * n + c; }  // a < b < c
   uint64_t edge_code(int a, int b) const { return a < b ? uint64_t(a) * n + b : uint64_t(b) * n + a; }
   bool is_hull_edge(uint64_t ec) const { return hull_edges.contains(ec); }
+  // The polygonal facet holding corners a, b and c, and their positions on it; -1 if none.
+  int facet_of(int a, int b, int c, int pos[3]) const;
+  int position_on(int v, int polygon) const;  // v's position on that facet, -1 if v is not its corner
 
   // Exact orientation sign of four point indices (filter, then the memoised exact value).
   int orient(int a, int b, int c, int d) const {

@@ -108,10 +108,8 @@ def _verify(problem: Problem, tets) -> Verdict:
     if (counts > 2).any():
         f = F[order[start[np.flatnonzero(counts > 2)[0]]]]
         return Verdict(False, f"face {f.tolist()} is shared by more than two tets")
-    hull_codes = hull.facet_code_array
     single = uniq[counts == 1]
-    at = np.minimum(np.searchsorted(hull_codes, single), max(len(hull_codes) - 1, 0))
-    on_hull = hull_codes[at] == single if len(hull_codes) else np.zeros(len(single), dtype=bool)
+    on_hull = hull.on_facet(single)
     if not on_hull.all():
         c = int(single[np.flatnonzero(~on_hull)[0]])
         return Verdict(False, f"face {[c // (n * n), (c // n) % n, c % n]} bounds one tet but is not a hull facet (a gap)")
