@@ -31,16 +31,25 @@ def write_exact_result(out: str, r, method: str = "exact", **fields) -> None:
 def start_bound(problem, bound: bool | None, seconds: float | None, workers: int):
     """``solve --bound``: a :class:`mintet.exact.bound.Bounder` beside the search, or None.
 
-    Default (``bound`` None): on when a time budget is given and n > BOUND_MIN_N (40).
+    Default (``bound`` None): on when a time budget is given, n > BOUND_MIN_N (40) and the exact
+    model takes the input (mintet.exact.model.check_supported: up to 1000 points, facets of up to
+    64 corners); an explicit ``--bound`` on an input it does not take is an InputError.
     """
     from mintet.errors import InputError
     from mintet.exact.bound import BOUND_MIN_N, Bounder
+    from mintet.exact.model import check_supported
 
     on = bound if bound is not None else (seconds is not None and problem.n > BOUND_MIN_N)
     if not on:
         return None
     if seconds is None:
         raise InputError("--bound needs a time budget (--time SECONDS): the bound runs beside the search until then")
+    try:
+        check_supported(problem)
+    except InputError as e:
+        if bound is None:
+            return None
+        raise InputError(f"--bound: {e}") from None
     return Bounder(problem, seconds, search_cores=workers)
 
 

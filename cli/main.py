@@ -236,7 +236,7 @@ class _Progress:
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False), help="result JSON")
 @click.option("--bound/--no-bound", "bound", default=None,
               help="prove a lower bound (exact LP dual) beside the search within --time and print the gap "
-                   "[default: on for n > 40 when --time is given]")
+                   "[default: on for n > 40 when --time is given and the exact model takes the input]")
 @_HULL
 def solve(points, method, seconds, islands, workers, address, asynchronous, prove, init, mutation, population, generations, crossover_rate,
           elitism, mutation_rate, flip_rate, seed, out, bound, hull) -> None:

@@ -573,6 +573,44 @@ def test_bad_input_to_exact_and_solve_bound_is_one_line(tmp_path, capsys):
         assert exc.value.code == 2 and want in err[-1] and "Traceback" not in "".join(err)
 
 
+def test_solve_leaves_the_bound_out_above_what_the_exact_model_takes(tmp_path, capfd):
+    """Above MAX_POINTS the default --time run starts no bound (its child used to die with a traceback and
+    the gap was printed against Euler's n - 3), and an explicit --bound is one error line."""
+    from mintet.cli.main import main
+    from mintet.exact import MAX_POINTS
+
+    pts = tmp_path / "p.npy"
+    write_points(pts, sphere(MAX_POINTS + 1, 2))
+    main(["solve", str(pts), "--time", "1", "--prove", "no"])
+    out, err = capfd.readouterr()
+    assert "tetrahedra=" in out and "lower bound" not in out and "Traceback" not in err
+    with pytest.raises(SystemExit) as exc:
+        main(["solve", str(pts), "--time", "1", "--bound"])
+    out, err = capfd.readouterr()
+    assert exc.value.code == 2 and "Traceback" not in err
+    assert err.strip().splitlines()[-1].endswith(f"--bound: exact: at most {MAX_POINTS} points are supported "
+                                                 f"(C(n, 4) columns), got {MAX_POINTS + 1}")
+
+
+def test_exact_refuses_facets_too_large_for_its_model_in_one_line(tmp_path, capfd):
+    """A prism over a 65-gon: exact is one error line (it used to run far past its time limit and out of
+    memory from about 100 corners on), and solve --time runs without the bound."""
+    from mintet.cli.main import main
+    from mintet.exact import solve_exact
+    from mintet.exact.model import MAX_FACET_CORNERS
+    from mintet.solids import prism
+
+    k = MAX_FACET_CORNERS + 1
+    with pytest.raises(InputError, match=f"facets of at most {MAX_FACET_CORNERS} corners .* got one of {k}$"):
+        solve_exact(prism(k), time_limit=1)
+    solve_exact(prism(MAX_FACET_CORNERS // 4), time_limit=1)  # a 16-gon is taken
+    pts = tmp_path / "p.csv"
+    write_points(pts, prism(k))
+    main(["solve", str(pts), "--time", "1"])
+    out, err = capfd.readouterr()
+    assert "tetrahedra=" in out and "lower bound" not in out and "Traceback" not in err
+
+
 def test_solve_bound_prints_the_gap_and_writes_a_checkable_certificate(tmp_path):
     from mintet.cli.main import cli
 

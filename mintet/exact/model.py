@@ -72,12 +72,16 @@ from ..errors import InputError
 from ..predicates import orient3d_signs, plane_signs
 from ..problem import Problem, prepare
 
-__all__ = ["MAX_POINTS", "Model", "model", "cell_edges", "check_supported"]
+__all__ = ["MAX_POINTS", "MAX_FACET_CORNERS", "Model", "model", "cell_edges", "check_supported"]
 
 # The compiled pricing holds one int64 dual per triangle (C(n, 3): 1.3 GB at
 # n = 1000) and computes every orientation on the fly; the master LP and the
 # certificate hold only the rows they use.
 MAX_POINTS = 1000
+# The model lists every triangle of a polygonal facet (its row is its cells'), and the first
+# master's scan meets every 4-subset of its corners: at 100 corners (a prism over a 100-gon)
+# that took 112 s and 4.7 GB under a 10 s limit, at 150 over 23 GB; at 60, 11 s and 0.7 GB.
+MAX_FACET_CORNERS = 64
 
 
 def _comb(m: np.ndarray, k: int) -> np.ndarray:
@@ -234,6 +238,10 @@ def check_supported(problem: Problem) -> None:
     n = problem.n
     if n > MAX_POINTS:
         raise InputError(f"exact: at most {MAX_POINTS} points are supported (C(n, 4) columns), got {n}")
+    k = max(len(p) for p in problem.hull.polygons)
+    if k > MAX_FACET_CORNERS:
+        raise InputError(f"exact: hull facets of at most {MAX_FACET_CORNERS} corners are supported (a facet's "
+                         f"C(k, 3) triangles and C(k, 4) coplanar subsets are listed), got one of {k}")
     # Every facet plane holds exactly its polygon's corners: the cell rows and the
     # "ignored" polygon triangles rest on it.  Decided here from the exact signs,
     # independently of how the hull labels its facets.
