@@ -13,7 +13,10 @@ takes tens of minutes).  It prints each surviving mutant (line, operator, the
 mutated line) and the kill rate per module.
 
 Python modules: the reference kernels (mintet/reference/verify.py,
-flips.py, crossover.py), the exact predicates (mintet/predicates.py), the
+flips.py, crossover.py), the hull's facet test (mintet/hull.py's
+``Hull.on_facet``), what the exact model takes and solve's bound asking it
+(mintet/exact/model.py's ``check_supported``, cli/exact.py's
+``start_bound``), the exact predicates (mintet/predicates.py), the
 certificate check (mintet/certificate.py, the certificate pricing of
 mintet/exact/pricing.py), the timed anneal (mintet/anytime.py) and
 ``solve``'s choice of it and its stop (islands/solve.py), the bound beside
@@ -75,6 +78,27 @@ MODULES = {
         targets=("verify", "_verify", "as_tet_array", "Verdict"),
         quick=["tests/test_verify.py"],
         tests=["tests/test_verify.py", "tests/test_hull.py", "-k", "verify"],
+    ),
+    # Which triangles lie on one facet's corners (verify's boundary test), without listing them.
+    "facets": dict(
+        path="mintet/hull.py",
+        targets=("Hull.on_facet", "Hull._facet_keys", "Hull._corner_index"),
+        quick=["tests/test_hull.py", "-k", "on_facet"],
+        tests=["tests/test_hull.py", "tests/test_verify.py", "-k", "on_facet or verify or gap or boundary"],
+    ),
+    # What the exact model takes, and solve's bound asking it.
+    "supported": dict(
+        path="mintet/exact/model.py",
+        targets=("check_supported",),
+        quick=["tests/test_exact.py", "-m", "not ray", "-k", "too_large or above_what"],
+        tests=["tests/test_exact.py", "-m", "not ray", "-k", "too_large or above_what or bad_input or supported"],
+    ),
+    "start_bound": dict(
+        path="cli/exact.py",
+        targets=("start_bound",),
+        quick=["tests/test_exact.py", "-m", "not ray", "-k", "too_large or above_what or bad_input"],
+        tests=["tests/test_exact.py", "tests/test_interrupt.py", "-m", "not ray", "-k",
+               "too_large or above_what or bad_input or bound"],
     ),
     "flips": dict(
         path="mintet/reference/flips.py",

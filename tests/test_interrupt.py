@@ -93,6 +93,9 @@ def test_ctrl_c_in_solve_writes_the_best_so_far_and_exits_130(tmp_path, capsys, 
         return got
 
     monkeypatch.setattr(FirstInterrupt, "__enter__", entered)
+    # Python's own handler, as in a terminal: a suite started in the background of a shell without job
+    # control inherits SIGINT ignored, and FirstInterrupt then rightly leaves it so (and the kill does nothing).
+    outer = signal.signal(signal.SIGINT, signal.default_int_handler)
     before = signal.getsignal(signal.SIGINT)
     t = time.monotonic()
     try:
@@ -100,9 +103,10 @@ def test_ctrl_c_in_solve_writes_the_best_so_far_and_exits_130(tmp_path, capsys, 
     finally:
         for timer in timers:
             timer.cancel()
+        after = signal.signal(signal.SIGINT, outer)
     assert len(timers) == 1
     assert code == 130 and time.monotonic() - t < 30
-    assert signal.getsignal(signal.SIGINT) is before  # the handler was only there during the search
+    assert after is before  # the handler was only there during the search
     said = capsys.readouterr()
     assert "interrupted (Ctrl-C): the best found until then, verified; no proof was started" in said.out
     assert said.err.strip() == "mintet: stopping with the best found so far (Ctrl-C again to abandon it)"

@@ -56,13 +56,12 @@ int Problem::position_on(int v, int polygon) const {
 
 int Problem::facet_of(int a, int b, int c, int pos[3]) const {
   if (polys.empty()) return -1;
-  auto find = [&](int v, int id) { return position_on(v, id); };
   // Two facets share at most an edge, so the facet of three corners is unique.
   for (int i = corner_start[size_t(a)]; i < corner_start[size_t(a) + 1]; ++i) {
     const int id = corners[size_t(i)].polygon;
-    const int pb = find(b, id);
+    const int pb = position_on(b, id);
     if (pb < 0) continue;
-    const int pc = find(c, id);
+    const int pc = position_on(c, id);
     if (pc < 0) continue;
     pos[0] = corners[size_t(i)].pos;
     pos[1] = pb;
