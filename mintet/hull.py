@@ -172,10 +172,9 @@ class Hull:
             [True, False]
         """
         codes = np.asarray(codes, dtype=np.int64).reshape(-1)
-        if not self.degenerate:
+        if not self.degenerate:  # a hull has four facets or more: keys is never empty
             keys = self._facet_keys
-            at = np.minimum(np.searchsorted(keys, codes), max(len(keys) - 1, 0))
-            return keys[at] == codes if len(keys) else np.zeros(len(codes), dtype=bool)
+            return keys[np.minimum(np.searchsorted(keys, codes), len(keys) - 1)] == codes
         n = self.n
         abc = np.stack([codes // (n * n), (codes // n) % n, codes % n], axis=1)
         start, polygon, keys = self._corner_index

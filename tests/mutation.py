@@ -91,14 +91,15 @@ MODULES = {
         path="mintet/exact/model.py",
         targets=("check_supported",),
         quick=["tests/test_exact.py", "-m", "not ray", "-k", "too_large or above_what"],
-        tests=["tests/test_exact.py", "-m", "not ray", "-k", "too_large or above_what or bad_input or supported"],
+        tests=["tests/test_exact.py", "tests/test_interrupt.py", "-m", "not ray", "-k",
+               "too_large or above_what or bad_input or supported or default_only"],
     ),
     "start_bound": dict(
         path="cli/exact.py",
         targets=("start_bound",),
         quick=["tests/test_exact.py", "-m", "not ray", "-k", "too_large or above_what or bad_input"],
         tests=["tests/test_exact.py", "tests/test_interrupt.py", "-m", "not ray", "-k",
-               "too_large or above_what or bad_input or bound"],
+               "too_large or above_what or bad_input or bound or default_only"],
     ),
     "flips": dict(
         path="mintet/reference/flips.py",

@@ -8,6 +8,7 @@ import os
 import signal
 import threading
 import time
+import types
 
 import numpy as np
 import pytest
@@ -199,3 +200,27 @@ def test_a_stopped_search_stops_the_bound_beside_it_too():
     r = solve(problem, seed=0, seconds=120.0, prove="no", bound=Bounder(problem, 120.0), stop=_after(0.5))
     assert time.monotonic() - t < 60 and r.details["interrupted"] and r.details["bound"]["interrupted"]
     assert problem.n - 3 <= r.details["bound"]["lower_bound"] <= r.best.tetrahedra
+
+
+def test_the_bound_starts_by_default_only_where_it_can_run():
+    """On by default with a budget above BOUND_MIN_N points, if the exact model takes the input; an explicit
+    --bound on an input it does not take is an InputError (exact's own reason), and none without a budget."""
+    from mintet.cli.exact import start_bound
+    from mintet.errors import InputError
+    from mintet.exact import MAX_POINTS
+    from mintet.exact.bound import BOUND_MIN_N
+    from mintet.exact.model import MAX_FACET_CORNERS, check_supported
+    from mintet.solids import prism
+
+    assert start_bound(prepare(sphere(BOUND_MIN_N, 1)), None, 5.0, 1) is None
+    assert start_bound(prepare(sphere(BOUND_MIN_N + 1, 1)), None, None, 1) is None
+    b = start_bound(prepare(sphere(BOUND_MIN_N + 1, 1)), None, 5.0, 1)
+    assert isinstance(b, Bounder)
+    b.stop()
+    assert b.finish(types.SimpleNamespace(tetrahedra=10**6), grace=0)["interrupted"] is True
+    for pts in (sphere(MAX_POINTS + 1, 1), prism(MAX_FACET_CORNERS + 1)):
+        assert start_bound(prepare(pts), None, 5.0, 1) is None
+        with pytest.raises(InputError, match="^--bound: exact: "):
+            start_bound(prepare(pts), True, 5.0, 1)
+    check_supported(prepare(sphere(MAX_POINTS, 1)))  # the largest inputs taken
+    check_supported(prepare(prism(MAX_FACET_CORNERS)))
