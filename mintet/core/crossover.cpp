@@ -135,7 +135,7 @@ void facet_overlaps(const Problem& P, uint64_t fc, const Tetra& other, std::vect
     emit(tc, other.faces.find(tc));
     for (int e = 0; e < 3; ++e) {
       const int u = t[size_t(e)], v = t[size_t((e + 1) % 3)], opp = t[size_t((e + 2) % 3)];
-      if ((u - v + K) % K == 1 || (v - u + K) % K == 1 || outside({u, v})) continue;  // a side, or a chord off fc
+      if (outside({u, v})) continue;  // a chord off fc's interior (a facet side always is: it has no far side)
       const int w = across(u, v, opp);
       const uint64_t wc = code(u, v, w);
       if (std::find(seen.begin(), seen.end(), wc) != seen.end()) continue;
