@@ -70,6 +70,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 
+_TAKES_QUICK = ["tests/test_exact.py", "tests/test_interrupt.py", "-m", "not ray", "-k",
+                "too_large or above_what or default_only"]
+_TAKES = ["tests/test_exact.py", "tests/test_interrupt.py", "-m", "not ray", "-k",
+          "too_large or above_what or bad_input or supported or bound or default_only"]
 # Per module: its file, the functions (or classes, or "Class.method"; None: the whole module)
 # mutated, the pin file that kills most mutants quickly, and the test selection that must kill them.
 MODULES = {
@@ -86,21 +90,9 @@ MODULES = {
         quick=["tests/test_hull.py", "-k", "on_facet"],
         tests=["tests/test_hull.py", "tests/test_verify.py", "-k", "on_facet or verify or gap or boundary"],
     ),
-    # What the exact model takes, and solve's bound asking it.
-    "supported": dict(
-        path="mintet/exact/model.py",
-        targets=("check_supported",),
-        quick=["tests/test_exact.py", "-m", "not ray", "-k", "too_large or above_what"],
-        tests=["tests/test_exact.py", "tests/test_interrupt.py", "-m", "not ray", "-k",
-               "too_large or above_what or bad_input or supported or default_only"],
-    ),
-    "start_bound": dict(
-        path="cli/exact.py",
-        targets=("start_bound",),
-        quick=["tests/test_exact.py", "-m", "not ray", "-k", "too_large or above_what or bad_input"],
-        tests=["tests/test_exact.py", "tests/test_interrupt.py", "-m", "not ray", "-k",
-               "too_large or above_what or bad_input or bound or default_only"],
-    ),
+    # What the exact model takes, and solve's bound asking it: one selection (_TAKES) for both.
+    "supported": dict(path="mintet/exact/model.py", targets=("check_supported",), quick=_TAKES_QUICK, tests=_TAKES),
+    "start_bound": dict(path="cli/exact.py", targets=("start_bound",), quick=_TAKES_QUICK, tests=_TAKES),
     "flips": dict(
         path="mintet/reference/flips.py",
         targets=None,  # every function
