@@ -623,7 +623,6 @@ def _convex_hull(P: np.ndarray) -> Hull:
     if simplicial:
         facets = np.array(polygons, dtype=np.int64).reshape(-1, 3)
         S = np.sort(facets, axis=1)
-        code_array = np.sort((S[:, 0] * n + S[:, 1]) * n + S[:, 2])
         E = np.concatenate([S[:, [0, 1]], S[:, [0, 2]], S[:, [1, 2]]])
         edges = frozenset((E[:, 0] * n + E[:, 1]).tolist())
         diagonals: frozenset[int] = frozenset()
@@ -649,6 +648,4 @@ def _convex_hull(P: np.ndarray) -> Hull:
     vol6 = _volume6(I, facets)
     hull = Hull(P, facets, edges, degree, ints, shift, vol6, polygons, diagonals)
     hull.__dict__["int_coords"] = I  # cached_property's slots: computed once, here
-    if simplicial:
-        hull.__dict__["_facet_keys"] = code_array
     return hull
