@@ -132,6 +132,33 @@ def test_the_search_stops_once_the_bound_beside_it_proves_its_best(tmp_path, cap
     assert "optimal (certificate checks)" in capsys.readouterr().out
 
 
+def test_an_interrupt_while_exact_assembles_its_answer_keeps_the_bound(monkeypatch):
+    """The bound's stop (a SIGINT from its parent, or Ctrl-C) can land after the loop, while the result is
+    built: the bound proven until then and its certificate are still the answer, marked interrupted."""
+    from mintet.certificate import check, to_json
+    from mintet.exact import pricing, solve_exact
+
+    problem = prepare(sphere(60, 2))
+    plain = solve_exact(problem, time_limit=60, bound_only=True)
+    assert plain.certificate is not None and plain.exact_lower_bound > problem.n - 3 and not plain.interrupted
+    real, calls = pricing.certificate_of, []
+
+    def interrupted_once(*args):  # the interrupt, injected where the answer is assembled
+        calls.append(1)
+        if len(calls) == 1:
+            raise KeyboardInterrupt
+        return real(*args)
+
+    monkeypatch.setattr(pricing, "certificate_of", interrupted_once)
+    try:
+        r = solve_exact(problem, time_limit=60, bound_only=True)
+    except KeyboardInterrupt:
+        pytest.fail("the interrupt escaped solve_exact: the bound proven until then is lost")
+    assert len(calls) == 2 and r.interrupted and r.exact_lower_bound == plain.exact_lower_bound
+    verdict = check(problem.points, to_json(r.certificate))
+    assert verdict.ok and verdict.lower_bound == r.exact_lower_bound, verdict.reason
+
+
 def test_the_bounder_says_proven_only_up_to_the_ceiling_of_its_rises():
     b = Bounder(prepare(sphere(60, 2)), 20.0)
     try:

@@ -250,6 +250,15 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
         return state["bound"] > best_T.tetrahedra - 1
 
     def result(status: str, **kw) -> ExactResult:
+        # A Ctrl-C (or the stop of mintet.exact.bound's parent) that lands while the answer is
+        # assembled must not lose the bound proven until then: assemble it once more, marked
+        # interrupted.  A second one abandons it, as a second Ctrl-C does anywhere.
+        try:
+            return assemble(status, **kw)
+        except KeyboardInterrupt:
+            return assemble(status, **{**kw, "interrupted": True})
+
+    def assemble(status: str, **kw) -> ExactResult:
         tets = best_T.tet_array()
         assert verify(problem, tets), "exact: internal error, the incumbent does not verify"
         exact_lb = min(best_T.tetrahedra, math.ceil(state["bound"]))
