@@ -12,7 +12,7 @@ from __future__ import annotations
 import numbers
 import os
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -40,6 +40,7 @@ class TetrahedralizeResult:
     or Euler's t >= n - 3 when there is no internal edge); None when no proof
     ran.  ``certificate``: that dual as the JSON object of README
     "Certificates" (``mintet.certificate.check`` re-derives its bound), or None.
+    ``interrupted``: the caller's ``stop`` ended the search early (no proof ran).
     """
 
     points: np.ndarray
@@ -50,6 +51,7 @@ class TetrahedralizeResult:
     method: str
     seed: int
     seconds: float
+    interrupted: bool
 
     @property
     def tetrahedra(self) -> int:
@@ -62,14 +64,17 @@ class TetrahedralizeResult:
         return self.lower_bound is not None and self.lower_bound >= self.tetrahedra
 
     def __repr__(self) -> str:
-        bound = "no proof attempted" if self.lower_bound is None else (
-            "proven optimal" if self.proven else f"lower bound {self.lower_bound}")
+        if self.lower_bound is not None:
+            bound = "proven optimal" if self.proven else f"lower bound {self.lower_bound}"
+        else:
+            bound = "interrupted, no proof attempted" if self.interrupted else "no proof attempted"
         return (f"TetrahedralizeResult(n={len(self.points)}, tetrahedra={self.tetrahedra}, "
                 f"internal_edges={self.internal_edges}, {bound}, method={self.method!r}, seed={self.seed})")
 
 
 def tetrahedralize(points: ArrayLike, *, method: str = "memetic", seconds: float | None = None, seed: int = 0,
-                   prove: str | bool = "auto") -> TetrahedralizeResult:
+                   prove: str | bool = "auto", workers: int = 1, address: str | None = None,
+                   stop: Callable[[], bool] | None = None) -> TetrahedralizeResult:
     """A tetrahedralization of the convex hull of ``points`` with few tetrahedra, using only those points.
 
     ``points``: (n, 3) coordinates of points in convex position (every point
@@ -82,6 +87,12 @@ def tetrahedralize(points: ArrayLike, *, method: str = "memetic", seconds: float
     the same result.
     ``prove``: "auto" (the exact solver for n <= 40), "yes"/True, "no"/False;
     the exact solver stops after 60 s with the bound it proved by then.
+    ``workers``: Ray workers for "memetic" and "islands" (a private local Ray
+    when above 1), or ``address`` (HOST:PORT, "auto"): a running Ray cluster;
+    without ``seconds`` the same seed gives the same result with any number of workers.
+    ``stop``: asked between generations (and anneal pieces) of "memetic" and
+    "islands"; once it returns True the search ends with its best so far,
+    ``interrupted`` is True and no proof is started (a thread or a GUI can end it).
     The result is verified exactly before it is returned.
 
     >>> import mintet
@@ -106,16 +117,24 @@ def tetrahedralize(points: ArrayLike, *, method: str = "memetic", seconds: float
         raise InputError(f"seed must be a non-negative integer, got {seed!r}")
     if seconds is not None and (isinstance(seconds, bool) or not isinstance(seconds, numbers.Real)):
         raise InputError(f"seconds must be a number of seconds or None, got {seconds!r}")
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)):
+        raise InputError(f"workers must be a positive integer, got {workers!r}")
+    if address is not None and not isinstance(address, str):
+        raise InputError(f"address must be a Ray address (HOST:PORT or 'auto') or None, got {address!r}")
+    if stop is not None and not callable(stop):
+        raise InputError(f"stop must be a function of no arguments returning a bool, or None, got {stop!r}")
     problem = prepare(points)
-    r = solve(problem, method, int(seed), None if seconds is None else float(seconds), prove="no")
+    r = solve(problem, method, int(seed), None if seconds is None else float(seconds), prove="no",
+              workers=int(workers), address=address, stop=stop)
+    interrupted = bool(r.details.get("interrupted", False))
     best, lower, cert = r.best, r.lower_bound, None  # no internal edge: solve's Euler bound n - 3, no certificate
-    if lower is None and (mode == "yes" or (mode == "auto" and problem.n <= _prove_max_n())):
+    if lower is None and not interrupted and (mode == "yes" or (mode == "auto" and problem.n <= _prove_max_n())):
         best, lower, cert = _prove(problem, best)
     verdict = exact_verify(problem, best.tet_array())
     if not verdict:  # never hand out an unverified tetrahedralization
         raise RuntimeError(f"mintet produced an invalid tetrahedralization: {verdict.reason}")
     return TetrahedralizeResult(problem.points, oriented(problem.points, best.tet_array()), best.internal_edges,
-                                lower, cert, method, int(seed), r.seconds)
+                                lower, cert, method, int(seed), r.seconds, interrupted)
 
 
 def _prove_max_n() -> int:

@@ -12,8 +12,8 @@ reference kernels) and after adding tests; it is not part of CI (a full run
 takes tens of minutes).  It prints each surviving mutant (line, operator, the
 mutated line) and the kill rate per module.
 
-Python modules: the reference kernels (mintet/reference/verify.py,
-flips.py, crossover.py), the hull's facet test (mintet/hull.py's
+Python modules: the library call (mintet/api.py's ``tetrahedralize``), the
+reference kernels (mintet/reference/verify.py, flips.py, crossover.py), the hull's facet test (mintet/hull.py's
 ``Hull.on_facet``), what the exact model takes and solve's bound asking it
 (mintet/exact/model.py's ``check_supported``, cli/exact.py's
 ``start_bound``), the exact predicates (mintet/predicates.py), the
@@ -93,6 +93,13 @@ MODULES = {
     # What the exact model takes, and solve's bound asking it: one selection (_TAKES) for both.
     "supported": dict(path="mintet/exact/model.py", targets=("check_supported",), quick=_TAKES_QUICK, tests=_TAKES),
     "start_bound": dict(path="cli/exact.py", targets=("start_bound",), quick=_TAKES_QUICK, tests=_TAKES),
+    # The library call: its argument checks, what it passes to solve, when it proves, the result's repr.
+    "api": dict(
+        path="mintet/api.py",
+        targets=("tetrahedralize", "TetrahedralizeResult"),
+        quick=["tests/test_api.py", "-m", "not ray", "-k", "tetrahedralize"],
+        tests=["tests/test_api.py", "-m", "not ray", "-k", "tetrahedralize or readme or docstring"],
+    ),
     "flips": dict(
         path="mintet/reference/flips.py",
         targets=None,  # every function

@@ -100,7 +100,7 @@ def test_tetrahedralize_gives_positive_verified_proven_tets_with_a_certificate_t
     again = mintet.tetrahedralize(P, seed=3, prove="no")
     assert np.array_equal(again.tets, r.tets)  # the same seed, the same tets; the proof does not change them here
     assert again.lower_bound is None and again.certificate is None and not again.proven
-    assert "no proof attempted" in repr(again)
+    assert f"internal_edges={again.internal_edges}, no proof attempted, method=" in repr(again)
 
 
 @pytest.mark.parametrize("k", [-1000, 1000])
@@ -144,6 +144,60 @@ def test_tetrahedralize_methods_euler_and_bad_input():
     corners = mintet.hull_corners(inside)
     assert corners.tolist() == list(range(8))
     assert mintet.tetrahedralize(inside[corners]).tetrahedra == 5
+
+
+def test_tetrahedralize_can_be_stopped_and_refuses_bad_workers_address_and_stop():
+    import threading
+    import time
+
+    P = sphere(30, 4)  # n <= 40: "auto" would prove it; a stopped search does not
+    asked: list[float] = []
+
+    def stop() -> bool:  # true half a second after the search first asks
+        asked.append(time.monotonic())
+        return asked[-1] - asked[0] >= 0.5
+
+    t = time.monotonic()
+    r = mintet.tetrahedralize(P, seconds=60, seed=2, stop=stop)
+    assert time.monotonic() - t < 15 and len(asked) > 2
+    assert r.interrupted and r.lower_bound is None and r.certificate is None and not r.proven
+    assert mintet.verify(P, r.tets) and "interrupted, no proof attempted" in repr(r)
+    # From another thread, as a GUI's button would: an Event's is_set is such a stop.
+    button = threading.Event()
+    threading.Timer(0.5, button.set).start()
+    r = mintet.tetrahedralize(P, seconds=60, seed=2, stop=button.is_set)
+    assert r.interrupted and mintet.verify(P, r.tets) and time.monotonic() - t < 30
+    plain = mintet.tetrahedralize(P, seed=2, prove="no", stop=lambda: False)  # never true: the run without stop
+    assert not plain.interrupted and np.array_equal(plain.tets, mintet.tetrahedralize(P, seed=2, prove="no").tets)
+    raises_one_line(lambda: mintet.tetrahedralize(P, workers=0), "workers must be at least 1, got 0")
+    raises_one_line(lambda: mintet.tetrahedralize(P, workers=2.0), "workers must be a positive integer, got 2.0")
+    raises_one_line(lambda: mintet.tetrahedralize(P, method="ga", workers=2),
+                    "several workers run the island methods (memetic, islands), not ga")
+    raises_one_line(lambda: mintet.tetrahedralize(P, address=6379), "address must be a Ray address")
+    raises_one_line(lambda: mintet.tetrahedralize(P, stop=True), "stop must be a function of no arguments")
+
+
+def test_tetrahedralize_proves_up_to_40_points_by_default_and_its_result_is_frozen():
+    import dataclasses
+
+    at, above = sphere(40, 1), sphere(41, 1)
+    r = mintet.tetrahedralize(at)  # the defaults: seed 0, "auto" proves n <= 40
+    assert r.seed == 0 and r.lower_bound is not None and np.array_equal(r.tets, mintet.tetrahedralize(at, seed=0).tets)
+    assert mintet.tetrahedralize(above).lower_bound is None
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        r.lower_bound = 0
+    assert r != dataclasses.replace(r) and r == r  # by identity: its arrays have no single truth value
+    weak = dataclasses.replace(r, lower_bound=r.tetrahedra - 1)  # as a proof cut short leaves it
+    assert not weak.proven and f"lower bound {r.tetrahedra - 1}, method='memetic'" in repr(weak)
+    raises_one_line(lambda: mintet.tetrahedralize(at, prove=[True]), "prove must be")
+
+
+@pytest.mark.ray
+def test_tetrahedralize_on_two_ray_workers_gives_the_in_process_result():
+    P = sphere(24, 3)
+    here = mintet.tetrahedralize(P, method="islands", seed=5, prove="no")
+    there = mintet.tetrahedralize(P, method="islands", seed=5, prove="no", workers=2)
+    assert np.array_equal(here.tets, there.tets) and mintet.verify(P, there.tets)
 
 
 def test_verify_says_why_and_refuses_bad_points():
