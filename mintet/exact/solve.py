@@ -221,7 +221,7 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
 
     # -- incumbent --------------------------------------------------------------
     # A bound needs columns, not the best incumbent: fewer, cheaper seeds.
-    seed_best, pool = best_seed(problem, searches=3, pullings=200) if not bound_only else \
+    seed_best, pool = best_seed(problem, searches=3, pullings=200, anneals=3) if not bound_only else \
         best_seed(problem, searches=0 if seed_arr is not None else 1, pullings=12)
     best_T = Tetrahedralization(problem, seed_best)
     if seed_arr is not None:
