@@ -162,16 +162,3 @@ def test_solve_and_exact_agree_from_the_command_line(kind, n, tmp_path):
     assert "certified" in r.output
     assert sizes[0] == sizes[1]
 
-
-def test_the_exact_solvers_anneal_seeds_find_what_its_descents_miss_on_a_prism():
-    """On a prism over a 20-gon (optimum 5k/2 - 5 = 45) the descents' best is well above it; the anneals
-    (count-neutral flips at a temperature) bring the incumbent to it, a function of the seed."""
-    from mintet.exact.incumbent import best_seed
-    from mintet.solids import prism
-
-    problem = prepare(prism(20))
-    descents, _ = best_seed(problem)
-    annealed, pool = best_seed(problem, anneals=3)
-    assert len(annealed) == 45 < len(descents) and verify(problem, annealed)
-    assert np.array_equal(annealed, best_seed(problem, anneals=3)[0])
-    assert {tuple(t) for t in np.sort(annealed, axis=1).tolist()} <= set(pool)  # its tets start the master

@@ -9,7 +9,11 @@ from ..chromosome import core_rng
 from ..initializers import pulling, random_peeling
 from ..problem import Problem
 
-__all__ = ["best_seed"]
+__all__ = ["best_seed", "anneal", "ANNEAL_STEPS_PER_POINT"]
+
+# The seeds' anneals: 3000 steps a point found the optimum (70) of the prism over a 30-gon, where
+# 1000 gave 71 (results/exact-incumbent/).
+ANNEAL_STEPS_PER_POINT = 3000
 
 
 def _key(tets: np.ndarray) -> tuple[int, list]:
@@ -22,17 +26,19 @@ def _key(tets: np.ndarray) -> tuple[int, list]:
 _ALL_PULLINGS = 200
 
 
-def _anneal(problem: Problem, steps: int, seed) -> _core.Tetra:
-    """One anneal of ``steps`` steps from the max-degree pulling at the memetic's temperatures (a function of the seed)."""
+def anneal(problem: Problem, steps: int, seed, start: _core.Tetra | None = None) -> _core.Tetra:
+    """The best of one anneal of ``steps`` steps from ``start`` (default: the max-degree pulling) at the
+    memetic's temperatures: a function of the seed."""
     params, temps = _core.AnnealParams(), _core.MemeticParams()
     params.steps, params.t_hot, params.t_cold = steps, temps.t_hot, temps.t_cold
-    found, _, _ = _core.Anneal(params).chain(pulling(problem), core_rng(np.random.default_rng(seed)))
+    found, _, _ = _core.Anneal(params).chain(pulling(problem) if start is None else start,
+                                             core_rng(np.random.default_rng(seed)))
     return found
 
 
 def best_seed(problem: Problem, rng_seed: int = 0, peelings: int = 8, searches: int = 3,
               flips_per_point: int = 1000, pullings: int = _ALL_PULLINGS,
-              anneals: int = 0) -> tuple[np.ndarray, list]:
+              anneals: int = 0, anneal_steps_per_point: int = ANNEAL_STEPS_PER_POINT) -> tuple[np.ndarray, list]:
     """The tets (k, 4) of the best of the pullings (from every vertex up to ``pullings`` points,
     from that many spread vertices above), a few random peelings, local searches and anneals, and
     the tets the best few of them use (the first master's columns).
@@ -41,8 +47,8 @@ def best_seed(problem: Problem, rng_seed: int = 0, peelings: int = 8, searches: 
     incumbent should be optimal: the local searches (descent with tabu kicks
     from the best pulling, through :func:`mintet.localsearch.local_search`)
     find tets fewer than the best pulling (n = 100: 182 vs 185).  The
-    ``anneals`` (the memetic's compiled anneal, ``flips_per_point`` steps a
-    point, from the max-degree pulling) find what descents miss where count-
+    ``anneals`` (the memetic's compiled anneal, ``anneal_steps_per_point``
+    steps a point, from the max-degree pulling) find what descents miss where count-
     neutral flips abound: on a prism over a 48-gon 116 tets where the rest
     give 132 (the optimum is 115).  Only ``tet_array()`` of the candidates is
     used, so any engine's result fits.
@@ -57,7 +63,8 @@ def best_seed(problem: Problem, rng_seed: int = 0, peelings: int = 8, searches: 
     if problem.n > 12:
         flips = flips_per_point * problem.n
         cands += [local_search(problem, flips, init="pulling", seed=k).best.tet_array() for k in range(searches)]
-        cands += [_anneal(problem, flips, [rng_seed, k]).tet_array() for k in range(anneals)]
+        steps = anneal_steps_per_point * problem.n
+        cands += [anneal(problem, steps, [rng_seed, k]).tet_array() for k in range(anneals)]
     keyed = [(_key(T), T) for T in cands]
     best = min(keyed, key=lambda kt: kt[0])[1]
     # Columns: the best few (not all n pullings: a lean master LP solves faster).

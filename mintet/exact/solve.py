@@ -52,13 +52,14 @@ from fractions import Fraction
 import numpy as np
 
 from ..certificate import Certificate
+from ..chromosome import chromosome
 from ..errors import InputError
 from ..problem import prepare
 from ..reference.tetra import Tetrahedralization
 from ..reference.verify import verify
 from . import pricing
 from .pricing import Dual, ExactDual, Priced
-from .incumbent import best_seed
+from .incumbent import ANNEAL_STEPS_PER_POINT, anneal, best_seed
 from .lp import FULL_COLUMNS, PDLP_TOLERANCE, Start, dual_of, solve_master
 from .mip import solve_mip
 from .model import check_supported, model
@@ -470,6 +471,28 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     # Reduced-cost fixing, exact: with the dual Y / 2**bits and its bound L, any
     # tetrahedralization x has  #tets = L + sum over d_s > 0 of d_s x_s, so one with
     # at most U tets uses only columns with d_s <= U - L.
+    def anneal_for_the_time_left() -> None:
+        """Anneals of doubling length from the incumbent while they fit in the time left.
+
+        The bound (its ceiling L) stands; an incumbent of L tets would be certified by it.  Where
+        the MIPs were skipped (too many columns) or ended without proof, a longer anneal is the
+        cheapest search left.  How many run depends on the machine's speed, like any run under a limit.
+        """
+        t_a = time.perf_counter()
+        steps, j = ANNEAL_STEPS_PER_POINT * n, 0
+        rate = None  # steps a second, measured by the last anneal
+        while not certified():
+            left = remaining()
+            if left <= 0 or (rate is not None and steps / rate > left):
+                break
+            t0 = time.perf_counter()
+            found = anneal(problem, steps, [1, j], start=chromosome(problem, best_T.tet_array()))
+            accept(found.tet_array())
+            rate = steps / max(time.perf_counter() - t0, 1e-9)
+            log(f"anneal {j}: {steps} steps from the incumbent -> incumbent {best_T.tetrahedra}")
+            steps, j = 2 * steps, j + 1
+        timings["anneal"] = time.perf_counter() - t_a
+
     t_mip = time.perf_counter()
     mip_status = ""
     mip_lb = None
@@ -511,6 +534,8 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
             if np.isfinite(dual):
                 mip_lb = min(best_T.tetrahedra, math.ceil(dual - 1e-6))
             log(f"mip B: {mip_cols} columns -> {st}, dual bound {dual}, incumbent {best_T.tetrahedra}")
+        if status != "optimal" and not certified() and deadline is not None:
+            anneal_for_the_time_left()
     except KeyboardInterrupt:
         info["interrupted"] = True
     timings["mip"] = time.perf_counter() - t_mip
