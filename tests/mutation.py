@@ -13,7 +13,7 @@ takes tens of minutes).  It prints each surviving mutant (line, operator, the
 mutated line) and the kill rate per module.
 
 Python modules: the library call (mintet/api.py's ``tetrahedralize``), the
-reference kernels (mintet/reference/verify.py, flips.py, crossover.py), the hull's facet test (mintet/hull.py's
+exact solver's incumbents (mintet/exact/incumbent.py), the reference kernels (mintet/reference/verify.py, flips.py, crossover.py), the hull's facet test (mintet/hull.py's
 ``Hull.on_facet``), what the exact model takes and solve's bound asking it
 (mintet/exact/model.py's ``check_supported``, cli/exact.py's
 ``start_bound``), the exact predicates (mintet/predicates.py), the
@@ -93,6 +93,14 @@ MODULES = {
     # What the exact model takes, and solve's bound asking it: one selection (_TAKES) for both.
     "supported": dict(path="mintet/exact/model.py", targets=("check_supported",), quick=_TAKES_QUICK, tests=_TAKES),
     "start_bound": dict(path="cli/exact.py", targets=("start_bound",), quick=_TAKES_QUICK, tests=_TAKES),
+    # The exact solver's incumbents: the seeds and their anneals.
+    "incumbent": dict(
+        path="mintet/exact/incumbent.py",
+        targets=None,
+        quick=["tests/test_exact_incumbent.py", "-k", "seeds"],
+        tests=["tests/test_exact_incumbent.py", "tests/test_exact.py", "-m", "not ray", "-k",
+               "incumbent or seed or prism or sphere"],
+    ),
     # The library call: its argument checks, what it passes to solve, when it proves, the result's repr.
     "api": dict(
         path="mintet/api.py",

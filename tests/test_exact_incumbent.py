@@ -43,3 +43,17 @@ def test_the_time_a_limit_leaves_goes_to_anneals_until_the_bound_certifies(monke
     r = solve_exact(problem, time_limit=None)
     assert r.status == "time limit" and r.tetrahedra == worst.tetrahedra and r.lower_bound == optimum
     assert "anneal" not in r.timings
+
+
+def test_the_descents_beat_every_pulling_and_an_anneal_starts_where_it_is_told():
+    from mintet.chromosome import chromosome
+    from mintet.exact.incumbent import anneal
+
+    problem = prepare(sphere(40, 1))
+    pullings = min(pulling(problem, v).tetrahedra for v in range(problem.n))
+    descents, _ = best_seed(problem, peelings=0)
+    assert len(descents) < pullings and verify(problem, descents)
+    # The best of a chain includes its start: one step from the optimum cannot end above it.
+    best = chromosome(problem, descents)
+    assert anneal(problem, 1, [0, 0], start=best).tetrahedra == len(descents)
+    assert anneal(problem, 1, [0, 0]).tetrahedra > len(descents)  # from the max-degree pulling
