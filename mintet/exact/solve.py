@@ -176,9 +176,11 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     exact bound found so far is returned (``exact_lower_bound``, its dual in
     ``certificate``; ``history`` lists each rise of the bound).
     Column generation needs a good incumbent (it stops when the bound exceeds
-    t - 1); the default one comes from pullings, peelings and local searches,
-    and a small MIP over the master looks for a better one when the master's
-    optimum shows the incumbent cannot be certified.
+    t - 1); the default one comes from pullings, peelings, local searches and
+    seeded anneals (:mod:`mintet.exact.incumbent`), a small MIP over the master
+    looks for a better one when the master's optimum shows the incumbent cannot
+    be certified, and under a limit, when the MIPs are skipped or end without
+    proof, anneals from the incumbent use the time that is left.
     ``seed_tets`` (e.g. a GA's best) joins the default incumbents (the best
     pulling / peeling).  ``columns``: "full" (one master with every column),
     "cg" (column generation) or "auto" (full up to FULL_COLUMNS columns).
@@ -467,10 +469,6 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     if state["fix"] is None or bound_only or interrupted or out_of_time:
         return result("time limit", **info)
 
-    # -- MIP over the columns that can appear in a better solution ---------------
-    # Reduced-cost fixing, exact: with the dual Y / 2**bits and its bound L, any
-    # tetrahedralization x has  #tets = L + sum over d_s > 0 of d_s x_s, so one with
-    # at most U tets uses only columns with d_s <= U - L.
     def anneal_for_the_time_left() -> None:
         """Anneals of doubling length from the incumbent while they fit in the time left.
 
@@ -493,6 +491,10 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
             steps, j = 2 * steps, j + 1
         timings["anneal"] = time.perf_counter() - t_a
 
+    # -- MIP over the columns that can appear in a better solution ---------------
+    # Reduced-cost fixing, exact: with the dual Y / 2**bits and its bound L, any
+    # tetrahedralization x has  #tets = L + sum over d_s > 0 of d_s x_s, so one with
+    # at most U tets uses only columns with d_s <= U - L.
     t_mip = time.perf_counter()
     mip_status = ""
     mip_lb = None
