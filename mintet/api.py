@@ -74,7 +74,8 @@ class TetrahedralizeResult:
 
 def tetrahedralize(points: ArrayLike, *, method: str = "memetic", seconds: float | None = None, seed: int = 0,
                    prove: str | bool = "auto", workers: int = 1, address: str | None = None,
-                   stop: Callable[[], bool] | None = None) -> TetrahedralizeResult:
+                   stop: Callable[[], bool] | None = None,
+                   on_improvement: Callable[[float, int], None] | None = None) -> TetrahedralizeResult:
     """A tetrahedralization of the convex hull of ``points`` with few tetrahedra, using only those points.
 
     ``points``: (n, 3) coordinates of points in convex position (every point
@@ -93,6 +94,8 @@ def tetrahedralize(points: ArrayLike, *, method: str = "memetic", seconds: float
     ``stop``: asked between generations (and anneal pieces) of "memetic" and
     "islands"; once it returns True the search ends with its best so far,
     ``interrupted`` is True and no proof is started (a thread or a GUI can end it).
+    ``on_improvement(seconds, tetrahedra)`` hears each new best of the search
+    as it is found (a progress display; the result may still improve on it).
     The result is verified exactly before it is returned.
 
     >>> import mintet
@@ -123,9 +126,13 @@ def tetrahedralize(points: ArrayLike, *, method: str = "memetic", seconds: float
         raise InputError(f"address must be a Ray address (HOST:PORT or 'auto') or None, got {address!r}")
     if stop is not None and not callable(stop):
         raise InputError(f"stop must be a function of no arguments returning a bool, or None, got {stop!r}")
+    if on_improvement is not None and not callable(on_improvement):
+        raise InputError(f"on_improvement must be a function of (seconds, tetrahedra), or None, got {on_improvement!r}")
     problem = prepare(points)
+    heard = None if on_improvement is None else (
+        lambda seconds, internal_edges, island: on_improvement(seconds, internal_edges + problem.n - 3))
     r = solve(problem, method, int(seed), None if seconds is None else float(seconds), prove="no",
-              workers=int(workers), address=address, stop=stop)
+              workers=int(workers), address=address, stop=stop, on_improvement=heard)
     interrupted = bool(r.details.get("interrupted", False))
     best, lower, cert = r.best, r.lower_bound, None  # no internal edge: solve's Euler bound n - 3, no certificate
     if lower is None and not interrupted and (mode == "yes" or (mode == "auto" and problem.n <= _prove_max_n())):

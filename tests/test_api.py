@@ -192,6 +192,19 @@ def test_tetrahedralize_proves_up_to_40_points_by_default_and_its_result_is_froz
     raises_one_line(lambda: mintet.tetrahedralize(at, prove=[True]), "prove must be")
 
 
+@pytest.mark.parametrize("method", ["memetic", "ga", "local-search"])
+def test_tetrahedralize_reports_each_new_best_in_tetrahedra(method):
+    P = sphere(24, 3)
+    heard: list[tuple[float, int]] = []
+    r = mintet.tetrahedralize(P, method=method, seed=1, prove="no", on_improvement=lambda s, t: heard.append((s, t)))
+    counts = [t for _, t in heard]
+    assert counts and counts == sorted(set(counts), reverse=True)  # each a new best, strictly fewer
+    assert counts[-1] == r.tetrahedra and [s for s, _ in heard] == sorted(s for s, _ in heard)
+    assert np.array_equal(r.tets, mintet.tetrahedralize(P, method=method, seed=1, prove="no").tets)
+    raises_one_line(lambda: mintet.tetrahedralize(P, on_improvement=print, seed="1"), "seed must be")
+    raises_one_line(lambda: mintet.tetrahedralize(P, on_improvement=5), "on_improvement must be a function")
+
+
 @pytest.mark.ray
 def test_tetrahedralize_on_two_ray_workers_gives_the_in_process_result():
     P = sphere(24, 3)
