@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 import click
 
-from mintet.errors import InputError
+from mintet.errors import InputError, NotConvexError
 
 if TYPE_CHECKING:
     import numpy as np
@@ -58,8 +58,8 @@ def _load(points_path: str, hull: bool = False) -> _Input:
     if not hull:
         try:
             return _Input(prepare(pf.points))
-        except InputError as exc:  # convex position is all that is left to fail here
-            raise InputError(f"{exc}; --hull takes the corners of their hull instead") from None
+        except NotConvexError as exc:
+            raise NotConvexError(f"{exc}; --hull takes the corners of their hull instead") from None
     from mintet.corners import hull_corners
 
     P = pf.points

@@ -12,7 +12,7 @@ ARCHITECTURE.md maps the packages.
 
 from typing import TYPE_CHECKING
 
-from mintet.errors import InputError
+from mintet.errors import InputError, NotConvexError
 
 if TYPE_CHECKING:  # what type checkers see of the lazy attributes below
     from mintet.api import TetrahedralizeResult, load_points, tetrahedralize, verify  # noqa: F401
@@ -21,7 +21,7 @@ if TYPE_CHECKING:  # what type checkers see of the lazy attributes below
     __version__: str
 
 __all__ = ["tetrahedralize", "TetrahedralizeResult", "load_points", "verify", "hull_corners", "InputError",
-           "__version__"]
+           "NotConvexError", "__version__"]
 
 _LAZY = {
     "tetrahedralize": "mintet.api",

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from mintet.errors import InputError
+from mintet.errors import InputError, NotConvexError
 from mintet.formats import read_points
 
 if TYPE_CHECKING:
@@ -128,7 +128,10 @@ def tetrahedralize(points: ArrayLike, *, method: str = "memetic", seconds: float
         raise InputError(f"stop must be a function of no arguments returning a bool, or None, got {stop!r}")
     if on_improvement is not None and not callable(on_improvement):
         raise InputError(f"on_improvement must be a function of (seconds, tetrahedra), or None, got {on_improvement!r}")
-    problem = prepare(points)
+    try:
+        problem = prepare(points)
+    except NotConvexError as exc:
+        raise NotConvexError(f"{exc}; mintet.hull_corners(points) gives the corners of their hull") from None
     heard = None if on_improvement is None else (
         lambda seconds, internal_edges, island: on_improvement(seconds, internal_edges + problem.n - 3))
     r = solve(problem, method, int(seed), None if seconds is None else float(seconds), prove="no",

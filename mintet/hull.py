@@ -114,7 +114,7 @@ from itertools import combinations
 
 import numpy as np
 
-from .errors import InputError
+from .errors import NotConvexError
 from .predicates import _O3D_ERRBOUND_A, _TINY, exact_coordinates, int_array, orient3d, orient3d_signs
 from .reference.placing import beneath_beyond
 
@@ -574,7 +574,8 @@ def _volume6(I: np.ndarray, facets: np.ndarray) -> int:
 
 
 def convex_hull(points: np.ndarray) -> Hull:
-    """Exact hull of points in convex position; InputError names any point that is not a vertex.
+    """Exact hull of points in convex position; a NotConvexError (an InputError) names any point that is
+    not a vertex.
 
     ``points`` must already have passed :func:`mintet.points.check_points`.
     Linear in the number of points and facets apart from Qhull's and the
@@ -604,16 +605,16 @@ def _convex_hull(P: np.ndarray) -> Hull:
         try:
             res = _certify(P, facets, centre)
         except _Rejected:
-            raise InputError("points are not in convex position") from None
+            raise NotConvexError("points are not in convex position") from None
     if isinstance(res[0], str) and res[0] == "facet":
         what = res[1]
-        raise InputError(
+        raise NotConvexError(
             f"point{'s' if len(what) > 1 else ''} {_fmt(what)} lie{'' if len(what) > 1 else 's'} on a hull facet "
             "or edge without being a corner of it: not a vertex of the polyhedron"
         )
     if isinstance(res[0], str):
         what = res[1]
-        raise InputError(f"point{'s' if len(what) > 1 else ''} {_fmt(what)} "
+        raise NotConvexError(f"point{'s' if len(what) > 1 else ''} {_fmt(what)} "
                          f"{'are' if len(what) > 1 else 'is'} not in convex position "
                          f"({'they lie' if len(what) > 1 else 'it lies'} inside the hull)")
     T, label, twin = res

@@ -127,7 +127,13 @@ def test_tetrahedralize_methods_euler_and_bad_input():
     ga = mintet.tetrahedralize(sphere(10, 1), method="ga", prove=False)
     assert ga.method == "ga" and mintet.verify(sphere(10, 1), ga.tets)
     inside = np.vstack([solid("cube"), [[0.5, 0.5, 0.5]]])
-    raises_one_line(lambda: mintet.tetrahedralize(inside), "point 8 is not in convex position (it lies inside the hull)")
+    raises_one_line(lambda: mintet.tetrahedralize(inside), "point 8 is not in convex position (it lies inside the hull); "
+                    "mintet.hull_corners(points) gives the corners of their hull")
+    with pytest.raises(mintet.NotConvexError):  # an InputError of its own type, for the remedy
+        mintet.tetrahedralize(np.vstack([solid("cube"), [[0.5, 0.5, 1.0]]]))  # on a facet, not its corner
+    with pytest.raises(mintet.InputError) as bad:
+        mintet.tetrahedralize([[0, 0, 0]] * 4)
+    assert not isinstance(bad.value, mintet.NotConvexError) and "hull_corners" not in str(bad.value)
     raises_one_line(lambda: mintet.tetrahedralize(S, method="annealing"), "unknown method 'annealing'")
     raises_one_line(lambda: mintet.tetrahedralize(S, prove="maybe"), "prove must be")
     raises_one_line(lambda: mintet.tetrahedralize(S, method="ga", seconds=1.0),

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 import cases
 from cases import KINDS, SLOW_OK, assert_valid, frac_orient, problem_of, seeds, sizes
-from mintet.errors import InputError
+from mintet.errors import InputError, NotConvexError
 from mintet.points import sphere
 from mintet.predicates import orient3d
 from mintet.problem import prepare
@@ -19,10 +19,11 @@ from mintet.reference.tetra import Tetrahedralization
 from mintet.reference.verify import verify
 
 
-def _raises_input_error(points) -> str:
+def _raises_input_error(points, kind: type = InputError) -> str:
+    """The one-line InputError of exactly ``kind`` (NotConvexError: a point that is not a corner)."""
     with pytest.raises(InputError) as info:
         prepare(points)
-    assert type(info.value) is InputError
+    assert type(info.value) is kind
     msg = str(info.value)
     assert msg and "\n" not in msg
     return msg
@@ -74,7 +75,7 @@ def test_prepare_point_strictly_inside(n, seed, data):
     # the centroid of the vertices is interior; so is any mix of it (weight w > 0) with hull points
     inside = w * P.mean(axis=0) + (1 - w) * P[: min(n, 4)].mean(axis=0)
     Q = np.insert(P, i, inside, axis=0)
-    msg = _raises_input_error(Q)
+    msg = _raises_input_error(Q, NotConvexError)
     assert re.search(rf"\b{i}\b", msg), msg
 
 
@@ -92,7 +93,7 @@ def test_prepare_point_on_hull_facet(verts, which, pos, edge):
     p = (a + b) / 2 if edge else (a + b + c) / 3  # exact: coordinates are multiples of 6
     P = np.insert(T, pos, p, axis=0)
     assert frac_orient(a, b, c, p) == 0
-    msg = _raises_input_error(P)
+    msg = _raises_input_error(P, NotConvexError)
     assert re.search(rf"\b{pos}\b", msg), msg
 
 
@@ -104,10 +105,10 @@ def test_prepare_point_on_facet_of_a_larger_set():
     f = pr2.hull.facets[0]
     p = P[f].sum(axis=0) / 3
     assert frac_orient(*P[f], p) == 0
-    msg = _raises_input_error(np.vstack([P, p]))
+    msg = _raises_input_error(np.vstack([P, p]), NotConvexError)
     assert re.search(r"\b30\b", msg), msg
     e = (P[f[0]] + P[f[1]]) / 2  # the midpoint of a hull edge
-    msg = _raises_input_error(np.vstack([P[:7], e[None, :], P[7:]]))
+    msg = _raises_input_error(np.vstack([P[:7], e[None, :], P[7:]]), NotConvexError)
     assert re.search(r"\b7\b", msg), msg
 
 
@@ -128,7 +129,7 @@ def test_prepare_cube(shift, size):
     for T in [cases.pulling(pr, v) for v in range(8)] + [cases.random_peeling(pr, np.random.default_rng(k)) for k in range(4)]:
         assert_valid(T)
     face_centre = cube[[0, 1, 2, 3]].mean(axis=0)  # x = 0 face
-    assert re.search(r"\b8\b", _raises_input_error(np.vstack([cube, face_centre])))
+    assert re.search(r"\b8\b", _raises_input_error(np.vstack([cube, face_centre]), NotConvexError))
     pyramid = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0], [0.5, 0.5, 1.0]]) * size + shift
     assert sorted(len(p) for p in prepare(pyramid).hull.polygons) == [3, 3, 3, 3, 4]
 
