@@ -161,4 +161,3 @@ def test_solve_and_exact_agree_from_the_command_line(kind, n, tmp_path):
         sizes.append(len(json.load(open(out))["tets"]))
     assert "certified" in r.output
     assert sizes[0] == sizes[1]
-
