@@ -43,6 +43,24 @@ def test_the_time_a_limit_leaves_goes_to_anneals_until_the_bound_certifies(monke
     r = solve_exact(problem, time_limit=None)
     assert r.status == "time limit" and r.tetrahedra == worst.tetrahedra and r.lower_bound == optimum
     assert "anneal" not in r.timings
+    # Column generation tries two anneals before each incumbent MIP, with or without a limit.
+    r = solve_exact(problem, time_limit=None, columns="cg")
+    assert r.status == "certified" and r.tetrahedra == optimum and "anneal" in r.timings
+
+
+def test_the_first_master_counts_a_facets_sides_not_its_chords():
+    from mintet.exact.model import model
+
+    k = 20
+    problem = prepare(prism(k))
+    M = model(problem)
+    sides = {tuple(sorted((int(p[i]), int(p[(i + 1) % len(p)])))) for p in problem.hull.polygons for i in range(len(p))}
+    assert sorted(M.hull_edges) == sorted(sides) and len(sides) == 3 * k  # two k-gons and k verticals
+    rich = M.quads(M.rich_columns(3))
+    assert len(rich) and np.all(M.signs(M.rich_columns(3)) != 0)
+    for q in rich.tolist():  # each has three of the polytope's edges
+        assert sum(tuple(sorted(e)) in sides for e in ((q[0], q[1]), (q[0], q[2]), (q[0], q[3]), (q[1], q[2]),
+                                                       (q[1], q[3]), (q[2], q[3]))) >= 3
 
 
 def test_the_descents_beat_every_pulling_and_an_anneal_starts_where_it_is_told():

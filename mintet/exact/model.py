@@ -155,7 +155,9 @@ class Model:
         self.ptri_cells = np.full((len(rows), 3), self.n_cells, dtype=np.int64)
         for i, (_, _, ids) in enumerate(rows):
             self.ptri_cells[i, :len(ids)] = ids
-        self.hull_edges = [tuple(map(int, divmod(int(e), n))) for e in problem.hull.edge_codes]
+        # The polytope's edges: a polygonal facet's sides, not its chords (rich_columns' "hull edges").
+        self.hull_edges = [tuple(map(int, divmod(int(e), n)))
+                           for e in sorted(problem.hull.edge_codes - problem.hull.diagonals)]
         self._valid: int | None = None
 
     # -- ranks ---------------------------------------------------------------------
@@ -197,11 +199,14 @@ class Model:
         return g[self.signs(g) != 0]
 
     def rich_columns(self, k: int = 3) -> np.ndarray:
-        """The non-degenerate columns with at least k >= 3 hull edges.
+        """The non-degenerate columns with at least k >= 3 edges of the polytope (its facets' sides).
 
         At the LP optimum most columns of small reduced cost have three or more
         hull edges (n = 30: 8% of all columns, 58% of the nearly tight ones), so
-        they make a good first master.
+        they make a good first master.  A polygonal facet's chords do not count:
+        with them, three corners of a 48-gon and any fourth point would make
+        1.95 million of the 3.3 million columns a first master PDLP cannot solve
+        in minutes (results/exact-incumbent/).
         """
         from .. import _core
 

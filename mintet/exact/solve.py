@@ -338,6 +338,31 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
         thr = U * one - pr.numerator
         return scan(pr.dual, threshold=min(thr, one // 100) if cap else thr).below
 
+    annealed = [0]  # anneals from the incumbent so far (each its own seed)
+
+    def anneal_incumbent(most: int | None) -> bool:
+        """Anneals of doubling length from the incumbent, at most ``most`` (None: while the next fits
+        in the time left); whether they found a better incumbent.
+
+        The bound (its ceiling L) stands; an incumbent of L tets would be certified by it.  An
+        anneal is the cheapest search for one: a second or two where a MIP may take its minute.
+        How many fit depends on the machine's speed, like anything under a limit.
+        """
+        t_a, before = time.perf_counter(), best_T.tetrahedra
+        steps, made, rate = ANNEAL_STEPS_PER_POINT * n, 0, None  # rate: steps a second, the last anneal's
+        while not certified() and (most is None or made < most):
+            left = remaining()
+            if left is not None and (left <= 0 or (rate is not None and steps / rate > left)):
+                break
+            t0 = time.perf_counter()
+            found = anneal(problem, steps, [1, annealed[0]], start=chromosome(problem, best_T.tet_array()))
+            accept(found.tet_array())
+            rate = steps / max(time.perf_counter() - t0, 1e-9)
+            log(f"anneal {annealed[0]}: {steps} steps from the incumbent -> incumbent {best_T.tetrahedra}")
+            steps, made, annealed[0] = 2 * steps, made + 1, annealed[0] + 1
+        timings["anneal"] = timings.get("anneal", 0.0) + time.perf_counter() - t_a
+        return best_T.tetrahedra < before
+
     t_lp = time.perf_counter()
     rounds = 0
     converged = False
@@ -419,16 +444,19 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                 if (not bound_only and lp.x is not None and rounds >= mip_next
                         and lp.objective < best_T.tetrahedra - 1 + _NOT_CERTIFIABLE
                         and (remaining() is None or remaining() > 0)):
-                    U = best_T.tetrahedra - 1
-                    cols = np.union1d(near_columns(U, cap=True), x_support)
-                    retry = True  # too many nearly tight columns yet: the next round's dual has fewer
-                    if len(cols) <= _MIP_MAX:
-                        cap = time.perf_counter() + _INCUMBENT_MIP_SECONDS
-                        st, tets, _ = solve_mip(M, cols, U, cap if deadline is None else min(deadline, cap))
-                        retry = accept(tets)
-                        log(f"incumbent mip: {len(cols)} columns -> {st}, incumbent {best_T.tetrahedra}")
-                    else:
-                        log(f"incumbent mip: {len(cols)} nearly tight columns, more than {_MIP_MAX}; next round")
+                    # Two anneals from the incumbent first (a second or two; the MIP may take its minute).
+                    retry = anneal_incumbent(2)  # better: the next round's bound tests it
+                    if not retry:
+                        U = best_T.tetrahedra - 1
+                        cols = np.union1d(near_columns(U, cap=True), x_support)
+                        retry = True  # too many nearly tight columns yet: the next round's dual has fewer
+                        if len(cols) <= _MIP_MAX:
+                            cap = time.perf_counter() + _INCUMBENT_MIP_SECONDS
+                            st, tets, _ = solve_mip(M, cols, U, cap if deadline is None else min(deadline, cap))
+                            retry = accept(tets)
+                            log(f"incumbent mip: {len(cols)} columns -> {st}, incumbent {best_T.tetrahedra}")
+                        else:
+                            log(f"incumbent mip: {len(cols)} nearly tight columns, more than {_MIP_MAX}; next round")
                     mip_next = rounds + (1 if retry else 5)
                 if len(cand) == 0 and tol > PDLP_TOLERANCE:
                     tol = PDLP_TOLERANCE  # converged to the loose tolerance: once more at the final one
@@ -468,28 +496,6 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
     out_of_time = remaining() is not None and remaining() <= 0  # no scan for a MIP that cannot run
     if state["fix"] is None or bound_only or interrupted or out_of_time:
         return result("time limit", **info)
-
-    def anneal_for_the_time_left() -> None:
-        """Anneals of doubling length from the incumbent while they fit in the time left.
-
-        The bound (its ceiling L) stands; an incumbent of L tets would be certified by it.  Where
-        the MIPs were skipped (too many columns) or ended without proof, a longer anneal is the
-        cheapest search left.  How many run depends on the machine's speed, like any run under a limit.
-        """
-        t_a = time.perf_counter()
-        steps, j = ANNEAL_STEPS_PER_POINT * n, 0
-        rate = None  # steps a second, measured by the last anneal
-        while not certified():
-            left = remaining()
-            if left <= 0 or (rate is not None and steps / rate > left):
-                break
-            t0 = time.perf_counter()
-            found = anneal(problem, steps, [1, j], start=chromosome(problem, best_T.tet_array()))
-            accept(found.tet_array())
-            rate = steps / max(time.perf_counter() - t0, 1e-9)
-            log(f"anneal {j}: {steps} steps from the incumbent -> incumbent {best_T.tetrahedra}")
-            steps, j = 2 * steps, j + 1
-        timings["anneal"] = time.perf_counter() - t_a
 
     # -- MIP over the columns that can appear in a better solution ---------------
     # Reduced-cost fixing, exact: with the dual Y / 2**bits and its bound L, any
@@ -537,7 +543,7 @@ def solve_exact(points_or_problem, time_limit: float | None = 60, seed_tets=None
                 mip_lb = min(best_T.tetrahedra, math.ceil(dual - 1e-6))
             log(f"mip B: {mip_cols} columns -> {st}, dual bound {dual}, incumbent {best_T.tetrahedra}")
         if status != "optimal" and not certified() and deadline is not None:
-            anneal_for_the_time_left()
+            anneal_incumbent(None)  # the time the limit leaves
     except KeyboardInterrupt:
         info["interrupted"] = True
     timings["mip"] = time.perf_counter() - t_mip
