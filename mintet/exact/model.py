@@ -78,9 +78,11 @@ __all__ = ["MAX_POINTS", "MAX_FACET_CORNERS", "Model", "model", "cell_edges", "c
 # n = 1000) and computes every orientation on the fly; the master LP and the
 # certificate hold only the rows they use.
 MAX_POINTS = 1000
-# The model lists every triangle of a polygonal facet (its row is its cells'), and the first
-# master's scan meets every 4-subset of its corners: at 100 corners (a prism over a 100-gon)
-# that took 112 s and 4.7 GB under a 10 s limit, at 150 over 23 GB; at 60, 11 s and 0.7 GB.
+# The model lists every triangle of a polygonal facet (its row is its cells').  While the first
+# master counted a facet's chords as hull edges, a prism over a 100-gon took 112 s and 4.7 GB under
+# a 10 s limit; since it counts the sides, 13.5 s and 182 MB (the seeds take 6 s), but its LP bound
+# stays far from the optimum (197 against 245 after 240 s), and at 200 corners the seeds alone take
+# 13 s.  Facets up to 64 corners are where proofs come (a 40-gon prism in 43 s).
 MAX_FACET_CORNERS = 64
 
 
@@ -245,8 +247,8 @@ def check_supported(problem: Problem) -> None:
         raise InputError(f"exact: at most {MAX_POINTS} points are supported (C(n, 4) columns), got {n}")
     k = max(len(p) for p in problem.hull.polygons)
     if k > MAX_FACET_CORNERS:
-        raise InputError(f"exact: hull facets of at most {MAX_FACET_CORNERS} corners are supported (a facet's "
-                         f"C(k, 3) triangles and C(k, 4) coplanar subsets are listed), got one of {k}")
+        raise InputError(f"exact: hull facets of at most {MAX_FACET_CORNERS} corners are supported (beyond, "
+                         f"the bound stays far from the optimum), got one of {k}")
     # Every facet plane holds exactly its polygon's corners: the cell rows and the
     # "ignored" polygon triangles rest on it.  Decided here from the exact signs,
     # independently of how the hull labels its facets.
