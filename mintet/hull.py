@@ -615,8 +615,8 @@ def _convex_hull(P: np.ndarray) -> Hull:
     if isinstance(res[0], str):
         what = res[1]
         raise NotConvexError(f"point{'s' if len(what) > 1 else ''} {_fmt(what)} "
-                         f"{'are' if len(what) > 1 else 'is'} not in convex position "
-                         f"({'they lie' if len(what) > 1 else 'it lies'} inside the hull)")
+                             f"{'are' if len(what) > 1 else 'is'} not in convex position "
+                             f"({'they lie' if len(what) > 1 else 'it lies'} inside the hull)")
     T, label, twin = res
     polygons = tuple(_polygons(P, T, label, twin))
     simplicial = len(polygons) == len(T)

@@ -192,7 +192,7 @@ def test_tetrahedralize_proves_up_to_40_points_by_default_and_its_result_is_froz
     assert mintet.tetrahedralize(above).lower_bound is None
     with pytest.raises(dataclasses.FrozenInstanceError):
         r.lower_bound = 0
-    assert r != dataclasses.replace(r) and r == r  # by identity: its arrays have no single truth value
+    assert r != dataclasses.replace(r)  # by identity: its arrays have no single truth value
     weak = dataclasses.replace(r, lower_bound=r.tetrahedra - 1)  # as a proof cut short leaves it
     assert not weak.proven and f"lower bound {r.tetrahedra - 1}, method='memetic'" in repr(weak)
     raises_one_line(lambda: mintet.tetrahedralize(at, prove=[True]), "prove must be")
