@@ -212,7 +212,8 @@ class _Progress:
               help="anytime budget in seconds (memetic, islands): search until then, printing each improvement")
 @click.option("--islands", "islands", type=click.IntRange(min=1), default=None,
               help="number of islands (memetic, islands; initializers cycle pulling, rp, op)  [default: 3, or "
-                   "one anneal where a population cannot pay under --time; a number given keeps the islands]")
+                   "anneals on 400 points or more, where a population cannot pay; a number given keeps the "
+                   "islands]")
 @click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
               help="run the islands as Ray actors on a private local Ray with this many CPUs (1: in-process)")
 @click.option("--address", default=None,
@@ -241,6 +242,7 @@ class _Progress:
 def solve(points, method, seconds, islands, workers, address, asynchronous, prove, init, mutation, population, generations, crossover_rate,
           elitism, mutation_rate, flip_rate, seed, out, bound, hull) -> None:
     """Find a tetrahedralization of POINTS with few tetrahedra (never worse than the max-degree pulling by default)."""
+    from mintet.anytime import CHAIN_STEPS_PER_POINT
     from mintet.islands.solve import solve as run_solve
     from mintet.ga import GAConfig
     from mintet.results import result_dict, write_json
@@ -290,8 +292,13 @@ def solve(points, method, seconds, islands, workers, address, asynchronous, prov
     if "anneal" in r.details:
         a = r.details["anneal"]
         cut = ", cut by Ctrl-C" if interrupted else ", cut by the deadline"
-        click.echo(f"one anneal over the budget ({n} points are too many for a population in {seconds:g} s; "
-                   f"--islands K runs islands): {a['steps']} steps{'' if a['completed'] else cut}")
+        if a["timed"]:
+            click.echo(f"one anneal over the budget ({n} points are too many for a population in {seconds:g} s; "
+                       f"--islands K runs islands): {a['steps']} steps{'' if a['completed'] else cut}")
+        else:
+            click.echo(f"{a['chains']} anneals of {CHAIN_STEPS_PER_POINT} steps a point, the best kept (on {n} points "
+                       f"they beat a population; --islands K runs islands): {a['steps']} steps in all"
+                       f"{'' if a['completed'] else ', cut by Ctrl-C'}")
     if r.details.get("proof") == "euler":
         click.echo(f"proven optimal: no internal edge, so t = n - 3 = {t}, the least possible")
     elif r.details.get("proof") == "bound":

@@ -22,8 +22,14 @@ n = 500 under 45 s, n = 10,000 under 15 minutes at the rate measured in
 results/anytime/), ``memetic`` runs one anneal cooling over the whole
 budget instead (:func:`mintet.anytime.timed_anneal`, from the max-degree
 pulling; ``details["anneal"]`` says so): one long chain beats many short ones there.
-It does so only when the number of islands is left to it (``islands=None``):
-an explicit count always runs that many islands.
+Without a budget, on a set of at least CHAIN_MIN_N points, ``memetic`` runs
+DEFAULT_ISLANDS counted chains instead (:func:`mintet.anytime.counted_anneal`,
+CHAIN_STEPS_PER_POINT steps a point each, chain i seeded [seed, i]) and keeps
+the first best: a function of the seed, in-process or spread over Ray workers.
+Measured, they match or beat the memetic islands there in a tenth of the time
+or less (results/anytime/counted-chains.md).  Both choices are made only when
+the number of islands is left to it (``islands=None``): an explicit count
+always runs that many islands.
 
 Before any search, hull vertices of degree 3 are cut off
 (:func:`mintet.initializers.ear_tets`): when that leaves no internal edge
@@ -39,7 +45,7 @@ from dataclasses import dataclass, field, replace
 from typing import Callable
 
 from mintet import _core
-from mintet.anytime import STEPS_PER_SECOND, timed_anneal
+from mintet.anytime import CHAIN_STEPS_PER_POINT, STEPS_PER_SECOND, counted_anneal, timed_anneal
 from mintet.chromosome import chromosome
 from mintet.errors import InputError
 from mintet.ga import GAConfig, Result, evolve, verified
@@ -71,8 +77,10 @@ MIN_STEPS_PER_POINT = 500
 # ... on sets of at least this many points: below, the population's short anneals still win
 # (sphere n = 60 ... 200 at 1 and 3 s budgets).
 CHAIN_MIN_N = 400
-# Islands when the caller names no number.
+# Islands when the caller names no number (and counted chains, where they run instead).
 DEFAULT_ISLANDS = 3
+# A counted chain's pieces: between them Ctrl-C is heard and a new best reported.
+COUNTED_PIECES = 20
 
 
 @dataclass
@@ -132,14 +140,23 @@ def _chain(problem, seconds: float, submitted: float, seed) -> tuple | None:
     return a.internal_edges, a.best.tet_array(), a.steps, a.completed
 
 
-def _chains(problem, start, seconds, seed, workers, address, deadline, watch, asked=None) -> list[tuple]:
-    """Independent timed anneals, one per worker: (internal edges, best, steps, completed) of each that ran
+def _counted_chain(problem, steps: int, seed) -> tuple:
+    """One counted anneal on a Ray worker (:func:`mintet.anytime.counted_anneal`)."""
+    a = counted_anneal(problem, steps, seed, pieces=COUNTED_PIECES)
+    return a.internal_edges, a.best.tet_array(), a.steps, a.completed
+
+
+def _chains(problem, start, seconds, seed, workers, address, deadline, watch, asked=None,
+            steps: int | None = None) -> list[tuple]:
+    """Independent anneals: (internal edges, best, steps, completed) of each that ran, in chain order
     (best: a chromosome from this process, a tets array from a task).
 
-    On a private Ray chain 0 runs in this process, from before Ray starts to the
-    deadline, and the others are Ray tasks (workers - 1 of them); on a cluster
-    (an address) all are tasks, one per worker (default: the cluster's CPUs).
-    Once ``asked()`` is true, chain 0 ends after its current piece and the
+    Timed (``steps`` None): one per worker, to the deadline.  Counted: DEFAULT_ISLANDS
+    chains of ``steps`` steps whatever the workers (chain i seeded [seed, i]), so the
+    result is the one the same seed gives in-process.  On a private Ray chain 0 runs
+    in this process, from before Ray starts, and the others are Ray tasks; on a
+    cluster (an address) all are tasks (timed: one per worker, default the cluster's
+    CPUs).  Once ``asked()`` is true, chain 0 ends after its current piece and the
     tasks still running are cancelled (their chains are lost, the others kept).
     """
     import threading
@@ -152,10 +169,15 @@ def _chains(problem, start, seconds, seed, workers, address, deadline, watch, as
     here = None
     if address is None:
         def run_here() -> None:
+            halt = lambda: stop.is_set() or (asked is not None and asked())  # noqa: E731
+            heard = lambda t, e: watch({"best": e, "island": 0})  # noqa: E731
             try:
-                a = timed_anneal(problem, seconds, seed, start=start, deadline=deadline,
-                                 stop=lambda: stop.is_set() or (asked is not None and asked()),
-                                 on_improvement=lambda t, e: watch({"best": e, "island": 0}))
+                if steps is None:
+                    a = timed_anneal(problem, seconds, seed, start=start, deadline=deadline, stop=halt,
+                                     on_improvement=heard)
+                else:
+                    a = counted_anneal(problem, steps, [seed, 0], start=start, pieces=COUNTED_PIECES, stop=halt,
+                                       on_improvement=heard)
                 mine.append((a.internal_edges, a.best, a.steps, a.completed))
             except BaseException as exc:  # raised in the caller's thread, after the join
                 failed.append(exc)
@@ -165,18 +187,26 @@ def _chains(problem, start, seconds, seed, workers, address, deadline, watch, as
     found: list = []
     try:
         with ray_session(address, workers) as ray:
-            k = workers if workers > 1 or address is None else int(ray.cluster_resources().get("CPU", 1))
             first = 1 if here is not None else 0
-            task = ray.remote(num_cpus=1, max_retries=0)(_chain)
-            left = deadline - time.monotonic()
-            refs = [] if asked is not None and asked() else [
-                task.remote(problem, left, time.time(), [seed, i]) for i in range(first, k)]
+            if steps is None:
+                k = workers if workers > 1 or address is None else int(ray.cluster_resources().get("CPU", 1))
+                task = ray.remote(num_cpus=1, max_retries=0)(_chain)
+                left = deadline - time.monotonic()
+                calls = [(problem, left, time.time(), [seed, i]) for i in range(first, k)]
+            else:
+                task = ray.remote(num_cpus=1, max_retries=0)(_counted_chain)
+                calls = [(problem, steps, [seed, i]) for i in range(first, DEFAULT_ISLANDS)]
+            refs = [] if asked is not None and asked() else [task.remote(*args) for args in calls]
             pending = list(refs)
             while pending and not (asked is not None and asked()):
                 _, pending = ray.wait(pending, num_returns=len(pending), timeout=0.2)
             for ref in pending:
                 ray.cancel(ref, force=True)
-            found = [c for c in ray.get([r for r in refs if r not in pending]) if c is not None]
+            ran = [(i, r) for i, r in enumerate(refs, start=first) if r not in pending]
+            found = [c for c in ray.get([r for _, r in ran]) if c is not None]
+            if steps is not None:  # (a timed task's chain reports nothing: it ran to the deadline anyway)
+                for (i, _), c in zip(ran, found):
+                    watch({"best": c[0], "island": i})
     except BaseException:
         stop.set()  # Ctrl-C or a failed Ray: chain 0 ends after its current piece
         raise
@@ -289,27 +319,40 @@ def solve(
             bound.stop()  # nothing to prove: its bound so far, now, not at the budget's end
             out.details["bound"] = bound.finish(out.best)
         return out
-    chain = (method == "memetic" and seconds is not None and memetic is None and islands is None
-             and not asynchronous and one_chain(n, seconds))
+    default = method == "memetic" and memetic is None and islands is None and not asynchronous
+    chain = default and (one_chain(n, seconds) if seconds is not None else n >= CHAIN_MIN_N)
+    steps = None if seconds is not None else CHAIN_STEPS_PER_POINT * n  # counted chains, without a budget
     islands = DEFAULT_ISLANDS if islands is None else islands
     if chain:
         start = pulling(problem)  # every chain's start (the tasks pull it again, from the same problem)
         if workers == 1 and address is None:
-            a = timed_anneal(problem, seconds, seed, start=start, deadline=deadline, stop=halt,
-                             on_improvement=lambda t, e: watch({"best": e, "island": 0}))
-            chains = [(a.internal_edges, a.best, a.steps, a.completed)]
+            heard = lambda t, e, i=0: watch({"best": e, "island": i})  # noqa: E731
+            if steps is None:
+                a = timed_anneal(problem, seconds, seed, start=start, deadline=deadline, stop=halt,
+                                 on_improvement=heard)
+                runs = [a]
+            else:  # the chains a Ray run spreads over its workers, one after the other
+                runs = []
+                for i in range(DEFAULT_ISLANDS):
+                    if runs and halt is not None and halt():
+                        break
+                    runs.append(counted_anneal(problem, steps, [seed, i], start=start, pieces=COUNTED_PIECES,
+                                               stop=halt, on_improvement=lambda t, e, i=i: heard(t, e, i)))
+            chains = [(a.internal_edges, a.best, a.steps, a.completed) for a in runs]
         else:
-            chains = _chains(problem, start, seconds, seed, workers, address, deadline, watch, halt)
+            chains = _chains(problem, start, seconds, seed, workers, address, deadline, watch, halt, steps)
         # (No chain at all: joining the cluster took the whole budget; the max-degree pulling stands.)
-        e, best, steps, completed = min(chains, key=lambda c: c[0]) if chains else (None, start, 0, False)
-        if not isinstance(best, _core.Tetra):  # a Ray task's tets
-            best = verified(problem, chromosome(problem, best), "the timed anneal")
+        # The first of the best in chain order: the same chain wins in-process and on any number of workers.
+        e, best, _, completed = min(chains, key=lambda c: c[0]) if chains else (None, start, 0, False)
+        best = verified(problem, best if isinstance(best, _core.Tetra) else chromosome(problem, best),
+                        "the anneal")  # (a Ray task's are tets)
         e = best.internal_edges
         r = Result(best=best, internal_edges=e, tetrahedra=best.tetrahedra, best_generation=0, generations=0,
                    initial_best=start.internal_edges, initial_distinct=1,
                    seconds=time.perf_counter() - t0, config=None)
-        details.update(anneal=dict(steps=int(steps), completed=bool(completed), chains=len(chains),
-                                   per_chain_best=[int(c[0]) for c in chains]))
+        details.update(anneal=dict(steps=int(sum(c[2] for c in chains)), completed=bool(completed),
+                                   chains=len(chains), per_chain_best=[int(c[0]) for c in chains],
+                                   timed=seconds is not None))
     elif method == "memetic":
         mem = replace(memetic or MemeticConfig(population=max(1, TOTAL_POPULATION // islands)), mutation=ga.mutation)
         if seconds is not None:  # anytime: run to the deadline, restarting instead of stopping

@@ -37,7 +37,7 @@ from .ga import verified
 from .initializers import pulling
 from .problem import prepare
 
-__all__ = ["timed_anneal", "TimedAnneal", "STEPS_PER_SECOND"]
+__all__ = ["timed_anneal", "counted_anneal", "TimedAnneal", "STEPS_PER_SECOND", "CHAIN_STEPS_PER_POINT"]
 
 # The compiled anneal's rate on this project's 2-core machine, sphere n = 1000 ... 10,000
 # (results/anytime/); islands/solve.py sizes its choice between a population and one chain by it,
@@ -48,6 +48,10 @@ STEPS_PER_SECOND = 200_000
 _FIRST_PIECE = 5_000
 _PIECES = 40
 _MAX_PIECE = 2.0
+# A counted chain's length, steps a point: where one chain from the max-degree pulling stops
+# improving (sphere n = 500 ... 1000: 2000 and 10,000 steps a point end at the same count,
+# results/anytime/counted-chains.md).
+CHAIN_STEPS_PER_POINT = 2000
 
 
 @dataclass
@@ -141,3 +145,57 @@ def timed_anneal(points, seconds: float, seed: int | Sequence[int] = 0, *, start
     return TimedAnneal(best=best, internal_edges=best.internal_edges, tetrahedra=best.tetrahedra,
                        initial_best=initial, steps=steps, pieces=pieces, seconds=time.perf_counter() - t0,
                        completed=completed, history=history, cooled=1.0 if completed else f)
+
+
+def counted_anneal(problem, steps: int, seed: int | Sequence[int] = 0, *, start: _core.Tetra | None = None,
+                   pieces: int = 1, stop: Callable[[], bool] | None = None,
+                   on_improvement: Callable[[float, int], None] | None = None) -> TimedAnneal:
+    """One anneal of ``steps`` steps from ``start`` (default: the max-degree pulling), t_hot to t_cold: a function of the seed.
+
+    The schedule is cut into ``pieces`` of equal steps (a function of ``pieces``
+    too), between which ``stop()`` is asked and ``on_improvement(seconds,
+    internal_edges)`` hears a new best.  ``best`` is not verified: the callers
+    that report it verify it (the exact solver uses only its tets).
+
+        >>> from mintet.points import sphere
+        >>> a = counted_anneal(prepare(sphere(60, 0)), 60_000, seed=1, pieces=3)
+        >>> a.internal_edges <= a.initial_best and a.completed
+        True
+    """
+    if steps < 0 or pieces < 1:
+        raise InputError(f"an anneal needs steps >= 0 and pieces >= 1, got {steps} and {pieces}")
+    t0 = time.perf_counter()
+    state = pulling(problem) if start is None else start.copy()
+    best = None  # each piece's best includes its start, so the first one's is never worse than `start`
+    initial = state.internal_edges
+    history = [(0.0, initial)]
+    temps = _core.MemeticParams()
+    anneal = _core.Anneal(_core.AnnealParams())
+    rng = core_rng(np.random.default_rng(seed))
+
+    def temperature(s: int) -> float:  # the ends exactly (one piece is then the plain chain, bit for bit)
+        if s == 0 or s == steps:
+            return temps.t_hot if s == 0 else temps.t_cold
+        return temps.t_hot * (temps.t_cold / temps.t_hot) ** (s / steps)
+
+    done, made_all, k = 0, 0, 0
+    for k in range(1, pieces + 1):
+        upto = steps * k // pieces
+        params = anneal.params
+        params.steps, params.t_hot, params.t_cold = upto - done, temperature(done), temperature(upto)
+        anneal.params = params
+        found, _, made = anneal.chain(state, rng)
+        made_all += made
+        if best is None or found.internal_edges < best.internal_edges:
+            best = found
+            if best.internal_edges < history[-1][1]:
+                history.append((time.perf_counter() - t0, best.internal_edges))
+                if on_improvement is not None:
+                    on_improvement(history[-1][0], best.internal_edges)
+        done = upto
+        if made < params.steps or (stop is not None and stop()):  # the target (0) was reached, no flip left, or asked
+            break
+    completed = done == steps and made_all == steps or best.internal_edges == 0
+    return TimedAnneal(best=best, internal_edges=best.internal_edges, tetrahedra=best.tetrahedra,
+                       initial_best=initial, steps=made_all, pieces=k, seconds=time.perf_counter() - t0,
+                       completed=completed, history=history, cooled=done / steps if steps else 1.0)

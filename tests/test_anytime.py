@@ -195,3 +195,82 @@ def test_the_schedule_runs_from_t_hot_to_t_cold_in_contiguous_pieces_over_the_bu
     assert all(a[2] == b[1] for a, b in zip(pieces, pieces[1:]))  # contiguous
     assert all(hot > cold for _, hot, cold in pieces)  # falling
     assert 0.5 < r.seconds < 1.0 + 5.0  # fitted to the deadline: it neither ends early nor overruns much
+
+
+def test_a_counted_anneal_is_a_function_of_its_seed_and_one_piece_is_the_plain_chain():
+    from mintet.anytime import counted_anneal
+
+    problem = prepare(sphere(60, 4))
+    a = counted_anneal(problem, 30_000, [7, 1], pieces=5)
+    assert _tets(a.best) == _tets(counted_anneal(problem, 30_000, [7, 1], pieces=5).best)
+    assert a.completed and a.steps == 30_000 and a.pieces == 5 and a.cooled == 1.0
+    assert verify(problem, a.best.tet_array()) and a.internal_edges <= a.initial_best == pulling(problem).internal_edges
+    # One piece: the compiled chain itself, t_hot to t_cold exactly (the exact solver's seeded anneals).
+    params, temps = _core.AnnealParams(), _core.MemeticParams()
+    params.steps, params.t_hot, params.t_cold = 30_000, temps.t_hot, temps.t_cold
+    plain, _, _ = _core.Anneal(params).chain(pulling(problem), core_rng(np.random.default_rng([7, 1])))
+    assert _tets(counted_anneal(problem, 30_000, [7, 1]).best) == _tets(plain)
+    # The start is copied, never walked; the result is never worse than it.
+    start = a.best.copy()
+    again = counted_anneal(problem, 2_000, 3, start=start, pieces=2)
+    assert _tets(start) == _tets(a.best) and again.internal_edges <= a.internal_edges == again.initial_best
+
+
+def test_a_counted_anneal_reports_each_new_best_and_stops_when_asked():
+    from mintet.anytime import counted_anneal
+
+    problem = prepare(sphere(200, 0))
+    heard = []
+    a = counted_anneal(problem, 200_000, 0, pieces=8, on_improvement=lambda t, e: heard.append((t, e)))
+    counts = [e for _, e in heard]
+    assert counts == sorted(set(counts), reverse=True) and counts[-1] == a.internal_edges < a.initial_best
+    assert [(round(t, 9), e) for t, e in a.history[1:]] == [(round(t, 9), e) for t, e in heard]
+    assert len(counts) > 1  # several pieces each found a new best
+    cut = counted_anneal(problem, 200_000, 0, pieces=8, stop=lambda: True)
+    assert cut.pieces == 1 and cut.steps == 25_000 and not cut.completed and cut.cooled == 0.125
+    with pytest.raises(InputError):
+        counted_anneal(problem, 10, 0, pieces=0)
+
+
+def test_without_a_budget_solve_runs_counted_chains_on_large_sets():
+    """Three chains of CHAIN_STEPS_PER_POINT steps a point, the first best kept: the same for a seed."""
+    from mintet.anytime import CHAIN_STEPS_PER_POINT
+
+    problem = prepare(sphere(CHAIN_MIN_N, 5))
+    heard = []
+    r = solve(problem, prove="no", seed=3, on_improvement=lambda t, e, island: heard.append((e, island)))
+    a = r.details["anneal"]
+    assert not a["timed"] and a["completed"] and a["chains"] == DEFAULT_ISLANDS and r.generations == 0
+    assert a["steps"] == DEFAULT_ISLANDS * CHAIN_STEPS_PER_POINT * CHAIN_MIN_N
+    assert r.best.internal_edges == min(a["per_chain_best"]) < r.pulling and verify(problem, r.best.tet_array())
+    assert heard[-1][0] == r.best.internal_edges and {i for _, i in heard} <= set(range(DEFAULT_ISLANDS))
+    assert _tets(solve(problem, prove="no", seed=3).best) == _tets(r.best)
+    # Fewer points, a number of islands or a budget keep what ran before.
+    assert "anneal" not in solve(prepare(sphere(CHAIN_MIN_N - 1, 5)), prove="no", stop=lambda: True).details
+    named = solve(problem, prove="no", islands=1, stop=lambda: True)
+    assert "anneal" not in named.details and named.details["per_island_best"]
+    # The first Ctrl-C (stop) ends chain 0 after a piece and runs no other chain.
+    cut = solve(problem, prove="no", seed=3, stop=lambda: True)
+    assert cut.details["interrupted"] and cut.details["anneal"]["chains"] == 1
+    assert not cut.details["anneal"]["completed"] and verify(problem, cut.best.tet_array())
+
+
+def test_cli_says_when_it_ran_counted_anneals(tmp_path, capsys):
+    pts = tmp_path / "s.npy"
+    write_points(pts, sphere(CHAIN_MIN_N, 2))
+    assert main_ok(["solve", str(pts), "--no-bound", "-o", str(tmp_path / "r.json")])
+    out = capsys.readouterr().out
+    assert f"3 anneals of 2000 steps a point, the best kept (on {CHAIN_MIN_N} points they beat a population;" in out
+    assert main_ok(["verify", str(pts), str(tmp_path / "r.json")])
+
+
+@pytest.mark.ray
+def test_counted_chains_on_ray_workers_give_the_in_process_result():
+    from mintet.raysession import ray_session
+
+    problem = prepare(sphere(CHAIN_MIN_N, 6))
+    here = solve(problem, prove="no", seed=1)
+    with ray_session(workers=2):
+        there = solve(problem, prove="no", seed=1, workers=2)
+    assert _tets(there.best) == _tets(here.best)
+    assert there.details["anneal"]["per_chain_best"] == here.details["anneal"]["per_chain_best"]

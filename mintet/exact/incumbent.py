@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _core
-from ..chromosome import core_rng
+from ..anytime import counted_anneal
 from ..initializers import pulling, random_peeling
 from ..problem import Problem
 
@@ -28,12 +28,8 @@ _ALL_PULLINGS = 200
 
 def anneal(problem: Problem, steps: int, seed, start: _core.Tetra | None = None) -> _core.Tetra:
     """The best of one anneal of ``steps`` steps from ``start`` (default: the max-degree pulling) at the
-    memetic's temperatures: a function of the seed."""
-    params, temps = _core.AnnealParams(), _core.MemeticParams()
-    params.steps, params.t_hot, params.t_cold = steps, temps.t_hot, temps.t_cold
-    found, _, _ = _core.Anneal(params).chain(pulling(problem) if start is None else start,
-                                             core_rng(np.random.default_rng(seed)))
-    return found
+    memetic's temperatures: a function of the seed (:func:`mintet.anytime.counted_anneal`)."""
+    return counted_anneal(problem, steps, seed, start=start).best
 
 
 def best_seed(problem: Problem, rng_seed: int = 0, peelings: int = 8, searches: int = 3,
