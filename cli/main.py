@@ -212,8 +212,8 @@ class _Progress:
               help="anytime budget in seconds (memetic, islands): search until then, printing each improvement")
 @click.option("--islands", "islands", type=click.IntRange(min=1), default=None,
               help="number of islands (memetic, islands; initializers cycle pulling, rp, op)  [default: 3, or "
-                   "anneals on 400 points or more, where a population cannot pay; a number given keeps the "
-                   "islands]")
+                   "anneals on 500 points or more, or where a population cannot pay under --time; a number "
+                   "given keeps the islands]")
 @click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
               help="run the islands as Ray actors on a private local Ray with this many CPUs (1: in-process)")
 @click.option("--address", default=None,

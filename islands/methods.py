@@ -10,7 +10,7 @@ suite parser (:mod:`mintet.islands.suite`) and the job executor
 (:mod:`mintet.islands.jobs`) read nothing else about a kind.
 
 Kinds: ``ga`` (the paper's GA), ``islands`` (the GA as an island model),
-``memetic`` (memetic islands, the search ``mintet solve`` runs below 400 points), ``baseline``
+``memetic`` (memetic islands, the search ``mintet solve`` runs below 500 points), ``baseline``
 (rp / op / pulling / delaunay), ``local_search`` (descent with kicks) and
 ``exact`` (the proven minimum by integer programming).  Adding a kind is one
 entry in :data:`KINDS`.

@@ -22,12 +22,12 @@ n = 500 under 45 s, n = 10,000 under 15 minutes at the rate measured in
 results/anytime/), ``memetic`` runs one anneal cooling over the whole
 budget instead (:func:`mintet.anytime.timed_anneal`, from the max-degree
 pulling; ``details["anneal"]`` says so): one long chain beats many short ones there.
-Without a budget, on a set of at least CHAIN_MIN_N points, ``memetic`` runs
+Without a budget, on a set of at least COUNTED_MIN_N points, ``memetic`` runs
 DEFAULT_ISLANDS counted chains instead (:func:`mintet.anytime.counted_anneal`,
 CHAIN_STEPS_PER_POINT steps a point each, chain i seeded [seed, i]) and keeps
 the first best: a function of the seed, in-process or spread over Ray workers.
-Measured, they match or beat the memetic islands there in a tenth of the time
-or less (results/anytime/counted-chains.md).  Both choices are made only when
+Measured, they matched or beat the memetic islands there in a quarter of the
+time or less (results/anytime/counted-chains.md).  Both choices are made only when
 the number of islands is left to it (``islands=None``): an explicit count
 always runs that many islands.
 
@@ -56,7 +56,7 @@ from mintet.problem import prepare
 
 from .archipelago import ArchipelagoConfig, IslandSpec, run_archipelago
 
-__all__ = ["solve", "Solved", "METHODS", "PROVE_MAX_N", "one_chain"]
+__all__ = ["solve", "Solved", "METHODS", "PROVE_MAX_N", "COUNTED_MIN_N", "one_chain"]
 
 METHODS = ("memetic", "islands", "ga", "local-search")
 # "auto" proves results up to this n, where the exact solver is quick (its times are in results/).
@@ -77,6 +77,10 @@ MIN_STEPS_PER_POINT = 500
 # ... on sets of at least this many points: below, the population's short anneals still win
 # (sphere n = 60 ... 200 at 1 and 3 s budgets).
 CHAIN_MIN_N = 400
+# Without a budget, sets of at least this many points run counted chains, not islands: from
+# sphere n = 500 on they matched or beat the islands on every set measured, at n = 400 the
+# islands were one edge better on 3 sets of 5 (results/anytime/counted-chains.md).
+COUNTED_MIN_N = 500
 # Islands when the caller names no number (and counted chains, where they run instead).
 DEFAULT_ISLANDS = 3
 # A counted chain's pieces: between them Ctrl-C is heard and a new best reported.
@@ -320,7 +324,7 @@ def solve(
             out.details["bound"] = bound.finish(out.best)
         return out
     default = method == "memetic" and memetic is None and islands is None and not asynchronous
-    chain = default and (one_chain(n, seconds) if seconds is not None else n >= CHAIN_MIN_N)
+    chain = default and (one_chain(n, seconds) if seconds is not None else n >= COUNTED_MIN_N)
     steps = None if seconds is not None else CHAIN_STEPS_PER_POINT * n  # counted chains, without a budget
     islands = DEFAULT_ISLANDS if islands is None else islands
     if chain:

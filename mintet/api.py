@@ -84,7 +84,7 @@ def tetrahedralize(points: ArrayLike, *, method: str = "memetic", seconds: float
     paper's genetic algorithm) or "local-search"; ``seconds``: an anytime
     budget for "memetic" and "islands" (the result then depends on the
     machine's speed; "memetic" on 400 points or more under a short budget is
-    one anneal over it, and without a budget three counted anneals, README
+    one anneal over it, and on 500 or more without a budget three counted anneals, README
     "What it does"); ``seed``: the same seed gives the same result.
     ``prove``: "auto" (the exact solver for n <= 40), "yes"/True, "no"/False;
     the exact solver stops after 60 s with the bound it proved by then.

@@ -15,8 +15,8 @@ from mintet.chromosome import core_rng
 from mintet.cli.main import main
 from mintet.errors import InputError
 from mintet.initializers import pulling, random_peeling
-from mintet.islands.solve import (CHAIN_MIN_N, DEFAULT_ISLANDS, MIN_STEPS_PER_POINT, TOTAL_POPULATION, one_chain,
-                                  solve)
+from mintet.islands.solve import (CHAIN_MIN_N, COUNTED_MIN_N, DEFAULT_ISLANDS, MIN_STEPS_PER_POINT, TOTAL_POPULATION,
+                                  one_chain, solve)
 from mintet.memetic import MemeticConfig
 from mintet.points import sphere, write_points
 from mintet.problem import prepare
@@ -236,17 +236,17 @@ def test_without_a_budget_solve_runs_counted_chains_on_large_sets():
     """Three chains of CHAIN_STEPS_PER_POINT steps a point, the first best kept: the same for a seed."""
     from mintet.anytime import CHAIN_STEPS_PER_POINT
 
-    problem = prepare(sphere(CHAIN_MIN_N, 5))
+    problem = prepare(sphere(COUNTED_MIN_N, 5))
     heard = []
     r = solve(problem, prove="no", seed=3, on_improvement=lambda t, e, island: heard.append((e, island)))
     a = r.details["anneal"]
     assert not a["timed"] and a["completed"] and a["chains"] == DEFAULT_ISLANDS and r.generations == 0
-    assert a["steps"] == DEFAULT_ISLANDS * CHAIN_STEPS_PER_POINT * CHAIN_MIN_N
+    assert a["steps"] == DEFAULT_ISLANDS * CHAIN_STEPS_PER_POINT * COUNTED_MIN_N
     assert r.best.internal_edges == min(a["per_chain_best"]) < r.pulling and verify(problem, r.best.tet_array())
     assert heard[-1][0] == r.best.internal_edges and {i for _, i in heard} <= set(range(DEFAULT_ISLANDS))
     assert _tets(solve(problem, prove="no", seed=3).best) == _tets(r.best)
     # Fewer points, a number of islands or a budget keep what ran before.
-    assert "anneal" not in solve(prepare(sphere(CHAIN_MIN_N - 1, 5)), prove="no", stop=lambda: True).details
+    assert "anneal" not in solve(prepare(sphere(COUNTED_MIN_N - 1, 5)), prove="no", stop=lambda: True).details
     named = solve(problem, prove="no", islands=1, stop=lambda: True)
     assert "anneal" not in named.details and named.details["per_island_best"]
     # The first Ctrl-C (stop) ends chain 0 after a piece and runs no other chain.
@@ -257,10 +257,10 @@ def test_without_a_budget_solve_runs_counted_chains_on_large_sets():
 
 def test_cli_says_when_it_ran_counted_anneals(tmp_path, capsys):
     pts = tmp_path / "s.npy"
-    write_points(pts, sphere(CHAIN_MIN_N, 2))
+    write_points(pts, sphere(COUNTED_MIN_N, 2))
     assert main_ok(["solve", str(pts), "--no-bound", "-o", str(tmp_path / "r.json")])
     out = capsys.readouterr().out
-    assert f"3 anneals of 2000 steps a point, the best kept (on {CHAIN_MIN_N} points they beat a population;" in out
+    assert f"3 anneals of 2000 steps a point, the best kept (on {COUNTED_MIN_N} points they beat a population;" in out
     assert main_ok(["verify", str(pts), str(tmp_path / "r.json")])
 
 
@@ -268,7 +268,7 @@ def test_cli_says_when_it_ran_counted_anneals(tmp_path, capsys):
 def test_counted_chains_on_ray_workers_give_the_in_process_result():
     from mintet.raysession import ray_session
 
-    problem = prepare(sphere(CHAIN_MIN_N, 6))
+    problem = prepare(sphere(COUNTED_MIN_N, 6))
     here = solve(problem, prove="no", seed=1)
     with ray_session(workers=2):
         there = solve(problem, prove="no", seed=1, workers=2)
