@@ -195,7 +195,7 @@ def counted_anneal(problem, steps: int, seed: int | Sequence[int] = 0, *, start:
         done = upto
         if made < params.steps or (stop is not None and stop()):  # the target (0) was reached, no flip left, or asked
             break
-    completed = done == steps and made_all == steps or best.internal_edges == 0
+    completed = done == steps or best.internal_edges == 0  # the schedule ran out, or the target (no internal edge) ended it
     return TimedAnneal(best=best, internal_edges=best.internal_edges, tetrahedra=best.tetrahedra,
                        initial_best=initial, steps=made_all, pieces=k, seconds=time.perf_counter() - t0,
                        completed=completed, history=history, cooled=done / steps if steps else 1.0)

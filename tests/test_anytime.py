@@ -18,7 +18,7 @@ from mintet.initializers import pulling, random_peeling
 from mintet.islands.solve import (CHAIN_MIN_N, COUNTED_MIN_N, DEFAULT_ISLANDS, MIN_STEPS_PER_POINT, TOTAL_POPULATION,
                                   one_chain, solve)
 from mintet.memetic import MemeticConfig
-from mintet.points import sphere, write_points
+from mintet.points import sphere, stacked, write_points
 from mintet.problem import prepare
 from mintet.reference.verify import verify
 
@@ -162,8 +162,8 @@ def test_on_ray_workers_each_worker_runs_a_chain_and_the_best_wins():
     assert verify(problem, r.best.tet_array()) and r.best.internal_edges < r.pulling
 
 
-def test_the_schedule_runs_from_t_hot_to_t_cold_in_contiguous_pieces_over_the_budget(monkeypatch):
-    """Each piece starts where the last one ended, temperatures fall, and the budget is used, not exceeded."""
+def _record_pieces(monkeypatch) -> list:
+    """(steps, t_hot, t_cold) of every piece mintet.anytime's anneals walk from now on."""
     from mintet import anytime
 
     real = _core.Anneal
@@ -187,6 +187,14 @@ def test_the_schedule_runs_from_t_hot_to_t_cold_in_contiguous_pieces_over_the_bu
             return self.inner.chain(state, rng)
 
     monkeypatch.setattr(anytime._core, "Anneal", Recording)
+    return pieces
+
+
+def test_the_schedule_runs_from_t_hot_to_t_cold_in_contiguous_pieces_over_the_budget(monkeypatch):
+    """Each piece starts where the last one ended, temperatures fall, and the budget is used, not exceeded."""
+    from mintet import anytime
+
+    pieces = _record_pieces(monkeypatch)
     problem = prepare(sphere(60, 5))
     r = timed_anneal(problem, 1.0, seed=2, t_hot=0.5, t_cold=0.1)
     assert r.completed and r.pieces == len(pieces) > 2 and r.steps == sum(s for s, _, _ in pieces)
@@ -200,20 +208,43 @@ def test_the_schedule_runs_from_t_hot_to_t_cold_in_contiguous_pieces_over_the_bu
 def test_a_counted_anneal_is_a_function_of_its_seed_and_one_piece_is_the_plain_chain():
     from mintet.anytime import counted_anneal
 
-    problem = prepare(sphere(60, 4))
-    a = counted_anneal(problem, 30_000, [7, 1], pieces=5)
-    assert _tets(a.best) == _tets(counted_anneal(problem, 30_000, [7, 1], pieces=5).best)
-    assert a.completed and a.steps == 30_000 and a.pieces == 5 and a.cooled == 1.0
-    assert verify(problem, a.best.tet_array()) and a.internal_edges <= a.initial_best == pulling(problem).internal_edges
-    # One piece: the compiled chain itself, t_hot to t_cold exactly (the exact solver's seeded anneals).
+    problem = prepare(sphere(200, 0))
+    a = counted_anneal(problem, 200_000, [7, 1], pieces=5)
+    assert _tets(a.best) == _tets(counted_anneal(problem, 200_000, [7, 1], pieces=5).best)
+    assert a.completed and a.steps == 200_000 and a.pieces == 5 and a.cooled == 1.0
+    assert verify(problem, a.best.tet_array()) and a.internal_edges < a.initial_best == pulling(problem).internal_edges
+    assert a.history[0] == (0.0, a.initial_best) and all(0 < t <= a.seconds < 60 for t, _ in a.history[1:])
+    # One piece (the default, seed 0 by default): the compiled chain itself, t_hot to t_cold exactly.
     params, temps = _core.AnnealParams(), _core.MemeticParams()
-    params.steps, params.t_hot, params.t_cold = 30_000, temps.t_hot, temps.t_cold
-    plain, _, _ = _core.Anneal(params).chain(pulling(problem), core_rng(np.random.default_rng([7, 1])))
-    assert _tets(counted_anneal(problem, 30_000, [7, 1]).best) == _tets(plain)
+    params.steps, params.t_hot, params.t_cold = 200_000, temps.t_hot, temps.t_cold
+    plain, _, _ = _core.Anneal(params).chain(pulling(problem), core_rng(np.random.default_rng(0)))
+    assert _tets(counted_anneal(problem, 200_000).best) == _tets(plain)
     # The start is copied, never walked; the result is never worse than it.
     start = a.best.copy()
     again = counted_anneal(problem, 2_000, 3, start=start, pieces=2)
     assert _tets(start) == _tets(a.best) and again.internal_edges <= a.internal_edges == again.initial_best
+    # No steps: the start, a completed schedule; a chain that reaches no internal edge stops there.
+    none = counted_anneal(problem, 0, 1, start=start)
+    assert _tets(none.best) == _tets(start) and none.completed and none.cooled == 1.0 and none.steps == 0
+    ears = prepare(stacked(30, 1))
+    zero = counted_anneal(ears, 1_000_000, 0, pieces=4)
+    assert zero.internal_edges == 0 < zero.initial_best and zero.completed and zero.steps < 250_000
+    for bad in (dict(steps=-1), dict(steps=10, pieces=0)):
+        with pytest.raises(InputError):
+            counted_anneal(problem, **{"steps": 10, **bad})
+
+
+def test_a_counted_anneal_cools_in_contiguous_pieces_of_equal_steps(monkeypatch):
+    from mintet.anytime import counted_anneal
+
+    pieces = _record_pieces(monkeypatch)
+    temps = _core.MemeticParams()
+    counted_anneal(prepare(sphere(40, 2)), 4_000, 0, pieces=4)
+    assert [s for s, _, _ in pieces] == [1000] * 4
+    assert pieces[0][1] == temps.t_hot and pieces[-1][2] == temps.t_cold  # exactly
+    assert all(a[2] == b[1] for a, b in zip(pieces, pieces[1:]))
+    ratio = temps.t_cold / temps.t_hot
+    assert [t for _, t, _ in pieces[1:]] == pytest.approx([temps.t_hot * ratio ** (k / 4) for k in (1, 2, 3)])
 
 
 def test_a_counted_anneal_reports_each_new_best_and_stops_when_asked():
@@ -223,13 +254,11 @@ def test_a_counted_anneal_reports_each_new_best_and_stops_when_asked():
     heard = []
     a = counted_anneal(problem, 200_000, 0, pieces=8, on_improvement=lambda t, e: heard.append((t, e)))
     counts = [e for _, e in heard]
-    assert counts == sorted(set(counts), reverse=True) and counts[-1] == a.internal_edges < a.initial_best
+    assert counts == sorted(set(counts), reverse=True) and counts[-1] == a.internal_edges
+    assert len(counts) > 1 and counts[0] < a.initial_best  # several pieces found a new best; none repeats the start
     assert [(round(t, 9), e) for t, e in a.history[1:]] == [(round(t, 9), e) for t, e in heard]
-    assert len(counts) > 1  # several pieces each found a new best
     cut = counted_anneal(problem, 200_000, 0, pieces=8, stop=lambda: True)
     assert cut.pieces == 1 and cut.steps == 25_000 and not cut.completed and cut.cooled == 0.125
-    with pytest.raises(InputError):
-        counted_anneal(problem, 10, 0, pieces=0)
 
 
 def test_without_a_budget_solve_runs_counted_chains_on_large_sets():
