@@ -85,6 +85,9 @@ COUNTED_MIN_N = 500
 DEFAULT_ISLANDS = 3
 # A counted chain's pieces: between them Ctrl-C is heard and a new best reported.
 COUNTED_PIECES = 20
+# The probe anneal that measures this machine's rate for the islands' anneals under a budget
+# (about 50 ms at n = 1000).
+_PROBE_STEPS = 50_000
 
 
 @dataclass
@@ -220,6 +223,27 @@ def _chains(problem, start, seconds, seed, workers, address, deadline, watch, as
     if failed:
         raise failed[0]
     return mine + found
+
+
+def _anytime_improve(problem, mem: MemeticConfig, seconds: float) -> int:
+    """Annealing steps per child of memetic islands under a budget of ``seconds``.
+
+    At most ANYTIME_STEPS_PER_SECOND a second of budget, so that the initial population and a
+    generation take a small share of it at any n.  On COUNTED_MIN_N points or more, where an
+    anneal needs about CHAIN_STEPS_PER_POINT steps a point to end where a long one would
+    (results/anytime/counted-chains.md), the anneals may be longer, up to that length: as long
+    as TOTAL_POPULATION of them fit in a third of the budget at the rate a short probe anneal
+    measures on this machine.
+    """
+    n = problem.n
+    short = min(mem.resolved(n).improve, max(1000, int(ANYTIME_STEPS_PER_SECOND * seconds)))
+    if n < COUNTED_MIN_N:
+        return short
+    start = pulling(problem)
+    t = time.perf_counter()
+    probe = counted_anneal(problem, _PROBE_STEPS, 0, start=start)
+    rate = probe.steps / max(time.perf_counter() - t, 1e-6)
+    return max(short, min(CHAIN_STEPS_PER_POINT * n, int(rate * seconds / (3 * TOTAL_POPULATION))))
 
 
 def _specs(k: int, mutation: str) -> tuple[IslandSpec, ...]:
@@ -360,8 +384,7 @@ def solve(
     elif method == "memetic":
         mem = replace(memetic or MemeticConfig(population=max(1, TOTAL_POPULATION // islands)), mutation=ga.mutation)
         if seconds is not None:  # anytime: run to the deadline, restarting instead of stopping
-            improve = mem.improve if mem.improve is not None else min(
-                mem.resolved(n).improve, max(1000, int(ANYTIME_STEPS_PER_SECOND * seconds)))
+            improve = mem.improve if mem.improve is not None else _anytime_improve(problem, mem, seconds)
             mem = replace(mem, generations=10**9, patience=10**9, improve=improve)
         cfg = ArchipelagoConfig(islands=_specs(islands, ga.mutation), topology="ring", interval=2, migrants=1,
                                 generations=mem.generations, target=0, algorithm="memetic", memetic=mem)

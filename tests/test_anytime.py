@@ -303,3 +303,21 @@ def test_counted_chains_on_ray_workers_give_the_in_process_result():
         there = solve(problem, prove="no", seed=1, workers=2)
     assert _tets(there.best) == _tets(here.best)
     assert there.details["anneal"]["per_chain_best"] == here.details["anneal"]["per_chain_best"]
+
+
+def test_under_a_budget_large_sets_get_island_anneals_sized_by_the_measured_rate():
+    """From COUNTED_MIN_N points an island's anneal may be up to CHAIN_STEPS_PER_POINT steps a point, as long as
+    TOTAL_POPULATION of them fit in a third of the budget; below, the short rule alone."""
+    from mintet.anytime import CHAIN_STEPS_PER_POINT
+    from mintet.islands.solve import ANYTIME_STEPS_PER_SECOND, _anytime_improve
+
+    mem = MemeticConfig(population=4)
+    small = prepare(sphere(COUNTED_MIN_N - 1, 0))
+    assert _anytime_improve(small, mem, 60) == min(300 * small.n, ANYTIME_STEPS_PER_SECOND * 60)
+    large = prepare(sphere(COUNTED_MIN_N, 0))
+    short = min(300 * large.n, ANYTIME_STEPS_PER_SECOND * 60)
+    # Any machine that anneals 200,000 steps a second (a fifth of this one's) gets longer anneals at 60 s,
+    # and none gets more than the counted chain's length.
+    assert short < _anytime_improve(large, mem, 60) <= CHAIN_STEPS_PER_POINT * large.n
+    assert _anytime_improve(large, mem, 1e6) == CHAIN_STEPS_PER_POINT * large.n
+    assert _anytime_improve(large, mem, 0.01) == 1000  # the short rule's floor
