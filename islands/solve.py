@@ -15,7 +15,9 @@ is: the max-degree pulling beside it, and, where the exact solver is cheap
 the deadline (checked between generations) instead of stopping on convergence, so
 their result then depends on the machine's speed; the memetic anneals then
 take at most ANYTIME_STEPS_PER_SECOND steps per second of budget, so that the
-initial population and each generation take a small share of it at any n.
+initial population and each generation take a small share of it at any n
+(on COUNTED_MIN_N points or more up to CHAIN_STEPS_PER_POINT steps a point,
+as the measured rate allows: :func:`_anytime_improve`).
 Where that leaves the population's anneals under MIN_STEPS_PER_POINT steps
 per point on a set of at least CHAIN_MIN_N points (:func:`one_chain`: sphere
 n = 500 under 45 s, n = 10,000 under 15 minutes at the rate measured in

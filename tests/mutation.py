@@ -160,7 +160,7 @@ MODULES = {
     ),
     "solve": dict(
         path="islands/solve.py",
-        targets=("one_chain", "_euler", "solve"),
+        targets=("one_chain", "_euler", "solve", "_anytime_improve"),
         quick=["tests/test_anytime.py", "-m", "not ray"],
         tests=["tests/test_anytime.py", "tests/test_solve.py", "tests/test_interrupt.py", "-m", "not ray"],
     ),
