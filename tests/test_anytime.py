@@ -218,7 +218,8 @@ def test_a_counted_anneal_is_a_function_of_its_seed_and_one_piece_is_the_plain_c
     params, temps = _core.AnnealParams(), _core.MemeticParams()
     params.steps, params.t_hot, params.t_cold = 200_000, temps.t_hot, temps.t_cold
     plain, _, _ = _core.Anneal(params).chain(pulling(problem), core_rng(np.random.default_rng(0)))
-    assert _tets(counted_anneal(problem, 200_000).best) == _tets(plain)
+    one = counted_anneal(problem, 200_000)
+    assert _tets(one.best) == _tets(plain) and one.pieces == 1
     # The start is copied, never walked; the result is never worse than it.
     start = a.best.copy()
     again = counted_anneal(problem, 2_000, 3, start=start, pieces=2)
@@ -321,3 +322,15 @@ def test_under_a_budget_large_sets_get_island_anneals_sized_by_the_measured_rate
     assert short < _anytime_improve(large, mem, 60) <= CHAIN_STEPS_PER_POINT * large.n
     assert _anytime_improve(large, mem, 1e6) == CHAIN_STEPS_PER_POINT * large.n
     assert _anytime_improve(large, mem, 0.01) == 1000  # the short rule's floor
+
+
+def test_under_a_budget_a_given_anneal_length_is_kept_and_the_default_is_sized(monkeypatch):
+    import mintet.islands.solve as S
+
+    asked = []
+    monkeypatch.setattr(S, "_anytime_improve", lambda problem, mem, seconds: asked.append(seconds) or 300)
+    problem = prepare(sphere(COUNTED_MIN_N, 1))
+    kept = solve(problem, seconds=0.5, prove="no", islands=1, memetic=MemeticConfig(population=2, improve=200))
+    assert asked == [] and verify(problem, kept.best.tet_array())
+    sized = solve(problem, seconds=0.5, prove="no", islands=1)
+    assert asked == [0.5] and verify(problem, sized.best.tet_array())
