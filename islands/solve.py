@@ -28,8 +28,8 @@ Without a budget, on a set of at least COUNTED_MIN_N points, ``memetic`` runs
 DEFAULT_ISLANDS counted chains instead (:func:`mintet.anytime.counted_anneal`,
 CHAIN_STEPS_PER_POINT steps a point each, chain i seeded [seed, i]) and keeps
 the first best: a function of the seed, in-process or spread over Ray workers.
-Measured, they matched or beat the memetic islands there in a quarter of the
-time or less (results/anytime/counted-chains.md).  Both choices are made only when
+Measured, they matched or beat the memetic islands there, 3.8-7.3 times
+faster (results/anytime/counted-chains.md).  Both choices are made only when
 the number of islands is left to it (``islands=None``): an explicit count
 always runs that many islands.
 
