@@ -17,7 +17,8 @@ their result then depends on the machine's speed; the memetic anneals then
 take at most ANYTIME_STEPS_PER_SECOND steps per second of budget, so that the
 initial population and each generation take a small share of it at any n
 (on COUNTED_MIN_N points or more up to CHAIN_STEPS_PER_POINT steps a point,
-as the measured rate allows: :func:`_anytime_improve`).
+as the measured rate and the members each core anneals allow:
+:func:`_anytime_improve`; so on Ray the result depends on the number of workers too).
 Where that leaves the population's anneals under MIN_STEPS_PER_POINT steps
 per point on a set of at least CHAIN_MIN_N points (:func:`one_chain`: sphere
 n = 500 under 45 s, n = 10,000 under 15 minutes at the rate measured in
@@ -227,15 +228,15 @@ def _chains(problem, start, seconds, seed, workers, address, deadline, watch, as
     return mine + found
 
 
-def _anytime_improve(problem, mem: MemeticConfig, seconds: float) -> int:
+def _anytime_improve(problem, mem: MemeticConfig, seconds: float, per_core: int = TOTAL_POPULATION) -> int:
     """Annealing steps per child of memetic islands under a budget of ``seconds``.
 
     At most ANYTIME_STEPS_PER_SECOND a second of budget, so that the initial population and a
     generation take a small share of it at any n.  On COUNTED_MIN_N points or more, where an
     anneal needs about CHAIN_STEPS_PER_POINT steps a point to end where a long one would
     (results/anytime/counted-chains.md), the anneals may be longer, up to that length: as long
-    as TOTAL_POPULATION of them fit in a third of the budget at the rate a short probe anneal
-    measures on this machine.
+    as the ``per_core`` initial members that one core anneals one after the other fit in a
+    third of the budget, at the rate a short probe anneal measures on this machine.
     """
     n = problem.n
     short = min(mem.resolved(n).improve, max(1000, int(ANYTIME_STEPS_PER_SECOND * seconds)))
@@ -245,7 +246,13 @@ def _anytime_improve(problem, mem: MemeticConfig, seconds: float) -> int:
     t = time.perf_counter()
     probe = counted_anneal(problem, _PROBE_STEPS, 0, start=start)
     rate = probe.steps / max(time.perf_counter() - t, 1e-6)
-    return max(short, min(CHAIN_STEPS_PER_POINT * n, int(rate * seconds / (3 * TOTAL_POPULATION))))
+    return max(short, min(CHAIN_STEPS_PER_POINT * n, int(rate * seconds / (3 * max(per_core, 1)))))
+
+
+def _members_per_core(population: int, islands: int, workers: int, executor: str) -> int:
+    """How many initial members one core anneals one after the other: in-process all of them; on Ray
+    the islands are spread over ``workers`` cores (a joined cluster may have more: this is the bound)."""
+    return population * (islands if executor == "local" else -(-islands // workers))
 
 
 def _specs(k: int, mutation: str) -> tuple[IslandSpec, ...]:
@@ -386,7 +393,8 @@ def solve(
     elif method == "memetic":
         mem = replace(memetic or MemeticConfig(population=max(1, TOTAL_POPULATION // islands)), mutation=ga.mutation)
         if seconds is not None:  # anytime: run to the deadline, restarting instead of stopping
-            improve = mem.improve if mem.improve is not None else _anytime_improve(problem, mem, seconds)
+            per_core = _members_per_core(mem.population, islands, workers, executor)
+            improve = mem.improve if mem.improve is not None else _anytime_improve(problem, mem, seconds, per_core)
             mem = replace(mem, generations=10**9, patience=10**9, improve=improve)
         cfg = ArchipelagoConfig(islands=_specs(islands, ga.mutation), topology="ring", interval=2, migrants=1,
                                 generations=mem.generations, target=0, algorithm="memetic", memetic=mem)

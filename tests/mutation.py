@@ -160,7 +160,7 @@ MODULES = {
     ),
     "solve": dict(
         path="islands/solve.py",
-        targets=("one_chain", "_euler", "solve", "_anytime_improve"),
+        targets=("one_chain", "_euler", "solve", "_anytime_improve", "_members_per_core"),
         quick=["tests/test_anytime.py", "-m", "not ray"],
         tests=["tests/test_anytime.py", "tests/test_solve.py", "tests/test_interrupt.py", "-m", "not ray"],
     ),

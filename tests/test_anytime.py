@@ -322,15 +322,27 @@ def test_under_a_budget_large_sets_get_island_anneals_sized_by_the_measured_rate
     assert short < _anytime_improve(large, mem, 60) <= CHAIN_STEPS_PER_POINT * large.n
     assert _anytime_improve(large, mem, 1e6) == CHAIN_STEPS_PER_POINT * large.n
     assert _anytime_improve(large, mem, 0.01) == 1000  # the short rule's floor
+    # A core that anneals one initial member instead of twelve may make them longer (12x, under the cap).
+    assert _anytime_improve(large, mem, 2, per_core=1) > _anytime_improve(large, mem, 2, per_core=12)
+
+
+def test_members_per_core_spreads_the_islands_over_the_workers_only_on_ray():
+    from mintet.islands.solve import _members_per_core
+
+    assert _members_per_core(4, 3, 2, "local") == 12  # in-process: one core anneals every member
+    assert _members_per_core(6, 2, 2, "ray") == 6
+    assert _members_per_core(4, 3, 2, "ray") == 8  # two islands share one of the two cores
+    assert _members_per_core(12, 1, 2, "ray") == 12
 
 
 def test_under_a_budget_a_given_anneal_length_is_kept_and_the_default_is_sized(monkeypatch):
     import mintet.islands.solve as S
 
     asked = []
-    monkeypatch.setattr(S, "_anytime_improve", lambda problem, mem, seconds: asked.append(seconds) or 300)
+    monkeypatch.setattr(S, "_anytime_improve",
+                        lambda problem, mem, seconds, per_core: asked.append((seconds, per_core)) or 300)
     problem = prepare(sphere(COUNTED_MIN_N, 1))
     kept = solve(problem, seconds=0.5, prove="no", islands=1, memetic=MemeticConfig(population=2, improve=200))
     assert asked == [] and verify(problem, kept.best.tet_array())
     sized = solve(problem, seconds=0.5, prove="no", islands=1)
-    assert asked == [0.5] and verify(problem, sized.best.tet_array())
+    assert asked == [(0.5, S.TOTAL_POPULATION)] and verify(problem, sized.best.tet_array())
