@@ -21,8 +21,8 @@ as the measured rate and the members each core anneals allow:
 :func:`_anytime_improve`; so on Ray the result depends on the number of workers too).
 Where that leaves the population's anneals under MIN_STEPS_PER_POINT steps
 per point on a set of at least CHAIN_MIN_N points (:func:`one_chain`: sphere
-n = 500 under 45 s, n = 10,000 under 15 minutes at the rate measured in
-results/anytime/), ``memetic`` runs one anneal cooling over the whole
+n = 500 under 9 s, n = 2000 under 36 s, n = 10,000 under 3 minutes at the
+rate STEPS_PER_SECOND), ``memetic`` runs one anneal cooling over the whole
 budget instead (:func:`mintet.anytime.timed_anneal`, from the max-degree
 pulling; ``details["anneal"]`` says so): one long chain beats many short ones there.
 Without a budget, on a set of at least COUNTED_MIN_N points, ``memetic`` runs
@@ -75,7 +75,8 @@ TOTAL_POPULATION = 12
 ANYTIME_STEPS_PER_SECOND = 5000
 # Below this many annealing steps per point and member (in a third of the budget, at the
 # compiled anneal's rate), a time-budgeted memetic search is one anneal instead (mintet.anytime):
-# measured, one chain of the budget's length beat the population from sphere n = 500 at 30 s on.
+# measured at 1 M steps a second, the population beat one chain at n = 500 and 1000 in 30 s, one
+# chain beat it at n = 2000 in 30 s (results/anytime/timed-default-twentieth.txt).
 MIN_STEPS_PER_POINT = 500
 # ... on sets of at least this many points: below, the population's short anneals still win
 # (sphere n = 60 ... 200 at 1 and 3 s budgets).
@@ -395,7 +396,10 @@ def solve(
         if seconds is not None:  # anytime: run to the deadline, restarting instead of stopping
             per_core = _members_per_core(mem.population, islands, workers, executor)
             improve = mem.improve if mem.improve is not None else _anytime_improve(problem, mem, seconds, per_core)
-            mem = replace(mem, generations=10**9, patience=10**9, improve=improve)
+            # The wall clock's deadline stops the anneals too: a generation of long ones (a restart
+            # anneals every member) would otherwise overrun the budget by seconds.
+            wall = time.time() + (deadline - time.monotonic())
+            mem = replace(mem, generations=10**9, patience=10**9, improve=improve, deadline=wall)
         cfg = ArchipelagoConfig(islands=_specs(islands, ga.mutation), topology="ring", interval=2, migrants=1,
                                 generations=mem.generations, target=0, algorithm="memetic", memetic=mem)
         r = _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchronous, address, halt)

@@ -39,10 +39,11 @@ from .problem import prepare
 
 __all__ = ["timed_anneal", "counted_anneal", "TimedAnneal", "STEPS_PER_SECOND", "CHAIN_STEPS_PER_POINT"]
 
-# The compiled anneal's rate on this project's 2-core machine, sphere n = 1000 ... 10,000
-# (results/anytime/); islands/solve.py sizes its choice between a population and one chain by it,
-# and the first piece here guesses its share of the schedule with it.
-STEPS_PER_SECOND = 200_000
+# The compiled anneal's rate on this project's 2-core machine, about 1 M steps a second on sphere
+# n = 500 ... 3000 (0.75 M at n = 10,000; results/anytime/counted-chains.md); islands/solve.py sizes
+# its choice between a population and one chain by it, and the first piece here guesses its share
+# of the schedule with it.
+STEPS_PER_SECOND = 1_000_000
 # The first piece measures the rate; later pieces last about 1/PIECES of the budget (at most MAX_PIECE s),
 # so that a new best is reported while the chain still runs.
 _FIRST_PIECE = 5_000

@@ -26,6 +26,7 @@ Example::
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import asdict, dataclass, replace
 from typing import Callable
@@ -53,7 +54,9 @@ class MemeticConfig:
     ``restart`` 0: never restart; ``patience``: stop after this many generations
     without a new best; ``mutation`` is not used by the algorithm (islands report
     it); ``target`` None: never stop early; ``check`` "all" verifies every member
-    after every generation.
+    after every generation; ``deadline``: a time.time() value at which every
+    anneal stops and no generation starts (a wall clock, so that islands on
+    other nodes read it alike), None: never.
     """
 
     population: int = _MEMETIC.population
@@ -69,6 +72,7 @@ class MemeticConfig:
     mutation: str = MUTATIONS[0]
     target: int | None = _MEMETIC.target
     check: str = "sample"
+    deadline: float | None = None
 
     def resolved(self, n: int) -> "MemeticConfig":
         """A copy with ``improve`` and ``generations`` filled in for n points, validated."""
@@ -92,6 +96,8 @@ class MemeticConfig:
                 raise InputError(f"{name} must be a positive temperature, got {getattr(self, name)}")
         if not 0.0 <= self.crossover_rate <= 1.0:
             raise InputError(f"crossover_rate must be in [0, 1], got {self.crossover_rate}")
+        if self.deadline is not None and not (self.deadline > 0 and math.isfinite(self.deadline)):
+            raise InputError(f"deadline must be a time.time() value, got {self.deadline}")
 
     def params(self) -> _core.MemeticParams:
         """The compiled parameter struct (unset improve, generations and target as -1)."""
@@ -107,6 +113,7 @@ class MemeticConfig:
             restart_hot=self.restart_hot,
             patience=self.patience,
             target=-1 if self.target is None else self.target,
+            deadline=0.0 if self.deadline is None else self.deadline,
         )
 
     def to_dict(self) -> dict:
@@ -136,6 +143,8 @@ def memetic(
     t0 = time.perf_counter()
     problem = prepare(points)
     cfg = config.resolved(problem.n)
+    if deadline is not None and cfg.deadline is None:  # the anneals stop at it too
+        cfg = replace(cfg, deadline=time.time() + (deadline - time.monotonic()))
     algorithm, pop = memetic_population(problem, cfg, as_stream(seed))
     history = [pop.stats()]
     if callback:

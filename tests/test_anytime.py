@@ -100,8 +100,10 @@ def test_a_bad_budget_or_temperature_is_an_input_error(kw):
 
 
 def test_solve_runs_one_anneal_where_a_population_cannot_pay():
-    assert one_chain(10_000, 30) and one_chain(1000, 30) and one_chain(500, 30)
+    assert one_chain(10_000, 30) and one_chain(2000, 30) and one_chain(1000, 10) and one_chain(500, 5)
     assert not one_chain(200, 30) and not one_chain(CHAIN_MIN_N - 1, 1) and not one_chain(1000, 3600)
+    # Where the population won, measured: n = 500 and 1000 in 30 s.
+    assert not one_chain(500, 30) and not one_chain(1000, 30)
     # The edge: a third of the budget's steps equal to the population's minimum is enough for it.
     edge = 3 * TOTAL_POPULATION * MIN_STEPS_PER_POINT * CHAIN_MIN_N / STEPS_PER_SECOND
     assert one_chain(CHAIN_MIN_N, edge * 0.999) and not one_chain(CHAIN_MIN_N, edge)

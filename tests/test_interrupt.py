@@ -46,8 +46,8 @@ def test_a_stop_ends_each_island_search_at_once_with_its_best_verified_and_no_pr
         assert verify(small, r.best.tet_array()) and r.best.internal_edges <= r.pulling
         assert wait > 0 or r.generations == 0  # asked before the first generation: none ran
     big = prepare(sphere(1000, 2))
-    assert one_chain(1000, 30.0)  # one anneal over the budget: cut after a piece
-    r = solve(big, seconds=30.0, prove="no", stop=_after(0.5))
+    assert one_chain(1000, 10.0)  # one anneal over the budget: cut after a piece
+    r = solve(big, seconds=10.0, prove="no", stop=_after(0.5))
     assert r.details["interrupted"] and not r.details["anneal"]["completed"] and r.seconds < 15
     assert verify(big, r.best.tet_array()) and r.best.internal_edges <= r.pulling
     # The methods without islands are not stopped: they run to their own end.
@@ -71,9 +71,9 @@ def test_a_stop_ends_the_ray_searches_too():
 
     small, big = prepare(sphere(30, 4)), prepare(sphere(1000, 2))
     with ray_session(workers=2):
-        for problem, kw in ((small, {}), (small, dict(asynchronous=True)), (big, {})):
+        for problem, seconds, kw in ((small, 60.0, {}), (small, 60.0, dict(asynchronous=True)), (big, 10.0, {})):
             t = time.monotonic()
-            r = solve(problem, seed=1, seconds=60.0, prove="no", workers=2, stop=_after(1.0), **kw)
+            r = solve(problem, seed=1, seconds=seconds, prove="no", workers=2, stop=_after(1.0), **kw)
             assert time.monotonic() - t < 30, kw
             assert r.details["interrupted"] and verify(problem, r.best.tet_array())
             assert ("anneal" in r.details) == (problem is big)

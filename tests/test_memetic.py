@@ -215,3 +215,39 @@ def test_default_search_reaches_the_optimum_of_a_prism_over_a_polygon(k, seed):
     out = solve(prism(k), seed=seed, prove="no")
     assert out.best.tetrahedra == 5 * k // 2 - 5
     assert_valid_compiled(prepare(prism(k)), out.best)
+
+
+def test_an_anneal_stops_at_its_wall_clock_deadline_and_is_unchanged_before_it():
+    from mintet.chromosome import core_rng
+
+    problem = prepare(sphere(60, 1))
+    start = pulling(problem)
+
+    def walk(steps: int, deadline: float):
+        a = anneal(steps, 0.6, 0.08, -1)
+        a.params.deadline = deadline
+        t = time.perf_counter()
+        best, _, made = a.walk(start, core_rng(np.random.default_rng(7)))
+        return best, made, time.perf_counter() - t
+
+    _, made, _ = walk(10**7, time.time() - 1)
+    assert made == 0  # past its deadline a chain makes no step
+    best, made, took = walk(10**9, time.time() + 0.3)  # ~10 minutes of steps, cut at 0.3 s
+    assert 0 < made < 10**9 and took < 3 and best.internal_edges <= start.internal_edges
+    a, made_a, _ = walk(20_000, 0)
+    b, made_b, _ = walk(20_000, time.time() + 3600)
+    assert made_a == made_b == 20_000 and tets_of(a) == tets_of(b)
+
+
+def test_a_memetic_run_under_a_budget_stops_inside_its_anneals():
+    """A child's anneal far longer than the budget ends at the deadline, not after it (the result verifies)."""
+    from mintet.islands.solve import solve
+    from mintet.reference.verify import verify
+
+    problem = prepare(sphere(60, 2))
+    t = time.perf_counter()
+    r = solve(problem, seconds=0.5, prove="no", islands=1, memetic=MemeticConfig(population=1, improve=2 * 10**7))
+    assert time.perf_counter() - t < 5  # without the deadline inside the anneal: ~15 s a member
+    assert verify(problem, r.best.tet_array())
+    with pytest.raises(InputError, match="deadline"):
+        MemeticConfig(deadline=-1.0).validate()

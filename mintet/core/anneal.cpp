@@ -1,9 +1,17 @@
 #include "anneal.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
 namespace mintet {
+
+// A clock read every this many steps (~4 ms at a million steps a second).
+constexpr int64_t kClockEvery = 4096;
+
+double wall_seconds() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
 
 Anneal::Anneal(const AnnealParams& p) : params(p) {
   if (!(p.t_hot > 0) || !(p.t_cold > 0)) throw std::invalid_argument("temperatures must be positive");
@@ -11,6 +19,7 @@ Anneal::Anneal(const AnnealParams& p) : params(p) {
 
 AnnealResult Anneal::walk(TetraPtr cur, Rng& rng, Cloner clone, void* ctx) const {
   const int64_t steps = params.steps, target = params.target;
+  const double deadline = params.deadline;
   const double t0 = params.t_hot;
   AnnealResult res;
   TetraPtr best;  // the best state once the chain has left it (else cur is the best)
@@ -20,6 +29,7 @@ AnnealResult Anneal::walk(TetraPtr cur, Rng& rng, Cloner clone, void* ctx) const
   int64_t s = 0;
   for (; s < steps; ++s) {
     if (target >= 0 && best_e <= target) break;
+    if (deadline > 0 && s % kClockEvery == 0 && wall_seconds() >= deadline) break;
     const double up = std::exp(-1.0 / (t0 * std::exp(ratio * double(s))));
     const double k32 = double(cur->c32.size());
     const double kn = up * double(cur->c22.size() + cur->c44.size());

@@ -24,7 +24,13 @@ struct AnnealParams {
   int64_t steps = 0;
   double t_hot = kTHot, t_cold = kTCold;
   int64_t target = 0;  // stop once the chain holds at most this many internal edges; < 0: never
+  // Stop at this wall-clock time (seconds since the epoch, as Python's time.time(), so that one
+  // value means the same on every node); <= 0: never.  A time budget then bounds every anneal.
+  double deadline = 0;
 };
+
+// Wall-clock seconds since the epoch (time.time()).
+double wall_seconds();
 
 struct AnnealResult {
   TetraPtr best;

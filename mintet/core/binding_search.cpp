@@ -128,7 +128,8 @@ void bind_search(nb::module_& m) {
       .def_rw("steps", &AnnealParams::steps)
       .def_rw("t_hot", &AnnealParams::t_hot)
       .def_rw("t_cold", &AnnealParams::t_cold)
-      .def_rw("target", &AnnealParams::target);
+      .def_rw("target", &AnnealParams::target)
+      .def_rw("deadline", &AnnealParams::deadline);
 
   nb::class_<Anneal>(m, "Anneal", "Rejection-free simulated annealing on the internal-edge count.")
       .def(nb::init<const AnnealParams&>(), "params"_a)
@@ -169,6 +170,7 @@ void bind_search(nb::module_& m) {
       .def_rw("patience", &MemeticParams::patience)
       .def_rw("region_limit", &MemeticParams::region_limit)
       .def_rw("target", &MemeticParams::target)
+      .def_rw("deadline", &MemeticParams::deadline)
       .def("for_n", &MemeticParams::for_n, "n"_a, "A copy with the size-dependent default filled in for n points.");
 
   nb::class_<Memetic>(m, "Memetic", "Annealed local optima, recombined by SUB crossover.")

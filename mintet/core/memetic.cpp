@@ -28,13 +28,13 @@ Memetic::Memetic(const MemeticParams& p) : params(p) {
 
 void Memetic::initialize(Population& pop) const {
   const MemeticParams p = params.for_n(pop.n());
-  Anneal(AnnealParams{p.improve, p.t_hot, p.t_cold, p.target}).evolve(pop);
+  Anneal(AnnealParams{p.improve, p.t_hot, p.t_cold, p.target, p.deadline}).evolve(pop);
 }
 
 GenStats Memetic::step(Population& pop) const {
   const MemeticParams mp = params.for_n(pop.n());
-  const Anneal improve(AnnealParams{mp.improve, mp.t_hot, mp.t_cold, mp.target});
-  const Anneal restart(AnnealParams{mp.improve, mp.restart_hot, mp.t_cold, mp.target});
+  const Anneal improve(AnnealParams{mp.improve, mp.t_hot, mp.t_cold, mp.target, mp.deadline});
+  const Anneal restart(AnnealParams{mp.improve, mp.restart_hot, mp.t_cold, mp.target, mp.deadline});
   const size_t size = pop.size();
   Rng& rng = pop.rng;
   auto tournament = [&]() {
@@ -80,7 +80,8 @@ GenStats Memetic::step(Population& pop) const {
   ++pop.generation;
   pop.note_best();
   pop.stale = pop.best_ever->internal_edges() < before ? 0 : pop.stale + 1;
-  if (mp.restart > 0 && pop.stale >= mp.restart && size > 1) {
+  // (Past the deadline a restart would only fill the population with unannealed copies of the best.)
+  if (mp.restart > 0 && pop.stale >= mp.restart && size > 1 && !late()) {
     // Restart: every member but the best anneals again from the best, starting hot.
     const size_t keep = pop.best_index();
     for (size_t i = 0; i < size; ++i) {
@@ -102,7 +103,7 @@ GenStats Memetic::step(Population& pop) const {
 std::vector<GenStats> Memetic::evolve(Population& pop, int64_t generations, const Observer& observe) const {
   return run_generations(
       generations, [&, budget = params.for_n(pop.n()).generations] {
-        return !done(pop) && pop.generation < budget && !converged(pop);
+        return !done(pop) && pop.generation < budget && !converged(pop) && !late();
       },
       [&] { return step(pop); }, observe);
 }

@@ -43,6 +43,7 @@ struct MemeticParams {
   int64_t patience = 12;        // converged after this many generations without a new best
   int64_t region_limit = kRegionLimit;
   int64_t target = 0;  // stop once the best has at most this many internal edges; < 0: never
+  double deadline = 0;  // stop at this wall-clock time, inside an anneal too (AnnealParams); <= 0: never
 
   // A copy with the size-dependent default (improve) filled in for n points.
   MemeticParams for_n(int n) const;
@@ -59,6 +60,7 @@ class Memetic {
   std::vector<GenStats> evolve(Population& pop, int64_t generations = -1, const Observer& observe = {}) const;
   bool done(const Population& pop) const { return params.target >= 0 && pop.best_ever->internal_edges() <= params.target; }
   bool converged(const Population& pop) const { return pop.idle >= params.patience; }
+  bool late() const { return params.deadline > 0 && wall_seconds() >= params.deadline; }
 
   MemeticParams params;
 };
