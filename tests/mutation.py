@@ -162,7 +162,9 @@ MODULES = {
         path="islands/solve.py",
         targets=("one_chain", "_euler", "solve", "_anytime_improve", "_members_per_core"),
         quick=["tests/test_anytime.py", "-m", "not ray"],
-        tests=["tests/test_anytime.py", "tests/test_solve.py", "tests/test_interrupt.py", "-m", "not ray"],
+        # (test_memetic.py: a budget's deadline reaching the anneals.)
+        tests=["tests/test_anytime.py", "tests/test_solve.py", "tests/test_interrupt.py", "tests/test_memetic.py",
+               "-m", "not ray"],
     ),
     # The bound beside solve: its child, the rises read as they come, the report.
     "bound": dict(
