@@ -32,6 +32,7 @@ from typing import Callable
 
 import numpy as np
 
+from mintet.anytime import wall_clock
 from mintet.problem import prepare
 
 from .archipelago import ArchipelagoConfig, ArchipelagoResult, _policies, gather, island_configs, island_seed
@@ -236,7 +237,7 @@ def run_async(
     configs, offsets = island_configs(config, problem.n)
     links = topology(config.topology, k)
     policies = _policies(config, configs)
-    wall = None if deadline is None else time.time() + (deadline - time.monotonic())
+    wall = None if deadline is None else wall_clock(deadline)
     history: list[dict] = []
 
     recording = threading.Lock()  # the driver island records from its thread

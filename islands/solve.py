@@ -48,7 +48,7 @@ from dataclasses import dataclass, field, replace
 from typing import Callable
 
 from mintet import _core
-from mintet.anytime import CHAIN_STEPS_PER_POINT, STEPS_PER_SECOND, counted_anneal, timed_anneal
+from mintet.anytime import CHAIN_STEPS_PER_POINT, STEPS_PER_SECOND, counted_anneal, timed_anneal, wall_clock
 from mintet.chromosome import chromosome
 from mintet.errors import InputError
 from mintet.ga import GAConfig, Result, evolve, verified
@@ -247,7 +247,7 @@ def _anytime_improve(problem, mem: MemeticConfig, seconds: float, per_core: int 
     t = time.perf_counter()
     probe = counted_anneal(problem, _PROBE_STEPS, 0, start=start)
     rate = probe.steps / max(time.perf_counter() - t, 1e-6)
-    return max(short, min(CHAIN_STEPS_PER_POINT * n, int(rate * seconds / (3 * max(per_core, 1)))))
+    return max(short, min(CHAIN_STEPS_PER_POINT * n, int(rate * seconds / (3 * per_core))))
 
 
 def _members_per_core(population: int, islands: int, workers: int, executor: str) -> int:
@@ -398,8 +398,7 @@ def solve(
             improve = mem.improve if mem.improve is not None else _anytime_improve(problem, mem, seconds, per_core)
             # The wall clock's deadline stops the anneals too: a generation of long ones (a restart
             # anneals every member) would otherwise overrun the budget by seconds.
-            wall = time.time() + (deadline - time.monotonic())
-            mem = replace(mem, generations=10**9, patience=10**9, improve=improve, deadline=wall)
+            mem = replace(mem, generations=10**9, patience=10**9, improve=improve, deadline=wall_clock(deadline))
         cfg = ArchipelagoConfig(islands=_specs(islands, ga.mutation), topology="ring", interval=2, migrants=1,
                                 generations=mem.generations, target=0, algorithm="memetic", memetic=mem)
         r = _archipelago(problem, cfg, seed, executor, watch, deadline, workers, asynchronous, address, halt)

@@ -37,7 +37,7 @@ from .ga import verified
 from .initializers import pulling
 from .problem import prepare
 
-__all__ = ["timed_anneal", "counted_anneal", "TimedAnneal", "STEPS_PER_SECOND", "CHAIN_STEPS_PER_POINT"]
+__all__ = ["timed_anneal", "counted_anneal", "TimedAnneal", "wall_clock", "STEPS_PER_SECOND", "CHAIN_STEPS_PER_POINT"]
 
 # The compiled anneal's rate on this project's 2-core machine, about 1 M steps a second on sphere
 # n = 500 ... 3000 (0.75 M at n = 10,000; results/anytime/counted-chains.md); islands/solve.py sizes
@@ -53,6 +53,12 @@ _MAX_PIECE = 2.0
 # improving (sphere n = 500 ... 1000: 2000 and 10,000 steps a point end at the same count,
 # results/anytime/counted-chains.md).
 CHAIN_STEPS_PER_POINT = 2000
+
+
+def wall_clock(deadline: float) -> float:
+    """The time.time() value of a time.monotonic() ``deadline``: one that Ray actors and the
+    compiled anneals (``AnnealParams.deadline``) read alike on every node."""
+    return time.time() + (deadline - time.monotonic())
 
 
 @dataclass

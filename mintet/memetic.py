@@ -32,6 +32,7 @@ from dataclasses import asdict, dataclass, replace
 from typing import Callable
 
 from . import _core
+from .anytime import wall_clock
 from .chromosome import core_rng
 from .errors import InputError
 from .ga import MUTATIONS, Result, core_params, history_recorder, verified
@@ -144,7 +145,7 @@ def memetic(
     problem = prepare(points)
     cfg = config.resolved(problem.n)
     if deadline is not None and cfg.deadline is None:  # the anneals stop at it too
-        cfg = replace(cfg, deadline=time.time() + (deadline - time.monotonic()))
+        cfg = replace(cfg, deadline=wall_clock(deadline))
     algorithm, pop = memetic_population(problem, cfg, as_stream(seed))
     history = [pop.stats()]
     if callback:

@@ -310,7 +310,8 @@ def test_counted_chains_on_ray_workers_give_the_in_process_result():
 
 def test_under_a_budget_large_sets_get_island_anneals_sized_by_the_measured_rate():
     """From COUNTED_MIN_N points an island's anneal may be up to CHAIN_STEPS_PER_POINT steps a point, as long as
-    TOTAL_POPULATION of them fit in a third of the budget; below, the short rule alone."""
+    the members one core anneals (TOTAL_POPULATION in-process) fit in a third of the budget; below, the short
+    rule alone."""
     from mintet.anytime import CHAIN_STEPS_PER_POINT
     from mintet.islands.solve import ANYTIME_STEPS_PER_SECOND, _anytime_improve
 
