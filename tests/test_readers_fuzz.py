@@ -260,3 +260,19 @@ def test_a_long_number_is_read_exactly_or_refused(reader, token, value, tmp_path
         return
     assert value is not None, f"{reader}: read a number that overflows a double"
     assert got[5, 2] == value and np.array_equal(got[:5], P[:5]), f"{reader}: read {got[5, 2]!r}, the file says {value!r}"
+
+
+@pytest.mark.parametrize("where", ["announced", "in a block"])
+def test_a_binary_gmsh_node_tag_beyond_what_meshio_could_allocate_is_one_error_line(where, tmp_path):
+    """meshio allocates an integer per tag up to the largest: a garbled tag of 2**40 would take minutes."""
+    ext, write, _ = WRITERS["msh-binary"]
+    data = write(sphere(8, 0))
+    at = data.index(b"$Nodes\n") + len(b"$Nodes\n")
+    off = at + 3 * 8 if where == "announced" else at + 4 * 8 + 12 + 8  # the max tag, or the first block's first tag
+    path = tmp_path / ("f" + ext)
+    path.write_bytes(data[:off] + (2**40).to_bytes(8, "little") + data[off + 8:])
+    with _deadline(20):
+        with pytest.raises(InputError, match="node tag of 1099511627776"):
+            load(str(path))
+        code, err = _cli(str(path))
+    assert code == 2 and _one_error_line(err), err

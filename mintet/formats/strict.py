@@ -84,6 +84,35 @@ def _gmsh_binary_counts(data: bytes, head: list[str]) -> None:
             if c * per > len(data):
                 name = section.decode().strip()
                 raise Malformed(f"{name} announces {c} entries, more than a {len(data)}-byte file can hold")
+        if section == b"$Nodes\n" and head[0].startswith("4.1"):
+            _gmsh41_node_tags(data, at, 4 if head[2] == "4" else 8)
+
+
+# meshio allocates an integer for every node tag up to the largest: a garbled tag would cost
+# gigabytes (and minutes).  2**27 tags (1 GB) is far more than any mesh this tool takes.
+_MAX_NODE_TAG = 2**27
+
+
+def _gmsh41_node_tags(data: bytes, at: int, size: int) -> None:
+    """Refuse a binary Gmsh 4.1 file with a node tag above _MAX_NODE_TAG (its $Nodes at ``at``)."""
+    def word(p: int, width: int) -> int:
+        return int.from_bytes(data[p:p + width], "little")
+
+    if at + 4 * size > len(data):
+        return
+    blocks, tags, p = word(at, size), [word(at + 3 * size, size)], at + 4 * size  # the max tag announced
+    for _ in range(min(blocks, len(data))):
+        if p + 12 + size > len(data):
+            break
+        dim, parametric, k = word(p, 4), word(p + 8, 4), word(p + 12, size)
+        p += 12 + size
+        if k * size > len(data) - p:
+            break  # a count the file cannot hold: meshio refuses it
+        tags.extend(word(p + i * size, size) for i in range(k))
+        p += k * size + k * 8 * (3 + (dim if parametric else 0))
+    top = max(tags)
+    if top > _MAX_NODE_TAG:
+        raise Malformed(f"$Nodes holds a node tag of {top}, above the {_MAX_NODE_TAG} this reader takes (garbled?)")
 
 
 def _gmsh(data: bytes) -> None:
