@@ -21,12 +21,12 @@ certificate check (mintet/certificate.py, the certificate pricing of
 mintet/exact/pricing.py), the timed anneal (mintet/anytime.py) and
 ``solve``'s choice of it and its stop (islands/solve.py), the bound beside
 it (mintet/exact/bound.py), the batch runner (islands/*.py, seven entries
-below), the Ray session (mintet/raysession.py) and the point-list readers of
-mintet/formats/text.py.  Each mutant changes one AST node of the module -- a
-comparison operator, and/or, a dropped ``not``, an ``if`` test forced to True
-or False, an integer constant +-1, an arithmetic operator, a dropped call
-statement or ``continue`` / ``break``, min/max, any/all, True/False -- and
-runs the module's test selection (MODULES below) against it in a forked
+below), the Ray session (mintet/raysession.py), the point-list readers of
+mintet/formats/text.py and the mesh files' pre-checks (mintet/formats/strict.py).
+Each mutant changes one AST node of the module -- a comparison operator,
+and/or, a dropped ``not``, an ``if`` test forced to True or False, an
+integer constant +-1, an arithmetic operator, a dropped call statement or
+``continue`` / ``break``, min/max, any/all, True/False -- and runs the module's test selection (MODULES below) against it in a forked
 child, stopping at the first failure.  A mutant is killed when a test fails,
 errors or the run exceeds the timeout.  Annotations (of arguments, returns
 and assignments) are no mutation sites: under ``from __future__ import
@@ -231,6 +231,13 @@ MODULES = {
         path="mintet/formats/text.py",
         targets=("number", "is_number", "_row", "_array", "_header_and_rows", "read_csv", "read_xyz"),
         quick=["tests/test_readers.py"],
+        tests=["tests/test_readers.py", "tests/test_readers_fuzz.py"],
+    ),
+    "strict": dict(
+        # The strict pre-checks of mesh files meshio parses loosely (Gmsh's node blocks and tags most of all).
+        path="mintet/formats/strict.py",
+        targets=None,
+        quick=["tests/test_readers.py", "-k", "gmsh or msh or vtk or vtu or xdmf"],
         tests=["tests/test_readers.py", "tests/test_readers_fuzz.py"],
     ),
     "parts": dict(

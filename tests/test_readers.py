@@ -230,6 +230,7 @@ TRIS = np.array([[i, (i + 1) % 9, (i + 2) % 9] for i in range(9)])
     ("a.msh", {"file_format": "gmsh"}, "Gmsh"),
     ("b.msh", {"file_format": "gmsh", "binary": False}, "Gmsh"),
     ("c.msh", {"file_format": "gmsh22", "binary": False}, "Gmsh"),
+    ("d.msh", {"file_format": "gmsh22"}, "Gmsh"),
     ("a.xdmf", {"data_format": "XML"}, "XDMF"),
     ("a.ply", {}, "PLY (binary)"),
     ("b.ply", {"binary": False}, "PLY (ASCII)"),
@@ -244,6 +245,16 @@ def test_meshio_files_read_back_their_vertices_exactly(tmp_path, name, options, 
     else:
         assert np.allclose(got.points, SPHERE, atol=1e-11, rtol=0)
     assert got.format == fmt and got.merged == 0 and got.note is None
+
+
+@pytest.mark.parametrize("binary", [False, True])
+def test_gmsh_4_0_files_read_back_their_vertices_exactly(tmp_path, binary):
+    """Gmsh 4.0 lays out its nodes unlike 4.1 ('blocks nodes' and 'tag x y z' lines): an ASCII one was refused once."""
+    from meshio.gmsh import _gmsh40  # meshio.write writes 4.1 or 2.2 only
+
+    _gmsh40.write(tmp_path / "a.msh", meshio.Mesh(SPHERE, [("triangle", TRIS)]), binary=binary)
+    got = load(tmp_path / "a.msh")
+    assert np.array_equal(bits(got.points), bits(SPHERE)) and got.format == "Gmsh"
 
 
 def test_tetgen_node_files_meshio_writes_read_back(tmp_path):

@@ -54,6 +54,19 @@ def _meshio(fmt: str, ext: str, **options):
     return write
 
 
+def _gmsh40(binary: bool):
+    """Gmsh 4.0, which meshio reads but writes only through its version module (meshio.write writes 4.1 or 2.2)."""
+    from meshio.gmsh import _gmsh40
+
+    def write(P: np.ndarray) -> bytes:
+        with tempfile.TemporaryDirectory() as d, contextlib.redirect_stderr(io.StringIO()):
+            path = os.path.join(d, "m.msh")
+            _gmsh40.write(path, meshio.Mesh(P, [("triangle", _tris(len(P)))]), binary=binary)
+            with open(path, "rb") as fh:
+                return fh.read()
+    return write
+
+
 def _rows(fmt: str, P: np.ndarray) -> str:
     return "".join(fmt.format(k, *r) for k, r in enumerate(P.tolist()))
 
@@ -103,6 +116,10 @@ WRITERS = {
     "vtu-binary": (".vtu", _meshio("vtu", ".vtu"), True),
     "msh-ascii": (".msh", _meshio("gmsh", ".msh", binary=False), False),
     "msh-binary": (".msh", _meshio("gmsh", ".msh"), True),
+    "msh22-ascii": (".msh", _meshio("gmsh22", ".msh", binary=False), False),
+    "msh22-binary": (".msh", _meshio("gmsh22", ".msh"), True),
+    "msh40-ascii": (".msh", _gmsh40(False), False),
+    "msh40-binary": (".msh", _gmsh40(True), True),
     "xdmf": (".xdmf", _meshio("xdmf", ".xdmf", data_format="XML"), False),
 }
 
@@ -276,3 +293,30 @@ def test_a_binary_gmsh_node_tag_beyond_what_meshio_could_allocate_is_one_error_l
             load(str(path))
         code, err = _cli(str(path))
     assert code == 2 and _one_error_line(err), err
+
+
+@pytest.mark.parametrize("reader", ["msh-ascii", "msh22-ascii", "msh40-ascii", "msh40-binary"])
+def test_a_gmsh_node_tag_beyond_what_meshio_could_allocate_is_one_error_line_in_every_version(reader, tmp_path):
+    """The same for ASCII 2.2, 4.0 and 4.1 and binary 4.0 (binary 2.2 requires tags 1 ... n itself).  A tag
+    of 2**31 - 1 is the largest a 4.0 binary file holds; meshio would make a 16 GB array for it."""
+    ext, write, binary = WRITERS[reader]
+    data = write(sphere(8, 0))
+    at = data.index(b"$Nodes\n") + len(b"$Nodes\n")
+    top = 2**31 - 1
+    if binary:  # 4.0: blocks and nodes (8 bytes each), a block's three ints and count, the first node's int tag
+        off = at + 16 + 12 + 8
+        bad = data[:off] + top.to_bytes(4, "little") + data[off + 4:]
+    else:  # the first tag line: after the count (2.2), or after the header and the first block's line (4.x)
+        lines = data[at:].split(b"\n")
+        k = 1 if reader == "msh22-ascii" else 2
+        lines[k] = b" ".join([str(top).encode()] + lines[k].split(b" ")[1:])
+        bad = data[:at] + b"\n".join(lines)
+    path = tmp_path / ("f" + ext)
+    path.write_bytes(bad)
+    with _deadline(20):
+        with pytest.raises(InputError, match=f"node tag of {top}"):
+            load(str(path))
+        code, err = _cli(str(path))
+    assert code == 2 and _one_error_line(err), err
+    path.write_bytes(data)
+    assert np.array_equal(load(str(path)).points, sphere(8, 0))

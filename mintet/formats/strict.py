@@ -6,8 +6,9 @@ stream, so that a node line with an extra value shifts every point after
 it.  Each check below finds the point block of its format, requires every
 token in it to be a decimal literal, their number to be exactly three per
 point (per line where the format has lines), and raises Malformed
-otherwise; a binary encoding is left to meshio, whose reads of it are
-sized by the header.
+otherwise.  A binary Gmsh file is checked only for what meshio would
+allocate before reading it: the counts a section announces, and node tags
+(meshio makes an array as long as the largest tag, ASCII or binary).
 """
 
 from __future__ import annotations
@@ -86,11 +87,45 @@ def _gmsh_binary_counts(data: bytes, head: list[str]) -> None:
                 raise Malformed(f"{name} announces {c} entries, more than a {len(data)}-byte file can hold")
         if section == b"$Nodes\n" and head[0].startswith("4.1"):
             _gmsh41_node_tags(data, at, 4 if head[2] == "4" else 8)
+        elif section == b"$Nodes\n" and head[0].startswith("4"):
+            _gmsh40_node_tags(data, at)
 
 
-# meshio allocates an integer for every node tag up to the largest: a garbled tag would cost
-# gigabytes (and minutes).  2**27 tags (1 GB) is far more than any mesh this tool takes.
+# meshio allocates an integer for every node tag up to the largest (Gmsh 2.2 ASCII, 4.0 and
+# 4.1): a garbled tag would cost gigabytes (and minutes).  2**27 tags (1 GB) is far more than
+# any mesh this tool takes.
 _MAX_NODE_TAG = 2**27
+
+
+def _tag_bound(top: int) -> None:
+    if top > _MAX_NODE_TAG:
+        raise Malformed(f"$Nodes holds a node tag of {top}, above the {_MAX_NODE_TAG} this reader takes (garbled?)")
+
+
+def _ascii_tag(tok: str) -> int:
+    """A node tag of an ASCII Gmsh file: a whole number from 1 to _MAX_NODE_TAG (meshio reads 2.2's as a float)."""
+    if not tok.isdigit() or int(tok) < 1:
+        raise Malformed(f"$Nodes: a node tag must be a whole number from 1, got {tok[:40]!r}")
+    _tag_bound(int(tok))
+    return int(tok)
+
+
+def _gmsh40_node_tags(data: bytes, at: int) -> None:
+    """The same bound on a binary Gmsh 4.0 file: blocks of (int tag, three doubles) records, counts as 8-byte longs."""
+    def word(p: int, width: int) -> int:
+        return int.from_bytes(data[p:p + width], "little", signed=width == 4)
+
+    blocks, p, top = word(at, 8), at + 16, 0
+    for _ in range(min(blocks, len(data))):
+        if p + 20 > len(data):
+            break
+        k = word(p + 12, 8)
+        p += 20
+        if k * 28 > len(data) - p:
+            break  # a count the file cannot hold: meshio stops at the file's end
+        top = max([top] + [word(p + i * 28, 4) for i in range(k)])
+        p += k * 28
+    _tag_bound(top)
 
 
 def _gmsh41_node_tags(data: bytes, at: int, size: int) -> None:
@@ -110,9 +145,7 @@ def _gmsh41_node_tags(data: bytes, at: int, size: int) -> None:
             break  # a count the file cannot hold: meshio refuses it
         tags.extend(word(p + i * size, size) for i in range(k))
         p += k * size + k * 8 * (3 + (dim if parametric else 0))
-    top = max(tags)
-    if top > _MAX_NODE_TAG:
-        raise Malformed(f"$Nodes holds a node tag of {top}, above the {_MAX_NODE_TAG} this reader takes (garbled?)")
+    _tag_bound(max(tags))
 
 
 def _gmsh(data: bytes) -> None:
@@ -137,7 +170,11 @@ def _gmsh(data: bytes) -> None:
         if len(rows) != n or any(len(r) != 4 for r in rows):
             raise Malformed(f"$Nodes announces {n} nodes of 'tag x y z', the section has other lines")
         for r in rows:
-            _numbers(r, "$Nodes")
+            _ascii_tag(r[0])
+            _numbers(r[1:], "$Nodes")
+        return
+    if not head[0].startswith("4.1"):
+        _gmsh40_ascii(body)
         return
     it = iter(body)
     header = next(it, [])
@@ -153,8 +190,30 @@ def _gmsh(data: bytes) -> None:
         coords = [next(it, None) for _ in range(m)]
         if any(t is None or len(t) != 1 for t in tags) or any(c is None or len(c) != width for c in coords):
             raise Malformed(f"$Nodes: a block of {m} nodes needs {m} tag lines and {m} lines of {width} coordinates")
+        for t in tags:
+            _ascii_tag(t[0])
         for c in coords:
             _numbers(c, "$Nodes")
+    if next(it, None) is not None:
+        raise Malformed("$Nodes: lines after the last node block")
+
+
+def _gmsh40_ascii(body: list[list[str]]) -> None:
+    """Gmsh 4.0: 'blocks nodes', then per block 'entity dimension parametric nodes' and a 'tag x y z' line a node."""
+    it = iter(body)
+    header = next(it, [])
+    if len(header) != 2:
+        raise Malformed("$Nodes: expected 'blocks nodes' (Gmsh 4.0)")
+    for _ in range(_count(header[0], "$Nodes")):
+        block = next(it, [])
+        if len(block) != 4:
+            raise Malformed("$Nodes: expected 'entity dimension parametric nodes' for an entity block")
+        for _ in range(_count(block[3], "$Nodes")):
+            row = next(it, None)
+            if row is None or len(row) != 4:
+                raise Malformed(f"$Nodes: a block of {block[3]} nodes needs {block[3]} lines of 'tag x y z'")
+            _ascii_tag(row[0])
+            _numbers(row[1:], "$Nodes")
     if next(it, None) is not None:
         raise Malformed("$Nodes: lines after the last node block")
 
