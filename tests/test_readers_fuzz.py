@@ -320,3 +320,130 @@ def test_a_gmsh_node_tag_beyond_what_meshio_could_allocate_is_one_error_line_in_
     assert code == 2 and _one_error_line(err), err
     path.write_bytes(data)
     assert np.array_equal(load(str(path)).points, sphere(8, 0))
+
+
+def _two_node_blocks(data: bytes, v41: bool) -> tuple[bytes, int]:
+    """The one node block meshio writes split into blocks of 3 and n - 3 nodes (what Gmsh writes for a mesh of
+    several entities), and the offset of the last node's tag.  4.1: counts and tags are 8-byte words, then the
+    coordinates; 4.0: two 8-byte counts, and (int tag, three doubles) records."""
+    at = data.index(b"$Nodes\n") + len(b"$Nodes\n")
+    head, word = (32, 8) if v41 else (16, 8)
+    n = int.from_bytes(data[at + 8:at + 16], "little")
+    dim, entity, _ = struct.unpack("<3i", data[at + head:at + head + 12])
+    body = at + head + 20
+
+    def block(e: int, k: int) -> bytes:
+        return struct.pack("<3iQ", dim, e, 0, k)
+    if v41:
+        tags, xyz = data[body:body + word * n], data[body + word * n:body + 32 * n]
+        rest = data[body + 32 * n:]
+        nodes = (block(entity, 3) + tags[:3 * word] + xyz[:72] + block(entity + 1, n - 3) + tags[3 * word:]
+                 + xyz[72:])
+        last = len(nodes) - 24 * (n - 3) - word
+    else:
+        recs, rest = data[body:body + 28 * n], data[body + 28 * n:]
+        nodes = block(entity, 3) + recs[:84] + block(entity + 1, n - 3) + recs[84:]
+        last = len(nodes) - 28
+    out = data[:at] + struct.pack("<Q", 2) + data[at + 8:at + head] + nodes
+    return out + rest, at + head + last
+
+
+@pytest.mark.parametrize("reader", ["msh-binary", "msh40-binary"])
+def test_every_node_block_of_a_binary_gmsh_file_is_checked_to_its_last_tag(reader, tmp_path):
+    """Tags are read from every block, at the right stride: a tag garbled in the last node of a second block is
+    refused, and the clean two-block file reads back exactly."""
+    ext, write, _ = WRITERS[reader]
+    P = sphere(8, 0)
+    data, last = _two_node_blocks(write(P), reader == "msh-binary")
+    path = tmp_path / ("f" + ext)
+    path.write_bytes(data)
+    assert np.array_equal(load(str(path)).points, P)
+    top, width = (2**40, 8) if reader == "msh-binary" else (2**31 - 1, 4)
+    assert int.from_bytes(data[last:last + width], "little") == 8  # the last node's tag
+    path.write_bytes(data[:last] + top.to_bytes(width, "little") + data[last + width:])
+    with _deadline(20):
+        with pytest.raises(InputError, match=f"node tag of {top}"):
+            load(str(path))
+
+
+def _nodes_lines(data: bytes) -> tuple[bytes, list[bytes], bytes]:
+    at, end = data.index(b"$Nodes\n") + len(b"$Nodes\n"), data.index(b"$EndNodes")
+    return data[:at], data[at:end].split(b"\n")[:-1], data[end:]
+
+
+# damage -> the versions it applies to (4.0 reads a parametric block's nodes as 'tag x y z', as meshio does)
+LAYOUT_DAMAGE = {
+    "a node line after the last block": ("msh-ascii", "msh22-ascii", "msh40-ascii"),
+    "a tag that is not a whole number": ("msh-ascii", "msh22-ascii", "msh40-ascii"),
+    "a tag of 0": ("msh-ascii", "msh22-ascii", "msh40-ascii"),
+    "a coordinate of 1_0": ("msh-ascii", "msh22-ascii", "msh40-ascii"),
+    "a node line too long": ("msh-ascii", "msh22-ascii", "msh40-ascii"),
+    "a node line too short": ("msh-ascii", "msh22-ascii", "msh40-ascii"),
+    "a short header": ("msh-ascii", "msh22-ascii", "msh40-ascii"),
+    "a short block line": ("msh-ascii", "msh40-ascii"),
+    "a parametric block": ("msh-ascii",),
+    "a block count beyond the section": ("msh-ascii", "msh40-ascii"),
+}
+
+
+@pytest.mark.parametrize("reader, damage", [(r, d) for d, rs in LAYOUT_DAMAGE.items() for r in rs])
+def test_an_ascii_gmsh_node_section_out_of_layout_is_one_error_line(reader, damage, tmp_path):
+    """meshio reads a node section by its counts and skips to $EndNodes, so a line past the last block would be
+    dropped unread; it reads 4.0's numbers with float() ('1_0' is 10) and 2.2's tags as floats: each such file
+    is refused rather than read another way.  Without the pre-check meshio reads 9 of these 26 files without a
+    word (the line past the last block in every version, a tag of 0, 4.0's 1_0, 2.2's tag 1.5, a 4.1 block line
+    of three numbers); the others it refuses in its own words, which do not say where."""
+    ext, write, _ = WRITERS[reader]
+    head, lines, tail = _nodes_lines(write(sphere(8, 0)))
+    first = 1 if reader == "msh22-ascii" else 2  # the first tag line (after the count, or the header and a block)
+    xyz = first if reader != "msh-ascii" else first + 8  # the first node's coordinates (4.1: after 8 tag lines)
+
+    def edit(k: int, f) -> None:
+        lines[k] = b" ".join(f(lines[k].split(b" ")))
+    if damage == "a node line after the last block":
+        lines.append(lines[-1])
+    elif damage in ("a tag that is not a whole number", "a tag of 0"):
+        edit(first, lambda t: [b"1.5" if "whole" in damage else b"0"] + t[1:])
+    elif damage == "a coordinate of 1_0":
+        edit(xyz, lambda t: t[:-3] + [b"1_0"] + t[-2:])
+    elif damage == "a node line too long":
+        edit(first, lambda t: t + [b"0.5"])
+    elif damage == "a node line too short":
+        edit(xyz, lambda t: t[:-1])
+    elif damage == "a short header":
+        edit(0, lambda t: t[:-1])
+    elif damage == "a short block line":
+        edit(1, lambda t: t[:3])
+    elif damage == "a parametric block":
+        edit(1, lambda t: t[:2] + [b"1"] + t[3:])
+    else:
+        edit(1, lambda t: t[:3] + [b"99999999999999"])
+    path = tmp_path / ("f" + ext)
+    path.write_bytes(head + b"\n".join(lines) + b"\n" + tail)
+    with _deadline(20):
+        with pytest.raises(InputError, match=r"\$Nodes"):
+            load(str(path))
+    code, err = _cli(str(path))
+    assert code == 2 and _one_error_line(err), err
+
+
+@pytest.mark.parametrize("reader", ["msh-binary", "msh40-binary"])
+@pytest.mark.parametrize("damage", ["a block count beyond the file", "a parametric block"])
+def test_a_binary_gmsh_node_block_out_of_layout_is_one_error_line(reader, damage, tmp_path):
+    """A garbled block count must not make the tag check walk 2**40 tags; a parametric block (meshio reads
+    none) is refused in words.  4.0 ignores the parametric flag, as meshio does: that file reads."""
+    ext, write, _ = WRITERS[reader]
+    P = sphere(8, 0)
+    data = write(P)
+    at = data.index(b"$Nodes\n") + len(b"$Nodes\n") + (32 if reader == "msh-binary" else 16)  # the first block
+    off, value, width = (at + 12, 2**40, 8) if "count" in damage else (at + 8, 1, 4)
+    path = tmp_path / ("f" + ext)
+    path.write_bytes(data[:off] + value.to_bytes(width, "little") + data[off + width:])
+    if damage == "a parametric block" and reader == "msh40-binary":
+        assert np.array_equal(load(str(path)).points, P)
+        return
+    with _deadline(20):
+        with pytest.raises(InputError, match="parametric" if "parametric" in damage else None):
+            load(str(path))
+        code, err = _cli(str(path))
+    assert code == 2 and _one_error_line(err), err

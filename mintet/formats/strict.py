@@ -14,6 +14,7 @@ allocate before reading it: the counts a section announces, and node tags
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from itertools import islice
 
 from .text import Malformed, is_number
 
@@ -97,17 +98,20 @@ def _gmsh_binary_counts(data: bytes, head: list[str]) -> None:
 _MAX_NODE_TAG = 2**27
 
 
+# meshio refuses them (as it reads the block); the message says so in words.
+_PARAMETRIC = "$Nodes: a block of parametric nodes (meshio does not read them)"
+
+
 def _tag_bound(top: int) -> None:
     if top > _MAX_NODE_TAG:
         raise Malformed(f"$Nodes holds a node tag of {top}, above the {_MAX_NODE_TAG} this reader takes (garbled?)")
 
 
-def _ascii_tag(tok: str) -> int:
+def _ascii_tag(tok: str) -> None:
     """A node tag of an ASCII Gmsh file: a whole number from 1 to _MAX_NODE_TAG (meshio reads 2.2's as a float)."""
     if not tok.isdigit() or int(tok) < 1:
         raise Malformed(f"$Nodes: a node tag must be a whole number from 1, got {tok[:40]!r}")
     _tag_bound(int(tok))
-    return int(tok)
 
 
 def _gmsh40_node_tags(data: bytes, at: int) -> None:
@@ -119,17 +123,18 @@ def _gmsh40_node_tags(data: bytes, at: int) -> None:
     for _ in range(min(blocks, len(data))):
         if p + 20 > len(data):
             break
-        k = word(p + 12, 8)
+        k = min(word(p + 12, 8), (len(data) - p - 20) // 28)  # meshio reads what the file holds of a block
         p += 20
-        if k * 28 > len(data) - p:
-            break  # a count the file cannot hold: meshio stops at the file's end
         top = max([top] + [word(p + i * 28, 4) for i in range(k)])
         p += k * 28
     _tag_bound(top)
 
 
 def _gmsh41_node_tags(data: bytes, at: int, size: int) -> None:
-    """Refuse a binary Gmsh 4.1 file with a node tag above _MAX_NODE_TAG (its $Nodes at ``at``)."""
+    """Refuse a binary Gmsh 4.1 file with a node tag above _MAX_NODE_TAG (its $Nodes at ``at``).
+
+    A block is 'dimension entity parametric' (ints) and a count, then the tags and three doubles a node.
+    """
     def word(p: int, width: int) -> int:
         return int.from_bytes(data[p:p + width], "little")
 
@@ -139,12 +144,14 @@ def _gmsh41_node_tags(data: bytes, at: int, size: int) -> None:
     for _ in range(min(blocks, len(data))):
         if p + 12 + size > len(data):
             break
-        dim, parametric, k = word(p, 4), word(p + 8, 4), word(p + 12, size)
+        if word(p + 8, 4):
+            raise Malformed(_PARAMETRIC)
+        k = word(p + 12, size)
         p += 12 + size
         if k * size > len(data) - p:
             break  # a count the file cannot hold: meshio refuses it
         tags.extend(word(p + i * size, size) for i in range(k))
-        p += k * size + k * 8 * (3 + (dim if parametric else 0))
+        p += k * (size + 24)
     _tag_bound(max(tags))
 
 
@@ -165,7 +172,8 @@ def _gmsh(data: bytes) -> None:
         return  # a layout meshio will refuse
     body = lines[start + 1:end]
     if head[0].startswith("2"):
-        n = _count((body[0] if body else [""])[0], "$Nodes")
+        count = body[0] if body else []
+        n = _count(count[0] if len(count) == 1 else " ".join(count), "$Nodes")
         rows = body[1:]
         if len(rows) != n or any(len(r) != 4 for r in rows):
             raise Malformed(f"$Nodes announces {n} nodes of 'tag x y z', the section has other lines")
@@ -184,12 +192,12 @@ def _gmsh(data: bytes) -> None:
         block = next(it, [])
         if len(block) != 4:
             raise Malformed("$Nodes: expected 'dimension entity parametric nodes' for an entity block")
+        if block[2] != "0":
+            raise Malformed(_PARAMETRIC)
         m = _count(block[3], "$Nodes")
-        width = 3 + (int(block[0]) if block[2] == "1" and block[0].isdigit() else 0)
-        tags = [next(it, None) for _ in range(m)]
-        coords = [next(it, None) for _ in range(m)]
-        if any(t is None or len(t) != 1 for t in tags) or any(c is None or len(c) != width for c in coords):
-            raise Malformed(f"$Nodes: a block of {m} nodes needs {m} tag lines and {m} lines of {width} coordinates")
+        tags, coords = list(islice(it, m)), list(islice(it, m))  # a garbled count stops at the section's end
+        if len(coords) < m or any(len(t) != 1 for t in tags) or any(len(c) != 3 for c in coords):
+            raise Malformed(f"$Nodes: a block of {m} nodes needs {m} tag lines and {m} lines of 3 coordinates")
         for t in tags:
             _ascii_tag(t[0])
         for c in coords:
