@@ -7,8 +7,9 @@ it.  Each check below finds the point block of its format, requires every
 token in it to be a decimal literal, their number to be exactly three per
 point (per line where the format has lines), and raises Malformed
 otherwise.  A binary Gmsh file is checked only for what meshio would
-allocate before reading it: the counts a section announces, and node tags
-(meshio makes an array as long as the largest tag, ASCII or binary).
+allocate before reading it (the counts a section announces, and node tags:
+meshio makes an array as long as the largest tag, ASCII or binary) and
+for parametric node blocks, which meshio refuses without saying where.
 """
 
 from __future__ import annotations
