@@ -324,22 +324,20 @@ def test_a_gmsh_node_tag_beyond_what_meshio_could_allocate_is_one_error_line_in_
 
 def _two_node_blocks(data: bytes, v41: bool) -> tuple[bytes, int]:
     """The one node block meshio writes split into blocks of 3 and n - 3 nodes (what Gmsh writes for a mesh of
-    several entities), and the offset of the last node's tag.  4.1: counts and tags are 8-byte words, then the
-    coordinates; 4.0: two 8-byte counts, and (int tag, three doubles) records."""
+    several entities), and the offset of the last node's tag.  4.1: four 8-byte counts, then a block's 8-byte
+    tags and its coordinates; 4.0: two 8-byte counts, then (int tag, three doubles) records."""
     at = data.index(b"$Nodes\n") + len(b"$Nodes\n")
-    head, word = (32, 8) if v41 else (16, 8)
+    head = 32 if v41 else 16
     n = int.from_bytes(data[at + 8:at + 16], "little")
     dim, entity, _ = struct.unpack("<3i", data[at + head:at + head + 12])
-    body = at + head + 20
+    body = at + head + 20  # after the block's three ints and its count
 
     def block(e: int, k: int) -> bytes:
         return struct.pack("<3iQ", dim, e, 0, k)
     if v41:
-        tags, xyz = data[body:body + word * n], data[body + word * n:body + 32 * n]
-        rest = data[body + 32 * n:]
-        nodes = (block(entity, 3) + tags[:3 * word] + xyz[:72] + block(entity + 1, n - 3) + tags[3 * word:]
-                 + xyz[72:])
-        last = len(nodes) - 24 * (n - 3) - word
+        tags, xyz, rest = data[body:body + 8 * n], data[body + 8 * n:body + 32 * n], data[body + 32 * n:]
+        nodes = block(entity, 3) + tags[:24] + xyz[:72] + block(entity + 1, n - 3) + tags[24:] + xyz[72:]
+        last = len(nodes) - 24 * (n - 3) - 8
     else:
         recs, rest = data[body:body + 28 * n], data[body + 28 * n:]
         nodes = block(entity, 3) + recs[:84] + block(entity + 1, n - 3) + recs[84:]
