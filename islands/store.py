@@ -176,7 +176,7 @@ class Store:
             if data.get("format") != INDEX_FORMAT:
                 return None
             return {name: Part.from_json(name, d) for name, d in data["parts"].items()}
-        except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError):  # ValueError: JSON, UTF-8
             return None
 
     def write_index(self) -> None:
@@ -477,11 +477,18 @@ def read_manifest(out_dir) -> dict:
     path = Path(out_dir) / "manifest.json"
     try:
         with open(path) as fh:
-            return json.load(fh)
+            data = json.load(fh)
     except FileNotFoundError:
         raise InputError(f"no manifest.json in {str(out_dir)!r}") from None
     except (OSError, json.JSONDecodeError) as exc:
         raise InputError(f"cannot read {str(path)!r}: {getattr(exc, 'msg', None) or exc}") from None
+    except UnicodeDecodeError:
+        raise InputError(f"cannot read {str(path)!r}: not a UTF-8 text file") from None
+    except RecursionError:
+        raise InputError(f"cannot read {str(path)!r}: JSON nested too deeply") from None
+    if not isinstance(data, dict):
+        raise InputError(f"cannot read {str(path)!r}: not a JSON object")
+    return data
 
 
 def _committed(out_dir) -> list[str]:

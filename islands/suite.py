@@ -207,8 +207,10 @@ def load_suite(name_or_path: str | Path) -> Suite:
             text = path.read_text(encoding="utf-8")
         except FileNotFoundError:
             raise InputError(f"no such suite file {text_name!r}") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise InputError(f"cannot read suite {text_name!r}: {getattr(exc, 'strerror', None) or exc}") from None
+        except UnicodeDecodeError:
+            raise InputError(f"cannot read suite {text_name!r}: not a UTF-8 text file") from None
+        except OSError as exc:
+            raise InputError(f"cannot read suite {text_name!r}: {exc.strerror or exc}") from None
         return parse_suite(text, source=text_name, default_name=path.stem, base=path.parent)
     names = builtin_suites()
     if text_name not in names:
@@ -254,6 +256,8 @@ def parse_suite(text: str, source: str = "<string>", default_name: str = "suite"
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"suite {source!r} is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise InputError(f"suite {source!r} is not valid TOML: arrays or tables nested too deeply") from None
     where = f"suite {source!r}"
     _unknown(where, data, _TOP_KEYS)
     name = data.get("name", default_name)

@@ -97,6 +97,10 @@ def load_json(path):
         raise InputError(f"cannot read result {str(path)!r}: {exc.strerror}") from None
     except json.JSONDecodeError as exc:
         raise InputError(f"cannot read result {str(path)!r}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+    except UnicodeDecodeError:  # a points file or an image given where the result goes, say
+        raise InputError(f"cannot read result {str(path)!r}: not a UTF-8 text file (a JSON result expected)") from None
+    except RecursionError:
+        raise InputError(f"cannot read result {str(path)!r}: not valid JSON (nested too deeply)") from None
 
 
 def read_result(path, problem: Problem, corners=None, points=None) -> np.ndarray:

@@ -267,3 +267,21 @@ def test_result_json_carries_the_version_and_the_hash_of_its_points(tmp_path, ca
     assert run_main(["verify", str(pts), str(res)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "'points_sha256' is not the hash of its points" in err
+
+
+@pytest.mark.parametrize("text, why", [
+    (b"\x93NUMPY\x01\x00v\x00", "not a UTF-8 text file"),  # the points file given as the result, say
+    ('{"tets": []}'.encode("utf-16"), "not a UTF-8 text file"),
+    (b"[" * 100000 + b"]" * 100000, "nested too deeply"),
+    (b'{"tets": [[0, 1, 2, 3]]', "not valid JSON"),
+])
+def test_a_result_file_that_is_not_json_text_is_one_error_line(tmp_path, capsys, text, why):
+    """verify and show read RESULT.json; bytes that are not UTF-8 or JSON past Python's recursion limit
+    were a traceback once (arguments given in the wrong order: ``mintet verify r.json points.npy``)."""
+    pts, res = tmp_path / "s.csv", tmp_path / "r.json"
+    write_points(pts, sphere(10, 3))
+    res.write_bytes(text)
+    for argv in (["verify", str(pts), str(res)], ["show", str(res), "-o", str(tmp_path / "x.png")]):
+        assert run_main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and err.startswith("mintet: error: cannot read result") and why in err, err

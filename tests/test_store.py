@@ -209,9 +209,11 @@ def test_the_index_agrees_with_the_parts_after_every_kind_of_damage(store_tiny, 
     assert set(runs_of(folder)) == set(scan.status)
 
 
-def test_an_index_that_does_not_read_is_rebuilt_from_the_parts(store_tiny, folder):
+@pytest.mark.parametrize("text", [b"[1, 2]", b"\x93NUMPY garbled", "[1]".encode("utf-16"), b"[" * 100000 + b"]" * 100000])
+def test_an_index_that_does_not_read_is_rebuilt_from_the_parts(store_tiny, folder, text):
+    """A list, bytes that are not UTF-8, UTF-16, JSON nested past Python's recursion limit: none raises."""
     store = Store(folder)
-    store.index_path.write_text("[1, 2]")
+    store.index_path.write_bytes(text)
     assert store.read_index() is None
     scan = store.scan(jobs_of(store_tiny))
     assert scan.read == 1 and len(scan.status) == 6 and not scan.fresh
@@ -388,9 +390,11 @@ def test_prepare_clear_and_the_manifest(folder, tmp_path):
     store.write_manifest({"suite": "x", "when": tmp_path})
     assert S.read_manifest(folder) == {"suite": "x", "when": str(tmp_path)}
     assert [p.name for p in folder.iterdir() if p.name.startswith(".") and p.name != ".lock"] == []
-    store.manifest_path.write_text("{not json")
-    with pytest.raises(InputError, match="cannot read .*manifest.json"):
-        S.read_manifest(folder)
+    for text, why in [(b"{not json", "Expecting property name"), (b"\x93NUMPY", "not a UTF-8 text file"),
+                      (b"[" * 100000 + b"]" * 100000, "nested too deeply"), (b"[1, 2]", "not a JSON object")]:
+        store.manifest_path.write_bytes(text)
+        with pytest.raises(InputError, match=f"cannot read .*manifest.json.*{why}"):
+            S.read_manifest(folder)
     store.prepare()
     store.prepare()  # idempotent
     blocker = tmp_path / "file"

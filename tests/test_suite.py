@@ -75,6 +75,21 @@ def test_suite_errors_and_exact_jobs(tmp_path):
     assert suite.jobs()[0].error is None  # no limit, as `mintet exact --time-limit inf`
 
 
+@pytest.mark.parametrize("data, why", [
+    (b"\x93NUMPY\x01\x00", "cannot read suite .*: not a UTF-8 text file"),
+    ('name = "x"\n'.encode("utf-16"), "cannot read suite .*: not a UTF-8 text file"),
+    (b"a = " + b"[" * 100000 + b"]" * 100000 + b"\n", "is not valid TOML: arrays or tables nested too deeply"),
+])
+def test_a_suite_file_that_is_not_toml_text_is_one_error_line(tmp_path, data, why):
+    """Bytes that are not UTF-8 said 'utf-8' codec can't decode...; arrays nested past Python's recursion
+    limit were a RecursionError traceback."""
+    path = tmp_path / "s.toml"
+    path.write_bytes(data)
+    with pytest.raises(InputError, match=why) as got:
+        load_suite(str(path))
+    assert "\n" not in str(got.value)
+
+
 def test_the_registry_is_the_one_place_of_each_kind():
     """Every kind's keys come from its registry entry: the parser accepts exactly them (and max_n)."""
     assert METHOD_KINDS == M.KIND_NAMES == ("ga", "islands", "memetic", "baseline", "local_search", "exact")
