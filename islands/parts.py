@@ -23,6 +23,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
+from mintet.atomic import replacing
 from mintet.errors import InputError
 
 __all__ = ["RUNS_SCHEMA", "GENERATIONS_SCHEMA", "TIMING_COLUMNS", "Part", "Damage", "runs_table", "generations_table",
@@ -147,17 +148,8 @@ def write_atomic(table: pa.Table, path: Path, supersedes: list[str] | None = Non
     """``table`` at ``path``, whole or not at all: a temp file, fsync, rename."""
     if supersedes:
         table = table.replace_schema_metadata({**(table.schema.metadata or {}), _SUPERSEDES: json.dumps(supersedes)})
-    tmp = path.parent / f".{path.name}.{secrets.token_hex(6)}.tmp"
-    try:
-        with open(tmp, "wb") as fh:
-            pq.write_table(table, fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        step(f"written {path.parent.name}/{path.name}")
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with replacing(path, sync=True, before_rename=lambda: step(f"written {path.parent.name}/{path.name}")) as fh:
+        pq.write_table(table, fh)
     step(f"renamed {path.parent.name}/{path.name}")
 
 

@@ -46,7 +46,6 @@ import errno
 import fcntl
 import json
 import os
-import secrets
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -58,6 +57,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
+from mintet.atomic import replacing
 from mintet.errors import InputError
 
 from .parts import (GENERATIONS_SCHEMA, RUNS_SCHEMA, TIMING_COLUMNS, Damage, Part, first_line, fsync_dir,
@@ -349,14 +349,8 @@ class Store:
 
 
 def _write_text_atomic(path: Path, text: str) -> None:
-    tmp = path.parent / f".{path.name}.{secrets.token_hex(6)}.tmp"
-    try:
-        with open(tmp, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with replacing(path, "w") as fh:
+        fh.write(text)
 
 
 class BatchWriter:

@@ -366,9 +366,9 @@ def write_compact(cert: Certificate, side_path) -> dict:
     """
     import hashlib
     import io
-    import os
-    import tempfile
     from pathlib import Path
+
+    from .atomic import replacing
 
     if any(abs(int(y)) >= 1 << 63 for y in cert.triangle_duals):
         raise CertificateError("a triangle dual does not fit int64: write the certificate as mintet-lp-dual/1")
@@ -377,14 +377,8 @@ def write_compact(cert: Certificate, side_path) -> dict:
     np.savez_compressed(buf, triangles=tris, triangle_duals=np.asarray(cert.triangle_duals, dtype=np.int64))
     data = buf.getvalue()
     side = Path(side_path)
-    fd, tmp = tempfile.mkstemp(prefix=side.name + ".", suffix=".tmp", dir=side.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, side)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with replacing(side) as f:
+        f.write(data)
     head = to_json(Certificate(cert.denominator, [], [], cert.cell_rows, cert.bound, cert.lower_bound))
     del head["triangles"], head["triangle_duals"]
     head.update(format=FORMAT_2, triangle_rows=len(tris),

@@ -11,13 +11,12 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import tempfile
 from functools import cache
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import replacing
 from .errors import InputError
 from .problem import Problem
 from .reference.tetra import Tetrahedralization
@@ -77,15 +76,9 @@ def write_json(path, obj, compact: bool = False) -> None:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(obj, f, indent=None if compact else 1, separators=(",", ":") if compact else None)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with replacing(path, "w") as f:
+        json.dump(obj, f, indent=None if compact else 1, separators=(",", ":") if compact else None)
+        f.write("\n")
 
 
 def load_json(path):

@@ -13,25 +13,27 @@ takes tens of minutes).  It prints each surviving mutant (line, operator, the
 mutated line) and the kill rate per module.
 
 Python modules: the library call (mintet/api.py's ``tetrahedralize``), the
-exact solver's incumbents (mintet/exact/incumbent.py), the reference kernels (mintet/reference/verify.py, flips.py, crossover.py), the hull's facet test (mintet/hull.py's
-``Hull.on_facet``), what the exact model takes and solve's bound asking it
-(mintet/exact/model.py's ``check_supported``, cli/exact.py's
-``start_bound``), the exact predicates (mintet/predicates.py), the
-certificate check (mintet/certificate.py, the certificate pricing of
-mintet/exact/pricing.py), the timed anneal (mintet/anytime.py) and
-``solve``'s choice of it and its stop (islands/solve.py), the bound beside
-it (mintet/exact/bound.py), the batch runner (islands/*.py, seven entries
-below), the Ray session (mintet/raysession.py), the point-list readers of
-mintet/formats/text.py and the mesh files' pre-checks (mintet/formats/strict.py).
-Each mutant changes one AST node of the module -- a comparison operator,
-and/or, a dropped ``not``, an ``if`` test forced to True or False, an
-integer constant +-1, an arithmetic operator, a dropped call statement or
-``continue`` / ``break``, min/max, any/all, True/False -- and runs the module's test selection (MODULES below) against it in a forked
-child, stopping at the first failure.  A mutant is killed when a test fails,
-errors or the run exceeds the timeout.  Annotations (of arguments, returns
-and assignments) are no mutation sites: under ``from __future__ import
-annotations`` they are never evaluated, so ``int | None`` -> ``int & None``
-is no change of behaviour.
+exact solver's incumbents (mintet/exact/incumbent.py), the reference kernels
+(mintet/reference/verify.py, flips.py, crossover.py), the hull's facet test
+(mintet/hull.py's ``Hull.on_facet``), what the exact model takes and solve's
+bound asking it (mintet/exact/model.py's ``check_supported``, cli/exact.py's
+``start_bound``), the exact predicates (mintet/predicates.py), the certificate
+check (mintet/certificate.py, the certificate pricing of
+mintet/exact/pricing.py), the timed anneal (mintet/anytime.py) and ``solve``'s
+choice of it and its stop (islands/solve.py), the bound beside it
+(mintet/exact/bound.py), the batch runner (islands/*.py, seven entries below),
+the Ray session (mintet/raysession.py), the point-list readers of
+mintet/formats/text.py, the mesh files' pre-checks (mintet/formats/strict.py)
+and the atomic writes (mintet/atomic.py). Each mutant changes one AST node of
+the module -- a comparison operator, and/or, a dropped ``not``, an ``if`` test
+forced to True or False, an integer constant +-1, an arithmetic operator, a
+dropped call statement or ``continue`` / ``break``, min/max, any/all,
+True/False -- and runs the module's test selection (MODULES below) against it
+in a forked child, stopping at the first failure.  A mutant is killed when a
+test fails, errors or the run exceeds the timeout.  Annotations (of arguments,
+returns and assignments) are no mutation sites: under ``from __future__ import
+annotations`` they are never evaluated, so ``int | None`` -> ``int & None`` is
+no change of behaviour.
 
 A self-written mutator rather than mutmut or cosmic-ray: the modules' tests sit
 in a suite that also starts Ray and runs GA suites for minutes, so each mutant
@@ -232,6 +234,13 @@ MODULES = {
         targets=("number", "is_number", "_row", "_array", "_header_and_rows", "read_csv", "read_xyz"),
         quick=["tests/test_readers.py"],
         tests=["tests/test_readers.py", "tests/test_readers_fuzz.py"],
+    ),
+    "atomic": dict(
+        # Whole-or-nothing files with the umask's permissions: every writer's last step.
+        path="mintet/atomic.py",
+        targets=None,
+        quick=["tests/test_atomic.py"],
+        tests=["tests/test_atomic.py", "tests/test_store.py", "tests/test_parts.py", "-m", "not ray"],
     ),
     "strict": dict(
         # The strict pre-checks of mesh files meshio parses loosely (Gmsh's node blocks and tags most of all).

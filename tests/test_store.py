@@ -24,6 +24,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
+from mintet import atomic as A
 from mintet.errors import InputError
 from mintet.islands import parts as P
 from mintet.islands import store as S
@@ -476,9 +477,8 @@ def test_a_write_that_cannot_open_its_temp_file_raises_that_error(folder, monkey
     def full(*args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(P, "open", full, raising=False)  # the module's open, not the builtin
-    monkeypatch.setattr(S, "open", full, raising=False)
     store = Store(folder)
+    monkeypatch.setattr(A.os, "open", full)  # where mintet.atomic creates the temp file
     with pytest.raises(OSError, match="No space left") as e:
         P.write_atomic(pa.table({"a": [1]}), store.runs / "x.parquet")
     assert e.value.errno == errno.ENOSPC
@@ -491,9 +491,11 @@ def test_a_manifest_write_that_fails_leaves_the_old_manifest_and_no_temp_file(fo
     store = Store(folder)
     before = store.manifest_path.read_text()
 
-    class Half:
-        def __init__(self, path, mode):
-            self.fh = open(path, mode)
+    fdopen = os.fdopen
+
+    class Half:  # the temp file mintet.atomic opens: nine characters written, then the disk is full
+        def __init__(self, fd, mode, **options):
+            self.fh = fdopen(fd, mode, **options)
 
         def __enter__(self):
             return self
@@ -505,7 +507,7 @@ def test_a_manifest_write_that_fails_leaves_the_old_manifest_and_no_temp_file(fo
             self.fh.write(text[:9])
             raise OSError("disk full")
 
-    monkeypatch.setattr(S, "open", Half, raising=False)
+    monkeypatch.setattr(A.os, "fdopen", Half)
     with pytest.raises(OSError, match="disk full"):
         store.write_manifest({"suite": "x"})
     assert store.manifest_path.read_text() == before

@@ -27,13 +27,13 @@ from __future__ import annotations
 
 import json
 import os
-import secrets
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from mintet.atomic import replacing
 from mintet.errors import InputError
 from mintet.points import _as_float_array, check_points
 
@@ -228,34 +228,13 @@ def write_points(path: str | os.PathLike, points: ArrayLike, *, check: bool = Tr
             # csv/json/off could not even represent these consistently.
             raise InputError(f"{prefix}: non-finite coordinates")
     directory = os.path.dirname(os.path.abspath(name))
-    # os.open with mode 0o666 lets the umask decide permissions, as a plain
-    # open() would; tempfile.mkstemp would leave the file 0600.
-    tmp = os.path.join(directory, f".{os.path.basename(name)}.{secrets.token_hex(6)}.tmp")
+    if not os.path.isdir(directory):
+        raise InputError(f"{prefix}: no such directory {directory!r}")
     try:
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    except FileNotFoundError:
-        raise InputError(f"{prefix}: no such directory {directory!r}") from None
-    except OSError as e:
-        raise InputError(f"{prefix}: {e.strerror or e}") from None
-    try:
-        with os.fdopen(fd, "wb") as fh:
+        with replacing(name, sync=True) as fh:
             if ext == ".npy":
                 np.save(fh, P, allow_pickle=False)
             else:
                 fh.write(_render_text(ext, P).encode("utf-8"))
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, name)
     except OSError as e:
-        _remove_quietly(tmp)
         raise InputError(f"{prefix}: {e.strerror or e}") from None
-    except BaseException:
-        _remove_quietly(tmp)
-        raise
-
-
-def _remove_quietly(p: str) -> None:
-    try:
-        os.unlink(p)
-    except OSError:
-        pass
