@@ -80,7 +80,8 @@ _HULL = click.option("--hull", is_flag=True,
 @click.argument("kind")
 @click.option("--n", "n", type=click.IntRange(min=1), help="number of points (solids: fixed, prisms: 2k)")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
-@click.option("--perturb", type=click.FloatRange(min=0, min_open=True), help="move coordinates by up to this fraction of the size")
+@click.option("--perturb", type=click.FloatRange(min=0, max=1, min_open=True),
+              help="move coordinates by up to this fraction of the size")
 @click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), help=".csv, .npy, .json or .off")
 def gen(kind: str, n: int | None, seed: int, perturb: float | None, out: str) -> None:
     """Generate a point set of KIND and write it.

@@ -1,7 +1,8 @@
 """Files that appear whole or not at all: written beside the target, then renamed over it.
 
-Every file mintet writes (points, results, certificates' side files, a run
-folder's parts, index and manifest) goes through :func:`replacing`; meshes,
+Every file mintet writes (points, results, figures, certificates' side
+files, a run folder's parts, index and manifest) goes through
+:func:`replacing`; meshes,
 which meshio opens by name, are written aside and renamed the same way.  The
 temporary file is dot-named in the target's own folder, so the rename is
 atomic (one file system); it is created with mode 0o666 so that the umask

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mintet.atomic import replacing
 from mintet.errors import InputError
 
 __all__ = ["MESH_FORMATS", "figure", "save_figure", "show", "show_result", "oriented", "write_mesh"]
@@ -31,11 +32,19 @@ def figure(w: float, h: float):
 
 
 def save_figure(fig, path) -> None:
-    """Save ``fig`` at 120 dpi in the format of ``path``'s extension (InputError if its folder is missing)."""
+    """Save ``fig`` at 120 dpi in the format of ``path``'s extension (png without one), whole or not at all.
+
+    InputError if its folder is missing or matplotlib has no such format.
+    """
     path = Path(path)
     if path.parent and not path.parent.exists():
         raise InputError(f"cannot write {str(path)!r}: no such folder {str(path.parent)!r}")
-    fig.savefig(path, dpi=120)
+    fmt = path.suffix[1:].lower() or "png"
+    formats = fig.canvas.get_supported_filetypes()
+    if fmt not in formats:
+        raise InputError(f"cannot write {str(path)!r}: no figure format {fmt!r}; use one of .{', .'.join(sorted(formats))}")
+    with replacing(path) as fh:
+        fig.savefig(fh, format=fmt, dpi=120)
 
 
 def edges_of(tets: np.ndarray) -> set[tuple[int, int]]:

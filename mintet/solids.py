@@ -11,7 +11,6 @@ not be degenerate at all (each is checked exactly, like any input).
 
 from __future__ import annotations
 
-import math
 from itertools import permutations, product
 
 import numpy as np
@@ -109,8 +108,8 @@ def solid(name: str, n: int | None = None) -> np.ndarray:
 
 def perturb(points: np.ndarray, eps: float, seed=0) -> np.ndarray:
     """A nearby general-position variant: every coordinate moved by up to eps x the set's size (seeded)."""
-    if not (eps > 0 and math.isfinite(eps)):
-        raise InputError(f"perturbation must be a positive, finite fraction of the size, got {eps}")
+    if not 0 < eps <= 1:  # more than the set's size is no nearby variant (and 1e308 overflowed numpy)
+        raise InputError(f"perturbation must be a fraction of the size in (0, 1], got {eps}")
     rng = np.random.default_rng(seed)
     scale = float(np.ptp(points, axis=0).max())
     return points + rng.uniform(-eps * scale, eps * scale, size=points.shape)

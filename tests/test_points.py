@@ -174,8 +174,10 @@ def test_generate_errors():
         assert generate(kind, m, 0).shape == (m, 3)
     raises_one_line(lambda: generate("sphere", 10.5, 0), "integer")
     raises_one_line(lambda: bi_umbrella(2, 0), "k >= 3")
-    for eps in (0.0, -1e-3, float("nan"), float("inf")):  # inf was an OverflowError in numpy's uniform
-        raises_one_line(lambda: generate("cube", None, 0, perturb=eps), "perturbation must be a positive, finite")
+    # inf, and 1e308 (finite, but times the size it is not), were an OverflowError in numpy's uniform
+    for eps in (0.0, -1e-3, float("nan"), float("inf"), 1e308, 1.5):
+        raises_one_line(lambda: generate("cube", None, 0, perturb=eps), "perturbation must be a fraction of the size in (0, 1]")
+    assert generate("cube", None, 0, perturb=1.0).shape == (8, 3)
 
 
 def test_sphere_unit_norm():

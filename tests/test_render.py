@@ -55,6 +55,16 @@ def test_show_writes_png_and_meshes_meshio_reads_back(tmp_path, capsys):
     assert run_main(["show", str(res), "-o", str(tmp_path / "u.png"), "--mesh", str(tmp_path / "t.stl")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "unknown mesh format '.stl'" in err and not (tmp_path / "u.png").exists()
+    # A figure format matplotlib does not have (a ValueError traceback once): one line, exit 2, no file;
+    # a figure in another format, or without an extension (png), is drawn whole.
+    assert run_main(["show", str(res), "-o", str(tmp_path / "u.unknown")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no figure format 'unknown'; use one of" in err and ".svg" in err
+    assert not list(tmp_path.glob("*u.unknown*"))
+    for name, magic in (("f.svg", b"<?xml"), ("f.PNG", b"\x89PNG"), ("f", b"\x89PNG")):
+        assert run_main(["show", str(res), "-o", str(tmp_path / name)]) == 0
+        assert (tmp_path / name).read_bytes()[:5].startswith(magic), name
+    capsys.readouterr()
     # A result without points cannot be drawn: one line, exit 2.
     (tmp_path / "np.json").write_text(json.dumps({"tets": [[0, 1, 2, 3]]}))
     assert run_main(["show", str(tmp_path / "np.json"), "-o", str(png)]) == 2
