@@ -2,13 +2,12 @@
 
 Every file mintet writes (points, results, figures, certificates' side
 files, a run folder's parts, index and manifest) goes through
-:func:`replacing`; meshes,
-which meshio opens by name, are written aside and renamed the same way.  The
-temporary file is dot-named in the target's own folder, so the rename is
-atomic (one file system); it is created with mode 0o666 so that the umask
-decides the permissions, as for ``open()`` (``tempfile.mkstemp`` would leave
-0600, unreadable to the rest of a group sharing results); anything that
-fails before the rename removes it.
+:func:`replacing`; meshes, which meshio opens by name, are written aside and
+renamed the same way.  The temporary file is dot-named in the target's own
+folder, so the rename is atomic (one file system); it is created with mode
+0o666 so that the umask decides the permissions, as for ``open()``
+(``tempfile.mkstemp`` would leave 0600, unreadable to the rest of a group
+sharing results); anything that fails before the rename removes it.
 
 >>> import tempfile, os
 >>> d = tempfile.mkdtemp()
