@@ -99,7 +99,10 @@ def exact(points: str, time_limit: float, out: str | None, threads: int | None, 
     """
     from mintet.cli.main import _load  # the merge note and --hull of every command that reads POINTS
     from mintet.exact import solve_exact
+    from mintet.results import prepare_output
 
+    if out:
+        prepare_output(out)
     inp = _load(points, hull)
     problem = inp.problem
     pool = None

@@ -107,8 +107,10 @@ def baseline(points: str, method: str, seed: int, out: str | None, hull: bool) -
     """Tetrahedralize POINTS by one classical method and report its size."""
     from mintet.initializers import baseline as run_baseline
     from mintet.reference.verify import verify as certify
-    from mintet.results import result_dict, write_json
+    from mintet.results import prepare_output, result_dict, write_json
 
+    if out:
+        prepare_output(out)
     inp = _load(points, hull)
     problem = inp.problem
     t0 = time.perf_counter()
@@ -246,8 +248,10 @@ def solve(points, method, seconds, islands, workers, address, asynchronous, prov
     from mintet.anytime import CHAIN_STEPS_PER_POINT
     from mintet.islands.solve import solve as run_solve
     from mintet.ga import GAConfig
-    from mintet.results import result_dict, write_json
+    from mintet.results import prepare_output, result_dict, write_json
 
+    if out:
+        prepare_output(out)
     if init == "islands":
         method, init = "islands", "rp"
     inp = _load(points, hull)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 from functools import cache
 from pathlib import Path
 
@@ -22,8 +23,8 @@ from .problem import Problem
 from .reference.tetra import Tetrahedralization
 from .reference.verify import as_tet_array
 
-__all__ = ["result_dict", "points_sha256", "mintet_version", "write_json", "load_json", "read_result",
-           "read_result_file"]
+__all__ = ["result_dict", "points_sha256", "mintet_version", "prepare_output", "write_json", "load_json",
+           "read_result", "read_result_file"]
 
 
 @cache
@@ -66,6 +67,25 @@ def result_dict(T: Tetrahedralization, method: str, seed=None, *, corners=None, 
         out["corners"] = np.asarray(corners).tolist()
     out.update(extra)
     return out
+
+
+def prepare_output(path) -> None:
+    """Make the folder a result file will be written to, or say now why it cannot be (InputError).
+
+    A command calls it before its search, so that a long run does not end
+    unable to write what it found.
+    """
+    path = Path(path)
+    folder = path.parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        blocker = next(p for p in (folder, *folder.parents) if p.exists())
+        raise InputError(f"cannot write result {str(path)!r}: {str(blocker)!r} is a file, not a folder") from None
+    except OSError as exc:
+        raise InputError(f"cannot write result {str(path)!r}: {exc.strerror or exc}") from None
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise InputError(f"cannot write result {str(path)!r}: the folder {str(folder)!r} is not writable")
 
 
 def write_json(path, obj, compact: bool = False) -> None:

@@ -285,3 +285,18 @@ def test_a_result_file_that_is_not_json_text_is_one_error_line(tmp_path, capsys,
         assert run_main(argv) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and err.startswith("mintet: error: cannot read result") and why in err, err
+
+
+@pytest.mark.parametrize("command", ["solve", "baseline", "exact"])
+def test_an_output_path_that_cannot_be_written_is_refused_before_the_search(tmp_path, capsys, command):
+    """A file where the result's folder should be: one error line, and nothing searched (it was found only
+    after the search, as 'File exists')."""
+    pts = tmp_path / "s.csv"
+    write_points(pts, sphere(10, 3))
+    out = tmp_path / "s.csv" / "r.json"
+    assert run_main([command, str(pts), "-o", str(out)]) == 2
+    got = capsys.readouterr()
+    assert got.out == "" and got.err.count("\n") == 1, got
+    assert f"cannot write result {str(out)!r}: {str(pts)!r} is a file, not a folder" in got.err
+    deep = tmp_path / "a" / "b" / "r.json"  # a folder that is not there yet is made, as before
+    assert run_main([command, str(pts), "-o", str(deep)]) == 0 and deep.is_file()
