@@ -89,13 +89,13 @@ def prepare_output(path) -> None:
 
 
 def write_json(path, obj, compact: bool = False) -> None:
-    """Write JSON atomically (temporary file in the same folder, then rename).
+    """Write JSON atomically (temporary file in the same folder, then rename); the folder must exist
+    (:func:`prepare_output` makes it).
 
     ``compact``: no indentation (a certificate at n = 100 lists ~160k triangle
     rows; indented, each takes five lines).
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     with replacing(path, "w") as f:
         json.dump(obj, f, indent=None if compact else 1, separators=(",", ":") if compact else None)
         f.write("\n")

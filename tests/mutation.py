@@ -23,17 +23,18 @@ mintet/exact/pricing.py), the timed anneal (mintet/anytime.py) and ``solve``'s
 choice of it and its stop (islands/solve.py), the bound beside it
 (mintet/exact/bound.py), the batch runner (islands/*.py, seven entries below),
 the Ray session (mintet/raysession.py), the point-list readers of
-mintet/formats/text.py, the mesh files' pre-checks (mintet/formats/strict.py)
-and the atomic writes (mintet/atomic.py). Each mutant changes one AST node of
-the module -- a comparison operator, and/or, a dropped ``not``, an ``if`` test
-forced to True or False, an integer constant +-1, an arithmetic operator, a
-dropped call statement or ``continue`` / ``break``, min/max, any/all,
-True/False -- and runs the module's test selection (MODULES below) against it
-in a forked child, stopping at the first failure.  A mutant is killed when a
-test fails, errors or the run exceeds the timeout.  Annotations (of arguments,
-returns and assignments) are no mutation sites: under ``from __future__ import
-annotations`` they are never evaluated, so ``int | None`` -> ``int & None`` is
-no change of behaviour.
+mintet/formats/text.py, the mesh files' pre-checks (mintet/formats/strict.py),
+the atomic writes (mintet/atomic.py) and the result file's way in and out
+(mintet/results.py's ``prepare_output``, ``write_json``, ``load_json``). Each
+mutant changes one AST node of the module -- a comparison operator, and/or, a
+dropped ``not``, an ``if`` test forced to True or False, an integer constant
++-1, an arithmetic operator, a dropped call statement or ``continue`` /
+``break``, min/max, any/all, True/False -- and runs the module's test selection
+(MODULES below) against it in a forked child, stopping at the first failure.  A
+mutant is killed when a test fails, errors or the run exceeds the timeout.
+Annotations (of arguments, returns and assignments) are no mutation sites:
+under ``from __future__ import annotations`` they are never evaluated, so ``int
+| None`` -> ``int & None`` is no change of behaviour.
 
 A self-written mutator rather than mutmut or cosmic-ray: the modules' tests sit
 in a suite that also starts Ray and runs GA suites for minutes, so each mutant
@@ -234,6 +235,13 @@ MODULES = {
         targets=("number", "is_number", "_row", "_array", "_header_and_rows", "read_csv", "read_xyz"),
         quick=["tests/test_readers.py"],
         tests=["tests/test_readers.py", "tests/test_readers_fuzz.py"],
+    ),
+    "results": dict(
+        # The result file's way in and out: its folder checked before a search, the JSON read in one line.
+        path="mintet/results.py",
+        targets=("prepare_output", "write_json", "load_json"),
+        quick=["tests/test_api.py", "-k", "result or output"],
+        tests=["tests/test_api.py", "tests/test_atomic.py", "tests/test_render.py", "-m", "not ray"],
     ),
     "atomic": dict(
         # Whole-or-nothing files with the umask's permissions: every writer's last step.

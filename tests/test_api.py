@@ -300,3 +300,30 @@ def test_an_output_path_that_cannot_be_written_is_refused_before_the_search(tmp_
     assert f"cannot write result {str(out)!r}: {str(pts)!r} is a file, not a folder" in got.err
     deep = tmp_path / "a" / "b" / "r.json"  # a folder that is not there yet is made, as before
     assert run_main([command, str(pts), "-o", str(deep)]) == 0 and deep.is_file()
+
+
+def test_prepare_output_says_why_a_folder_cannot_take_the_result(tmp_path, monkeypatch):
+    from mintet import results as R
+
+    out = tmp_path / "ro" / "r.json"
+    monkeypatch.setattr(R.os, "access", lambda *a: False)  # as root every folder is writable: say it is not
+    raises_one_line(lambda: R.prepare_output(out), f"cannot write result {str(out)!r}: the folder "
+                    f"{str(out.parent)!r} is not writable")
+    monkeypatch.undo()
+
+    def denied(self, *a, **k):
+        raise PermissionError(13, "Permission denied")
+    monkeypatch.setattr(R.Path, "mkdir", denied)
+    msg = raises_one_line(lambda: R.prepare_output(tmp_path / "x" / "r.json"))
+    assert msg.endswith(": Permission denied"), msg
+
+
+def test_write_json_indents_by_default_and_compact_is_one_line(tmp_path):
+    from mintet.results import write_json
+
+    obj = {"tets": [[0, 1, 2, 3]], "n": 4}
+    write_json(tmp_path / "a.json", obj)
+    write_json(tmp_path / "b.json", obj, compact=True)
+    a, b = (tmp_path / "a.json").read_text(), (tmp_path / "b.json").read_text()
+    assert json.loads(a) == json.loads(b) == obj
+    assert a == json.dumps(obj, indent=1) + "\n" and b == '{"tets":[[0,1,2,3]],"n":4}\n'
