@@ -71,7 +71,7 @@ from pathlib import Path
 import numpy as np
 
 from mintet.errors import InputError
-from mintet.points import GENERATORS, read_points
+from mintet.points import GENERATORS, MAX_GENERATED, read_points
 from mintet.solids import SOLIDS, solid
 from mintet.seeds import derive
 
@@ -306,6 +306,8 @@ def parse_suite(text: str, source: str = "<string>", default_name: str = "suite"
         if not sizes:
             raise InputError(f"{w}: no sizes")
         sizes = [_int(f"{w}: size", s, 1) for s in sizes]
+        if max(sizes) > MAX_GENERATED:  # refused here: a job's row could not even hold the size
+            raise InputError(f"{w}: size {max(sizes)} is more than the {MAX_GENERATED:,} points a generator makes")
         if "k" in inst:
             sizes = [k + 2 for k in sizes]
         sets = _int(f"{w}: sets", inst.get("sets", 1), 1)

@@ -34,6 +34,7 @@ __all__ = [
     "bi_umbrella",
     "GENERATORS",
     "MIN_POINTS",
+    "MAX_GENERATED",
     "generate",
     "read_points",
     "write_points",
@@ -179,12 +180,19 @@ def _check_not_flat(P: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------------------
 
 
+# The most points a generator makes: 2.4 GB of coordinates, far past what a search takes, and
+# within the int32 counts of a run folder's tables (a 10**10 sphere was a numpy MemoryError).
+MAX_GENERATED = 10**8
+
+
 def _check_count(name: str, n, minimum: int, var: str = "n") -> int:
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
         raise InputError(f"{name}: {var} must be an integer, got {n!r}")
     n = int(n)
     if n < minimum:
         raise InputError(f"{name} needs {var} >= {minimum}, got {var} = {n}")
+    if n > MAX_GENERATED:
+        raise InputError(f"{name}: {var} = {n} is more than the {MAX_GENERATED:,} points a generator makes")
     return n
 
 

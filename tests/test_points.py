@@ -173,6 +173,9 @@ def test_generate_errors():
         raises_one_line(lambda: generate(kind, m - 1, 0), str(m))
         assert generate(kind, m, 0).shape == (m, 3)
     raises_one_line(lambda: generate("sphere", 10.5, 0), "integer")
+    # 10**10 asked numpy for 224 GiB (a MemoryError traceback); the most a generator makes is said up front.
+    for kind in ("sphere", "stacked", "bi-umbrella"):
+        raises_one_line(lambda: generate(kind, 10**10, 0), "is more than the 100,000,000 points a generator makes")
     raises_one_line(lambda: bi_umbrella(2, 0), "k >= 3")
     # inf, and 1e308 (finite, but times the size it is not), were an OverflowError in numpy's uniform
     for eps in (0.0, -1e-3, float("nan"), float("inf"), 1e308, 1.5):

@@ -90,6 +90,13 @@ def test_a_suite_file_that_is_not_toml_text_is_one_error_line(tmp_path, data, wh
     assert "\n" not in str(got.value)
 
 
+def test_a_size_past_what_a_generator_makes_is_refused_when_the_suite_is_parsed():
+    """n = 10**10 crashed the run with an Arrow overflow (a job's row holds n as int32) after its job failed."""
+    with pytest.raises(InputError, match=r"instances\[0\]: size 10000000000 is more than the 100,000,000 points"):
+        parse_suite('[[instances]]\nkind="sphere"\nn=[8, 10000000000]\n[methods.g]\nkind="ga"\n')
+    assert parse_suite('[[instances]]\nkind="sphere"\nn=[100000000]\n[methods.g]\nkind="ga"\n').instances
+
+
 def test_the_registry_is_the_one_place_of_each_kind():
     """Every kind's keys come from its registry entry: the parser accepts exactly them (and max_n)."""
     assert METHOD_KINDS == M.KIND_NAMES == ("ga", "islands", "memetic", "baseline", "local_search", "exact")
