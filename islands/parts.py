@@ -28,7 +28,7 @@ from mintet.errors import InputError
 
 __all__ = ["RUNS_SCHEMA", "GENERATIONS_SCHEMA", "TIMING_COLUMNS", "Part", "Damage", "runs_table", "generations_table",
            "write_atomic", "fsync_dir", "stat_of", "conformed", "list_parts", "supersedes_of", "read_part", "read_files",
-           "new_name", "sorted_runs", "sorted_generations", "first_line", "step", "checkpoint"]
+           "new_name", "sorted_runs", "sorted_generations", "first_line", "corrupt", "step", "checkpoint"]
 
 _str = pa.string()
 _i32 = pa.int32()
@@ -299,13 +299,19 @@ def new_name() -> str:
     return f"{stamp}-{secrets.token_hex(4)}.parquet"
 
 
+def corrupt(path: Path, exc: BaseException) -> InputError:
+    """The one error line of a part file that does not read as Parquet, and what repairs the folder."""
+    return InputError(f"corrupt part file {str(path)!r}: {first_line(exc)} (mintet run with the folder's suite "
+                      f"and --out moves it aside and reruns its jobs)")
+
+
 def read_files(paths: list[Path], schema: pa.Schema, columns: list[str] | None) -> pa.Table:
     tables = []
     for p in paths:
         try:
             t = pq.read_table(p, columns=None if columns is None else [c for c in columns if c in _names(p)])
         except (pa.ArrowException, OSError) as exc:
-            raise InputError(f"corrupt part file {str(p)!r}: {first_line(exc)}") from None
+            raise corrupt(p, exc) from None
         try:
             t = conformed(t, schema if columns is None else pa.schema([schema.field(c) for c in columns]))
         except ValueError as exc:
@@ -320,7 +326,7 @@ def _names(path: Path) -> list[str]:
     try:
         return pq.read_schema(path).names
     except (pa.ArrowException, OSError) as exc:
-        raise InputError(f"corrupt part file {str(path)!r}: {first_line(exc)}") from None
+        raise corrupt(path, exc) from None
 
 
 def sorted_runs(t: pa.Table) -> pa.Table:

@@ -60,7 +60,7 @@ import pyarrow.parquet as pq
 from mintet.atomic import replacing
 from mintet.errors import InputError
 
-from .parts import (GENERATIONS_SCHEMA, RUNS_SCHEMA, TIMING_COLUMNS, Damage, Part, first_line, fsync_dir,
+from .parts import (GENERATIONS_SCHEMA, RUNS_SCHEMA, TIMING_COLUMNS, Damage, Part, corrupt, fsync_dir,
                     generations_table, list_parts, new_name, read_files, read_part, runs_table, sorted_generations,
                     sorted_runs, stat_of, step, supersedes_of, write_atomic)
 
@@ -499,7 +499,7 @@ def _committed(out_dir) -> list[str]:
             with pq.ParquetFile(path) as f:
                 superseded.update(supersedes_of(f))
         except (pa.ArrowException, OSError) as exc:
-            raise InputError(f"corrupt part file {str(path)!r}: {first_line(exc)}") from None
+            raise corrupt(path, exc) from None
     return [name for name in parts if name not in superseded]
 
 

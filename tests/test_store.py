@@ -456,7 +456,8 @@ def test_readers_refuse_what_they_cannot_read(folder, tmp_path):
     with pytest.raises(InputError, match="part file .*zzz.parquet' does not have the expected columns: lacks suite"):
         S.read_runs(folder)
     bad.write_bytes(b"PAR1 not really")
-    with pytest.raises(InputError, match="corrupt part file .*zzz.parquet"):
+    with pytest.raises(InputError, match=r"corrupt part file .*zzz.parquet': .* \(mintet run with the folder's suite "
+                                         r"and --out moves it aside and reruns its jobs\)$"):
         S.read_runs(folder)
     bad.unlink()
     # A temp file of an interrupted write is not a result.
