@@ -253,7 +253,10 @@ def _run_locked(suite: Suite, jobs: list[Job], notes: list[str], store: Store, e
                 workers: int | None, resume: bool, progress: bool, retry_failed: bool, batch_seconds: float,
                 task_seconds: float, ray_after: float) -> Summary:
     out_dir = str(store.root)
-    old = store.read_manifest() if resume else None
+    try:
+        old = store.read_manifest() if resume else None
+    except InputError as exc:  # without it, results of another definition could be taken for this one's
+        raise InputError(f"{exc}; it tells which suite the folder holds: --no-resume starts the folder afresh") from None
     if old is not None and (old.get("definition") != _normal(suite.definition) or old.get("job_ids") != [j.job_id for j in jobs]):
         raise InputError(
             f"{out_dir!r} holds results of a different suite definition ({old.get('suite')!r}); "

@@ -95,6 +95,21 @@ def test_a_manifest_of_other_job_ids_is_refused(tiny, tmp_path):
         run_local(toml, out)
 
 
+def test_a_manifest_that_does_not_read_stops_a_resume_and_says_how_to_start_afresh(tiny, tmp_path):
+    """Without the manifest a resume cannot tell this suite's results from another definition's: it stops,
+    leaving the folder as it was, and --no-resume starts afresh."""
+    toml, ref = tiny
+    out = tmp_path / "out"
+    run_local(toml, out)
+    (out / "manifest.json").write_bytes(b"\x93NUMPY")
+    before = content(out)
+    with pytest.raises(InputError, match="not a UTF-8 text file; it tells which suite the folder holds: "
+                                         "--no-resume starts the folder afresh$"):
+        run_local(toml, out)
+    assert content(out) == before
+    assert run_local(toml, out, resume=False).ran == 6 and content(out) == content(ref)
+
+
 def test_a_rerun_counts_every_stored_failure_and_retry_failed_reruns_exactly_those(tiny, tmp_path):
     toml, ref = tiny
     out = tmp_path / "out"
