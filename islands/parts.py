@@ -149,8 +149,21 @@ def write_atomic(table: pa.Table, path: Path, supersedes: list[str] | None = Non
     if supersedes:
         table = table.replace_schema_metadata({**(table.schema.metadata or {}), _SUPERSEDES: json.dumps(supersedes)})
     with replacing(path, sync=True, before_rename=lambda: step(f"written {path.parent.name}/{path.name}")) as fh:
-        pq.write_table(table, fh)
+        _write_parquet(table, fh)
     step(f"renamed {path.parent.name}/{path.name}")
+
+
+def _write_parquet(table: pa.Table, fh) -> None:
+    """pq.write_table's bytes, with a writer that never outlives a failed write: a Ctrl-C inside its close
+    left it open, and when it was collected it wrote to the discarded file, already closed (a traceback
+    on stderr, after the run's own line)."""
+    writer = pq.ParquetWriter(fh, table.schema)
+    try:
+        writer.write_table(table)
+        writer.close()
+    except BaseException:
+        writer.is_open = False  # the file is being thrown away: nothing more is to be written to it
+        raise
 
 
 def fsync_dir(path: Path) -> None:

@@ -29,7 +29,7 @@ def test_an_atomic_write_that_fails_leaves_nothing(folder, monkeypatch):
         fh.write(b"PAR1 half")
         raise OSError("disk full")
 
-    monkeypatch.setattr(P.pq, "write_table", broken)
+    monkeypatch.setattr(P, "_write_parquet", broken)
     with pytest.raises(OSError, match="disk full"):
         P.write_atomic(pa.table({"a": [1]}), target)
     assert not target.exists() and not list(store.runs.glob(".*"))
@@ -201,3 +201,28 @@ def test_generation_rows_sort_in_job_order_then_island_then_generation():
     assert P.sorted_generations(empty, job_index).num_rows == 0
     with pytest.raises(KeyError, match="'x'"):
         P.sorted_generations(_generation_rows([("b", 0, 0), ("x", 0, 0), ("y", 0, 0), ("z", 0, 1)]), job_index)
+
+
+def test_a_write_interrupted_inside_the_parquet_writers_close_leaves_no_writer_to_fail_later(folder, monkeypatch,
+                                                                                              capsys):
+    """A Ctrl-C inside ParquetWriter.close (seen once in CI, in the interrupted-run test) left the writer open;
+    collected later, it wrote to the closed temporary file: 'Exception ignored ... write to closed file'."""
+    import gc
+
+    import pyarrow.parquet as pq
+
+    target = Store(folder).runs / "x.parquet"
+    close = pq.ParquetWriter.close
+    calls = []
+
+    def interrupted(self):
+        calls.append(1)
+        if len(calls) == 1:
+            raise KeyboardInterrupt
+        close(self)
+    monkeypatch.setattr(pq.ParquetWriter, "close", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        P.write_atomic(pa.table({"a": list(range(100))}), target)
+    gc.collect()
+    assert not target.exists() and [p for p in target.parent.iterdir() if p.name.startswith(".")] == []
+    assert calls == [1] and "Exception ignored" not in capsys.readouterr().err
